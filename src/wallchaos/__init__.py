@@ -1,0 +1,27 @@
+"""wallchaos: wall-following robots and their transition to chaos.
+
+The model is MODEL.md's: a robot at constant speed with one forward distance sensor of
+half field of view Φ, steering with ω = α(s − r) along an infinite periodic wall.
+
+>>> import wallchaos as wc
+>>> traj = wc.simulate("sawtooth", phi="19/64pi", y0=-2.0, steps=3000)
+>>> sec = wc.section("square", phi="pi/4", t_max=3000)
+"""
+
+from . import walls
+from .dynamics import LAWS, ControlLaw
+from .integrate import batch_section, simulate
+from .params import ParameterError, RobotParams, format_phi, parse_phi
+from .section import backward, forward, run_section, section
+from .sensor import Reading, sense
+from .walls import Wall, get_wall, load_wall
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "walls", "Wall", "get_wall", "load_wall",
+    "RobotParams", "ParameterError", "parse_phi", "format_phi",
+    "sense", "Reading",
+    "ControlLaw", "LAWS",
+    "simulate", "section", "batch_section", "run_section", "forward", "backward",
+]

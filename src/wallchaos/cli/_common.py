@@ -1,0 +1,81 @@
+"""Options shared by the subcommands, so each means the same thing everywhere."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..params import ParameterError, check_steps
+from ..walls import BUILTIN_WALLS, KINDS, get_wall
+
+
+class Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    pass
+
+
+def add_command(sub, name: str, help: str, description: str | None = None) -> argparse.ArgumentParser:
+    return sub.add_parser(name, help=help, description=description or help,
+                          formatter_class=Formatter, allow_abbrev=False)
+
+
+def _steps(text):
+    try:
+        return check_steps("--steps", text)
+    except ParameterError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def add_wall_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("wall")
+    g.add_argument("--wall", default="square",
+                   help=f"a built-in wall ({', '.join(BUILTIN_WALLS)}) or a .csv/.json file of points")
+    g.add_argument("--wall-kind", choices=KINDS, default=None,
+                   help="how a wall file's points join (default: the file's own, else periodic)")
+    g.add_argument("--amplitude", type=float, default=1.0, help="amplitude A of a built-in wall")
+    g.add_argument("--wavelength", type=float, default=10.0, help="wavelength λ of a built-in wall")
+    g.add_argument("--n-segments", type=int, default=64, help="segments per period of the sine wall")
+
+
+def add_robot_options(p: argparse.ArgumentParser, *, phi: bool = True) -> None:
+    g = p.add_argument_group("robot")
+    if phi:
+        g.add_argument("--phi", required=True,
+                       help="half field of view Φ in (0, π]: radians (0.93) or a multiple of π (19/64pi, 0.25pi, pi/4)")
+    g.add_argument("--R", type=float, default=4.0, help="sensor range R > 0")
+    g.add_argument("--r", type=float, default=3.0, help="set-point distance r in [0, R]")
+    g.add_argument("--alpha", type=float, default=1.0, help="turn gain α > 0")
+    g.add_argument("--v", type=float, default=1.0, help="forward speed v > 0")
+    g.add_argument("--dt", type=float, default=0.1, help="RK4 step Δt > 0")
+    g.add_argument("--law", default="linear", help="control law (linear: ω = α(s − r), bang_bang, saturated)")
+
+
+def add_start_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("initial state")
+    g.add_argument("--x0", type=float, default=0.0, help="initial x")
+    g.add_argument("--y0", type=float, default=-2.0, help="initial y (below the wall)")
+    g.add_argument("--theta0", type=float, default=0.0, help="initial heading θ (radians)")
+
+
+def add_time_options(p: argparse.ArgumentParser, default_steps: int | None = None) -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--steps", type=_steps, default=None,
+                   help=f"number of RK4 steps (default {default_steps or 1000} unless --t-max is given)")
+    g.add_argument("--t-max", type=float, default=None, help="integration time T instead of --steps")
+
+
+def wall_from_args(a):
+    return get_wall(a.wall, amplitude=a.amplitude, wavelength=a.wavelength, n=a.n_segments, kind=a.wall_kind)
+
+
+def robot_kwargs(a, *, phi: bool = True) -> dict:
+    kw = dict(v=a.v, alpha=a.alpha, R=a.R, r=a.r, dt=a.dt, law=a.law)
+    if phi:
+        kw["phi"] = a.phi
+    return kw
+
+
+def start_kwargs(a) -> dict:
+    return dict(x0=a.x0, y0=a.y0, theta0=a.theta0)
+
+
+def time_kwargs(a) -> dict:
+    return dict(steps=a.steps, t_max=a.t_max)
