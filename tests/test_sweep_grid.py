@@ -24,9 +24,9 @@ def test_grid_matches_single_sections_after_transient():
 
 
 def test_backward_runs_are_visible_not_dropped():
-    ds = run_grid("flat", axes={"theta0": [0.0, math.pi]}, fixed={"phi": 1.0, "y0": -50.0, "r": 4.0}, t_max=200)
+    ds = run_grid("flat", axes={"theta0": [0.0, math.pi]}, fixed={"phi": 1.0, "y0": -50.0, "r": 4.0}, t_max=205)
     assert list(ds["n_forward"].values) == [20, 0]
-    assert list(ds["n_backward"].values) == [0, 20]
+    assert list(ds["n_backward"].values) == [0, 21]  # k = 0, −1, ..., −20
     assert np.isnan(ds["y"].values[1]).all() and (~np.isnan(ds["y_back"].values[1, :14])).all()
 
 
