@@ -34,7 +34,9 @@ import naive  # noqa: E402
 
 import wallchaos as wc  # noqa: E402
 
-WALLS = ["square", "triangle", "sawtooth", "sine", "flat"]
+# name -> wall; the finer sine shows how the cost grows with the segment count.
+WALLS = {name: wc.get_wall(name) for name in ["square", "triangle", "sawtooth", "sine", "flat"]}
+WALLS["sine-256"] = wc.walls.sine(n=256)
 PHIS = math.pi * np.arange(1, 9) / 8
 
 
@@ -60,8 +62,7 @@ def _cpu_name() -> str:
 def bench(steps: int, repeats: int, naive_steps: int) -> dict:
     threads = numba.get_num_threads()
     results = {}
-    for name in WALLS:
-        wall = wc.get_wall(name)
+    for name, wall in WALLS.items():
         t = time.perf_counter()
         wc.batch_section(wall, phi=PHIS, y0=-2.0, steps=10, parallel=False)
         wc.batch_section(wall, phi=np.tile(PHIS, threads), y0=-2.0, steps=10, parallel=True)
@@ -109,8 +110,12 @@ def main(argv=None) -> int:
               f"{r['all_cores']:12,.0f} {r['ratio_vs_naive']:8.0f}x {r['efficiency']:9.0%}")
     print("(steps per second)")
     sine_cost = res["square"]["one_core"] / res["sine"]["one_core"]
-    print(f"\nsine wall ({wc.get_wall('sine').n_segments} segments per period) costs {sine_cost:.2f}x the square "
-          f"wall ({wc.get_wall('square').n_segments} segments) per step")
+    sq = WALLS["square"].n_segments
+    print()
+    for name in ("sine", "sine-256"):
+        cost = res["square"]["one_core"] / res[name]["one_core"]
+        print(f"{name}: {WALLS[name].n_segments} segments per period, costs {cost:.2f}x the square wall "
+              f"({sq} segments) per step")
     if a.json:
         Path(a.json).write_text(json.dumps({"threads": threads, "steps": a.steps, "results": res,
                                             "sine_over_square": sine_cost}, indent=2))

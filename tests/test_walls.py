@@ -103,15 +103,12 @@ def test_missing_wall_file(tmp_path):
 @pytest.mark.parametrize("name", ["square", "triangle", "sawtooth", "sine", "flat"])
 @pytest.mark.parametrize("R", [0.5, 4.0, 13.0])
 def test_hash_lists_every_segment_within_range(name, R, rng):
-    """Brute force: every segment copy within R of a point is in that point's cell list."""
+    """Brute force: every segment copy within R of a point is under an entry of its cell."""
     w = walls.get_wall(name)
     geo = w.geometry(R)
     x_lo, cw, nx, y_lo, ch, ny, lam, _ = geo.grid
     nx, ny = int(nx), int(ny)
     a, b = w.segments
-    blk_of = np.empty(len(a), int)
-    for bi, (s0, s1) in enumerate(geo.blk_seg):
-        blk_of[s0:s1] = bi
     for _ in range(300):
         px, py = rng.uniform(-3 * lam, 3 * lam), rng.uniform(y_lo - 1, y_lo + ny * ch + 1)
         k = math.floor(px / lam)
@@ -120,15 +117,37 @@ def test_hash_lists_every_segment_within_range(name, R, rng):
         if 0 <= fy < ny:
             ix = min(max(int((px - k * lam - x_lo) / cw), 0), nx - 1)
             cell = int(fy) * nx + ix
-            listed = {(int(geo.cell_blk[j]), int(geo.cell_copy[j]) + k)
-                      for j in range(geo.cell_ptr[cell], geo.cell_ptr[cell + 1])}
+            for q in range(geo.cell_ptr[cell], geo.cell_ptr[cell + 1]):
+                i = geo.node_seg[geo.walk_node[q]]
+                if i >= 0:
+                    listed.add((int(i), int(geo.walk_copy[q]) + k))
         for m in range(k - 3 - int(R / lam), k + 4 + int(R / lam)):
             for i in range(len(a)):
                 p0, p1 = a[i] + [m * lam, 0], b[i] + [m * lam, 0]
                 d = p1 - p0
                 u = np.clip(np.dot([px, py] - p0, d) / np.dot(d, d), 0, 1)
                 if np.hypot(*(p0 + u * d - [px, py])) <= R:
-                    assert (blk_of[i], m) in listed, (name, px, py, i, m)
+                    assert (i, m) in listed, (name, px, py, i, m)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 7, 64, 100])
+def test_walk_boxes_contain_their_subtrees(n):
+    """Each walk step's box holds every segment in the subtree it skips."""
+    pts = np.column_stack([np.linspace(0, 10, n + 1), np.sin(np.arange(n + 1))])
+    pts[-1, 1] = pts[0, 1]
+    geo = walls.periodic(pts).geometry(4.0)
+    assert sorted(geo.node_seg[geo.node_seg >= 0]) == list(range(n))  # one leaf per segment
+    for c in range(len(geo.cell_ptr) - 1):
+        lo, hi = geo.cell_ptr[c], geo.cell_ptr[c + 1]
+        for q in range(lo, hi):
+            assert q < geo.walk_skip[q] <= hi
+            box = geo.node_box[geo.walk_node[q]]
+            for sub in range(q, geo.walk_skip[q]):
+                assert geo.walk_copy[sub] == geo.walk_copy[q]
+                i = geo.node_seg[geo.walk_node[sub]]
+                if i >= 0:
+                    seg = geo.seg[i]
+                    assert box[0] <= seg[7] and seg[8] <= box[1] and box[2] <= seg[9] and seg[10] <= box[3]
 
 
 def test_arena_hash_outside_is_empty():

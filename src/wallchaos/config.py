@@ -38,11 +38,13 @@ CONE_SLACK = 1e-9
 #: Target edge of a hash cell, as a fraction of the sensor range R.
 CELL_FRACTION = 0.5
 
-#: Largest number of consecutive segments grouped into one culling block.
-BLOCK_MAX_SEGMENTS = 8
+#: A cell lists subtrees of the segment tree no wider than this fraction of R (or single
+#: segments): large enough that a cell lists few entries, small enough that an entry
+#: far from the robot is dismissed by one box test.
+ENTRY_EXTENT = 0.5
 
-#: A block is closed early when its bounding box diagonal would exceed this fraction of R.
-BLOCK_MAX_EXTENT = 0.25
+#: Most cells in a hash; a larger wall (a big arena) gets coarser cells.
+MAX_CELLS = 65_536
 
 # --- Batches -----------------------------------------------------------------------------
 

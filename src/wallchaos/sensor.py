@@ -133,7 +133,7 @@ def _sense(px, py, hx, hy, cphi, sphi, full, R, geo):
     bound of its distance exceeds the best reading so far (with a relative margin), or
     when it lies wholly outside the sector's cone (with an absolute margin).
     """
-    seg, blk_seg, blk_box, cell_ptr, cell_blk, cell_copy, grid = geo
+    seg, node_box, node_seg, cell_ptr, walk_node, walk_copy, walk_skip, grid = geo
     best = R
     best2 = R * R
     bqx = math.nan
@@ -173,87 +173,83 @@ def _sense(px, py, hx, hy, cphi, sphi, full, R, geo):
     eps = _CONE * R
     on2 = (_ON * R) * (_ON * R)
 
-    for j in range(cell_ptr[cell], cell_ptr[cell + 1]):
-        b = cell_blk[j]
-        m = kk + cell_copy[j]
+    # Walk the cell's tree nodes, near ones first; a dismissed node skips its subtree.
+    q = cell_ptr[cell]
+    end = cell_ptr[cell + 1]
+    while q < end:
+        node = walk_node[q]
+        m = kk + walk_copy[q]
         shift = m * period
-        bx0 = blk_box[b, 0] + shift - px
-        bx1 = blk_box[b, 1] + shift - px
-        by0 = blk_box[b, 2] - py
-        by1 = blk_box[b, 3] - py
+        bx0 = node_box[node, 0] + shift - px
+        bx1 = node_box[node, 1] + shift - px
+        by0 = node_box[node, 2] - py
+        by1 = node_box[node, 3] - py
         gx = max(bx0, 0.0, -bx1)
         gy = max(by0, 0.0, -by1)
-        if gx * gx + gy * gy > best2 * _CULL:
+        if gx * gx + gy * gy > best2 * _CULL or (
+                not full and _box_hidden(bx0, bx1, by0, by1, lx, ly, rx_, ry_, wide, eps)):
+            q = walk_skip[q]
             continue
-        if not full and _box_hidden(bx0, bx1, by0, by1, lx, ly, rx_, ry_, wide, eps):
-            continue
-        for i in range(blk_seg[b, 0], blk_seg[b, 1]):
-            ax = seg[i, 0] + shift
-            ay = seg[i, 1]
-            sx0 = seg[i, 7] + shift - px
-            sx1 = seg[i, 8] + shift - px
-            sy0 = seg[i, 9] - py
-            sy1 = seg[i, 10] - py
-            gx = max(sx0, 0.0, -sx1)
-            gy = max(sy0, 0.0, -sy1)
-            if gx * gx + gy * gy > best2 * _CULL:
-                continue
-            if not full and _box_hidden(sx0, sx1, sy0, sy1, lx, ly, rx_, ry_, wide, eps):
-                continue
-            dx = seg[i, 4]
-            dy = seg[i, 5]
-            len2 = seg[i, 6]
-            num = (px - ax) * dx + (py - ay) * dy
-            if num <= 0.0:
-                qx = ax
-                qy = ay
+        q += 1
+        i = node_seg[node]
+        if i < 0:
+            continue  # an inner node that may hold something: descend
+        ax = seg[i, 0] + shift
+        ay = seg[i, 1]
+        dx = seg[i, 4]
+        dy = seg[i, 5]
+        len2 = seg[i, 6]
+        num = (px - ax) * dx + (py - ay) * dy
+        if num <= 0.0:
+            qx = ax
+            qy = ay
+            kind = VERTEX
+        else:
+            u = num / len2
+            if u >= 1.0:
+                qx = seg[i, 2] + shift
+                qy = seg[i, 3]
                 kind = VERTEX
             else:
-                u = num / len2
-                if u >= 1.0:
-                    qx = seg[i, 2] + shift
-                    qy = seg[i, 3]
-                    kind = VERTEX
-                else:
-                    qx = ax + u * dx
-                    qy = ay + u * dy
-                    kind = INTERIOR
-            vx = qx - px
-            vy = qy - py
-            d2 = vx * vx + vy * vy
-            if d2 >= best2:
-                continue  # no point of this segment is nearer than the best so far
-            # angle(v, h) <= Φ  <=>  sin(Φ − angle) >= 0  <=>  (v·h) sin Φ − |v×h| cos Φ >= 0,
-            # which resolves angles to rounding level even for tiny Φ (a cosine test
-            # cannot tell angles below 1e-8 apart).
-            if full or d2 <= on2 or (vx * hx + vy * hy) * sphi - abs(vx * hy - vy * hx) * cphi >= 0.0:
-                best = math.sqrt(d2)
-                best2 = d2
-                bqx = qx
-                bqy = qy
-                bseg = i
-                bcopy = m
-                bkind = kind
-                continue
-            length = seg[i, 11]
-            t, qx, qy, at_vertex = _edge_hit(px, py, lx, ly, ax, ay, dx, dy, length, R)
-            if t < best:
-                best = t
-                best2 = t * t  # sqrt(fl(t*t)) == t, so the d2 >= best2 test stays exact
-                bqx = qx
-                bqy = qy
-                bseg = i
-                bcopy = m
-                bkind = VERTEX if at_vertex else EDGE_LEFT
-            t, qx, qy, at_vertex = _edge_hit(px, py, rx_, ry_, ax, ay, dx, dy, length, R)
-            if t < best:
-                best = t
-                best2 = t * t  # sqrt(fl(t*t)) == t, so the d2 >= best2 test stays exact
-                bqx = qx
-                bqy = qy
-                bseg = i
-                bcopy = m
-                bkind = VERTEX if at_vertex else EDGE_RIGHT
+                qx = ax + u * dx
+                qy = ay + u * dy
+                kind = INTERIOR
+        vx = qx - px
+        vy = qy - py
+        d2 = vx * vx + vy * vy
+        if d2 >= best2:
+            continue  # no point of this segment is nearer than the best so far
+        # angle(v, h) <= Φ  <=>  sin(Φ − angle) >= 0  <=>  (v·h) sin Φ − |v×h| cos Φ >= 0,
+        # which resolves angles to rounding level even for tiny Φ (a cosine test
+        # cannot tell angles below 1e-8 apart).
+        if full or d2 <= on2 or (vx * hx + vy * hy) * sphi - abs(vx * hy - vy * hx) * cphi >= 0.0:
+            best = math.sqrt(d2)
+            best2 = d2
+            bqx = qx
+            bqy = qy
+            bseg = i
+            bcopy = m
+            bkind = kind
+            continue
+        length = seg[i, 11]
+        t, qx, qy, at_vertex = _edge_hit(px, py, lx, ly, ax, ay, dx, dy, length, R)
+        if t < best:
+            best = t
+            best2 = t * t  # sqrt(fl(t*t)) == t, so the d2 >= best2 test stays exact
+            bqx = qx
+            bqy = qy
+            bseg = i
+            bcopy = m
+            bkind = VERTEX if at_vertex else EDGE_LEFT
+        t, qx, qy, at_vertex = _edge_hit(px, py, rx_, ry_, ax, ay, dx, dy, length, R)
+        if t < best:
+            best = t
+            best2 = t * t  # sqrt(fl(t*t)) == t, so the d2 >= best2 test stays exact
+            bqx = qx
+            bqy = qy
+            bseg = i
+            bcopy = m
+            bkind = VERTEX if at_vertex else EDGE_RIGHT
     return best, bqx, bqy, bseg, bcopy, bkind
 
 

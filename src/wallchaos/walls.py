@@ -4,10 +4,16 @@ A :class:`Wall` holds the vertices the user gave and nothing else; the compiled 
 works on a :class:`WallGeometry`, a set of plain arrays (segments, culling blocks and a
 spatial hash) built for one sensor range by :meth:`Wall.geometry` and cached.
 
-The spatial hash is the one the paper proposes, in two dimensions: the plane (reduced to
-one period for a periodic wall) is cut into cells about R/2 wide, and each cell lists the
-blocks of consecutive segments -- with the period copy they belong to -- that come
-within R of any point of the cell. A robot tests only its cell's list.
+Culling has two levels. The spatial hash the paper proposes, in two dimensions: the
+plane (reduced to one period for a periodic wall) is cut into cells about R/2 wide. Over
+the segments sits a bounding-box tree (consecutive segments, halved recursively). Each
+cell stores its own walk of that tree: the nodes, with the period copy they belong to,
+that can come within R of the cell, in depth-first order with the nearer child (to the
+cell's centre) first, and for each node the position just past its subtree. The sensor
+walks a cell's list without a stack, jumping past every subtree whose box is farther
+than the best reading so far or outside the sector; visiting near boxes first makes the
+best reading shrink early. A finely sampled wall costs about the logarithm of its
+segment count, not the count.
 """
 
 from __future__ import annotations
@@ -46,20 +52,22 @@ class WallGeometry(NamedTuple):
     """Plain arrays the compiled sensor reads (see ``sensor._sense``).
 
     seg : (n, 12) float64 -- ax, ay, bx, by, dx, dy, |d|², xmin, xmax, ymin, ymax, |d|
-    blk_seg : (nb, 2) int64 -- first and past-the-end segment of each block
-    blk_box : (nb, 4) float64 -- block bounding box xmin, xmax, ymin, ymax
-    cell_ptr : (nc + 1,) int64 -- CSR offsets of each cell's entries
-    cell_blk : (ne,) int64 -- block of each entry
-    cell_copy : (ne,) int64 -- period copy of each entry, relative to the robot's period
+    node_box : (nn, 4) float64 -- bounding box (xmin, xmax, ymin, ymax) of each tree node
+    node_seg : (nn,) int64 -- the segment of a leaf, −1 for an inner node
+    cell_ptr : (nc + 1,) int64 -- where each cell's walk starts in the ``walk_*`` arrays
+    walk_node : (nw,) int64 -- tree node of each step of the walks
+    walk_copy : (nw,) int64 -- its period copy, relative to the robot's period
+    walk_skip : (nw,) int64 -- the step just past that node's subtree in the walk
     grid : (8,) float64 -- x_lo, cell_w, nx, y_lo, cell_h, ny, period, periodic flag
     """
 
     seg: np.ndarray
-    blk_seg: np.ndarray
-    blk_box: np.ndarray
+    node_box: np.ndarray
+    node_seg: np.ndarray
     cell_ptr: np.ndarray
-    cell_blk: np.ndarray
-    cell_copy: np.ndarray
+    walk_node: np.ndarray
+    walk_copy: np.ndarray
+    walk_skip: np.ndarray
     grid: np.ndarray
 
 
@@ -358,6 +366,28 @@ def _box_gap(a_lo, a_hi, b_lo, b_hi):
     return np.maximum(0.0, np.maximum(b_lo - a_hi, a_lo - b_hi))
 
 
+def _build_tree(seg: np.ndarray):
+    """Bounding box tree over consecutive segments: boxes, leaf segment (−1 inner), children.
+
+    A polyline's consecutive segments lie close together, so halving the index range
+    gives tight boxes without any spatial sorting.
+    """
+    boxes, segs, kids = [], [], []
+
+    def build(s0: int, s1: int) -> int:
+        i = len(boxes)
+        boxes.append((seg[s0:s1, 7].min(), seg[s0:s1, 8].max(), seg[s0:s1, 9].min(), seg[s0:s1, 10].max()))
+        segs.append(s0 if s1 - s0 == 1 else -1)
+        kids.append(None)
+        if s1 - s0 > 1:
+            mid = (s0 + s1) // 2
+            kids[i] = (build(s0, mid), build(mid, s1))
+        return i
+
+    build(0, len(seg))
+    return np.array(boxes, dtype=np.float64), np.array(segs, dtype=np.int64), kids
+
+
 def _build_geometry(wall: Wall, R: float) -> WallGeometry:
     a, b = wall.segments
     d = b - a
@@ -371,85 +401,70 @@ def _build_geometry(wall: Wall, R: float) -> WallGeometry:
     seg[:, 9] = np.minimum(a[:, 1], b[:, 1])
     seg[:, 10] = np.maximum(a[:, 1], b[:, 1])
     seg[:, 11] = np.sqrt(seg[:, 6])
+    node_box, node_seg, kids = _build_tree(seg)
 
-    # Blocks: runs of consecutive segments with a small bounding box, so one box test
-    # can dismiss a whole stretch of a finely sampled wall.
-    starts, boxes = [], []
-    i, n = 0, len(seg)
-    limit = config.BLOCK_MAX_EXTENT * R
-    while i < n:
-        j = i + 1
-        box = seg[i, 7:11].copy()
-        while j < n and j - i < config.BLOCK_MAX_SEGMENTS:
-            nb = np.array([min(box[0], seg[j, 7]), max(box[1], seg[j, 8]),
-                           min(box[2], seg[j, 9]), max(box[3], seg[j, 10])])
-            if math.hypot(nb[1] - nb[0], nb[3] - nb[2]) > limit:
-                break
-            box = nb
-            j += 1
-        starts.append((i, j))
-        boxes.append(box)
-        i = j
-    blk_seg = np.array(starts, dtype=np.int64)
-    blk_box = np.array(boxes, dtype=np.float64)
-
-    reach = R * (1.0 + 1e-6) + 1e-9  # conservative: the hash may list a little too much
+    reach = R * (1.0 + 1e-6) + 1e-9  # conservative: a walk may hold a little too much
     y_lo = float(seg[:, 9].min()) - reach
     y_hi = float(seg[:, 10].max()) + reach
-    target = config.CELL_FRACTION * R
     if wall.periodic:
         period = wall.period
         x_lo, x_hi = 0.0, period
-        nx = max(1, math.ceil(period / target))
     else:
         period = 0.0
         x_lo = float(seg[:, 7].min()) - reach
         x_hi = float(seg[:, 8].max()) + reach
-        nx = max(1, math.ceil((x_hi - x_lo) / target))
+    # Cells about R/2 wide, but never more than MAX_CELLS of them (a huge arena).
+    target = max(config.CELL_FRACTION * R, math.sqrt((x_hi - x_lo) * (y_hi - y_lo) / config.MAX_CELLS))
+    nx = max(1, math.ceil((x_hi - x_lo) / target))
     ny = max(1, math.ceil((y_hi - y_lo) / target))
-    # Bound the table for huge arenas: cells never finer than needed for ~256 per axis.
-    nx, ny = min(nx, 4096), min(ny, 4096)
     cell_w = (x_hi - x_lo) / nx
     cell_h = (y_hi - y_lo) / ny
 
     if wall.periodic:
-        m_lo = math.floor((x_lo - reach - blk_box[:, 1].max()) / period) - 1
-        m_hi = math.ceil((x_hi + reach - blk_box[:, 0].min()) / period) + 1
-        copies = np.arange(m_lo, m_hi + 1)
+        m_lo = math.floor((x_lo - reach - node_box[0, 1]) / period) - 1
+        m_hi = math.ceil((x_hi + reach - node_box[0, 0]) / period) + 1
+        copies = list(range(m_lo, m_hi + 1))
     else:
-        copies = np.array([0])
+        copies = [0]
 
-    # Every (block, copy) pair with its shifted box.
-    bb = np.repeat(np.arange(len(blk_box)), len(copies))
-    mm = np.tile(copies, len(blk_box))
-    shift = mm * period
-    bx0, bx1 = blk_box[bb, 0] + shift, blk_box[bb, 1] + shift
-    by0, by1 = blk_box[bb, 2], blk_box[bb, 3]
+    def gap(i, m, x0, x1, y0, y1):
+        shift = m * period
+        gx = max(0.0, node_box[i, 0] + shift - x1, x0 - (node_box[i, 1] + shift))
+        gy = max(0.0, node_box[i, 2] - y1, y0 - node_box[i, 3])
+        return math.hypot(gx, gy)
+
+    nodes, ncopy, skip = [], [], []
+
+    def walk(i, m, rect, centre):
+        if gap(i, m, *rect) > reach:
+            return
+        at = len(nodes)
+        nodes.append(i)
+        ncopy.append(m)
+        skip.append(-1)
+        if kids[i] is not None:
+            for child in sorted(kids[i], key=lambda c: gap(c, m, *centre)):
+                walk(child, m, rect, centre)
+        skip[at] = len(nodes)
 
     ptr = [0]
-    ent_b, ent_m = [], []
     for iy in range(ny):
         cy0, cy1 = y_lo + iy * cell_h, y_lo + (iy + 1) * cell_h
-        gy = _box_gap(cy0, cy1, by0, by1)
         for ix in range(nx):
             cx0, cx1 = x_lo + ix * cell_w, x_lo + (ix + 1) * cell_w
-            gx = _box_gap(cx0, cx1, bx0, bx1)
-            gap = np.hypot(gx, gy)
-            sel = np.flatnonzero(gap <= reach)
-            # Nearest first, so the running best shrinks early and later boxes are culled.
             cx, cy = 0.5 * (cx0 + cx1), 0.5 * (cy0 + cy1)
-            dist = np.hypot(_box_gap(cx, cx, bx0[sel], bx1[sel]), _box_gap(cy, cy, by0[sel], by1[sel]))
-            sel = sel[np.argsort(dist, kind="stable")]
-            ent_b.append(bb[sel])
-            ent_m.append(mm[sel])
-            ptr.append(ptr[-1] + len(sel))
+            centre = (cx, cx, cy, cy)
+            for m in sorted(copies, key=lambda m: gap(0, m, *centre)):
+                walk(0, m, (cx0, cx1, cy0, cy1), centre)
+            ptr.append(len(nodes))
     grid = np.array([x_lo, cell_w, nx, y_lo, cell_h, ny, period, 1.0 if wall.periodic else 0.0])
     return WallGeometry(
         seg=np.ascontiguousarray(seg),
-        blk_seg=blk_seg,
-        blk_box=blk_box,
+        node_box=node_box,
+        node_seg=node_seg,
         cell_ptr=np.array(ptr, dtype=np.int64),
-        cell_blk=np.concatenate(ent_b).astype(np.int64) if ent_b else np.zeros(0, np.int64),
-        cell_copy=np.concatenate(ent_m).astype(np.int64) if ent_m else np.zeros(0, np.int64),
+        walk_node=np.array(nodes, dtype=np.int64),
+        walk_copy=np.array(ncopy, dtype=np.int64),
+        walk_skip=np.array(skip, dtype=np.int64),
         grid=grid,
     )
