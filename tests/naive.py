@@ -41,7 +41,7 @@ def in_sector(p, theta, phi, R, q):
         return True
     hx, hy = math.cos(theta), math.sin(theta)
     angle = math.atan2(abs(hx * vy - hy * vx), hx * vx + hy * vy)
-    return angle <= phi
+    return angle <= phi + config.ANGLE_SLACK
 
 
 def ray_hit(p, e, a, d, R):

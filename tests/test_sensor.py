@@ -270,3 +270,64 @@ def test_sense_validates():
         sensor.sense("square", 0, 0, 0, phi=1.0, R=-1)
     with pytest.raises(ParameterError, match="x must be a finite number"):
         sensor.sense("square", [0, np.nan], 0, 0, phi=1.0)
+
+
+@st.composite
+def user_walls(draw):
+    """Random periodic walls (overhangs and vertical pieces included) and arenas."""
+    kind = draw(st.sampled_from(["periodic", "polygon", "polyline"]))
+    n = draw(st.integers(2 if kind != "polygon" else 3, 12))
+    coord = st.floats(-6.0, 6.0, **finite)
+    pts = [(draw(coord), draw(coord)) for _ in range(n)]
+    if draw(st.booleans()) and n > 2:
+        pts[1] = (pts[0][0], pts[1][1])  # a vertical piece
+    if kind == "periodic":
+        lam = draw(st.floats(0.5, 15.0, **finite))
+        pts = [(0.0, pts[0][1])] + [(abs(x) % lam, y) for x, y in pts[1:]] + [(lam, pts[0][1])]
+    d = np.diff(np.array(pts + ([pts[0]] if kind == "polygon" else [])), axis=0)
+    assume((np.hypot(d[:, 0], d[:, 1]) > 1e-6).all())
+    return walls.Wall(pts, kind)
+
+
+@settings(max_examples=1500)
+@given(wall=user_walls(), data=st.data())
+def test_sensor_matches_naive_on_user_walls(wall, data):
+    a, b = wall.segments
+    i = data.draw(st.integers(0, len(a) - 1))
+    u = data.draw(st.sampled_from([0.0, 1.0]) | st.floats(-0.5, 1.5, **finite))
+    offset = data.draw(st.sampled_from([0.0]) | st.floats(-5.0, 5.0, **finite))
+    p = a[i] + u * (b[i] - a[i]) + [offset, data.draw(st.floats(-5.0, 5.0, **finite))]
+    theta = data.draw(st.floats(-4.0, 4.0, **finite))
+    phi = data.draw(st.sampled_from(SPECIAL_PHI) | st.floats(1e-6, math.pi, **finite))
+    R = data.draw(st.floats(0.25, 10.0, **finite))
+    fast = _fast(wall, p[0], p[1], theta, phi, R)
+    assert abs(fast - naive.sense(wall, p[0], p[1], theta, phi, R)) <= 1e-12
+
+
+def test_kernels_agree_with_their_python_source(tmp_path):
+    """The kernels run as plain Python (NUMBA_DISABLE_JIT=1) give the same numbers.
+
+    This catches semantics that differ between numba and Python (integer division,
+    float %, truthiness), and lets coverage tools see the kernels' lines.
+    """
+    import subprocess
+    import sys
+
+    code = (
+        "import numpy as np, wallchaos as wc;"
+        "rng = np.random.default_rng(5);"
+        "x, y, t = rng.uniform(-20, 20, 300), rng.uniform(-6, 3, 300), rng.uniform(-4, 4, 300);"
+        "s = [wc.sense(w, x, y, t, phi=p) for w in ('square', 'sine') for p in (0.3, 2.0, np.pi)];"
+        "tr = wc.simulate('sawtooth', phi=1.0, steps=300);"
+        "b = wc.batch_section('triangle', phi=[0.5, 2.5], steps=3000);"
+        "import sys; np.save(sys.argv[1], np.concatenate([np.ravel(s), tr.y.values, tr.s.values, b.y.values,"
+        " b.theta.values]))"
+    )
+    out = {}
+    for jit in ("0", "1"):
+        env = dict(__import__("os").environ, NUMBA_DISABLE_JIT=jit)
+        path = tmp_path / f"jit{jit}.npy"
+        r = subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, env=env, timeout=600)
+        assert r.returncode == 0, r.stderr.decode()
+        out[jit] = np.load(path)
+    np.testing.assert_array_equal(out["0"], out["1"])

@@ -20,6 +20,12 @@ COLLINEAR_REL = 1e-14
 #: rounding of u (both neighbouring segments would otherwise be allowed to miss it).
 U_SLACK = 1e-12
 
+#: A point whose direction is within this angle (radians) beyond an edge ray counts as
+#: inside the sector: a point lying on an edge ray in exact arithmetic (a vertex straight
+#: above the robot at Φ = π/2, say, where cos Φ rounds to 6e-17) is then seen whatever the
+#: rounding.
+ANGLE_SLACK = 1e-15
+
 #: A wall point closer to the robot than this (relative to R) is the robot's own
 #: position, which belongs to the sector whatever its direction (MODEL.md).
 ON_ROBOT_REL = 1e-13

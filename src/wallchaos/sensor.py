@@ -40,6 +40,7 @@ _US = config.U_SLACK
 _ON = config.ON_ROBOT_REL
 _CULL = 1.0 + config.CULL_SLACK
 _CONE = config.CONE_SLACK
+_ANG = config.ANGLE_SLACK
 
 
 @njit(cache=True, _nrt=False)
@@ -221,9 +222,11 @@ def _sense(px, py, hx, hy, cphi, sphi, full, R, geo):
             continue  # no point of this segment is nearer than the best so far
         # angle(v, h) <= Φ  <=>  sin(Φ − angle) >= 0  <=>  (v·h) sin Φ − |v×h| cos Φ >= 0,
         # which resolves angles to rounding level even for tiny Φ (a cosine test
-        # cannot tell angles below 1e-8 apart).
-        if full or d2 <= on2 or (vx * hx + vy * hy) * sphi - abs(vx * hy - vy * hx) * cphi >= 0.0:
-            best = math.sqrt(d2)
+        # cannot tell angles below 1e-8 apart); ANGLE_SLACK keeps a point that lies on
+        # an edge ray in exact arithmetic inside whatever the rounding of cos Φ.
+        d = math.sqrt(d2)
+        if full or d2 <= on2 or (vx * hx + vy * hy) * sphi - abs(vx * hy - vy * hx) * cphi >= -_ANG * d:
+            best = d
             best2 = d2
             bqx = qx
             bqy = qy
