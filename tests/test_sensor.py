@@ -147,42 +147,26 @@ def test_sensor_properties(name, data):
     assert _fast(wall, x + k * wall.period, y, theta, phi, R) == pytest.approx(s, abs=1e-12)
 
 
+# Each wall's symmetry as a map of poses: the reading is unchanged by it.
+SYMMETRIES = {
+    # square and triangle: mirror about x = λ/4, (x, y, θ) -> (λ/2 − x, y, π − θ)
+    "square": lambda x, y, th: (5.0 - x, y, math.pi - th),
+    "triangle": lambda x, y, th: (5.0 - x, y, math.pi - th),
+    # sawtooth: half turn about (λ/2, 0), (x, y, θ) -> (λ − x, −y, θ + π)
+    "sawtooth": lambda x, y, th: (10.0 - x, -y, th + math.pi),
+    # flat: any mirror x -> −x
+    "flat": lambda x, y, th: (-x, y, math.pi - th),
+}
+
+
+@pytest.mark.parametrize("name", list(SYMMETRIES))
 @settings(max_examples=2000)
-@given(poses(WALLS["square"]))
-def test_mirror_symmetry_square(case):
-    # The square wave is symmetric about x = λ/4: (x, y, θ) -> (λ/2 − x, y, π − θ).
-    x, y, th, phi, R = _dyadic(case)
-    w = WALLS["square"]
+@given(data=st.data())
+def test_symmetry(name, data):
+    w = WALLS[name]
+    x, y, th, phi, R = _dyadic(data.draw(poses(w)))
     _assume_well_conditioned(w, x, y, th, phi, R)
-    assert _fast(w, 5.0 - x, y, math.pi - th, phi, R) == pytest.approx(_fast(w, x, y, th, phi, R), abs=1e-12)
-
-
-@settings(max_examples=2000)
-@given(poses(WALLS["triangle"]))
-def test_mirror_symmetry_triangle(case):
-    x, y, th, phi, R = _dyadic(case)
-    w = WALLS["triangle"]
-    _assume_well_conditioned(w, x, y, th, phi, R)
-    assert _fast(w, 5.0 - x, y, math.pi - th, phi, R) == pytest.approx(_fast(w, x, y, th, phi, R), abs=1e-12)
-
-
-@settings(max_examples=2000)
-@given(poses(WALLS["sawtooth"]))
-def test_point_symmetry_sawtooth(case):
-    # The sawtooth is symmetric under a half turn about (λ/2, 0): (x, y, θ) -> (λ − x, −y, θ + π).
-    x, y, th, phi, R = _dyadic(case)
-    w = WALLS["sawtooth"]
-    _assume_well_conditioned(w, x, y, th, phi, R)
-    assert _fast(w, 10.0 - x, -y, th + math.pi, phi, R) == pytest.approx(_fast(w, x, y, th, phi, R), abs=1e-12)
-
-
-@settings(max_examples=2000)
-@given(poses(WALLS["flat"]))
-def test_mirror_symmetry_flat(case):
-    x, y, th, phi, R = _dyadic(case)
-    w = WALLS["flat"]
-    _assume_well_conditioned(w, x, y, th, phi, R)
-    assert _fast(w, -x, y, math.pi - th, phi, R) == pytest.approx(_fast(w, x, y, th, phi, R), abs=1e-12)
+    assert _fast(w, *SYMMETRIES[name](x, y, th), phi, R) == pytest.approx(_fast(w, x, y, th, phi, R), abs=1e-12)
 
 
 @pytest.mark.parametrize("name", WALL_NAMES)

@@ -234,25 +234,21 @@ def _sense(px, py, hx, hy, cphi, sphi, full, R, geo):
             bcopy = m
             bkind = kind
             continue
+        # The closest point is hidden: the nearest visible point is where the segment
+        # enters the sector, on one of the two edge rays.
         length = seg[i, 11]
-        t, qx, qy, at_vertex = _edge_hit(px, py, lx, ly, ax, ay, dx, dy, length, R)
-        if t < best:
-            best = t
-            best2 = t * t  # sqrt(fl(t*t)) == t, so the d2 >= best2 test stays exact
-            bqx = qx
-            bqy = qy
-            bseg = i
-            bcopy = m
-            bkind = VERTEX if at_vertex else EDGE_LEFT
-        t, qx, qy, at_vertex = _edge_hit(px, py, rx_, ry_, ax, ay, dx, dy, length, R)
-        if t < best:
-            best = t
-            best2 = t * t  # sqrt(fl(t*t)) == t, so the d2 >= best2 test stays exact
-            bqx = qx
-            bqy = qy
-            bseg = i
-            bcopy = m
-            bkind = VERTEX if at_vertex else EDGE_RIGHT
+        for side in range(2):
+            ex = lx if side == 0 else rx_
+            ey = ly if side == 0 else ry_
+            t, qx, qy, at_vertex = _edge_hit(px, py, ex, ey, ax, ay, dx, dy, length, R)
+            if t < best:
+                best = t
+                best2 = t * t  # sqrt(fl(t*t)) == t, so the d2 >= best2 test stays exact
+                bqx = qx
+                bqy = qy
+                bseg = i
+                bcopy = m
+                bkind = VERTEX if at_vertex else (EDGE_LEFT if side == 0 else EDGE_RIGHT)
     return best, bqx, bqy, bseg, bcopy, bkind
 
 
