@@ -57,3 +57,22 @@ BUFFER_POINTS = 4_000_000
 #: RK4 steps per thread between two returns of the batch kernel (about a second of
 #: work), so that long runs report progress and a buffer can be emptied.
 STEPS_PER_CALL = 2_000_000
+
+# --- Sweeps (chunking and the store) ---------------------------------------------------
+
+#: RK4 steps one chunk of a sweep aims at, per thread computing it (about 5-10 s of one
+#: core): a chunk's fixed cost (a Dask task, about 1 ms; writing its compressed file,
+#: tens of ms) then stays below about 1 % of its work.
+CHUNK_STEPS = 20_000_000
+
+#: Smallest chunk, in RK4 steps per thread, the automatic rule makes when it cuts a small
+#: grid finer to spread it over the workers.
+MIN_CHUNK_STEPS = 2_000_000
+
+#: Chunks per worker the automatic rule aims at, at least, for load balance and so that
+#: an interrupted sweep loses little work.
+CHUNKS_PER_WORKER = 4
+
+#: zlib level of the store's chunk files (1 is fast and already shrinks the NaN padding
+#: of the section variables to almost nothing).
+STORE_COMPLEVEL = 1

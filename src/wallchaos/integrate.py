@@ -332,7 +332,7 @@ def resolve_section_period(wall: Wall, period) -> float:
 
 
 def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarray, law, lam: float,
-                       *, parallel: bool = True, progress=None):
+                       *, parallel: bool = True, progress=None, geometry_R: float | None = None):
     """Drive the compiled section kernel over validated runs; returns per-run section arrays.
 
     The runs are fed to the kernel in groups whose section buffers fit
@@ -340,11 +340,18 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
     memory holds only the section points and progress can be reported between calls.
     Returns ``(k, values, direction, counts, final_state)`` where ``values`` has columns
     t, y, θ and the section points of run j are the ``counts[j]`` rows starting at
-    ``counts[:j].sum()``.
+    ``counts[:j].sum()``. ``geometry_R`` (default the runs' largest R) is the sensor range
+    the wall's spatial hash is built for; a sweep passes its grid's largest R so that
+    every chunk of it uses the same hash.
     """
     n_runs = steps.size
     law = get_law(law)
-    geo = tuple(wall.geometry(float(runs["R"].max())))
+    r_max = float(runs["R"].max())
+    if geometry_R is None:
+        geometry_R = r_max
+    elif not geometry_R >= r_max:
+        raise ParameterError(f"geometry_R must be >= every run's R ({r_max!r}), got {geometry_R!r}")
+    geo = tuple(wall.geometry(float(geometry_R)))
     prm = _param_rows(runs, law)
     state = np.column_stack([runs["x0"], runs["y0"], runs["theta0"]]).astype(np.float64)
     done = np.zeros(n_runs, np.int64)

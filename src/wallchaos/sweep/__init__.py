@@ -2,9 +2,19 @@
 
 :func:`run_grid` is the one entry point every grid computation of the package goes
 through (bifurcation diagrams, regime maps, basins, TOML sweeps), so that all of them
-share the same chunking, storage and executors.
+share the same chunking, storage and executors:
+
+- ``spec``: a sweep described in TOML (:func:`load_spec`, :class:`SweepSpec`), validated whole;
+- ``plan``: the runs, the chunks and the grid-wide values that keep results chunk-independent;
+- ``store``: the resumable chunked store (:func:`open_store`);
+- ``engine``: the embedded and Dask executors, progress and the summary (:func:`run_sweep`);
+- ``grid``: :func:`run_grid` and the records (:func:`register_record`).
 """
 
-from .grid import RECORDS, Record, register_record, run_grid
+from .grid import RECORDS, Record, RunContext, register_record, run_grid
+from .engine import SweepSummary, run_sweep
+from .spec import SweepSpec, load_spec
+from .store import open_store
 
-__all__ = ["run_grid", "register_record", "RECORDS", "Record"]
+__all__ = ["run_grid", "run_sweep", "open_store", "load_spec", "SweepSpec", "SweepSummary",
+           "register_record", "RECORDS", "Record", "RunContext"]

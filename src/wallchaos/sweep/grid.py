@@ -27,8 +27,8 @@ import numpy as np
 import xarray as xr
 
 from ..dynamics import get_law
-from ..integrate import _RUN_FIELDS, _wrap_array, batch_runs, resolve_section_period, resolve_steps, run_section_kernel
-from ..params import ParameterError, check_range, parse_phi
+from ..integrate import _RUN_FIELDS, _wrap_array, batch_runs, resolve_section_period, run_section_kernel
+from ..params import ParameterError, parse_phi
 from ..walls import get_wall
 
 __all__ = ["run_grid", "register_record", "RECORDS", "Record", "grid_runs", "section_record"]
@@ -156,18 +156,25 @@ def grid_runs(axes: dict, fixed: dict | None = None) -> tuple[dict[str, np.ndarr
 
 def compute_runs(wall, runs: dict, steps: np.ndarray, *, law="linear", records=("section", "final"),
                  transient: float = 0.3, max_points: int, section_period=None, parallel: bool = True,
-                 progress=None) -> dict:
-    """Integrate flat runs and evaluate the records: ``{name: (extra_dims, array)}``."""
+                 progress=None, geometry_R: float | None = None) -> dict:
+    """Integrate flat runs and evaluate the records: ``{name: (extra_dims, array)}``.
+
+    ``records`` holds names or :class:`Record` objects; a sweep's chunk tasks pass the
+    objects, so a worker needs only to import the module that defines each record's
+    function, not to have run its ``register_record``.
+    """
     wall = get_wall(wall)
     lam = resolve_section_period(wall, section_period)
     k, vals, dirs, counts, final = run_section_kernel(wall, runs, steps, law, lam, parallel=parallel,
-                                                      progress=progress)
+                                                      progress=progress, geometry_R=geometry_R)
     ctx = RunContext(wall, runs, steps, get_law(law), lam, transient, max_points, k, vals, dirs, counts, final)
     out = {}
-    for name in records:
-        if name not in RECORDS:
-            raise ParameterError(f"unknown record {name!r}: use one of {', '.join(RECORDS)}")
-        out.update(RECORDS[name].compute(ctx))
+    for rec in records:
+        if not isinstance(rec, Record):
+            if rec not in RECORDS:
+                raise ParameterError(f"unknown record {rec!r}: use one of {', '.join(RECORDS)}")
+            rec = RECORDS[rec]
+        out.update(rec.compute(ctx))
     return out
 
 
@@ -178,7 +185,8 @@ def default_max_points(steps: int, v: float, dt: float, period: float, transient
 
 def run_grid(wall="square", *, axes: dict, fixed: dict | None = None, steps=None, t_max=None, law="linear",
              records=("section", "final"), transient: float = 0.3, max_points: int | None = None,
-             section_period=None, progress: bool = False) -> xr.Dataset:
+             section_period=None, progress: bool = False, store=None, scheduler=None, workers: int | None = None,
+             chunk_runs: int | None = None) -> xr.Dataset:
     """Run the outer product of ``axes`` and return the records labelled by the axes.
 
     Parameters
@@ -192,47 +200,46 @@ def run_grid(wall="square", *, axes: dict, fixed: dict | None = None, steps=None
         Values of the other parameters (MODEL.md's defaults otherwise; ``phi`` must be an
         axis or fixed).
     steps, t_max : int or float
-        Run length (one for the whole grid).
+        Run length (one for the whole grid; 1000 steps when neither is given).
     records : tuple of str, default ("section", "final")
         What to keep of each run (see :data:`RECORDS`).
     transient : float, default 0.3
         Fraction of each run's section values discarded as transient, in [0, 1).
     max_points : int, optional
         Section values kept per run and direction (the last ones); default: room for a
-        robot that drives the whole run along the wall.
+        robot that drives the whole run along the wall (computed from the whole grid).
+    section_period : float, optional
+        Spacing λ of the section lines (default the wall's period).
+    progress : bool, default False
+        Show a progress bar (steps, chunks done, rate, time left) and a summary.
+    store : str or Path, optional
+        A folder for a resumable chunked store (see :mod:`wallchaos.sweep.store`): chunks
+        already there are skipped, and a store of another grid is refused. Default: keep
+        the results in memory only.
+    scheduler : str or distributed.Client, optional
+        Run the chunks on this Dask cluster (an address such as ``"tcp://host:8786"``).
+    workers : int, optional
+        Run the chunks on a local Dask cluster of this many worker processes, started and
+        stopped here. Default (neither): embedded, all local cores, nothing to start.
+    chunk_runs : int, optional
+        Runs per chunk (default: the whole grid in memory; with a store or Dask, the rule
+        of :func:`wallchaos.sweep.plan.auto_chunk_runs`). Results never depend on it.
 
     Returns
     -------
     xarray.Dataset
         One variable per record output, with the axes as dimensions and coordinates (and
-        ``point`` for section values); parameters in the attributes.
+        ``point`` for section values); parameters in the attributes. Bitwise the same for
+        any executor, chunking or number of interruptions.
     """
-    wall = get_wall(wall)
-    transient = check_range("transient", transient, 0.0, 1.0, lo_open=False, hi_open=True)
-    runs, dims, coords = grid_runs(axes, fixed)
-    dt = float(runs["dt"][0])
-    n_steps = resolve_steps(dt, steps, t_max)
-    steps_arr = np.full(runs["phi"].size, n_steps, np.int64)
-    if t_max is not None and np.unique(runs["dt"]).size > 1:
-        steps_arr = np.array([resolve_steps(d, None, t_max) for d in runs["dt"]], np.int64)
-    lam = resolve_section_period(wall, section_period)
-    if max_points is None:
-        max_points = default_max_points(int(steps_arr.max()), float(runs["v"].max()), float(runs["dt"].max()),
-                                        lam, transient)
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
+    from .engine import execute
+    from .spec import SweepSpec
 
-        bar = tqdm(total=int(steps_arr.sum()), unit="step", unit_scale=True, desc=f"{wall.name} grid")
-    try:
-        out = compute_runs(wall, runs, steps_arr, law=law, records=records, transient=transient,
-                           max_points=max_points, section_period=section_period, progress=bar)
-    finally:
-        if bar is not None:
-            bar.close()
-    return grid_dataset(wall, law, dims, coords, runs, out, attrs=dict(
-        steps=int(n_steps), transient=transient, max_points=int(max_points), section_period=lam,
-        records=",".join(records)))
+    spec = SweepSpec(walls=(get_wall(wall),), axes=dict(axes), fixed=dict(fixed or {}), steps=steps,
+                     t_max=t_max, law=law if isinstance(law, str) else get_law(law).name,
+                     records=tuple(records), transient=transient, max_points=max_points,
+                     section_period=section_period, chunk_runs=chunk_runs)
+    return execute(spec, store=store, scheduler=scheduler, workers=workers, progress=progress)
 
 
 def grid_dataset(wall, law, dims, coords, runs, out, attrs) -> xr.Dataset:

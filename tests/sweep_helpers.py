@@ -1,0 +1,127 @@
+"""Shared by the sweep tests: bitwise comparison, a record from outside the package, and
+a real Dask cluster of separate processes on 127.0.0.1.
+
+This module is importable by Dask workers started with ``PYTHONPATH`` holding tests/, which
+is how :func:`spread_record` (registered here, not in wallchaos) reaches them: by reference.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from wallchaos.sweep import register_record
+
+TESTS = Path(__file__).resolve().parent
+BIN = Path(sys.executable).parent
+
+
+def assert_bitwise(a, b):
+    """Same variables, dims, dtypes, coordinates, attributes, and the same bytes."""
+    assert list(a.data_vars) == list(b.data_vars)
+    assert set(a.coords) == set(b.coords)
+    for name in a.variables:
+        va, vb = a[name], b[name]
+        assert va.dims == vb.dims, name
+        assert va.dtype == vb.dtype, (name, va.dtype, vb.dtype)
+        assert va.values.tobytes() == vb.values.tobytes(), f"{name} differs"
+    assert a.attrs == b.attrs
+
+
+def spread_record(ctx):
+    """Per run: forward crossings' y range, whether it is wider than 0.1, and a text label."""
+    n = ctx.counts.size
+    spread = np.full(n, np.nan)
+    start = 0
+    for j in range(n):
+        c = int(ctx.counts[j])
+        vals = ctx.values[start:start + c]
+        y = vals[ctx.direction[start:start + c] == 1, 1]
+        start += c
+        if y.size:
+            spread[j] = y.max() - y.min()
+    wide = spread > 0.1
+    label = np.where(wide, "wide", "narrow")
+    return {"y_spread": ((), spread), "wide": ((), wide), "spread_label": ((), label),
+            "phi_twice": (("two",), np.column_stack([ctx.runs["phi"], 2 * ctx.runs["phi"]]))}
+
+
+register_record("spread", spread_record, "test record: y range of the forward section")
+
+
+def _env():
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(TESTS)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
+    env.setdefault("NUMBA_NUM_THREADS", "1")
+    return env
+
+
+class ProcessCluster:
+    """``dask scheduler`` and ``dask worker`` processes (no nanny) on loopback."""
+
+    def __init__(self, folder: Path, n_workers: int = 2, timeout: float = 60.0):
+        self.folder = Path(folder)
+        self.sched_file = self.folder / "scheduler.json"
+        self.workers = []
+        self.scheduler = subprocess.Popen(
+            [str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+             "--scheduler-file", str(self.sched_file)],
+            cwd=self.folder, env=_env(), stdout=subprocess.DEVNULL, stderr=open(self.folder / "scheduler.log", "w"),
+            start_new_session=True)
+        try:
+            deadline = time.monotonic() + timeout
+            while not self.sched_file.exists():
+                if time.monotonic() > deadline or self.scheduler.poll() is not None:
+                    raise RuntimeError("the Dask scheduler did not start: " + (self.folder / "scheduler.log").read_text())
+                time.sleep(0.1)
+            import json
+
+            while True:
+                with contextlib.suppress(ValueError):
+                    self.address = json.loads(self.sched_file.read_text())["address"]
+                    break
+                time.sleep(0.1)
+            assert self.address.startswith("tcp://127.0.0.1:"), self.address
+            for i in range(n_workers):
+                self.add_worker(i)
+            from distributed import Client
+
+            self.client = Client(self.address, timeout=timeout)
+            self.client.wait_for_workers(n_workers, timeout=timeout)
+        except BaseException:
+            self.close()
+            raise
+
+    def add_worker(self, i: int):
+        p = subprocess.Popen(
+            [str(BIN / "dask"), "worker", self.address, "--nthreads", "1", "--no-nanny", "--no-dashboard",
+             "--host", "127.0.0.1", "--death-timeout", "30", "--name", f"w{i}",
+             "--local-directory", str(self.folder / f"w{i}")],
+            cwd=self.folder, env=_env(), stdout=subprocess.DEVNULL,
+            stderr=open(self.folder / f"worker{i}.log", "w"), start_new_session=True)
+        self.workers.append(p)
+        return p
+
+    def close(self):
+        with contextlib.suppress(Exception):
+            self.client.close(timeout=10)
+        for p in self.workers + [self.scheduler]:
+            if p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+        for p in self.workers + [self.scheduler]:
+            try:
+                p.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait(timeout=15)
+
+
+def chunk_files(store: Path):
+    return sorted((Path(store) / "chunks").glob("w*-c*.nc"))
