@@ -59,7 +59,6 @@ register_record("spread", spread_record, "test record: y range of the forward se
 def _env():
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(TESTS)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
-    env.setdefault("NUMBA_NUM_THREADS", "1")
     return env
 
 
@@ -68,10 +67,12 @@ class ProcessCluster:
 
     def __init__(self, folder: Path, n_workers: int = 2, timeout: float = 60.0):
         self.folder = Path(folder)
+        self.folder.mkdir(parents=True, exist_ok=True)
         self.sched_file = self.folder / "scheduler.json"
         self.workers = []
         self.scheduler = subprocess.Popen(
             [str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+             "--dashboard-address", "127.0.0.1:0",
              "--scheduler-file", str(self.sched_file)],
             cwd=self.folder, env=_env(), stdout=subprocess.DEVNULL, stderr=open(self.folder / "scheduler.log", "w"),
             start_new_session=True)
@@ -102,6 +103,7 @@ class ProcessCluster:
     def add_worker(self, i: int):
         p = subprocess.Popen(
             [str(BIN / "dask"), "worker", self.address, "--nthreads", "1", "--no-nanny", "--no-dashboard",
+             "--dashboard-address", "127.0.0.1:0",
              "--host", "127.0.0.1", "--death-timeout", "30", "--name", f"w{i}",
              "--local-directory", str(self.folder / f"w{i}")],
             cwd=self.folder, env=_env(), stdout=subprocess.DEVNULL,

@@ -211,8 +211,11 @@ class DaskExecutor:
         self._cluster = None
         self._own_client = True
         if workers is not None:
+            # Loopback only, on free ports; the scheduler's HTTP endpoints (health, metrics)
+            # too, and no dashboard.
             self._cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                         host="127.0.0.1", scheduler_port=0, dashboard_address=None)
+                                         host="127.0.0.1", scheduler_port=0, dashboard_address=None,
+                                         scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
             self.client = Client(self._cluster)
             where = "a local Dask cluster"
         elif isinstance(scheduler, Client):
