@@ -34,9 +34,9 @@ def test_chunk_rule():
     assert auto_chunk_runs(big, workers=1, threads=2) == 2 * per_chunk
     # ... but a grid is cut into >= CHUNKS_PER_WORKER chunks per worker while chunks stay
     # above MIN_CHUNK_STEPS per thread ...
-    mid = plan_of(400, 30000)
+    mid = plan_of(4000, 30000)
     size = auto_chunk_runs(mid, workers=4, threads=1)
-    assert size == math.ceil(400 / (config.CHUNKS_PER_WORKER * 4))
+    assert size == math.ceil(4000 / (config.CHUNKS_PER_WORKER * 4))
     assert size * 30000 >= config.MIN_CHUNK_STEPS
     # ... and no finer than that: a small grid stays in a few chunks, whatever the workers.
     small = plan_of(100, 1000)
