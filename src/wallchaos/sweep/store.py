@@ -81,11 +81,8 @@ def _fsync_dir(path: Path) -> None:
             os.close(fd)
 
 
-def _encoding(arr: np.ndarray) -> dict:
-    if arr.dtype.kind in "fiub" and arr.size:
-        return {"zlib": True, "complevel": config.STORE_COMPLEVEL, "shuffle": True, "fletcher32": True,
-                "_FillValue": None}
-    return {"_FillValue": None} if arr.dtype.kind in "fiu" else {}
+def _plain(value):
+    return value.item() if hasattr(value, "item") else value
 
 
 def write_chunk(store, chunk, out: dict, *, spec_hash: str, label: str) -> str:
@@ -94,45 +91,90 @@ def write_chunk(store, chunk, out: dict, *, spec_hash: str, label: str) -> str:
     ``chunk`` is a :class:`~wallchaos.sweep.plan.Chunk`; ``out`` maps variable names to
     ``(extra_dims, array of shape (runs, ...))``. Safe to call from a Dask worker (the
     store folder must then be on a file system the worker shares).
+
+    The file is netCDF-4 (HDF5 with dimension scales, as h5netcdf writes it), written
+    with h5py directly: through xarray, creating and attaching a dozen variables cost
+    about 100 ms a chunk, h5py does it in about 10.
     """
+    import h5py
+
     folder = Path(store) / CHUNKS
+    out = {name: (tuple(extra), canonical_array(arr)) for name, (extra, arr) in out.items()}
+    clash = [d for _n, (extra, _a) in out.items() for d in extra if d in out or d == "run"]
+    if clash or "run" in out:
+        raise ParameterError(f"a record's dimension or variable is named {(clash or ['run'])[0]!r}, like another "
+                             "variable or dimension of the chunk: rename it")
     digest = data_digest(out)
-    data = {name: (("run",) + tuple(extra), arr) for name, (extra, arr) in out.items()}
-    ds = xr.Dataset(data, coords={"run": np.arange(chunk.start, chunk.stop, dtype=np.int64)})
-    ds.attrs.update(format=STORE_FORMAT, spec_hash=spec_hash, wall_index=chunk.wall, wall_label=label,
-                    chunk_index=chunk.index, run_start=chunk.start, run_stop=chunk.stop, data_sha256=digest)
-    encoding = {name: _encoding(np.asarray(arr)) for name, (_e, arr) in out.items()}
     with atomic_path(folder / f"{chunk.name}.nc") as tmp:
-        ds.to_netcdf(tmp, engine="h5netcdf", encoding=encoding)
+        with h5py.File(tmp, "w") as f:
+            run = f.create_dataset("run", data=np.arange(chunk.start, chunk.stop, dtype=np.int64))
+            run.make_scale("run")
+            sizes = {"run": chunk.stop - chunk.start}
+            for name, (extra, arr) in out.items():
+                dims = ("run",) + extra
+                if arr.ndim != len(dims):
+                    raise ParameterError(f"record variable {name!r} has {arr.ndim} dimensions, not {len(dims)}")
+                for d, size in zip(dims, arr.shape):
+                    if d not in sizes:
+                        # A dimension without a coordinate, the way netCDF-4 marks one.
+                        scale = f.create_dataset(d, data=np.zeros(size, np.float32))
+                        scale.make_scale(f"This is a netCDF dimension but not a netCDF variable. {size:10d}")
+                        sizes[d] = size
+                    elif sizes[d] != size:
+                        raise ParameterError(f"dimension {d!r} has length {sizes[d]} and {size} in one chunk")
+                if arr.dtype.kind == "U":
+                    v = f.create_dataset(name, data=arr.astype(object), dtype=h5py.string_dtype())
+                elif arr.dtype.kind == "b":
+                    v = f.create_dataset(name, data=arr.astype(np.int8), **_compression(arr))
+                    v.attrs["dtype"] = "bool"   # xarray's own convention: it reads this back as bool
+                else:
+                    v = f.create_dataset(name, data=arr, **_compression(arr))
+                for k, d in enumerate(dims):
+                    v.dims[k].attach_scale(f[d])
+            f.attrs.update(format=STORE_FORMAT, spec_hash=spec_hash, wall_index=chunk.wall, wall_label=label,
+                           chunk_index=chunk.index, run_start=chunk.start, run_stop=chunk.stop, data_sha256=digest,
+                           variables=json.dumps([[name, list(extra)] for name, (extra, _a) in out.items()]))
         os.chmod(tmp, _FILE_MODE)
     _fsync_dir(folder)
     return digest
 
 
+def _compression(arr: np.ndarray) -> dict:
+    if not arr.size:
+        return {}
+    return {"compression": "gzip", "compression_opts": config.STORE_COMPLEVEL, "shuffle": True, "fletcher32": True}
+
+
 def read_chunk(path, chunk, spec_hash: str) -> dict:
     """A chunk file's outputs ``{name: (extra_dims, array)}``, checked; else :class:`CorruptChunk`."""
+    import h5py
+
     try:
-        with xr.open_dataset(path, engine="h5netcdf", mask_and_scale=False, decode_times=False,
-                             decode_timedelta=False, cache=False) as ds:
-            ds.load()
+        with h5py.File(path, "r") as f:
+            a = {k: _plain(v) for k, v in f.attrs.items()}
+            want = dict(format=STORE_FORMAT, spec_hash=spec_hash, wall_index=chunk.wall, chunk_index=chunk.index,
+                        run_start=chunk.start, run_stop=chunk.stop)
+            for key, value in want.items():
+                if a.get(key) != value:
+                    raise CorruptChunk(f"attribute {key} is {a.get(key)!r}, expected {value!r}")
+            if not np.array_equal(f["run"][()], np.arange(chunk.start, chunk.stop)):
+                raise CorruptChunk("its run coordinate is not the chunk's runs")
+            out = {}
+            for name, extra in json.loads(a["variables"]):
+                v = f[name]
+                if h5py.check_string_dtype(v.dtype) is not None:
+                    arr = np.array(v.asstr()[()].tolist(), dtype=str).reshape(v.shape)
+                else:
+                    arr = v[()]
+                    if v.attrs.get("dtype") == "bool":
+                        arr = arr.astype(bool)
+                if arr.shape[:1] != (chunk.stop - chunk.start,) or arr.ndim != 1 + len(extra):
+                    raise CorruptChunk(f"variable {name!r} has shape {arr.shape}")
+                out[name] = (tuple(extra), canonical_array(arr))
+    except CorruptChunk:
+        raise
     except Exception as exc:  # h5py raises OSError, KeyError, ValueError ... for damaged files
         raise CorruptChunk(f"unreadable ({type(exc).__name__}: {exc})") from None
-    a = ds.attrs
-    want = dict(format=STORE_FORMAT, spec_hash=spec_hash, wall_index=chunk.wall, chunk_index=chunk.index,
-                run_start=chunk.start, run_stop=chunk.stop)
-    for key, value in want.items():
-        got = a.get(key)
-        got = got.item() if hasattr(got, "item") else got
-        if got != value:
-            raise CorruptChunk(f"attribute {key} is {got!r}, expected {value!r}")
-    run = ds["run"].values if "run" in ds.coords else None
-    if run is None or not np.array_equal(run, np.arange(chunk.start, chunk.stop)):
-        raise CorruptChunk("its run coordinate is not the chunk's runs")
-    out = {}
-    for name, var in ds.data_vars.items():
-        if not var.dims or var.dims[0] != "run":
-            raise CorruptChunk(f"variable {name!r} is not on the run dimension")
-        out[name] = (tuple(var.dims[1:]), canonical_array(var.values))
     if data_digest(out) != a.get("data_sha256"):
         raise CorruptChunk("its data do not match the digest written with them")
     return out
