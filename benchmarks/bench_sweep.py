@@ -4,10 +4,13 @@
 
 Both executors write the same chunked store (a fresh folder each repeat) with the same
 chunk size; the cluster (2 single-threaded worker processes on 127.0.0.1) is started and
-warmed up first, and its start-up is reported separately. Printed: the median wall time
-of each, their ratio (the aim: the cluster within 15 % of the embedded run on a 2-core
-machine), the results' bitwise equality, and the fixed cost of one chunk, measured as
-the extra time of the same sweep cut into many more chunks, divided by the extra chunks.
+warmed up first, and its start-up is reported separately. The two are run alternately,
+repeat after repeat, so that both see the same load on a shared machine. Printed: the
+median wall time of each and their ratio (the aim: the cluster within 15 % of the
+embedded run on a 2-core machine), the same for CPU seconds (summed over this process
+and the workers; on a busy machine this is the steadier comparison), the results'
+bitwise equality, and the fixed cost of one chunk: the extra time of the same sweep cut
+into many more chunks, divided by the extra chunks.
 """
 
 from __future__ import annotations
@@ -32,13 +35,19 @@ def spec(n_phi: int, n_y0: int, t_max: float, chunk_runs: int) -> dict:
                      "y0": list(np.linspace(-1.0, -5.0, n_y0))}}
 
 
-def timed(fn, repeats: int) -> tuple[float, list, object]:
-    times, last = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        last = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), times, last
+def _cpu(client) -> float:
+    """CPU seconds used so far by this process and, with a client, by its workers."""
+    total = time.process_time()
+    if client is not None:
+        total += sum(client.run(time.process_time).values())
+    return total
+
+
+def measure(fn, client=None) -> tuple[float, float, object]:
+    """(wall seconds, CPU seconds of every process involved, result) of one call."""
+    c0, t0 = _cpu(client), time.perf_counter()
+    out = fn()
+    return time.perf_counter() - t0, _cpu(client) - c0, out
 
 
 def main() -> int:
@@ -86,28 +95,34 @@ def main() -> int:
     print(f"cluster start: {started:.2f} s, warm-up of its workers: {time.perf_counter() - t0:.2f} s "
           "(neither counted below)")
 
+    steps = runs * t_max * 10
     try:
-        t_emb, all_emb, ds_emb = timed(lambda: sweep(big), a.repeats)
-        t_das, all_das, ds_das = timed(lambda: sweep(big, scheduler=client), a.repeats)
-        t_mem, _, _ = timed(lambda: run_sweep(spec(n_phi, n_y0, t_max, big), None, progress=False, summary=False),
-                            a.repeats)
+        rows = {"embedded": [], "cluster": []}
+        for _ in range(a.repeats):        # alternated, so that both meet the same load
+            rows["embedded"].append(measure(lambda: sweep(big)))
+            rows["cluster"].append(measure(lambda: sweep(big, scheduler=client), client))
+        ds_emb, ds_das = rows["embedded"][-1][2], rows["cluster"][-1][2]
         same = all(ds_emb[k].values.tobytes() == ds_das[k].values.tobytes() for k in ds_emb.variables)
-        print(f"embedded, store : {t_emb:7.2f} s  (runs: {', '.join(f'{t:.2f}' for t in all_emb)})")
-        print(f"2-worker cluster: {t_das:7.2f} s  (runs: {', '.join(f'{t:.2f}' for t in all_das)})")
-        print(f"embedded, memory: {t_mem:7.2f} s  (no store: the store's cost is the difference)")
-        print(f"ratio cluster / embedded: {t_das / t_emb:.3f}  (aim: <= 1.15)   bitwise identical: {same}")
-        steps = runs * t_max * 10
-        print(f"throughput: embedded {steps / t_emb:.3g} steps/s, cluster {steps / t_das:.3g} steps/s")
+        med = {k: (statistics.median(r[0] for r in v), statistics.median(r[1] for r in v)) for k, v in rows.items()}
+        for k, v in rows.items():
+            print(f"{k:8s}: wall {med[k][0]:7.2f} s, CPU {med[k][1]:7.2f} s  "
+                  f"(wall of each run: {', '.join(f'{r[0]:.2f}' for r in v)}); {steps / med[k][0]:.3g} steps/s")
+        pair = [c[0] / e[0] for e, c in zip(rows["embedded"], rows["cluster"])]
+        print(f"ratio cluster / embedded: wall {med['cluster'][0] / med['embedded'][0]:.3f} (median of the "
+              f"alternated pairs {statistics.median(pair):.3f}), CPU {med['cluster'][1] / med['embedded'][1]:.3f}"
+              f"   (aim: <= 1.15)   bitwise identical: {same}")
+        t_mem = measure(lambda: run_sweep(spec(n_phi, n_y0, t_max, big), None, progress=False, summary=False))[0]
+        print(f"embedded in memory, no store: wall {t_mem:.2f} s (once)")
 
         n_small = -(-runs // small)
-        t_emb_s, _, _ = timed(lambda: sweep(small), a.repeats)
-        t_das_s, _, _ = timed(lambda: sweep(small, scheduler=client), a.repeats)
-        for name, tb, ts in (("embedded", t_emb, t_emb_s), ("cluster", t_das, t_das_s)):
+        for name, kw, cl in (("embedded", {}, None), ("cluster", {"scheduler": client}, client)):
+            tb = statistics.median(measure(lambda: sweep(big, **kw), cl)[0] for _ in range(a.repeats))
+            ts = statistics.median(measure(lambda: sweep(small, **kw), cl)[0] for _ in range(a.repeats))
             per = (ts - tb) / (n_small - n_chunks)
+            default = 2e7 / (steps / med[name][0] / 2)   # seconds of one default chunk per thread
             print(f"per-chunk overhead, {name:8s}: {1e3 * per:6.1f} ms  ({n_chunks} chunks: {tb:.2f} s, "
-                  f"{n_small} chunks of {small} runs: {ts:.2f} s); at the default chunk size "
-                  f"(~{2e7:.0e} steps/thread, ~{2e7 / (steps / t_das / 2):.1f} s) that is "
-                  f"{100 * per / (2e7 / (steps / t_das / 2)):.2f} %")
+                  f"{n_small} chunks of {small} runs: {ts:.2f} s), i.e. {100 * per / default:.2f} % of a "
+                  f"default chunk (2e7 steps a thread, {default:.1f} s here)")
     finally:
         client.close()
         cluster.close()

@@ -160,7 +160,8 @@ class SweepSummary:
     skipped: int
     corrupt: int
     steps: int
-    seconds: float
+    seconds: float          # the whole session
+    setup_seconds: float    # of which starting or reaching the executor and checking the store
     executor: str
     workers: int
     chunk_runs: int
@@ -168,13 +169,16 @@ class SweepSummary:
 
     @property
     def steps_per_second(self) -> float:
-        return self.steps / self.seconds if self.seconds > 0 else math.nan
+        """Throughput of the computing part of the session."""
+        busy = self.seconds - self.setup_seconds
+        return self.steps / busy if busy > 0 else math.nan
 
     def line(self) -> str:
         corrupt = f", {self.corrupt} damaged and recomputed" if self.corrupt else ""
         return (f"sweep: {self.runs} runs in {self.chunks} chunks of {self.chunk_runs}: {self.computed} computed, "
                 f"{self.skipped} already done{corrupt}; {self.steps:.3g} RK4 steps in {self.seconds:.1f} s "
-                f"({self.steps_per_second:.3g} steps/s) on {self.executor}")
+                f"({self.setup_seconds:.1f} s of it setting up), {self.steps_per_second:.3g} steps/s, "
+                f"on {self.executor}")
 
 
 # --- executors ---------------------------------------------------------------------------
@@ -291,22 +295,23 @@ def execute(spec: SweepSpec, *, store=None, scheduler=None, workers=None, progre
     st = None
     executor = None
     try:
+        # Every refusal (a store of another spec, a folder that is not a store ...) comes
+        # before any cluster starts; the store is created once the chunk size is known.
         if store is not None:
-            # The store is opened (or refused) before any cluster starts or any run is made.
-            def default():
-                return auto_chunk_runs(plan, *_expected_parallelism(scheduler, workers))
-
-            st = Store.prepare(store, spec, plan, chunk_runs=spec.chunk_runs, default_chunk_runs=default)
+            st = Store.existing(store, spec, chunk_runs=spec.chunk_runs)
+        executor = _executor(scheduler, workers)
+        if st is not None:
             chunk_runs = st.chunk_runs
         elif spec.chunk_runs is not None:
             chunk_runs = spec.chunk_runs
-        elif scheduler is None and workers is None:
+        elif store is None and scheduler is None and workers is None:
             chunk_runs = plan.n_runs  # in memory, embedded: the whole grid in one kernel call
         else:
-            chunk_runs = None
-        executor = _executor(scheduler, workers)
-        if chunk_runs is None:
+            # Counted from the workers connected now: an adaptive cluster that has none yet
+            # should be given chunk_runs.
             chunk_runs = auto_chunk_runs(plan, executor.workers, executor.threads)
+        if store is not None and st is None:
+            st = Store.create(store, spec, plan, chunk_runs=chunk_runs)
         chunks = plan.chunks(chunk_runs)
         corrupt = []
         done_names = set()
@@ -321,6 +326,7 @@ def execute(spec: SweepSpec, *, store=None, scheduler=None, workers=None, progre
                 outputs[res.chunk.wall].append((res.chunk.start, res.out))
 
         steps_todo = sum(plan.chunk_steps(c) for c in todo)
+        ready = time.perf_counter() - t0
         bar = Progress(progress, steps_todo, len(chunks), len(chunks) - len(todo),
                        desc=f"sweep {'+'.join(plan.spec.labels)}")
         try:
@@ -330,8 +336,8 @@ def execute(spec: SweepSpec, *, store=None, scheduler=None, workers=None, progre
             bar.close()
         report = SweepSummary(runs=plan.total_runs, chunks=len(chunks), computed=len(todo),
                               skipped=len(chunks) - len(todo), corrupt=len(corrupt), steps=steps_todo,
-                              seconds=time.perf_counter() - t0, executor=executor.name, workers=executor.workers,
-                              chunk_runs=chunk_runs, started=started)
+                              seconds=time.perf_counter() - t0, setup_seconds=ready, executor=executor.name,
+                              workers=executor.workers, chunk_runs=chunk_runs, started=started)
     finally:
         if executor is not None:
             executor.close()
@@ -345,24 +351,6 @@ def execute(spec: SweepSpec, *, store=None, scheduler=None, workers=None, progre
     if st is not None:
         return open_store(st.path)
     return assemble(plan, outputs)
-
-
-def _expected_parallelism(scheduler, workers) -> tuple[int, int]:
-    """(workers, threads per worker) for the chunk rule, known before any cluster starts."""
-    if workers is not None:
-        return int(workers), 1
-    if scheduler is not None:
-        try:
-            from distributed import Client
-
-            if isinstance(scheduler, Client):
-                return max(1, len(scheduler.nthreads())), 1
-        except ImportError:
-            pass
-        return 1, 1
-    import numba
-
-    return 1, numba.get_num_threads()
 
 
 def run_sweep(spec, store=None, *, scheduler=None, workers: int | None = None, chunk_runs: int | None = None,

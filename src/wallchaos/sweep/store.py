@@ -181,7 +181,7 @@ def read_chunk(path, chunk, spec_hash: str) -> dict:
 
 
 class Store:
-    """An open store folder (see the module docstring); made by :meth:`prepare` or :meth:`open`."""
+    """An open store folder (see the module docstring): :meth:`existing`, :meth:`create`, :meth:`open`."""
 
     def __init__(self, path: Path, manifest: dict):
         self.path = Path(path)
@@ -214,12 +214,13 @@ class Store:
         return cls(p, manifest)
 
     @classmethod
-    def prepare(cls, path, spec: SweepSpec, plan, *, chunk_runs: int | None, default_chunk_runs) -> "Store":
-        """Open the store for ``spec``, or create it; a store of another spec is refused.
+    def existing(cls, path, spec: SweepSpec, *, chunk_runs: int | None) -> "Store | None":
+        """The store at ``path`` if it holds ``spec``'s sweep; ``None`` if there is none yet.
 
-        ``chunk_runs`` is the chunk size asked for (``None``: the store's own, or
-        ``default_chunk_runs()`` for a new store). A different explicit size for an
-        existing store is refused, since its finished chunks could not be reused.
+        Refuses, before any work, a path that is a file, a folder that is neither empty nor
+        a store, a store of another spec (naming the first key where the specs differ),
+        and an explicit ``chunk_runs`` other than the store's (its finished chunks could
+        not be reused).
         """
         p = Path(path)
         if p.exists() and not p.is_dir():
@@ -244,7 +245,15 @@ class Store:
         parent = p.parent if str(p.parent) else Path(".")
         if not parent.is_dir():
             raise ParameterError(f"store folder's parent {str(parent)!r} does not exist")
-        size = int(chunk_runs if chunk_runs is not None else default_chunk_runs())
+        if not os.access(parent, os.W_OK):
+            raise ParameterError(f"store folder's parent {str(parent)!r} is not writable")
+        return None
+
+    @classmethod
+    def create(cls, path, spec: SweepSpec, plan, *, chunk_runs: int) -> "Store":
+        """A new store for ``spec`` cut into chunks of ``chunk_runs`` runs (after :meth:`existing`)."""
+        p = Path(path)
+        size = int(chunk_runs)
         manifest = {
             "format": STORE_FORMAT,
             "spec_hash": spec.hash,
