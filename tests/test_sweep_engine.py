@@ -13,6 +13,7 @@ import pytest
 from sweep_helpers import TESTS, ProcessCluster, _env, assert_bitwise, chunk_files
 
 from wallchaos.cli import main
+from wallchaos.params import ParameterError
 from wallchaos.sweep import open_store, run_grid, run_sweep
 from wallchaos.sweep.store import Store
 from wallchaos.walls import triangle
@@ -58,6 +59,26 @@ def test_dask_cluster_of_processes_matches_embedded(cluster, reference, tmp_path
     log = Store.open(store).sessions()[-1]
     assert log["computed"] == 5 and "2 workers" in log["executor"]
     assert cluster.client.status == "running"   # a Client passed in is left open
+
+
+def test_relative_store_path_reaches_the_workers(cluster, reference, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)                  # the workers run in another folder
+    ds = run_grid("sawtooth", scheduler=cluster.address, store="rel.store", chunk_runs=7, **KW)
+    assert_bitwise(reference, ds)
+    assert len(chunk_files(tmp_path / "rel.store")) == 3
+
+
+def test_finished_store_starts_no_cluster(tmp_path, reference, monkeypatch, capsys):
+    import wallchaos.sweep.engine as engine
+
+    store = tmp_path / "s"
+    run_grid("sawtooth", store=store, chunk_runs=7, **KW)
+    monkeypatch.setattr(engine, "DaskExecutor", lambda **kw: pytest.fail("a cluster was started"))
+    assert_bitwise(reference, run_grid("sawtooth", store=store, workers=2, progress=True, **KW))
+    assert "nothing left to compute" in capsys.readouterr().err
+    with pytest.raises(ParameterError, match="workers must be a positive integer, got 0"):
+        run_grid("sawtooth", store=tmp_path / "new", workers=0, **KW)
+    assert not (tmp_path / "new").exists()
 
 
 def test_local_cluster_from_the_cli_matches_embedded(tmp_path):

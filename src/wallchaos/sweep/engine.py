@@ -264,12 +264,17 @@ class DaskExecutor:
                 self._cluster.close(timeout=20)
 
 
-def _executor(scheduler, workers):
+def _check_executor(scheduler, workers) -> None:
     if scheduler is not None and workers is not None:
         raise ParameterError("give either scheduler (an existing Dask cluster) or workers (a local one), not both")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, (int, np.integer))
+                                or workers < 1):
+        raise ParameterError(f"workers must be a positive integer, got {workers!r}")
+
+
+def _executor(scheduler, workers):
+    _check_executor(scheduler, workers)
     if workers is not None:
-        if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
-            raise ParameterError(f"workers must be a positive integer, got {workers!r}")
         return DaskExecutor(workers=int(workers))
     if scheduler is not None:
         return DaskExecutor(scheduler=scheduler)
@@ -280,15 +285,14 @@ def _executor(scheduler, workers):
 
 
 def execute(spec: SweepSpec, *, store=None, scheduler=None, workers=None, progress: bool = False,
-            summary: bool | None = None, _report=None) -> xr.Dataset:
+            summary: bool | None = None) -> xr.Dataset:
     """Run a validated spec's chunks (skipping those already in ``store``) and return the grid.
 
     See :func:`run_sweep`. ``summary`` (default: as ``progress``) prints the session's
-    summary to stderr; ``_report``, when given, is called with the :class:`SweepSummary`.
+    summary to stderr (it is also appended to the store's ``log.jsonl``).
     """
     plan = make_plan(spec)
-    if scheduler is not None and workers is not None:
-        raise ParameterError("give either scheduler (an existing Dask cluster) or workers (a local one), not both")
+    _check_executor(scheduler, workers)
     summary = progress if summary is None else summary
     started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     t0 = time.perf_counter()
@@ -296,10 +300,10 @@ def execute(spec: SweepSpec, *, store=None, scheduler=None, workers=None, progre
     executor = None
     try:
         # Every refusal (a store of another spec, a folder that is not a store ...) comes
-        # before any cluster starts; the store is created once the chunk size is known.
+        # before any cluster starts; a new store is created once the chunk size is known,
+        # and no cluster starts at all for a store that is already complete.
         if store is not None:
             st = Store.existing(store, spec, chunk_runs=spec.chunk_runs)
-        executor = _executor(scheduler, workers)
         if st is not None:
             chunk_runs = st.chunk_runs
         elif spec.chunk_runs is not None:
@@ -309,6 +313,7 @@ def execute(spec: SweepSpec, *, store=None, scheduler=None, workers=None, progre
         else:
             # Counted from the workers connected now: an adaptive cluster that has none yet
             # should be given chunk_runs.
+            executor = _executor(scheduler, workers)
             chunk_runs = auto_chunk_runs(plan, executor.workers, executor.threads)
         if store is not None and st is None:
             st = Store.create(store, spec, plan, chunk_runs=chunk_runs)
@@ -319,6 +324,8 @@ def execute(spec: SweepSpec, *, store=None, scheduler=None, workers=None, progre
             st.remove_partials()
             done_names, corrupt = st.scan(chunks)
         todo = [c for c in chunks if c.name not in done_names]
+        if todo and executor is None:
+            executor = _executor(scheduler, workers)
         outputs = [[] for _ in plan.walls]
 
         def done(res: ChunkResult):
@@ -330,14 +337,21 @@ def execute(spec: SweepSpec, *, store=None, scheduler=None, workers=None, progre
         bar = Progress(progress, steps_todo, len(chunks), len(chunks) - len(todo),
                        desc=f"sweep {'+'.join(plan.spec.labels)}")
         try:
-            tasks = (_task(plan, c, None if st is None else str(st.path)) for c in todo)
-            executor.map(tasks, done, bar)
+            if todo:
+                executor.map((_task(plan, c, None if st is None else str(st.path)) for c in todo), done, bar)
         finally:
             bar.close()
+        if st is not None:
+            lost = [c.name for c in todo if not st.chunk_path(c).exists()]
+            if lost:
+                raise ParameterError(
+                    f"{len(lost)} chunks the workers reported written are not in {str(st.path)!r} as this process "
+                    f"sees it (e.g. {lost[0]}): with Dask, the store must be on a file system the workers share")
         report = SweepSummary(runs=plan.total_runs, chunks=len(chunks), computed=len(todo),
                               skipped=len(chunks) - len(todo), corrupt=len(corrupt), steps=steps_todo,
-                              seconds=time.perf_counter() - t0, setup_seconds=ready, executor=executor.name,
-                              workers=executor.workers, chunk_runs=chunk_runs, started=started)
+                              seconds=time.perf_counter() - t0, setup_seconds=ready,
+                              executor=executor.name if executor else "nothing left to compute",
+                              workers=executor.workers if executor else 0, chunk_runs=chunk_runs, started=started)
     finally:
         if executor is not None:
             executor.close()
@@ -346,8 +360,6 @@ def execute(spec: SweepSpec, *, store=None, scheduler=None, workers=None, progre
         st.log(asdict(report))
     if summary:
         print(report.line(), file=sys.stderr)
-    if _report is not None:
-        _report(report)
     if st is not None:
         return open_store(st.path)
     return assemble(plan, outputs)

@@ -52,6 +52,21 @@ RECORDS: dict[str, Record] = {}
 
 
 def register_record(name: str, compute: Callable, description: str = "") -> Record:
+    """Make ``compute`` available as record ``name`` of :func:`run_grid` and sweep specs.
+
+    Parameters
+    ----------
+    name : str
+        The name used in ``records=`` and in a spec's ``records`` list.
+    compute : callable
+        ``compute(ctx: RunContext) -> {var: (extra_dims, array of shape (n_runs, ...))}``.
+        Row j must depend on run j alone and the extra dimensions' lengths must not depend
+        on which runs ``ctx`` holds (use ``ctx.max_points`` or constants): sweeps call it
+        once per chunk, and their results must not depend on the chunking. Define it at
+        module level, so that Dask workers receive it by reference (they import its module).
+    description : str, default ""
+        One line shown in listings.
+    """
     rec = Record(name, compute, description)
     RECORDS[name] = rec
     return rec

@@ -184,7 +184,8 @@ class Store:
     """An open store folder (see the module docstring): :meth:`existing`, :meth:`create`, :meth:`open`."""
 
     def __init__(self, path: Path, manifest: dict):
-        self.path = Path(path)
+        # Absolute: Dask workers write chunks here from their own working folders.
+        self.path = Path(path).absolute()
         self.manifest = manifest
 
     @property
@@ -327,9 +328,15 @@ class Store:
 def open_store(path) -> xr.Dataset:
     """The results in a finished store, as one Dataset laid out like :func:`run_grid`'s.
 
+    Parameters
+    ----------
+    path : str or Path
+        The store folder (``wallchaos sweep ... --out PATH``, ``run_sweep(spec, PATH)``
+        or ``run_grid(..., store=PATH)``).
+
     Every chunk is read and checked; an incomplete store, or one with a damaged chunk, is
     refused with a message that says how to finish or repair it (run the same sweep
-    command again).
+    command again). Modules listed in the spec's ``imports`` are imported.
     """
     store = Store.open(path)
     m = store.manifest
