@@ -59,3 +59,19 @@ def test_grid_wide_values_are_fixed_once():
     assert [w.section_period for w in plan.walls] == [5.0, 10.0]
     with pytest.raises(ValueError):
         plan.walls[0].runs["phi"][0] = 2.0       # runs are shared by every chunk: read-only
+
+
+def test_spatial_hash_range_is_checked_and_does_not_change_results():
+    from wallchaos.integrate import batch_runs, run_section_kernel
+    from wallchaos.params import ParameterError
+    from wallchaos.walls import sine
+
+    wall = sine(n=24)
+    runs = batch_runs(phi=np.array([0.3, 1.2, 2.9]), R=np.array([2.0, 4.0, 4.0]), r=1.5, y0=-2.0)
+    steps = np.full(3, 3000, np.int64)
+    a = run_section_kernel(wall, runs, steps, "linear", 10.0)
+    b = run_section_kernel(wall, runs, steps, "linear", 10.0, geometry_R=9.0, parallel=False)
+    for x, y in zip(a, b):
+        assert x.tobytes() == y.tobytes()   # a wider hash lists more, and culling removes it exactly
+    with pytest.raises(ParameterError, match="geometry_R must be >= every run's R"):
+        run_section_kernel(wall, runs, steps, "linear", 10.0, geometry_R=3.0)
