@@ -57,3 +57,56 @@ BUFFER_POINTS = 4_000_000
 #: RK4 steps per thread between two returns of the batch kernel (about a second of
 #: work), so that long runs report progress and a buffer can be emptied.
 STEPS_PER_CALL = 2_000_000
+
+# --- Chaos measures (wallchaos.chaos) ----------------------------------------------------
+# Defaults of the measurements; none of them changes the model. The sweep records
+# ("regime", "lyapunov") use these values, since a record sees nothing but its RunContext.
+
+#: Initial (and renormalised) separation d0 of the two-trajectory Lyapunov method, in
+#: state units (x, y in lengths, θ in radians). Small enough that the two trajectories
+#: rarely straddle a switch of the sensed point within one RK4 stage (a probability
+#: proportional to d0), large enough that x ~ 10^3 keeps its digits (ulp(3000) ~ 5e-13).
+LYAP_D0 = 1e-8
+
+#: Time between renormalisations of the separation (rounded to whole RK4 steps).
+LYAP_RENORM = 1.0
+
+#: Direction of the first perturbation in (x, y, θ) (normalised when used).
+LYAP_DIRECTION = (1.0, 1.0, 1.0)
+
+#: |λ| below this (per unit time) counts as zero when a sign is read off an exponent:
+#: the finite-time estimate of a neutral direction decays like log(C)/T, ~1e-3 at T = 2100.
+LYAP_ZERO = 5e-3
+
+#: RK4 steps the section map may take to reach the next forward crossing before it
+#: reports that the run left the section (a robot that stopped following the wall).
+SECTION_MAP_MAX_STEPS = 100_000
+
+#: Absolute tolerance of period detection: section points (y in lengths, θ in radians)
+#: closer than this in both coordinates are the same point. The fixed-step model jitters
+#: flow-periodic orbits by up to a few 1e-2 through the phase of the step grid.
+PERIOD_TOL = 0.05
+
+#: Longest period looked for in a section series.
+PERIOD_MAX = 64
+
+#: Fewest post-transient section points a run needs to be classified at all.
+MIN_SECTION_POINTS = 16
+
+#: 0–1 test (Gottwald–Melbourne): number of random frequencies c, their range, the
+#: seed, and n_cut as a fraction of the series length.
+ZERO_ONE_N_C = 100
+ZERO_ONE_C_RANGE = (0.2 * 3.141592653589793, 0.8 * 3.141592653589793)
+ZERO_ONE_SEED = 20240601
+ZERO_ONE_N_CUT = 0.1
+
+#: K from the 0–1 test at or above this reads as chaotic (K ~ 0 regular, K ~ 1 chaotic).
+ZERO_ONE_CHAOTIC = 0.5
+
+#: Two post-transient section clouds are the same attractor when the 90 % quantile of
+#: the nearest-neighbour distances (max-norm over y and θ) from each to the other is
+#: below this (basins of attraction, attractor jumps at bifurcation points).
+ATTRACTOR_TOL = 0.1
+
+#: Points of a section cloud kept (evenly, the last ones) when clouds are compared.
+ATTRACTOR_POINTS = 256
