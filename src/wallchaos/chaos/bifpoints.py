@@ -33,7 +33,7 @@ periodic-orbit bifurcation is smooth (as a flip bifurcation is).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import xarray as xr
@@ -188,6 +188,12 @@ class BifurcationPoint:
     @property
     def phi(self) -> float:
         return 0.5 * (self.phi_lo + self.phi_hi)
+
+    @classmethod
+    def from_bracket(cls, b: Bracket, y0: float = 0.0) -> "BifurcationPoint":
+        """The point a bracket of two Signatures locates, typed from its sides (no border analysis)."""
+        return cls(float(y0), b.lo, b.hi, b.sig_lo.regime, b.sig_hi.regime, b.sig_lo.period, b.sig_hi.period,
+                   _kind(b.sig_lo, b.sig_hi), None)
 
 
 @dataclass(frozen=True)
@@ -365,18 +371,17 @@ def bifurcation_points(wall="square", *, phi, y0=-2.0, theta0: float = 0.0, v: f
             brackets = locate_changes(evaluate, grid, differ=differ, precision=precision, progress=bar)
             scans.append(scan)
             for b in brackets:
-                kind = _kind(b.sig_lo, b.sig_hi)
-                bc, app, dis = None, "", ""
+                point = BifurcationPoint.from_bracket(b, float(y))
                 if border and (_periodic(b.sig_lo.regime) or _periodic(b.sig_hi.regime)):
                     kw = dict(y0=float(y), **robot, steps=steps, t_max=t_max, law=law, transient=transient)
                     lo = orbit_symbols(wall, phi=b.lo, period=max(b.sig_lo.period, 1), **kw)
                     hi = orbit_symbols(wall, phi=b.hi, period=max(b.sig_hi.period, 1), **kw)
                     a, d = border_symbols(lo, hi)
-                    bc, app, dis = bool(a or d), _symbol_text(a), _symbol_text(d)
+                    point = replace(point, border_collision=bool(a or d), appeared=_symbol_text(a),
+                                    disappeared=_symbol_text(d))
                     if bar is not None:
                         bar.update(1)
-                points.append(BifurcationPoint(float(y), b.lo, b.hi, b.sig_lo.regime, b.sig_hi.regime,
-                                               b.sig_lo.period, b.sig_hi.period, kind, bc, app, dis))
+                points.append(point)
     finally:
         if bar is not None:
             bar.close()

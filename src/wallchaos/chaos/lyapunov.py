@@ -51,7 +51,7 @@ from ..integrate import _param_rows, _rk4, batch_runs, resolve_section_period, r
 from ..params import ParameterError, check_finite, check_positive, check_range, check_steps, parse_phi
 from ..walls import get_wall
 
-__all__ = ["lyapunov", "batch_lyapunov", "lyapunov_settings", "LyapunovResult", "SectionMap", "section_map",
+__all__ = ["lyapunov_exponent", "batch_lyapunov", "lyapunov_settings", "LyapunovResult", "SectionMap", "section_map",
            "map_lyapunov", "MapLyapunovResult", "section_map_lyapunov", "method_steps"]
 
 # Layout of the kernel's result row.
@@ -196,7 +196,7 @@ def _next_forward_crossing(y, th, prm, geo, lam, max_steps):
 
 @dataclass(frozen=True)
 class LyapunovResult:
-    """Largest Lyapunov exponents of one run (see :func:`lyapunov`).
+    """Largest Lyapunov exponents of one run (see :func:`lyapunov_exponent`).
 
     flow : largest exponent of the flow, per unit time.
     transverse : largest exponent transverse to the flow, per unit time.
@@ -225,7 +225,7 @@ class LyapunovResult:
     def running(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(t, flow, transverse)``: the estimates after each measured interval (needs ``history``)."""
         if self.history is None:
-            raise ParameterError("this result has no history: call lyapunov(..., history=True)")
+            raise ParameterError("this result has no history: call lyapunov_exponent(..., history=True)")
         t = self.renorm * np.arange(1, self.history.shape[0] + 1)
         return t, np.cumsum(self.history[:, 0]) / t, np.cumsum(self.history[:, 1]) / t
 
@@ -304,7 +304,7 @@ def run_benettin(wall, runs: dict, steps: np.ndarray, *, law="linear", section_p
     return res
 
 
-def lyapunov(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, theta0: float = 0.0, v: float = 1.0,
+def lyapunov_exponent(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, theta0: float = 0.0, v: float = 1.0,
              alpha: float = 1.0, R: float = 4.0, r: float = 3.0, dt: float = 0.1, steps: int | None = None,
              t_max: float | None = 3000.0, law="linear", transient: float = 0.3, d0: float = config.LYAP_D0,
              renorm: float = config.LYAP_RENORM, direction=None, section_period: float | None = None,
@@ -369,7 +369,7 @@ def batch_lyapunov(wall="square", *, phi, x0=0.0, y0=-2.0, theta0=0.0, v=1.0, al
                    steps=None, t_max=3000.0, law="linear", outer: bool = False, transient: float = 0.3,
                    d0: float = config.LYAP_D0, renorm: float = config.LYAP_RENORM, direction=None,
                    section_period=None) -> xr.Dataset:
-    """:func:`lyapunov` for many runs at once, on all cores.
+    """:func:`lyapunov_exponent` for many runs at once, on all cores.
 
     Run parameters may be arrays, broadcast together (or combined as an outer product with
     ``outer=True``), as in :func:`wallchaos.batch_section`; the method's parameters are one
@@ -403,7 +403,7 @@ def lyapunov_settings(wall="square", *, phi, d0=(1e-10, 1e-9, 1e-8, 1e-7, 1e-6),
     """The same run's exponents for every method setting: does the estimate depend on them?
 
     ``d0`` and ``renorm`` are the values tried (defaults 1e-10 … 1e-6 and 0.1 … 5 time
-    units); ``run`` holds the keywords of :func:`lyapunov` (y0, t_max, transient …).
+    units); ``run`` holds the keywords of :func:`lyapunov_exponent` (y0, t_max, transient …).
     Returns a Dataset on (``d0``, ``renorm``) with ``lyapunov``, ``lyapunov_transverse``
     and ``lyapunov_map``, and the spread of each (max − min) in the attributes.
     """
@@ -412,7 +412,7 @@ def lyapunov_settings(wall="square", *, phi, d0=(1e-10, 1e-9, 1e-8, 1e-7, 1e-6),
     out = {k: np.empty((d0s.size, taus.size)) for k in ("lyapunov", "lyapunov_transverse", "lyapunov_map")}
     for i, d in enumerate(d0s):
         for j, t in enumerate(taus):
-            res = lyapunov(wall, phi=phi, d0=float(d), renorm=float(t), **run)
+            res = lyapunov_exponent(wall, phi=phi, d0=float(d), renorm=float(t), **run)
             out["lyapunov"][i, j], out["lyapunov_transverse"][i, j], out["lyapunov_map"][i, j] = \
                 res.flow, res.transverse, res.map
     ds = xr.Dataset({k: (("d0", "renorm"), v) for k, v in out.items()}, coords={"d0": d0s, "renorm": taus},

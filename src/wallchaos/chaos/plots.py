@@ -135,7 +135,7 @@ def plot_regime_map(ds, axes=None, *, var: str = "y", exponent: str = "lyapunov_
 
 def plot_basins(ds, ax=None, *, legend: bool = True):
     """Basins of attraction: the attractor each initial state (θ0, y0) reaches, one colour each
-    (grey: left the wall), from :func:`~wallchaos.chaos.basins.basins`."""
+    (grey: left the wall), from :func:`~wallchaos.chaos.basins.basins_of_attraction`."""
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
 

@@ -20,7 +20,7 @@ import numpy as np
 from .. import config
 from ..params import ParameterError, format_phi
 from .attractors import grid_signatures, match_attractors
-from .basins import basins, write_basins
+from .basins import basins_of_attraction, write_basins
 from .bifpoints import FEIGENBAUM_DELTA, bifurcation_points, write_bifurcation_points
 from .lyapunov import lyapunov_settings
 from .periods import CHAOTIC, REGIMES
@@ -275,7 +275,7 @@ def beyond_the_paper(out_dir: Path, quick: bool) -> str:
             chosen = float(phi_c[near[np.argmin(np.abs(phi_c[near] - target))]])
             note += f" The nearest Φ where they reach two or more is {_fmt_phi(chosen)}, shown as well."
         for phi_b in sorted({target, chosen}):
-            b = basins(wall, phi=phi_b, y0=y0g, theta0=thg, t_max=s.t_max)
+            b = basins_of_attraction(wall, phi=phi_b, y0=y0g, theta0=thg, t_max=s.t_max)
             tag = f"{wall}_{phi_b / math.pi:.4f}pi".replace(".", "p")
             write_basins(b, out / f"basins_{tag}.nc")
             fig, axs = plt.subplots(1, 2, figsize=(10, 4), gridspec_kw={"width_ratios": [1.3, 1]})

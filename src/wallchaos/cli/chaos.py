@@ -1,0 +1,300 @@
+"""``wallchaos lyapunov``, ``regimes``, ``bifurcation-points`` and ``basins``: the chaos measures.
+
+Each writes its data (netCDF for .nc, a table for .csv) and a figure (PNG, SVG or PDF by
+suffix; default beside the data, as .png). Both paths and every parameter are checked
+before any work starts; the files are written atomically, after the computation.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..io import check_output
+from ..params import ParameterError, check_positive, check_range, check_steps, parse_phi
+from ._common import (_steps, add_command, add_robot_options, add_start_options, add_wall_options, robot_kwargs,
+                      start_kwargs, wall_from_args)
+
+FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
+
+
+def register(sub) -> None:
+    p = add_command(sub, "lyapunov", "largest Lyapunov exponents of one run (two-trajectory method)",
+                    "Largest Lyapunov exponents of one run by the two-trajectory (Benettin) method with "
+                    "renormalisation: of the flow, transverse to the flow, and of the section map (per "
+                    "crossing, and by the same method on the section map itself). With --vary, the exponent "
+                    "for a table of initial separations d0 and renormalisation intervals instead. Writes one "
+                    "row (with every interval's log-growth in netCDF) and the running estimates as a figure.")
+    add_wall_options(p)
+    add_robot_options(p)
+    add_start_options(p)
+    _run_options(p)
+    _method_options(p)
+    p.add_argument("--section-map-n", type=int, default=1000,
+                   help="iterates of the section-map estimate (0: skip it)")
+    p.add_argument("--vary", action="store_true",
+                   help="tabulate the exponent for d0 in 1e-10 … 1e-6 and renorm in 0.1 … 5 instead")
+    _output_options(p)
+    p.set_defaults(func=_lyapunov)
+
+    p = add_command(sub, "regimes", "regime map: regime, period and exponent for every Φ and initial state",
+                    "For a wall and a Φ grid (Φ_k = kπ/N within [--phi-min, --phi-max]) and initial states "
+                    "(0, y0, θ0): the regime of every run (fixed point, period k, quasi-periodic, chaotic, "
+                    "backward, left the wall) from its section series, and its largest exponents. Writes "
+                    "netCDF (everything, with the section values) or CSV (one row per run), and a figure: the "
+                    "bifurcation diagram with the regimes and the exponent aligned under it.")
+    add_wall_options(p)
+    add_robot_options(p, phi=False)
+    _grid_options(p, default_n=256)
+    p.add_argument("--y0", type=float, nargs="+", default=[-1.0 - 0.5 * i for i in range(9)],
+                   help="initial heights (default the paper's nine, −1 … −5)")
+    p.add_argument("--theta0", type=float, default=0.0, help="initial heading θ0 (radians)")
+    _run_options(p)
+    p.add_argument("--tol", type=float, default=0.05, help="period detection tolerance (y and θ, absolute)")
+    p.add_argument("--max-period", type=int, default=64, help="longest period looked for")
+    p.add_argument("--no-lyapunov", action="store_true", help="skip the exponents (about 3x faster)")
+    p.add_argument("--var", choices=("y", "theta"), default="y", help="section variable of the diagram")
+    _output_options(p)
+    p.set_defaults(func=_regimes)
+
+    p = add_command(sub, "bifurcation-points", "locate bifurcation points along Φ by bisection",
+                    "Scan a Φ grid, then bisect every interval where the period or regime changes or a "
+                    "periodic orbit jumps, down to --precision; type each point (period doubling, period "
+                    "change, attractor jump, regime change), tell border collisions from what the sensor "
+                    "sees on the orbit, and report period-doubling cascades with the ratios of successive "
+                    "intervals (Feigenbaum's δ = 4.669). Writes the points as a table and a figure.")
+    add_wall_options(p)
+    add_robot_options(p, phi=False)
+    _grid_options(p, default_n=128)
+    p.add_argument("--y0", type=float, nargs="+", default=[-2.0], help="initial height(s), each followed separately")
+    p.add_argument("--theta0", type=float, default=0.0, help="initial heading θ0 (radians)")
+    _run_options(p)
+    p.add_argument("--precision", type=float, default=1e-4, help="final bracket width in Φ (radians)")
+    p.add_argument("--jump-tol", type=float, default=0.1, help="distance at which a periodic orbit has jumped")
+    p.add_argument("--no-border", action="store_true", help="skip the border-collision analysis")
+    _output_options(p)
+    p.set_defaults(func=_bifurcation_points)
+
+    p = add_command(sub, "basins", "basins of attraction over initial states (y0, θ0) for one Φ",
+                    "Run a grid of initial states (0, y0, θ0) for one Φ, match the attractors they reach by "
+                    "their post-transient section clouds, and write the label of every state (netCDF also "
+                    "holds the attractors' clouds) and a figure of the basins beside the attractors.")
+    add_wall_options(p)
+    add_robot_options(p)
+    g = p.add_argument_group("initial states")
+    g.add_argument("--y0-min", type=float, default=-5.0, help="lowest initial height")
+    g.add_argument("--y0-max", type=float, default=-1.0, help="highest initial height")
+    g.add_argument("--y0-n", type=int, default=33, help="number of initial heights")
+    g.add_argument("--theta0-min", default="-pi/2",
+                   help="lowest initial heading, radians or a multiple of pi (negative: --theta0-min=-pi/4)")
+    g.add_argument("--theta0-max", default="pi/2", help="highest initial heading")
+    g.add_argument("--theta0-n", type=int, default=33, help="number of initial headings")
+    _run_options(p)
+    p.add_argument("--tol", type=float, default=0.1, help="attractor matching tolerance")
+    _output_options(p)
+    p.set_defaults(func=_basins)
+
+
+# --- shared options ----------------------------------------------------------------------
+
+
+def _run_options(p) -> None:
+    g = p.add_argument_group("run length")
+    x = g.add_mutually_exclusive_group()
+    x.add_argument("--steps", type=_steps, default=None, help="RK4 steps per run (instead of --t-max)")
+    x.add_argument("--t-max", type=float, default=3000.0, help="length of every run (time units)")
+    g.add_argument("--transient", type=float, default=0.3, help="fraction of each run discarded, in [0, 1)")
+
+
+def _method_options(p) -> None:
+    g = p.add_argument_group("two-trajectory method")
+    g.add_argument("--d0", type=float, default=1e-8, help="initial and renormalised separation, in (0, 1)")
+    g.add_argument("--renorm", type=float, default=1.0, help="time between renormalisations (whole RK4 steps)")
+
+
+def _grid_options(p, default_n: int) -> None:
+    g = p.add_argument_group("Φ grid")
+    g.add_argument("--phi-n", type=int, default=default_n, help="N of the grid Φ_k = kπ/N, k = 1..N")
+    g.add_argument("--phi-min", default="0", help="smallest Φ kept (radians or a multiple of pi)")
+    g.add_argument("--phi-max", default="pi", help="largest Φ kept")
+
+
+def _output_options(p) -> None:
+    p.add_argument("--out", required=True, help="data file, .nc or .csv")
+    p.add_argument("--figure", default=None, help="figure file, .png/.svg/.pdf (default: --out with .png)")
+    p.add_argument("--progress", action="store_true", help="show a progress bar")
+
+
+def _outputs(a) -> tuple[Path, Path]:
+    out = check_output(a.out)
+    fig = Path(a.figure) if a.figure else out.with_suffix(".png")
+    fig = check_output(fig, FIGURE_SUFFIXES)
+    if fig.resolve() == out.resolve():
+        raise ParameterError(f"--figure and --out are the same file: {str(out)!r}")
+    return out, fig
+
+
+def _run_kwargs(a) -> dict:
+    if a.steps is not None:
+        return dict(steps=a.steps, t_max=None, transient=a.transient)
+    return dict(steps=None, t_max=check_positive("--t-max", a.t_max), transient=a.transient)
+
+
+def _check_transient(a) -> None:
+    check_range("transient", a.transient, 0.0, 1.0, lo_open=False, hi_open=True)
+
+
+def _phi_grid(a) -> np.ndarray:
+    n = check_steps("--phi-n", a.phi_n)
+    lo, hi = parse_phi(a.phi_min), parse_phi(a.phi_max)
+    check_range("--phi-min", lo, 0.0, math.pi, lo_open=False, hi_open=False, shown="[0, pi]")
+    check_range("--phi-max", hi, lo, math.pi, lo_open=True, hi_open=False, shown=f"({lo:g}, pi]")
+    grid = math.pi * np.arange(1, n + 1) / n
+    grid = grid[(grid >= lo - 1e-12) & (grid <= hi + 1e-12)]
+    if grid.size < 2:
+        raise ParameterError(f"the Φ grid kπ/{n} has fewer than two values in [{lo:g}, {hi:g}]")
+    return grid
+
+
+def _angle(name: str, text) -> float:
+    """An angle in radians or as a signed multiple of π ("-pi/2", "0.25pi")."""
+    t = str(text).strip()
+    sign = -1.0 if t.startswith("-") else 1.0
+    try:
+        value = sign * parse_phi(t[1:] if t[:1] in "+-" else t)
+    except ParameterError:
+        raise ParameterError(f"{name} must be radians or a multiple of pi such as '-pi/2', got {text!r}") from None
+    return check_range(name, value, -math.pi, math.pi, lo_open=False, hi_open=False, shown="[-pi, pi]")
+
+
+def _figure_backend():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+# --- handlers ----------------------------------------------------------------------------
+
+
+def _lyapunov(a) -> int:
+    from ..chaos._io import write_table
+    from ..chaos.lyapunov import lyapunov_exponent, lyapunov_settings, section_map_lyapunov
+    from ..chaos.plots import plot_lyapunov_history, plot_lyapunov_settings, save_figure
+    from ..io import write_dataset
+
+    out, fig_path = _outputs(a)
+    wall = wall_from_args(a)
+    _check_transient(a)
+    run = dict(**robot_kwargs(a), **start_kwargs(a), **_run_kwargs(a))
+    if a.section_map_n < 0:
+        raise ParameterError(f"--section-map-n must be >= 0, got {a.section_map_n}")
+    plt = _figure_backend()
+    if a.vary:
+        tab = lyapunov_settings(wall, d0=(1e-10, 1e-9, 1e-8, 1e-7, 1e-6), renorm=(0.1, 0.5, 1.0, 2.0, 5.0), **run)
+        fig, axs = plt.subplots(1, 2, figsize=(9, 3.2))
+        plot_lyapunov_settings(tab, axs[0], var="lyapunov")
+        plot_lyapunov_settings(tab, axs[1], var="lyapunov_transverse")
+        if out.suffix.lower() == ".nc":
+            write_dataset(tab, out)
+        else:
+            flat = tab.stack(setting=("d0", "renorm")).reset_index("setting")
+            write_dataset(flat, out, ["d0", "renorm", "lyapunov", "lyapunov_transverse", "lyapunov_map"])
+        save_figure(fig, fig_path)
+        return 0
+    res = lyapunov_exponent(wall, d0=a.d0, renorm=a.renorm, history=True, **run)
+    sm = None
+    if a.section_map_n:
+        sm = section_map_lyapunov(wall, phi=a.phi, y0=a.y0, theta0=a.theta0, v=a.v, alpha=a.alpha, R=a.R, r=a.r,
+                                  dt=a.dt, law=a.law, n=a.section_map_n, transient=a.transient, d0=a.d0)
+    row = dict(phi=[parse_phi(a.phi)], x0=[a.x0], y0=[a.y0], theta0=[a.theta0], lyapunov=[res.flow],
+               lyapunov_transverse=[res.transverse], lyapunov_map=[res.map],
+               section_map=[sm.exponent if sm else math.nan], section_map_per_time=[sm.per_time if sm else math.nan],
+               time=[res.time], intervals=[res.intervals], crossings_forward=[res.crossings_forward],
+               crossings_backward=[res.crossings_backward], collapsed=[res.collapsed], d0=[res.d0],
+               renorm=[res.renorm], transient=[res.transient])
+    t, flow, trans = res.running()
+    fig, ax = plt.subplots(figsize=(5, 3))
+    plot_lyapunov_history(t, flow, trans, ax=ax)
+    ax.set_title(f"{wall.name}, Φ = {a.phi}: λ = {res.flow:.4f}, λ⊥ = {res.transverse:.4f}", fontsize=9)
+    if out.suffix.lower() == ".nc":
+        import xarray as xr
+
+        ds = xr.Dataset({k: ("run", np.asarray(v)) for k, v in row.items()})
+        ds["log_growth"] = (("interval", "estimate"), res.history)
+        ds = ds.assign_coords(estimate=["flow", "transverse"])
+        ds.attrs.update(wall.describe())
+        write_dataset(ds, out)
+    else:
+        write_table(row, out)
+    save_figure(fig, fig_path)
+    return 0
+
+
+def _regimes(a) -> int:
+    from .. import config
+    from ..chaos.plots import plot_regime_map, save_figure
+    from ..chaos.regimes import regime_map, write_regime_map
+
+    out, fig_path = _outputs(a)
+    wall = wall_from_args(a)
+    grid = _phi_grid(a)
+    _check_transient(a)
+    ds = regime_map(wall, phi=grid, y0=a.y0, theta0=a.theta0, **robot_kwargs(a, phi=False), **_run_kwargs(a),
+                    lyapunov=not a.no_lyapunov, tol=a.tol, max_period=a.max_period, progress=a.progress)
+    _figure_backend()
+    axes = plot_regime_map(ds, var=a.var, zero=config.LYAP_ZERO, title=f"{wall.name} wall")
+    write_regime_map(ds, out)
+    save_figure(axes[0].figure, fig_path)
+    return 0
+
+
+def _bifurcation_points(a) -> int:
+    from ..chaos.bifpoints import bifurcation_points, write_bifurcation_points
+    from ..chaos.plots import plot_bifurcation_points, save_figure
+
+    out, fig_path = _outputs(a)
+    wall = wall_from_args(a)
+    grid = _phi_grid(a)
+    _check_transient(a)
+    res = bifurcation_points(wall, phi=grid, y0=a.y0, theta0=a.theta0, **robot_kwargs(a, phi=False), **_run_kwargs(a),
+                             precision=a.precision, jump_tol=a.jump_tol, border=not a.no_border,
+                             progress=a.progress)
+    _figure_backend()
+    ax = plot_bifurcation_points(res)
+    ax.set_title(f"{wall.name} wall, y0 = {a.y0[0]:g}: "
+                 + ("; ".join(c.describe() for c in res.cascades[:2]) or "no period-doubling cascade"), fontsize=8)
+    write_bifurcation_points(res, out)
+    save_figure(ax.figure, fig_path)
+    return 0
+
+
+def _basins(a) -> int:
+    from ..chaos.basins import basins_of_attraction, write_basins
+    from ..chaos.plots import plot_attractor_clouds, plot_basins, save_figure
+
+    out, fig_path = _outputs(a)
+    wall = wall_from_args(a)
+    n_y = check_steps("--y0-n", a.y0_n)
+    n_t = check_steps("--theta0-n", a.theta0_n)
+    if not a.y0_min <= a.y0_max:
+        raise ParameterError(f"--y0-min must be <= --y0-max, got {a.y0_min:g} > {a.y0_max:g}")
+    t_lo, t_hi = _angle("--theta0-min", a.theta0_min), _angle("--theta0-max", a.theta0_max)
+    if not t_lo <= t_hi:
+        raise ParameterError(f"--theta0-min must be <= --theta0-max, got {t_lo:g} > {t_hi:g}")
+    _check_transient(a)
+    b = basins_of_attraction(wall, phi=a.phi, y0=np.linspace(a.y0_min, a.y0_max, n_y), theta0=np.linspace(t_lo, t_hi, n_t),
+               **robot_kwargs(a, phi=False), **_run_kwargs(a), tol=a.tol, progress=a.progress)
+    plt = _figure_backend()
+    fig, axs = plt.subplots(1, 2, figsize=(10, 4), gridspec_kw={"width_ratios": [1.3, 1]})
+    plot_basins(b, axs[0])
+    plot_attractor_clouds(b, axs[1])
+    axs[0].set_title(f"{wall.name}, Φ = {a.phi}: basins")
+    fig.subplots_adjust(wspace=0.9)
+    write_basins(b, out)
+    save_figure(fig, fig_path)
+    return 0
