@@ -38,7 +38,8 @@ def test_model_section_series():
 
 
 @settings(max_examples=20)
-@given(seed=st.integers(0, 2**31), n=st.integers(40, 160), c=st.floats(0.7, 2.4), kind=st.sampled_from(["noise", "logistic", "periodic"]))
+@given(seed=st.integers(0, 2**31), n=st.integers(40, 160), c=st.floats(0.7, 2.4),
+       kind=st.sampled_from(["noise", "logistic", "periodic"]))
 def test_kc_matches_naive_definition(seed, n, c, kind):
     rng = np.random.default_rng(seed)
     if kind == "noise":

@@ -20,8 +20,7 @@ from .attractors import cloud_distance, match_attractors
 from .basins import basins_of_attraction, write_basins
 from .bifpoints import FEIGENBAUM_DELTA, bifurcation_points, write_bifurcation_points
 from .lyapunov import (LyapunovResult, MapLyapunovResult, SectionMap, batch_lyapunov, lyapunov_exponent,
-                       lyapunov_settings, map_lyapunov,
-                       section_map, section_map_lyapunov)
+                       lyapunov_settings, map_lyapunov, section_map, section_map_lyapunov)
 from .maps import logistic, logistic_series
 from .periods import REGIMES, Regime, classify, detect_period
 from .regimes import PAPER_Y0, paper_phi, reclassify, regime_map, write_regime_map
@@ -29,8 +28,8 @@ from .report import beyond_the_paper
 from .zero_one import zero_one_test
 
 __all__ = [
-    "lyapunov_exponent", "batch_lyapunov", "lyapunov_settings", "LyapunovResult", "section_map", "SectionMap", "section_map_lyapunov",
-    "map_lyapunov", "MapLyapunovResult",
+    "lyapunov_exponent", "batch_lyapunov", "lyapunov_settings", "LyapunovResult",
+    "section_map", "SectionMap", "section_map_lyapunov", "map_lyapunov", "MapLyapunovResult",
     "zero_one_test",
     "detect_period", "classify", "Regime", "REGIMES",
     "regime_map", "reclassify", "write_regime_map", "paper_phi", "PAPER_Y0",

@@ -30,7 +30,8 @@ from .. import config
 from ..params import ParameterError, check_positive
 from .periods import BACKWARD, LEFT, REGIMES
 
-__all__ = ["cloud_distance", "cloud_spacing", "thin", "Signature", "same_attractor", "match_attractors", "grid_signatures"]
+__all__ = ["cloud_distance", "cloud_spacing", "thin", "Signature", "same_attractor", "match_attractors",
+           "grid_signatures"]
 
 
 def thin(cloud, n: int = config.ATTRACTOR_POINTS) -> np.ndarray:

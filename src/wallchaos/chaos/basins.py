@@ -30,9 +30,10 @@ __all__ = ["basins_of_attraction", "write_basins", "BASIN_COLUMNS"]
 BASIN_COLUMNS = ["y0", "theta0", "attractor", "regime", "period"]
 
 
-def basins_of_attraction(wall="square", *, phi, y0=None, theta0=None, v: float = 1.0, alpha: float = 1.0, R: float = 4.0,
-           r: float = 3.0, dt: float = 0.1, steps: int | None = None, t_max: float | None = 3000.0, law="linear",
-           transient: float = 0.3, tol: float = config.ATTRACTOR_TOL, progress: bool = False) -> xr.Dataset:
+def basins_of_attraction(wall="square", *, phi, y0=None, theta0=None, v: float = 1.0, alpha: float = 1.0,
+                         R: float = 4.0, r: float = 3.0, dt: float = 0.1, steps: int | None = None,
+                         t_max: float | None = 3000.0, law="linear", transient: float = 0.3,
+                         tol: float = config.ATTRACTOR_TOL, progress: bool = False) -> xr.Dataset:
     """The basins of attraction of one Φ over a grid of initial states (0, y0, θ0).
 
     Parameters

@@ -30,10 +30,11 @@ the section map itself (:class:`SectionMap`, which restarts every iterate on x =
 Parameters of the method and their defaults (``wallchaos.config``): d0 = 1e-8 (state
 units), renorm = 1.0 time unit (rounded to whole RK4 steps), transient = 0.3 of the run,
 first perturbation along (1, 1, 1)/√3. The estimate does not depend on them: on the
-square wall at Φ = 60π/64 it changes by less than 1 % for d0 from 1e-10 to 1e-6 and
-renorm from 0.1 to 5 (docs/chaos.md, tests/test_chaos_lyapunov.py). Below d0 ≈ 1e-11 the
-separation drowns in the rounding of x ~ 10^3; above ≈ 1e-4 the two trajectories straddle
-switches of the sensed point within one RK4 stage often enough to bias the sum.
+square wall at Φ = 60π/64 (T = 3000) the flow exponent changes by 0.1 % for d0 from 1e-9
+to 1e-6 and renorm from 0.1 to 5, the transverse one by 1.5 % (docs/chaos.md, tested).
+At d0 = 1e-10 the separation starts to drown in the rounding of x ~ 10^3 (±2 %); above
+≈ 1e-4 the two trajectories straddle switches of the sensed point within one RK4 stage
+(a probability proportional to d0) often enough to bias the sum.
 """
 
 from __future__ import annotations
@@ -65,6 +66,20 @@ N_OUT = 6
 
 
 # --- kernels -----------------------------------------------------------------------------
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _renormalise(x, y, th, dx, dy, dt_, d0, ux, uy, ut):
+    """log(d/d0) of a separation and the copy pulled back to distance d0 along it.
+
+    A vanished (or non-finite) separation re-seeds the copy along u and counts once in
+    the last value returned; its logarithm counts as 0.
+    """
+    d = math.sqrt(dx * dx + dy * dy + dt_ * dt_)
+    if d > 0.0 and d < math.inf:
+        f = d0 / d
+        return math.log(d / d0), x + dx * f, y + dy * f, th + dt_ * f, 0
+    return 0.0, x + d0 * ux, y + d0 * uy, th + d0 * ut, 1
 
 
 @njit(cache=True, _nrt=False)
@@ -106,45 +121,16 @@ def _benettin(x, y, th, prm, geo, lam, d0, ux, uy, ut, n_renorm, n_skip, n_total
             y = y1
             th = th1
             c0 = c1
-        # Full separation.
-        dx = xa - x
-        dy = ya - y
-        dt_ = ta - th
-        d = math.sqrt(dx * dx + dy * dy + dt_ * dt_)
-        if d > 0.0 and d < math.inf:
-            la = math.log(d / d0)
-            f = d0 / d
-            xa = x + dx * f
-            ya = y + dy * f
-            ta = th + dt_ * f
-        else:
-            la = 0.0
-            n_col += 1
-            xa = x + d0 * ux
-            ya = y + d0 * uy
-            ta = th + d0 * ut
-        # Transverse separation: remove the component along the flow vector at the reference.
+        la, xa, ya, ta, col = _renormalise(x, y, th, xa - x, ya - y, ta - th, d0, ux, uy, ut)
+        n_col += col
+        # Transverse copy: remove the separation's component along the flow vector at the reference.
         fx, fy, ft, _r = _rhs(x, y, th, prm, geo)
         dx = xb - x
         dy = yb - y
         dt_ = tb - th
         c = (dx * fx + dy * fy + dt_ * ft) / (fx * fx + fy * fy + ft * ft)
-        dx -= c * fx
-        dy -= c * fy
-        dt_ -= c * ft
-        d = math.sqrt(dx * dx + dy * dy + dt_ * dt_)
-        if d > 0.0 and d < math.inf:
-            lb = math.log(d / d0)
-            f = d0 / d
-            xb = x + dx * f
-            yb = y + dy * f
-            tb = th + dt_ * f
-        else:
-            lb = 0.0
-            n_col += 1
-            xb = x + d0 * ux
-            yb = y + d0 * uy
-            tb = th + d0 * ut
+        lb, xb, yb, tb, col = _renormalise(x, y, th, dx - c * fx, dy - c * fy, dt_ - c * ft, d0, ux, uy, ut)
+        n_col += col
         if measured:
             if n_meas < hist.shape[0]:
                 hist[n_meas, 0] = la
@@ -304,11 +290,11 @@ def run_benettin(wall, runs: dict, steps: np.ndarray, *, law="linear", section_p
     return res
 
 
-def lyapunov_exponent(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, theta0: float = 0.0, v: float = 1.0,
-             alpha: float = 1.0, R: float = 4.0, r: float = 3.0, dt: float = 0.1, steps: int | None = None,
-             t_max: float | None = 3000.0, law="linear", transient: float = 0.3, d0: float = config.LYAP_D0,
-             renorm: float = config.LYAP_RENORM, direction=None, section_period: float | None = None,
-             history: bool = False) -> LyapunovResult:
+def lyapunov_exponent(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, theta0: float = 0.0,
+                      v: float = 1.0, alpha: float = 1.0, R: float = 4.0, r: float = 3.0, dt: float = 0.1,
+                      steps: int | None = None, t_max: float | None = 3000.0, law="linear", transient: float = 0.3,
+                      d0: float = config.LYAP_D0, renorm: float = config.LYAP_RENORM, direction=None,
+                      section_period: float | None = None, history: bool = False) -> LyapunovResult:
     """Largest Lyapunov exponents of one run by the two-trajectory method (see the module).
 
     Parameters

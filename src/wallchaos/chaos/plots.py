@@ -103,8 +103,8 @@ def plot_exponents(ds, ax=None, *, var: str = "lyapunov_transverse", zero: float
     ax.axhline(0.0, color="k", lw=0.6)
     if zero:
         ax.axhspan(-zero, zero, color="0.85", lw=0)
-    ax.set_ylabel({"lyapunov": "λ (flow)", "lyapunov_transverse": "λ⊥", "lyapunov_map": "λ per crossing"}.get(var, var)
-                  + (" [1/time]" if var != "lyapunov_map" else ""))
+    names = {"lyapunov": "λ (flow)", "lyapunov_transverse": "λ⊥", "lyapunov_map": "λ per crossing"}
+    ax.set_ylabel(names.get(var, var) + (" [1/time]" if var != "lyapunov_map" else ""))
     ax.set_xlim(0, math.pi)
     _phi_axis(ax)
     return ax

@@ -52,7 +52,7 @@ class ReportSettings:
 
 QUICK = ReportSettings(n_phi=32, y0=(-2.0, -3.5, -5.0), t_max=1500.0, n_basin=12,
                        settings_d0=(1e-10, 1e-8, 1e-6), settings_renorm=(0.5, 2.0), precision=1e-3)
-FULL = ReportSettings(n_phi=256, y0=PAPER_Y0, t_max=3000.0, n_basin=40,
+FULL = ReportSettings(n_phi=128, y0=PAPER_Y0, t_max=3000.0, n_basin=32,
                       settings_d0=(1e-10, 1e-9, 1e-8, 1e-7, 1e-6), settings_renorm=(0.1, 0.5, 1.0, 2.0, 5.0),
                       precision=1e-4)
 
@@ -127,8 +127,8 @@ def beyond_the_paper(out_dir: Path, quick: bool) -> str:
         Existing or new folder for the files; links in the Markdown are relative to it.
     quick : bool
         A coarse run (32 Φ values, three initial states, T = 1500) in well under a minute,
-        instead of the full one (256 Φ values, the paper's nine initial states, T = 3000)
-        which takes a few minutes on two cores.
+        instead of the full one (128 Φ values, the paper's nine initial states, T = 3000,
+        32 × 32 basins), which takes a few minutes on two idle cores.
 
     Returns
     -------
@@ -251,7 +251,8 @@ def beyond_the_paper(out_dir: Path, quick: bool) -> str:
                              + ", ".join(_fmt_phi(q) for q in c.phis) + " | "
                              + (", ".join(f"{q:.2f}" for q in c.ratios) or "—") + " |")
     md += ["Period-doubling cascades (chains p → 2p → 4p …) and the ratios of successive intervals "
-           f"δ_n = (Φ_n − Φ_{{n−1}})/(Φ_{{n+1}} − Φ_n), to compare with Feigenbaum's δ = {FEIGENBAUM_DELTA:.3f} "
+           "δ_n = (Φ_n − Φ_{n−1})/(Φ_{n+1} − Φ_n), to compare with Feigenbaum's "
+           f"δ = {FEIGENBAUM_DELTA:.3f} "
            "(approached only as n → ∞, for smooth unimodal maps):", ""]
     if casc_rows:
         md += ["| wall | periods | at Φ | δ_n |", "|---|---|---|---|", *casc_rows, ""]
@@ -285,9 +286,10 @@ def beyond_the_paper(out_dir: Path, quick: bool) -> str:
             axs[1].set_title("the attractors (section)")
             fig.subplots_adjust(wspace=0.9)
             figs = _save(fig, out, f"basins_{tag}")
+            left = b.attrs["left_fraction"]
             md += [f"**{wall}, Φ = {_fmt_phi(phi_b)}**: {b.sizes['attractor_id']} attractor(s) over "
                    f"{n}×{n} initial states (y0 in [−5, −1], θ0 in [−π/2, π/2])"
-                   f"{', ' + format(b.attrs['left_fraction'], '.0%') + ' left the wall' if b.attrs['left_fraction'] else ''}.",
+                   + (f", {left:.0%} left the wall." if left else "."),
                    "", "| attractor | regime | period | direction | y (mean) | θ (mean) | basin share |",
                    "|---:|---|---:|---|---:|---:|---:|"]
             order = np.argsort(-b["attractor_fraction"].values, kind="stable")
@@ -306,10 +308,11 @@ def beyond_the_paper(out_dir: Path, quick: bool) -> str:
     md += ["### Compared with the paper", ""]
     for wall in WALLS:
         nb = numbers[wall]
+        first_exp = _fmt_phi(nb["first_exp"]) if math.isfinite(nb["first_exp"]) else "none"
+        first_series = _fmt_phi(nb["first_series"]) if math.isfinite(nb["first_series"]) else "none"
         md.append(f"- **{wall}**: the paper puts the onset of chaos near Φ ≈ {_fmt_phi(PAPER_ONSET[wall])}. "
-                  f"For y0 = {nb['y0_first']:g}, the first Φ with λ⊥ > {config.LYAP_ZERO:g} is "
-                  f"{_fmt_phi(nb['first_exp']) if math.isfinite(nb['first_exp']) else 'none'}, the first the "
-                  f"series calls chaotic {_fmt_phi(nb['first_series']) if math.isfinite(nb['first_series']) else 'none'}.")
+                  f"For y0 = {nb['y0_first']:g}, the first Φ with λ⊥ > {config.LYAP_ZERO:g} is {first_exp}, "
+                  f"the first the series calls chaotic {first_series}.")
     md += ["- The irregularity the paper sees at small Φ (a 'narrow channel' of chaos) is, by the exponent, "
            "regular: λ⊥ < 0 there. The scatter comes from the fixed step: a periodic orbit of the flow crosses "
            "the section at a different phase of the step grid each time, which jitters its section points by up "

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import config
 from ..io import check_output
 from ..params import ParameterError, check_positive, check_range, check_steps, parse_phi
 from ._common import (_steps, add_command, add_robot_options, add_start_options, add_wall_options, robot_kwargs,
@@ -45,15 +46,12 @@ def register(sub) -> None:
                     "backward, left the wall) from its section series, and its largest exponents. Writes "
                     "netCDF (everything, with the section values) or CSV (one row per run), and a figure: the "
                     "bifurcation diagram with the regimes and the exponent aligned under it.")
-    add_wall_options(p)
-    add_robot_options(p, phi=False)
-    _grid_options(p, default_n=256)
-    p.add_argument("--y0", type=float, nargs="+", default=[-1.0 - 0.5 * i for i in range(9)],
-                   help="initial heights (default the paper's nine, −1 … −5)")
-    p.add_argument("--theta0", type=float, default=0.0, help="initial heading θ0 (radians)")
-    _run_options(p)
-    p.add_argument("--tol", type=float, default=0.05, help="period detection tolerance (y and θ, absolute)")
-    p.add_argument("--max-period", type=int, default=64, help="longest period looked for")
+    # MODEL.md's nine initial states (chaos.regimes.PAPER_Y0, not imported here: the CLI starts fast).
+    _grid_command_options(p, 256, [-1.0 - 0.5 * i for i in range(9)],
+                          "initial heights (default the paper's nine, −1 … −5)")
+    p.add_argument("--tol", type=float, default=config.PERIOD_TOL,
+                   help="period detection tolerance (y and θ, absolute)")
+    p.add_argument("--max-period", type=int, default=config.PERIOD_MAX, help="longest period looked for")
     p.add_argument("--no-lyapunov", action="store_true", help="skip the exponents (about 3x faster)")
     p.add_argument("--var", choices=("y", "theta"), default="y", help="section variable of the diagram")
     _output_options(p)
@@ -65,14 +63,10 @@ def register(sub) -> None:
                     "change, attractor jump, regime change), tell border collisions from what the sensor "
                     "sees on the orbit, and report period-doubling cascades with the ratios of successive "
                     "intervals (Feigenbaum's δ = 4.669). Writes the points as a table and a figure.")
-    add_wall_options(p)
-    add_robot_options(p, phi=False)
-    _grid_options(p, default_n=128)
-    p.add_argument("--y0", type=float, nargs="+", default=[-2.0], help="initial height(s), each followed separately")
-    p.add_argument("--theta0", type=float, default=0.0, help="initial heading θ0 (radians)")
-    _run_options(p)
+    _grid_command_options(p, 128, [-2.0], "initial height(s), each followed separately")
     p.add_argument("--precision", type=float, default=1e-4, help="final bracket width in Φ (radians)")
-    p.add_argument("--jump-tol", type=float, default=0.1, help="distance at which a periodic orbit has jumped")
+    p.add_argument("--jump-tol", type=float, default=config.ATTRACTOR_TOL,
+                   help="distance at which a periodic orbit has jumped")
     p.add_argument("--no-border", action="store_true", help="skip the border-collision analysis")
     _output_options(p)
     p.set_defaults(func=_bifurcation_points)
@@ -92,7 +86,7 @@ def register(sub) -> None:
     g.add_argument("--theta0-max", default="pi/2", help="highest initial heading")
     g.add_argument("--theta0-n", type=int, default=33, help="number of initial headings")
     _run_options(p)
-    p.add_argument("--tol", type=float, default=0.1, help="attractor matching tolerance")
+    p.add_argument("--tol", type=float, default=config.ATTRACTOR_TOL, help="attractor matching tolerance")
     _output_options(p)
     p.set_defaults(func=_basins)
 
@@ -110,15 +104,22 @@ def _run_options(p) -> None:
 
 def _method_options(p) -> None:
     g = p.add_argument_group("two-trajectory method")
-    g.add_argument("--d0", type=float, default=1e-8, help="initial and renormalised separation, in (0, 1)")
-    g.add_argument("--renorm", type=float, default=1.0, help="time between renormalisations (whole RK4 steps)")
+    g.add_argument("--d0", type=float, default=config.LYAP_D0, help="initial and renormalised separation, in (0, 1)")
+    g.add_argument("--renorm", type=float, default=config.LYAP_RENORM,
+                   help="time between renormalisations (whole RK4 steps)")
 
 
-def _grid_options(p, default_n: int) -> None:
+def _grid_command_options(p, default_n: int, default_y0: list, y0_help: str) -> None:
+    """Wall, robot, Φ grid, initial states and run length of the Φ-grid commands."""
+    add_wall_options(p)
+    add_robot_options(p, phi=False)
     g = p.add_argument_group("Φ grid")
     g.add_argument("--phi-n", type=int, default=default_n, help="N of the grid Φ_k = kπ/N, k = 1..N")
     g.add_argument("--phi-min", default="0", help="smallest Φ kept (radians or a multiple of pi)")
     g.add_argument("--phi-max", default="pi", help="largest Φ kept")
+    p.add_argument("--y0", type=float, nargs="+", default=default_y0, help=y0_help)
+    p.add_argument("--theta0", type=float, default=0.0, help="initial heading θ0 (radians)")
+    _run_options(p)
 
 
 def _output_options(p) -> None:
@@ -137,13 +138,10 @@ def _outputs(a) -> tuple[Path, Path]:
 
 
 def _run_kwargs(a) -> dict:
+    check_range("transient", a.transient, 0.0, 1.0, lo_open=False, hi_open=True)
     if a.steps is not None:
         return dict(steps=a.steps, t_max=None, transient=a.transient)
     return dict(steps=None, t_max=check_positive("--t-max", a.t_max), transient=a.transient)
-
-
-def _check_transient(a) -> None:
-    check_range("transient", a.transient, 0.0, 1.0, lo_open=False, hi_open=True)
 
 
 def _phi_grid(a) -> np.ndarray:
@@ -169,6 +167,15 @@ def _angle(name: str, text) -> float:
     return check_range(name, value, -math.pi, math.pi, lo_open=False, hi_open=False, shown="[-pi, pi]")
 
 
+def _grid_setup(a) -> tuple[Path, Path, object, dict]:
+    """Outputs, wall and the keywords of a Φ-grid command, all checked before any work."""
+    out, fig_path = _outputs(a)
+    wall = wall_from_args(a)
+    kw = dict(phi=_phi_grid(a), y0=a.y0, theta0=a.theta0, **robot_kwargs(a, phi=False), **_run_kwargs(a),
+              progress=a.progress)
+    return out, fig_path, wall, kw
+
+
 def _figure_backend():
     import matplotlib
 
@@ -189,7 +196,6 @@ def _lyapunov(a) -> int:
 
     out, fig_path = _outputs(a)
     wall = wall_from_args(a)
-    _check_transient(a)
     run = dict(**robot_kwargs(a), **start_kwargs(a), **_run_kwargs(a))
     if a.section_map_n < 0:
         raise ParameterError(f"--section-map-n must be >= 0, got {a.section_map_n}")
@@ -236,16 +242,11 @@ def _lyapunov(a) -> int:
 
 
 def _regimes(a) -> int:
-    from .. import config
     from ..chaos.plots import plot_regime_map, save_figure
     from ..chaos.regimes import regime_map, write_regime_map
 
-    out, fig_path = _outputs(a)
-    wall = wall_from_args(a)
-    grid = _phi_grid(a)
-    _check_transient(a)
-    ds = regime_map(wall, phi=grid, y0=a.y0, theta0=a.theta0, **robot_kwargs(a, phi=False), **_run_kwargs(a),
-                    lyapunov=not a.no_lyapunov, tol=a.tol, max_period=a.max_period, progress=a.progress)
+    out, fig_path, wall, kw = _grid_setup(a)
+    ds = regime_map(wall, **kw, lyapunov=not a.no_lyapunov, tol=a.tol, max_period=a.max_period)
     _figure_backend()
     axes = plot_regime_map(ds, var=a.var, zero=config.LYAP_ZERO, title=f"{wall.name} wall")
     write_regime_map(ds, out)
@@ -257,13 +258,8 @@ def _bifurcation_points(a) -> int:
     from ..chaos.bifpoints import bifurcation_points, write_bifurcation_points
     from ..chaos.plots import plot_bifurcation_points, save_figure
 
-    out, fig_path = _outputs(a)
-    wall = wall_from_args(a)
-    grid = _phi_grid(a)
-    _check_transient(a)
-    res = bifurcation_points(wall, phi=grid, y0=a.y0, theta0=a.theta0, **robot_kwargs(a, phi=False), **_run_kwargs(a),
-                             precision=a.precision, jump_tol=a.jump_tol, border=not a.no_border,
-                             progress=a.progress)
+    out, fig_path, wall, kw = _grid_setup(a)
+    res = bifurcation_points(wall, **kw, precision=a.precision, jump_tol=a.jump_tol, border=not a.no_border)
     _figure_backend()
     ax = plot_bifurcation_points(res)
     ax.set_title(f"{wall.name} wall, y0 = {a.y0[0]:g}: "
@@ -286,8 +282,8 @@ def _basins(a) -> int:
     t_lo, t_hi = _angle("--theta0-min", a.theta0_min), _angle("--theta0-max", a.theta0_max)
     if not t_lo <= t_hi:
         raise ParameterError(f"--theta0-min must be <= --theta0-max, got {t_lo:g} > {t_hi:g}")
-    _check_transient(a)
-    b = basins_of_attraction(wall, phi=a.phi, y0=np.linspace(a.y0_min, a.y0_max, n_y), theta0=np.linspace(t_lo, t_hi, n_t),
+    b = basins_of_attraction(wall, phi=a.phi, y0=np.linspace(a.y0_min, a.y0_max, n_y),
+                             theta0=np.linspace(t_lo, t_hi, n_t),
                **robot_kwargs(a, phi=False), **_run_kwargs(a), tol=a.tol, progress=a.progress)
     plt = _figure_backend()
     fig, axs = plt.subplots(1, 2, figsize=(10, 4), gridspec_kw={"width_ratios": [1.3, 1]})

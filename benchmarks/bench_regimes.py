@@ -1,0 +1,100 @@
+"""Cost of a regime map, against the plain bifurcation diagram of the same grid, in one run.
+
+    python benchmarks/bench_regimes.py [--wall square] [--n-phi 64] [--target 512] [--t-max 3000]
+                                       [--repeats 1] [--json FILE]
+
+The regime map is MODEL.md's protocol -- Φ_k = kπ/N, the nine initial states y0 = −1 …
+−5, T = 3000 (30 000 RK4 steps) -- with the ``section``, ``regime`` and ``lyapunov``
+records of ``run_grid``. It is timed on ``--n-phi`` values of Φ (every run costs about
+the same, so the time is linear in the number of runs) and extrapolated to ``--target``
+values; the target is 512 values in under 5 minutes. Pass ``--n-phi 512`` to measure it
+directly. Measured in the same run, on the same grid:
+
+- baseline: the bifurcation diagram alone (``records=("section",)``);
+- regimes only: ``("section", "regime")`` -- the classification's own cost;
+- regime map: ``("section", "regime", "lyapunov")`` -- what ``wallchaos regimes`` computes.
+
+Compilation (or loading from numba's cache) is timed separately on a first tiny map;
+every timed figure is the median of ``--repeats`` repeats.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_kernel import _cpu_name, _median_time  # noqa: E402  (the kernel benchmark's timing helpers)
+
+from wallchaos.chaos.regimes import PAPER_Y0, paper_phi  # noqa: E402  (importing registers the records)
+from wallchaos.sweep import run_grid  # noqa: E402
+
+TARGET_SECONDS = 300.0
+
+
+def bench(wall: str, n_phi: int, target: int, t_max: float, repeats: int) -> dict:
+    # The measured grid: every (target/n_phi)-th value of the target grid, so the runs
+    # sample the whole Φ range (their cost depends on Φ through the sensor's work).
+    full = paper_phi(target)
+    phis = full[np.linspace(0, target - 1, min(n_phi, target)).round().astype(int)]
+    axes = {"phi": phis, "y0": list(PAPER_Y0)}
+    n_runs = phis.size * len(PAPER_Y0)
+    steps = int(round(t_max / 0.1))
+
+    t = time.perf_counter()
+    run_grid(wall, axes={"phi": phis[:2], "y0": [-2.0]}, t_max=20, records=("section", "regime", "lyapunov"))
+    first_call = time.perf_counter() - t
+
+    def grid(records):
+        return lambda: run_grid(wall, axes=axes, t_max=t_max, records=records)
+
+    base = _median_time(grid(("section",)), repeats)
+    regimes = _median_time(grid(("section", "regime")), repeats)
+    full_map = _median_time(grid(("section", "regime", "lyapunov")), repeats)
+    scale = target * len(PAPER_Y0) / n_runs
+    return dict(wall=wall, n_phi=int(phis.size), target_n_phi=target, y0=len(PAPER_Y0), t_max=t_max, steps=steps,
+                runs=n_runs, first_call_s=first_call, bifurcation_s=base, regimes_only_s=regimes,
+                regime_map_s=full_map, ratio_regime_map_to_bifurcation=full_map / base,
+                ratio_regimes_only_to_bifurcation=regimes / base,
+                regime_map_steps_per_s=n_runs * steps * 3 / full_map,
+                extrapolated_target_s=full_map * scale, extrapolated_bifurcation_s=base * scale)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--wall", default="square")
+    ap.add_argument("--n-phi", type=int, default=64, help="Φ values measured")
+    ap.add_argument("--target", type=int, default=512, help="Φ values the time is extrapolated to")
+    ap.add_argument("--t-max", type=float, default=3000.0)
+    ap.add_argument("--repeats", type=int, default=1)
+    ap.add_argument("--json", default=None, help="also write the results here")
+    a = ap.parse_args(argv)
+    if a.n_phi < 2 or a.target < a.n_phi or a.repeats < 1 or not a.t_max > 0:
+        ap.error("need 2 <= --n-phi <= --target, --repeats >= 1 and --t-max > 0")
+    print(f"machine: {_cpu_name()}, {os.cpu_count()} CPUs, numba {numba.__version__} with "
+          f"{numba.get_num_threads()} threads, Python {sys.version.split()[0]}")
+    r = bench(a.wall, a.n_phi, a.target, a.t_max, a.repeats)
+    print(f"{r['wall']} wall, {r['n_phi']} Φ values x {r['y0']} initial states = {r['runs']} runs of {r['steps']} steps"
+          f" (first call, compilation or cache load: {r['first_call_s']:.1f} s)")
+    print(f"  bifurcation diagram (baseline): {r['bifurcation_s']:8.1f} s")
+    print(f"  + regime record:                {r['regimes_only_s']:8.1f} s  ({r['ratio_regimes_only_to_bifurcation']:.2f}x)")
+    print(f"  + lyapunov record (regime map): {r['regime_map_s']:8.1f} s  ({r['ratio_regime_map_to_bifurcation']:.2f}x;"
+          f" {r['regime_map_steps_per_s'] / 1e6:.2f} M steps/s over the three trajectories)")
+    verdict = "within" if r["extrapolated_target_s"] < TARGET_SECONDS else "OVER"
+    how = "measured" if r["n_phi"] == r["target_n_phi"] else "extrapolated linearly from the runs measured"
+    print(f"  {r['target_n_phi']} Φ values x {r['y0']} states: {r['extrapolated_target_s']:.0f} s ({how}), "
+          f"{verdict} the {TARGET_SECONDS:.0f} s target; bifurcation diagram alone {r['extrapolated_bifurcation_s']:.0f} s")
+    if a.json:
+        Path(a.json).write_text(json.dumps(r, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
