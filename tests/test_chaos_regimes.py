@@ -102,3 +102,10 @@ def test_write_regime_map(tmp_path):
 def test_validation(kw, pattern):
     with pytest.raises(ParameterError, match=pattern):
         Rg.regime_map("square", **{"t_max": 100, **kw})
+
+
+def test_progress_in_blocks_gives_the_same_map():
+    phis = math.pi * np.arange(1, 7) / 6
+    plain = Rg.regime_map("square", phi=phis, y0=[-2.0, -3.0], t_max=300)
+    shown = Rg.regime_map("square", phi=phis, y0=[-2.0, -3.0], t_max=300, progress=True)
+    xr.testing.assert_identical(plain, shown)

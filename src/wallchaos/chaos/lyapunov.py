@@ -29,7 +29,8 @@ the section map itself (:class:`SectionMap`, which restarts every iterate on x =
 
 Parameters of the method and their defaults (``wallchaos.config``): d0 = 1e-8 (state
 units), renorm = 1.0 time unit (rounded to whole RK4 steps), transient = 0.3 of the run,
-first perturbation along (1, 1, 1)/√3. The estimate does not depend on them: on the
+total time t_max = 3000 (the paper's run; the sums cover the last 2100), first
+perturbation along (1, 1, 1)/√3. The estimate does not depend on them: on the
 square wall at Φ = 60π/64 (T = 3000) the flow exponent changes by 0.1 % for d0 from 1e-9
 to 1e-6 and renorm from 0.1 to 5, the transverse one by 1.5 % (docs/chaos.md, tested).
 At d0 = 1e-10 the separation starts to drown in the rounding of x ~ 10^3 (±2 %); above

@@ -39,6 +39,9 @@ __all__ = ["regime_map", "write_regime_map", "reclassify", "regime_record", "lya
 #: The paper's nine initial states y0 = −1.0, −1.5, …, −5.0 (MODEL.md).
 PAPER_Y0 = tuple(-1.0 - 0.5 * i for i in range(9))
 
+#: Blocks of Φ a regime map is cut into when it shows progress.
+PROGRESS_BLOCKS = 16
+
 #: Columns of the CSV table.
 REGIME_COLUMNS = ["phi", "y0", "regime", "period", "zero_one", "progress", "n_forward", "n_backward",
                   "lyapunov", "lyapunov_transverse", "lyapunov_map"]
@@ -166,7 +169,7 @@ def regime_map(wall="square", *, phi, y0=PAPER_Y0, theta0: float = 0.0, v: float
     max_points : int, optional
         Section points kept per run and direction (default all after the transient).
     progress : bool, default False
-        Show a progress bar.
+        Show a progress bar (over blocks of Φ, each one ``run_grid`` call).
 
     Returns
     -------
@@ -183,10 +186,24 @@ def regime_map(wall="square", *, phi, y0=PAPER_Y0, theta0: float = 0.0, v: float
     tol = check_positive("tol", tol)
     max_period = check_steps("max_period", max_period)
     records = ("section", "regime") + (("lyapunov",) if lyapunov else ())
-    ds = run_grid(wall, axes={"phi": np.atleast_1d(np.asarray(phi, dtype=object)),
-                              "y0": np.atleast_1d(np.asarray(y0, dtype=np.float64))},
-                  fixed=dict(theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt), steps=steps, t_max=t_max, law=law,
-                  records=records, transient=transient, max_points=max_points, progress=progress)
+    phis = np.atleast_1d(np.asarray(phi, dtype=object))
+    kw = dict(fixed=dict(theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt), steps=steps, t_max=t_max, law=law,
+              records=records, transient=transient, max_points=max_points)
+    y0s = np.atleast_1d(np.asarray(y0, dtype=np.float64))
+    if progress and phis.size > 1:
+        # run_grid's bar counts the section's RK4 steps only; the exponents' kernel runs
+        # inside a record, after it, for about three times as long. Blocks of Φ with one
+        # bar over them show the whole work.
+        from tqdm.auto import tqdm
+
+        blocks = np.array_split(np.arange(phis.size), min(phis.size, PROGRESS_BLOCKS))
+        parts = []
+        for idx in tqdm(blocks, desc=f"{wall.name} regime map", unit="block"):
+            parts.append(run_grid(wall, axes={"phi": phis[idx], "y0": y0s}, **kw))
+        ds = xr.concat(parts, dim="phi", data_vars="minimal", coords="minimal", compat="override",
+                       combine_attrs="override")
+    else:
+        ds = run_grid(wall, axes={"phi": phis, "y0": y0s}, **kw)
     if tol != config.PERIOD_TOL or max_period != config.PERIOD_MAX:
         return reclassify(ds, tol=tol, max_period=max_period)
     return _label(ds, tol, max_period)

@@ -23,7 +23,7 @@ from .attractors import grid_signatures, match_attractors
 from .basins import basins_of_attraction, write_basins
 from .bifpoints import FEIGENBAUM_DELTA, bifurcation_points, write_bifurcation_points
 from .lyapunov import lyapunov_settings
-from .periods import CHAOTIC, REGIMES
+from .periods import CHAOTIC, PERIODIC, REGIMES
 from .regimes import PAPER_Y0, paper_phi, regime_map, write_regime_map
 
 __all__ = ["beyond_the_paper", "ReportSettings", "QUICK", "FULL"]
@@ -71,6 +71,10 @@ def _save(fig, out: Path, stem: str) -> list[str]:
 
     plt.close(fig)
     return names
+
+
+def _side(code: int, period: int) -> str:
+    return f"period {period}" if code == PERIODIC else REGIMES[code]
 
 
 def _fmt_phi(phi: float) -> str:
@@ -237,11 +241,10 @@ def beyond_the_paper(out_dir: Path, quick: bool) -> str:
                f"{n_chk} with a periodic side.", "",
                "| Φ | from | to | type | border collision | sensor |", "|---|---|---|---|---|---|"]
         for p in res.points[:16]:
-            side = lambda c, k: f"period {k}" if c == 3 else REGIMES[c]  # noqa: E731
             sensor = " ".join(filter(None, [f"+{p.appeared}" if p.appeared else "",
                                             f"−{p.disappeared}" if p.disappeared else ""]))
             bc = "—" if p.border_collision is None else ("yes" if p.border_collision else "no")
-            md.append(f"| {_fmt_phi(p.phi)} | {side(p.regime_lo, p.period_lo)} | {side(p.regime_hi, p.period_hi)} | "
+            md.append(f"| {_fmt_phi(p.phi)} | {_side(p.regime_lo, p.period_lo)} | {_side(p.regime_hi, p.period_hi)} | "
                       f"{p.kind} | {bc} | {sensor} |")
         if len(res.points) > 16:
             md.append(f"| … | {len(res.points) - 16} more in bifurcation_points_{wall}.nc | | | | |")
