@@ -162,7 +162,7 @@ def regime_map(wall="square", *, phi, y0=PAPER_Y0, theta0: float = 0.0, v: float
     transient : float, default 0.3
         Fraction discarded, of each direction's crossings and of the Lyapunov run.
     lyapunov : bool, default True
-        Also compute the exponents (two-trajectory kernel, about three times the cost).
+        Also compute the exponents (a reference and two copies: about four times the cost).
     tol, max_period : default 0.05, 64
         Period detection (see :mod:`wallchaos.chaos.periods`); other values than the
         defaults reclassify from the kept section points.

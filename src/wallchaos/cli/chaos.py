@@ -46,13 +46,13 @@ def register(sub) -> None:
                     "backward, left the wall) from its section series, and its largest exponents. Writes "
                     "netCDF (everything, with the section values) or CSV (one row per run), and a figure: the "
                     "bifurcation diagram with the regimes and the exponent aligned under it.")
-    # MODEL.md's nine initial states (chaos.regimes.PAPER_Y0, not imported here: the CLI starts fast).
+    # MODEL.md's nine initial states (chaos.regimes.PAPER_Y0; the parser is built without the chaos package).
     _grid_command_options(p, 256, [-1.0 - 0.5 * i for i in range(9)],
                           "initial heights (default the paper's nine, −1 … −5)")
     p.add_argument("--tol", type=float, default=config.PERIOD_TOL,
                    help="period detection tolerance (y and θ, absolute)")
     p.add_argument("--max-period", type=int, default=config.PERIOD_MAX, help="longest period looked for")
-    p.add_argument("--no-lyapunov", action="store_true", help="skip the exponents (about 3x faster)")
+    p.add_argument("--no-lyapunov", action="store_true", help="skip the exponents (about 4x faster)")
     p.add_argument("--var", choices=("y", "theta"), default="y", help="section variable of the diagram")
     _output_options(p)
     p.set_defaults(func=_regimes)
