@@ -16,6 +16,7 @@ from ..params import ParameterError
 SUBCOMMANDS = (
     "wallchaos.cli.core",
     "wallchaos.cli.sweep",
+    "wallchaos.cli.chaos",
 )
 
 
