@@ -69,7 +69,7 @@ BAD = [
     (edit({'type = "sawtooth"': 'type = "flat"\namplitude = 1.0'}), "walls[0].amplitude: the flat wall has no"),
     (edit({'type = "sawtooth"': 'type = "sine"\nn = 0'}), "walls[0].n: must be an integer >= 1"),
     (edit(add_top='law = "pid"\n'), "law: unknown control law 'pid'"),
-    (edit(add_top='records = ["lyapunov"]\n'), "records[0]: unknown record 'lyapunov'"),
+    (edit(add_top='records = ["no_such_record"]\n'), "records[0]: unknown record 'no_such_record'"),
     (edit(add_top='records = ["section", "section"]\n'), "records: a record is listed twice"),
     (edit(add_top='records = []\n'), "records: give at least one record"),
     (edit(add_top="steps = 10\n"), "steps: give either steps or t_max, not both"),

@@ -150,7 +150,7 @@ def _axis_values(key: str, name: str, raw) -> np.ndarray:
         values = np.atleast_1d(raw).astype(np.float64)
         if not np.isfinite(values).all():
             bad = values[~np.isfinite(values)][0]
-            _fail(key, f"must hold finite numbers, got {bad!r}")
+            _fail(key, f"{name} must be a finite number, got {float(bad)!r}")
     elif isinstance(raw, dict):
         values = _range_values(key, raw, angle)
     elif isinstance(raw, (int, float, str, np.integer, np.floating)) and not isinstance(raw, bool):
