@@ -57,3 +57,28 @@ BUFFER_POINTS = 4_000_000
 #: RK4 steps per thread between two returns of the batch kernel (about a second of
 #: work), so that long runs report progress and a buffer can be emptied.
 STEPS_PER_CALL = 2_000_000
+
+# --- Figures and their measures (wallchaos.analysis) -------------------------------------
+
+#: Two section values closer than this (length for y, radians for θ) count as the same
+#: value when counting distinct values and testing for a period. A settled periodic orbit
+#: repeats its section values to about 1e-11 (RK4, Δt = 0.1); the narrowest aperiodic
+#: channels seen span 1e-5 with a few hundred values, so neighbours lie 1e-7 apart.
+DISTINCT_TOL = 1e-8
+
+#: Longest period looked for: a run whose section values repeat with no period up to
+#: this is reported as aperiodic (period 0).
+MAX_PERIOD = 64
+
+#: Two runs of one Φ column land on the same attractor when the Hausdorff distance
+#: between their section value sets is at most ATTRACTOR_ABS + ATTRACTOR_REL times the
+#: larger of their spreads (a finite sample of one chaotic band has gaps of about that).
+ATTRACTOR_ABS = 1e-3
+ATTRACTOR_REL = 0.25
+
+#: Gaps wider than this (length for y, radians for θ) between the sorted values of one Φ
+#: column separate two bands of a bifurcation diagram (period doubling splits bands).
+BAND_GAP = 0.02
+
+#: Rows of the per-column density histogram drawn for a bifurcation diagram.
+DENSITY_BINS = 480

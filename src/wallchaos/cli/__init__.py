@@ -15,6 +15,7 @@ from ..params import ParameterError
 
 SUBCOMMANDS = (
     "wallchaos.cli.core",
+    "wallchaos.cli.figures",
 )
 
 
