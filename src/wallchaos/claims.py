@@ -373,6 +373,9 @@ def _claim_backward(saw, path, figs) -> Claim:
                     f"dθ/dt = {turn:.3f} rad per unit time ({'counter-clockwise' if turn > 0 else 'clockwise'}).")
         nums.update(path_x_speed=vx, path_turn_rate=turn, path_y0=float(path.attrs["y0"]))
     verdict = AGREES if c["drifting_back"] > 0 else DIFFERS
+    if verdict == AGREES and path is not None and float(path["late_x_speed"]) < 0 and float(path["late_turn_rate"]) < 0:
+        verdict = DIFFERS
+        finding += " It does drive backwards, but turning clockwise, not counter-clockwise."
     return Claim("sawtooth_backward", "Sawtooth at Φ = 15π/16: the robot moves in the negative direction, turning "
                  "counter-clockwise in ellipses; perhaps another attractor regardless of Φ.", finding, verdict, figs,
                  {**nums, "first_backward_phi": float(back_cols.min()) if back_cols.size else math.nan})
@@ -474,15 +477,6 @@ def _claim_r_extremes(ext, fig) -> Claim:
                  AGREES if all(ok) else DIFFERS, fig, nums)
 
 
-def _claim_follow(path, fig) -> Claim:
-    near = float(path["late_near_r"])
-    finding = (f"Φ = π/64: the reading stays within 0.05 of r for {100 * near:.0f} % of the time; whether the robot "
-               "'heads for corners and narrowly passes them' is a matter of the path's shape (see the figure).")
-    verdict = AGREES if near >= 0.5 else UNDECIDED
-    return Claim("sawtooth_follow_segment", "Sawtooth, Φ = π/64: the robot follows the straight segment as long as it "
-                 "goes, heads for corners and narrowly passes them.", finding, verdict, fig, {"near_r_fraction": near})
-
-
 def _claim_cobweb(cob, fig) -> Claim:
     raw = cob["raw"].values
     c = float(cob.attrs["log_shift"])
@@ -500,7 +494,7 @@ def evaluate(data: dict, figures: dict) -> list[Claim]:
     data : dict of xarray.Dataset
         Keys ``bif_sawtooth``, ``bif_triangle``, ``bif_square`` (bifurcation data), and,
         when present, ``channel``, ``backward``, ``attractors``, ``r_sweep``,
-        ``r_extremes``, ``path_low``, ``cobweb``. A missing key skips its claims; a
+        ``r_extremes``, ``cobweb``. A missing key skips its claims; a
         cobweb whose shift failed is passed as the error message under
         ``cobweb_error``.
     figures : dict
@@ -530,8 +524,6 @@ def evaluate(data: dict, figures: dict) -> list[Claim]:
         out.append(_claim_r_extremes(data["r_extremes"], f("r_extremes")))
     if "r_sweep" in data:
         out.append(_claim_r_sweep(data["r_sweep"], f("r_sweep")))
-    if "path_low" in data:
-        out.append(_claim_follow(data["path_low"], f("path_low")))
     if "cobweb" in data:
         out.append(_claim_cobweb(data["cobweb"], f("cobweb")))
     elif "cobweb_error" in data:

@@ -119,8 +119,8 @@ def _path_and_section(ds, mod=True, **_):
 def _backward_path(ds, **_):
     fig = _new_figure(11.0, 4.5)
     a, b = fig.subplots(1, 2, width_ratios=[1.4, 1])
-    plots.plot_trajectory(ds, ax=a, kind="xy", mod=False)
-    a.set_title("(a) path, x not reduced", loc="left", fontsize=10)
+    plots.plot_trajectory(ds, ax=a, kind="xy", mod=True)
+    a.set_title("(a) path, x mod λ", loc="left", fontsize=10)
     plots.plot_trajectory(ds, ax=b, kind="t_x")
     b.set_title("(b) x against t", loc="left", fontsize=10)
     return fig
@@ -135,9 +135,8 @@ def _r_sweep(ds, mod=True, panels=False, **_):
     fig = _new_figure(5.0 * n, 4.5)
     axes = fig.subplots(1, n, squeeze=False)[0]
     for i, ax in enumerate(axes):
-        plots.plot_r_sweep(ds.isel(r=[i]), ax=ax, mod=mod)
+        plots.plot_r_sweep(ds.isel(r=[i]), ax=ax, mod=mod, fit_path=True)
         ax.set_title(f"r = {float(ds['r'].values[i]):g}", loc="left", fontsize=10)
-        ax.set_aspect("equal", adjustable="datalim")
     return fig
 
 

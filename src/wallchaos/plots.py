@@ -112,8 +112,19 @@ def plot_trajectory(data, ax=None, kind: str = "xy", mod: bool = True, show_wall
     return ax
 
 
-def plot_r_sweep(data, ax=None, mod: bool = True):
-    """The paths of :func:`~wallchaos.analysis.r_sweep`, one colour per set point r."""
+def plot_r_sweep(data, ax=None, mod: bool = True, fit_path: bool = False):
+    """The paths of :func:`~wallchaos.analysis.r_sweep`, one colour per set point r.
+
+    Parameters
+    ----------
+    data : xarray.Dataset
+        From :func:`wallchaos.analysis.r_sweep`.
+    mod : bool, default True
+        Draw x mod λ (else x).
+    fit_path : bool, default False
+        Fit the frame to the paths (with a margin) rather than to the wall, so a robot
+        circling in one place is not lost beside a long stretch of wall.
+    """
     import matplotlib as mpl
 
     ax = _axes(ax)
@@ -124,6 +135,10 @@ def plot_r_sweep(data, ax=None, mod: bool = True):
         h = row["x_mod" if mod else "x"].values
         ax.plot(h, row["y"].values, ".", ms=1.0, color=cmap(i / max(len(rs) - 1, 1)), label=f"r = {r:g}",
                 rasterized=True)
+    if fit_path:
+        ax.margins(0.25)
+        ax.autoscale_view()
+        ax.set_autoscale_on(False)
     _draw_wall(ax, data, mod, label="wall")
     ax.set_xlabel("x mod λ" if mod else "x")
     ax.set_ylabel("y")
@@ -192,9 +207,9 @@ def plot_bifurcation(data, ax=None, color_by_y0: bool = False, show_backward: bo
 
     Density is drawn from the per-column histogram (``density``, on a logarithmic colour
     scale) or, with ``color_by_y0``, as rasterised translucent points coloured by initial
-    state (the paper's square figure), drawn in a fixed shuffled order so that where
-    several initial states share an attractor their colours mix instead of the last one
-    hiding the others. Columns holding runs that drift in −x (``n_drifting_back``), that
+    state (the paper's square figure), drawn in interleaved layers so that where several
+    initial states share an attractor their colours mix instead of the last one hiding
+    the others. Columns holding runs that drift in −x (``n_drifting_back``), that
     have only backward crossings (``n_backward_only``) or none at all are marked along the
     top edge (``mark_runs``), so no run is hidden; :func:`plot_run_motion` counts them.
 
@@ -227,13 +242,15 @@ def plot_bifurcation(data, ax=None, color_by_y0: bool = False, show_backward: bo
         palette = mpl.colormaps["viridis"]
         cols = [palette(j / max(len(y0s) - 1, 1)) for j in range(len(y0s))]
         vals = data[main].values                                   # (phi, y0, point)
-        xs = np.broadcast_to(phi_pi[:, None, None], vals.shape).ravel()
-        which = np.broadcast_to(np.arange(len(y0s))[None, :, None], vals.shape).ravel()
-        ys = vals.ravel()
-        keep = np.flatnonzero(np.isfinite(ys))
-        order = keep[np.random.default_rng(0).permutation(keep.size)]  # draw order only
-        ax.scatter(xs[order], ys[order], s=1.5, c=np.asarray(cols)[which[order]], marker=".", linewidths=0,
-                   alpha=0.55, rasterized=True, zorder=2)
+        # Draw order only: each initial state's points in interleaved layers, so that where
+        # several share an attractor their colours mix instead of the last hiding the rest.
+        layers = 16
+        for layer in range(layers):
+            for j, col in enumerate(cols):
+                ys = vals[:, j, layer::layers]
+                xl = np.broadcast_to(phi_pi[:, None], ys.shape)
+                ax.plot(xl.ravel(), ys.ravel(), ".", ms=1.3, mew=0, color=col, alpha=0.55, rasterized=True,
+                        zorder=2)
         handles += [Line2D([], [], ls="", marker="s", color=c, label=f"y0 = {y0:g}") for c, y0 in zip(cols, y0s)]
     else:
         mesh = ax.pcolormesh(data["phi_edge"].values / math.pi, data["bin_edge"].values,
@@ -355,26 +372,31 @@ def plot_attractors_3d(data, ax=None, color_by: str = "group"):
     ax = _axes(ax, projection="3d")
     if not hasattr(ax, "zaxis"):
         raise ParameterError("plot_attractors_3d needs a 3-D Axes (fig.add_subplot(projection='3d'))")
+    from matplotlib.lines import Line2D
+
     groups = data["group"].values
     y0s = data["y0"].values
     tab = mpl.colormaps["tab10"]
     seq = mpl.colormaps["viridis"]
-    labelled = set()
-    for j, y0 in enumerate(y0s):
-        g = int(groups[j])
-        if color_by == "group":
-            col = tab(g % 10) if g >= 0 else "grey"
-            label = None if g in labelled else f"attractor {g + 1}" if g >= 0 else "no crossings"
-            labelled.add(g)
-        else:
-            col = seq(j / max(len(y0s) - 1, 1))
-            label = f"y0 = {y0:g}"
-        ax.scatter(data["x_mod"].values[j], data["y"].values[j], data["theta"].values[j], s=0.3, color=col,
-                   alpha=0.35, depthshade=False, label=label, rasterized=True)
+    if color_by == "group":
+        colours = [tab(int(g) % 10) if g >= 0 else (0.5, 0.5, 0.5, 1.0) for g in groups]
+        labels = {int(g): (f"attractor {int(g) + 1}" if g >= 0 else "no crossings", colours[j])
+                  for j, g in enumerate(groups)}
+    else:
+        colours = [seq(j / max(len(y0s) - 1, 1)) for j in range(len(y0s))]
+        labels = {j: (f"y0 = {y0:g}", colours[j]) for j, y0 in enumerate(y0s)}
+    shape = data["x_mod"].shape                                     # (y0, time)
+    which = np.broadcast_to(np.arange(shape[0])[:, None], shape).ravel()
+    # One scatter in a fixed shuffled order: where attractors overlap, both colours show.
+    order = np.random.default_rng(0).permutation(which.size)
+    ax.scatter(data["x_mod"].values.ravel()[order], data["y"].values.ravel()[order],
+               data["theta"].values.ravel()[order], s=0.3, c=np.asarray(colours)[which[order]], alpha=0.35,
+               depthshade=False, rasterized=True)
+    ax.legend(handles=[Line2D([], [], ls="", marker="o", color=c, label=lab) for lab, c in labels.values()],
+              fontsize=7, loc="upper left")
     ax.set_xlabel("x mod λ")
     ax.set_ylabel("y")
     ax.set_zlabel("θ (rad)")
-    ax.legend(fontsize=7, markerscale=12, loc="upper left")
     return ax
 
 

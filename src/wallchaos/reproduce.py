@@ -215,7 +215,7 @@ def reproduce(out_dir="wallchaos-output", *, quick: bool = False, settings: Repr
                                   progress=progress)
         cap = (f"{figures.describe_run(ds.attrs)}; Φ_k = kπ/{st.phi_count}, nine initial states (0, y0, 0), "
                f"y0 = −1.0, −1.5, …, −5.0; forward crossings only. "
-               + ("Points coloured by initial state, drawn in shuffled order. " if colour else
+               + ("Points coloured by initial state, drawn in interleaved layers. " if colour else
                   "Colour: values per bin over the column's peak (log scale). ")
                + "Lower panel: runs per column that loop back over the section, drift in −x after the transient, "
                  "cross only backwards, or never cross.")

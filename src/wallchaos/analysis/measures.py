@@ -133,9 +133,9 @@ def settling_ratio(values: np.ndarray) -> np.ndarray:
 
 
 def _nearest(sorted_b: np.ndarray, a: np.ndarray, circular: bool) -> np.ndarray:
-    """Distance from each of ``a`` to the nearest of ``sorted_b``."""
+    """Distance from each of ``a`` to the nearest of ``sorted_b`` (angles: in (−π, π], modulo 2π)."""
     if circular:
-        sorted_b = np.concatenate([sorted_b - TWO_PI, sorted_b, sorted_b + TWO_PI])
+        sorted_b = np.sort(np.concatenate([sorted_b - TWO_PI, sorted_b, sorted_b + TWO_PI]))
     i = np.searchsorted(sorted_b, a)
     lo = sorted_b[np.clip(i - 1, 0, sorted_b.size - 1)]
     hi = sorted_b[np.clip(i, 0, sorted_b.size - 1)]
