@@ -4,8 +4,9 @@
 
 Each reproduction runs as its own process (``python -m wallchaos reproduce --quiet``),
 exactly as a user starts it, compilation cache and all. The baseline, measured in the
-same run, is the section kernel's throughput on each wall (``run_grid`` on a 32 Φ × 9
-grid, warmed up first): from it follows the time the three diagrams' RK4 steps alone
+same run (before and after the reproductions; the faster of the two counts), is the
+section kernel's throughput on each wall (``run_grid`` on a 32 Φ × 9 grid, warmed up
+first): from it follows the time the three diagrams' RK4 steps alone
 need, and the ratio of the whole reproduction to that is its overhead (paths, measures,
 drawing, files). The targets are the issue's: full under 600 s, quick under 60 s, on
 this 2-core machine.
@@ -28,23 +29,15 @@ from pathlib import Path
 import numba
 import numpy as np
 
-import wallchaos as wc  # noqa: F401 - the package under test must import
-from wallchaos.analysis import PAPER_Y0
-from wallchaos.reproduce import ReproduceSettings
-from wallchaos.sweep import run_grid
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_kernel import _cpu_name  # noqa: E402
+
+from wallchaos.analysis import PAPER_Y0  # noqa: E402
+from wallchaos.reproduce import ReproduceSettings  # noqa: E402
+from wallchaos.sweep import run_grid  # noqa: E402
 
 WALLS = ("sawtooth", "triangle", "square")
 TARGET = {"quick": 60.0, "full": 600.0}
-
-
-def _cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def kernel_rates(steps: int = 3000, repeats: int = 3) -> dict:
@@ -90,19 +83,24 @@ def main(argv=None) -> int:
         print(f"load average before: {os.getloadavg()[0]:.2f} (a shared machine makes every time indicative)")
     except OSError:
         pass
-    rates = kernel_rates()
-    mean_rate = len(rates) / sum(1 / r for r in rates.values())  # equal steps per wall
-    for wall, r in rates.items():
-        print(f"baseline kernel rate, {wall}: {r / 1e6:.2f} M steps/s")
-    results = {"rates": rates, "runs": {}}
+    before = kernel_rates()
     modes = ["quick"] + ([] if a.skip_full else ["full"])
-    print(f"{'mode':>6} {'diagram steps':>14} {'kernel-only s':>14} {'measured s':>11} {'× kernel-only':>14} "
-          f"{'target s':>9}  verdict")
+    measured = {}
     for mode in modes:
         st = ReproduceSettings.coarse() if mode == "quick" else ReproduceSettings.full()
-        steps = diagram_steps(st)
+        measured[mode] = (diagram_steps(st), [time_reproduce(mode == "quick") for _ in range(max(1, a.repeats))])
+    after = kernel_rates()
+    # The baseline is measured before and after; the faster of the two is the less disturbed one.
+    rates = {w: max(before[w], after[w]) for w in WALLS}
+    mean_rate = len(rates) / sum(1 / r for r in rates.values())  # equal steps per wall
+    for wall in WALLS:
+        print(f"baseline kernel rate, {wall}: {before[wall] / 1e6:.2f} M steps/s before, "
+              f"{after[wall] / 1e6:.2f} after (using {rates[wall] / 1e6:.2f})")
+    results = {"rates_before": before, "rates_after": after, "runs": {}}
+    print(f"{'mode':>6} {'diagram steps':>14} {'kernel-only s':>14} {'measured s':>11} {'× kernel-only':>14} "
+          f"{'target s':>9}  verdict")
+    for mode, (steps, times) in measured.items():
         ideal = steps / mean_rate
-        times = [time_reproduce(mode == "quick") for _ in range(max(1, a.repeats))]
         t = statistics.median(times)
         ok = "within target" if t < TARGET[mode] else "OVER target"
         print(f"{mode:>6} {steps:>14,} {ideal:>14.1f} {t:>11.1f} {t / ideal:>14.2f} {TARGET[mode]:>9.0f}  {ok}")

@@ -108,7 +108,7 @@ def test_theta_diagram_and_color_options():
     (dict(direction="sideways"), "direction must be one of forward, backward"),
     (dict(y0=[]), "at least one initial height"),
     (dict(y0=[-1.0, -1.0]), "must be distinct"),
-    (dict(y0=[float("nan")]), "y0 must be finite"),
+    (dict(y0=[float("nan")]), "y0 must be a finite number"),
     (dict(transient=1.0), r"transient must be in \[0, 1\)"),
     (dict(t_max=-1.0), "t_max must be > 0"),
     (dict(r=5.0), r"r must be in \[0, R\]"),

@@ -67,6 +67,19 @@ def test_axes_are_labelled_in_the_papers_terms(data):
     assert "2.65" in ax.get_xlabel() and "log" in ax.get_xlabel()
 
 
+def test_frames_fitted_to_the_path_hold_it(data):
+    ds = analysis.poincare("square", phi=[15 * math.pi / 16], y0=[-2.0, -3.0], t_max=300).isel(phi=0)
+    assert np.isfinite(ds["y_back"].values).any()  # the case where the frame is fitted
+    ax = plots.plot_poincare(ds, ax=_ax())
+    y = ds["y"].values[np.isfinite(ds["y"].values)]
+    th = ds["theta"].values[np.isfinite(ds["theta"].values)]
+    assert ax.get_ylim()[0] <= y.min() and ax.get_ylim()[1] >= y.max()
+    assert ax.get_xlim()[0] <= th.min() and ax.get_xlim()[1] >= th.max()
+    ax = plots.plot_trajectory(data["traj"], ax=_ax(), mod=False, fit_path=True)
+    assert ax.get_xlim()[0] <= data["traj"]["x"].values.min() and ax.get_xlim()[1] >= data["traj"]["x"].values.max()
+    assert ax.get_xlim()[1] - ax.get_xlim()[0] < 2 * np.ptp(data["traj"]["x"].values)
+
+
 def test_3d_view_needs_3d_axes(data):
     fig = Figure()
     ax3 = fig.add_subplot(projection="3d")

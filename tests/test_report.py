@@ -45,7 +45,8 @@ def _diagram(values, phis=None, value="y"):
     n_phi, n_y0, _ = values.shape
     phis = np.pi * np.arange(1, n_phi + 1) / n_phi if phis is None else np.asarray(phis)
     ds = xr.Dataset(
-        {value: (("phi", "y0", "point"), values), f"{value}_back": (("phi", "y0", "point"), np.full_like(values, np.nan)),
+        {value: (("phi", "y0", "point"), values),
+         f"{value}_back": (("phi", "y0", "point"), np.full_like(values, np.nan)),
          "x_final": (("phi", "y0"), np.full((n_phi, n_y0), 100.0)),
          "late_drift": (("phi", "y0"), np.full((n_phi, n_y0), 1.0))},
         coords={"phi": phis, "y0": -1.0 - 0.5 * np.arange(n_y0)},

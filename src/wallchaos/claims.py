@@ -16,7 +16,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import xarray as xr
 
 from .params import format_phi
 
@@ -61,11 +60,13 @@ SHARP_FACTOR = 10.0
 FULL_CHAOS_FRACTION = 0.5
 
 RULES = [
-    f"A Φ named by the paper is matched when the measured Φ lies within π/32 of it (half the "
-    f"paper's coarsest step, π/16); features are looked for within ±π/16 of the paper's Φ.",
-    f"A run is irregular (chaotic or at least aperiodic) when its section values after the "
-    f"transient repeat with no period up to the longest looked for, and the spread of their second "
-    f"half is at least {SETTLED_RATIO:g} times that of the first (it is not still converging).",
+    "A Φ named by the paper is matched when the measured Φ lies within π/32 of it (half the "
+    "paper's coarsest step, π/16); features are looked for within ±π/16 of the paper's Φ.",
+    f"A run is irregular when its section values after the transient repeat with no period up to "
+    f"the longest looked for, and the spread of their second half is at least {SETTLED_RATIO:g} times "
+    f"that of the first (it is not still converging). Irregular means chaotic or quasi-periodic: "
+    f"these measures do not tell the two apart (Lyapunov exponents do), so a claim of chaos that "
+    f"rests on irregularity alone cannot be decided here.",
     f"Chaos starts at the least Φ from which at least {100 * ONSET_FRACTION:g} % of the runs are "
     f"irregular over [Φ, Φ + π/32]; it is visible in the diagram when the runs' spread is also at "
     f"least {100 * VISIBLE_FRACTION:g} % of the diagram's value range.",
@@ -274,9 +275,14 @@ def _claim_channel(saw, fig) -> Claim:
     if narrow_win.size:
         finding += (f" Within ±π/16 the irregular channel is widest at Φ = {_pi(widest)} "
                     f"({_fmt(np.nanmax(col_sp[narrow_win]))}).")
-    verdict = AGREES if (narrow and irregular) else DIFFERS
-    if verdict == AGREES and np.isfinite(widest) and abs(widest - phi) > PHI_TOL:
-        finding += " The channel exists as described; 'most pronounced at 19π/64' is not borne out."
+    if narrow and irregular:
+        verdict = UNDECIDED
+        finding += (" A narrow, stable channel with aperiodic motion inside it, as described; whether that "
+                    "motion is chaotic or quasi-periodic these measures cannot tell.")
+        if np.isfinite(widest) and abs(widest - phi) > PHI_TOL:
+            finding += " 'Most pronounced at 19π/64' is not borne out."
+    else:
+        verdict = DIFFERS
     return Claim("sawtooth_channel", "Sawtooth: the path stays in a very narrow, stable channel but is chaotic "
                  "within it, most pronounced near Φ ≈ 19π/64.", finding, verdict, fig,
                  {**c, "widest_channel_phi_in_window": widest, "value_range": rng})
@@ -292,7 +298,11 @@ def _claim_low_phi(saw, fig) -> Claim:
     finding = (f"For Φ < 19π/64 ({int(low.sum())} columns, {n} runs), {int(irr.sum())} runs are irregular, "
                f"{int(hidden.sum())} of them with a spread below {100 * VISIBLE_FRACTION:g} % of the diagram's "
                f"range: irregular but invisible at the diagram's scale.")
-    verdict = AGREES if hidden.sum() > 0 else DIFFERS
+    if hidden.sum() > 0:
+        verdict = UNDECIDED
+        finding += " Aperiodic motion that looks stable exists; chaotic or quasi-periodic, these measures cannot tell."
+    else:
+        verdict = DIFFERS
     return Claim("sawtooth_low_phi", "Sawtooth: chaotic behaviour even at low Φ where the path appears stable "
                  "(perhaps because of the sharp corners).", finding, verdict, fig,
                  {"runs": n, "irregular": int(irr.sum()), "irregular_invisible": int(hidden.sum())})
@@ -308,7 +318,6 @@ def _claim_dies_down(bifs, figs) -> Claim:
         sp = np.where(irr, ds["spread_run"].values, np.nan)
         before = (phis >= first[name]) & (phis <= math.pi / 2 - PHI_WINDOW)
         around = np.abs(phis - math.pi / 2) <= PHI_TOL + 1e-12
-        after = (phis > math.pi / 2 + PHI_TOL)
         s_before = float(np.nanmedian(sp[before])) if np.isfinite(sp[before]).any() else math.nan
         s_around = float(np.nanmedian(sp[around])) if np.isfinite(sp[around]).any() else math.nan
         f_before = float(irr[before].mean()) if before.any() else math.nan
@@ -386,12 +395,14 @@ def _claim_first_chaos(ds, name, paper, paper_text, fig) -> Claim:
     vis = visible_onset(ds)
     finding = (f"Irregular runs dominate from Φ = {_pi(onset)}; chaos visible at the diagram's scale from "
                f"Φ = {_pi(vis)} (paper: {_pi(paper)}).")
-    if np.isfinite(onset) and abs(onset - paper) <= PHI_TOL:
+    near = [p for p in (onset, vis) if np.isfinite(p) and abs(p - paper) <= PHI_TOL]
+    if near:
         verdict = AGREES
     else:
         verdict = DIFFERS
-        if np.isfinite(onset):
-            finding += f" The onset is {'earlier' if onset < paper else 'later'} by {_pi(abs(onset - paper))}."
+        for label, p in (("irregularity", onset), ("visible chaos", vis)):
+            if np.isfinite(p):
+                finding += f" The onset of {label} is {'earlier' if p < paper else 'later'} by {_pi(abs(p - paper))}."
     return Claim(f"{name}_first_chaos", paper_text, finding, verdict, fig,
                  {"irregular_onset": onset, "visible_onset": vis, "paper": paper})
 
@@ -417,8 +428,9 @@ def _claim_sharp(ds, paper, fig) -> Claim:
     events = sharp_transitions(ds)
     win = [e for e in events if abs(e[0] - paper) <= PHI_WINDOW + 1e-12]
     near = _closest(events, paper)
-    finding = "Sharp changes of the column spread (factor ≥ {:g} between neighbouring columns) within ±π/16 of 3π/4: {}.".format(
-        SHARP_FACTOR, ", ".join(f"{_pi(p)} (×{f:.0f})" for p, f in win) or "none")
+    listing = ", ".join(f"{_pi(p)} (×{f:.0f})" for p, f in win) or "none"
+    finding = (f"Sharp changes of the column spread (factor ≥ {SHARP_FACTOR:g} between neighbouring columns) "
+               f"within ±π/16 of 3π/4: {listing}.")
     if near is not None:
         finding += f" Nearest to 3π/4: Φ = {_pi(near[0])} (×{near[1]:.0f})."
     verdict = AGREES if near is not None and abs(near[0] - paper) <= PHI_TOL else DIFFERS
@@ -444,7 +456,8 @@ def _claim_r_sweep(sweep, fig) -> Claim:
     s = sweep["late_mean_s"].values
     order = np.argsort(rs)
     mono = bool(np.all(np.diff(s[order]) > 0))
-    finding = ("Mean reading s after the transient: " + ", ".join(f"r = {r:g}: {v:.2f}" for r, v in zip(rs[order], s[order]))
+    listing = ", ".join(f"r = {r:g}: {v:.2f}" for r, v in zip(rs[order], s[order]))
+    finding = ("Mean reading s after the transient: " + listing
                + (" — it grows with r: a smaller r keeps the robot closer to the wall." if mono else
                   " — not monotone in r."))
     return Claim("r_sweep", "Φ = π/64, R = 4: decreasing r makes the robot follow the wall more closely.", finding,
@@ -463,12 +476,13 @@ def _claim_r_extremes(ext, fig) -> Claim:
         kind = "a straight line" if straight else "circles" if circles else "neither circles nor a straight line"
         if r == R:
             rule = tmax <= 1e-12
-            parts.append(f"r = R = {r:g}: largest dθ/dt = {tmax:.3g} (never counter-clockwise: {'yes' if rule else 'no'}); "
-                         f"after the transient it drives {kind} (dθ/dt = {rate:.3g}, dx/dt = {vx:.3g})")
+            parts.append(f"r = R = {r:g}: largest dθ/dt = {tmax:.3g} "
+                         f"(never counter-clockwise: {'yes' if rule else 'no'}); after the transient it drives "
+                         f"{kind} (dθ/dt = {rate:.3g}, dx/dt = {vx:.3g})")
         else:
             rule = tmin >= -1e-12
-            parts.append(f"r = {r:g}: least dθ/dt = {tmin:.3g} (never clockwise: {'yes' if rule else 'no'}); after the "
-                         f"transient it drives {kind} (dθ/dt = {rate:.3g}, extent {ext_late:.3g})")
+            parts.append(f"r = {r:g}: least dθ/dt = {tmin:.3g} (never clockwise: {'yes' if rule else 'no'}); "
+                         f"after the transient it drives {kind} (dθ/dt = {rate:.3g}, extent {ext_late:.3g})")
         ok.append(rule and (straight or circles))
         nums[f"r={r:g}"] = {"turn_max": tmax, "turn_min": tmin, "late_turn_rate": rate, "late_extent": ext_late,
                             "late_x_speed": vx}
@@ -505,7 +519,8 @@ def evaluate(data: dict, figures: dict) -> list[Claim]:
     out = [
         _claim_channel(saw, f("channel", "bif_sawtooth")),
         _claim_low_phi(saw, f("bif_sawtooth")),
-        _claim_dies_down({"sawtooth": saw, "triangle": tri, "square": sq}, f("bif_sawtooth", "bif_triangle", "bif_square")),
+        _claim_dies_down({"sawtooth": saw, "triangle": tri, "square": sq},
+                         f("bif_sawtooth", "bif_triangle", "bif_square")),
         _claim_sawtooth_doubling(saw, f("bif_sawtooth")),
         _claim_backward(saw, data.get("backward"), f("backward", "bif_sawtooth")),
         _claim_first_chaos(tri, "triangle", 3 * math.pi / 16, "Triangle: the first chaotic behaviour around "

@@ -116,13 +116,18 @@ def _path_and_section(ds, mod=True, **_):
     return fig
 
 
-def _backward_path(ds, **_):
-    fig = _new_figure(11.0, 4.5)
-    a, b = fig.subplots(1, 2, width_ratios=[1.4, 1])
+def _backward_path(ds, last=400, **_):
+    fig = _new_figure(15.0, 4.5)
+    a, b, c = fig.subplots(1, 3, width_ratios=[1.3, 1, 1])
     plots.plot_trajectory(ds, ax=a, kind="xy", mod=True)
     a.set_title("(a) path, x mod λ", loc="left", fontsize=10)
     plots.plot_trajectory(ds, ax=b, kind="t_x")
     b.set_title("(b) x against t", loc="left", fontsize=10)
+    tail = ds.isel(time=slice(-int(last) - 1, None))
+    plots.plot_trajectory(tail, ax=c, kind="xy", mod=False, fit_path=True)
+    c.set_aspect("equal", adjustable="box")
+    span = float(tail["t"].values[-1] - tail["t"].values[0])
+    c.set_title(f"(c) the last {span:g} time units, x not reduced", loc="left", fontsize=10)
     return fig
 
 

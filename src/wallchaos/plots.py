@@ -48,6 +48,13 @@ def _draw_wall(ax, data, mod: bool, **kw):
         ax.plot(data["wall_x"].values, data["wall_y"].values, color=C_WALL, lw=1.6, **kw)
 
 
+def _fit_to_drawn(ax, margin: float = 0.25):
+    """Freeze the frame around what is drawn so far (with a margin): what follows is clipped."""
+    ax.margins(margin)
+    ax.autoscale_view()
+    ax.set_autoscale_on(False)
+
+
 def plot_wall(data, ax=None, wall: str | None = None):
     """One wall of :func:`~wallchaos.analysis.wall_profiles` (default its first).
 
@@ -75,7 +82,7 @@ def plot_wall(data, ax=None, wall: str | None = None):
 
 
 def plot_trajectory(data, ax=None, kind: str = "xy", mod: bool = True, show_wall: bool = True,
-                    show_transient: bool = True):
+                    show_transient: bool = True, fit_path: bool = False):
     """A path as the paper draws it: one point per RK4 step.
 
     Parameters
@@ -91,6 +98,8 @@ def plot_trajectory(data, ax=None, kind: str = "xy", mod: bool = True, show_wall
         Draw the wall (xy only).
     show_transient : bool, default True
         Draw the transient part (``settled == 0``) in grey; otherwise leave it out.
+    fit_path : bool, default False
+        Fit the frame to the path rather than to the wall (xy, x not reduced).
     """
     if kind not in TRAJECTORY_KINDS:
         raise ParameterError(f"kind must be one of {', '.join(TRAJECTORY_KINDS)}, got {kind!r}")
@@ -105,6 +114,8 @@ def plot_trajectory(data, ax=None, kind: str = "xy", mod: bool = True, show_wall
         ax.plot(h[~settled], v[~settled], ".", ms=1.0, color=C_TRANSIENT, label="transient", rasterized=True)
     ax.plot(h[settled], v[settled], ".", ms=1.0, color=C_MAIN, label="path", rasterized=True)
     if kind == "xy" and show_wall:
+        if fit_path:
+            _fit_to_drawn(ax)
         _draw_wall(ax, data, mod, label="wall")
     ax.set_xlabel(cols[2])
     ax.set_ylabel(cols[3])
@@ -136,9 +147,7 @@ def plot_r_sweep(data, ax=None, mod: bool = True, fit_path: bool = False):
         ax.plot(h, row["y"].values, ".", ms=1.0, color=cmap(i / max(len(rs) - 1, 1)), label=f"r = {r:g}",
                 rasterized=True)
     if fit_path:
-        ax.margins(0.25)
-        ax.autoscale_view()
-        ax.set_autoscale_on(False)
+        _fit_to_drawn(ax)
     _draw_wall(ax, data, mod, label="wall")
     ax.set_xlabel("x mod λ" if mod else "x")
     ax.set_ylabel("y")
@@ -341,7 +350,7 @@ def plot_poincare(data, ax=None, color_by_y0: bool = True, show_backward: bool =
     if show_backward and np.isfinite(data["y_back"].values).any():
         # The frame is fitted to the forward crossings (the map the paper plots): a few
         # backward crossings far away would otherwise shrink the attractor to a dot.
-        ax.autoscale(False)
+        _fit_to_drawn(ax, margin=0.05)
         ax.plot(data["theta_back"].values.ravel(), data["y_back"].values.ravel(), "x", ms=2, color=C_BACK,
                 alpha=0.6, label="backward crossings (in frame)", rasterized=True)
     ax.set_xlabel("θ at x = kλ (rad)")

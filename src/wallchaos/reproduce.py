@@ -208,8 +208,9 @@ def reproduce(out_dir="wallchaos-output", *, quick: bool = False, settings: Repr
         data[key] = ds
 
     # --- the three bifurcation diagrams first: other figures choose from them ----------
-    for key, wall, value, colour in (("bif_sawtooth", "sawtooth", "y", False), ("bif_triangle", "triangle", "theta", False),
-                                     ("bif_square", "square", "y", True)):
+    diagrams = (("bif_sawtooth", "sawtooth", "y", False), ("bif_triangle", "triangle", "theta", False),
+                ("bif_square", "square", "y", True))
+    for key, wall, value, colour in diagrams:
         prog.start(f"{specs[key].stem}: {wall}, {st.phi_count} Φ × {len(y0s)} initial states × T = {T:g}")
         ds = analysis.bifurcation(wall, value=value, phi_count=st.phi_count, y0=y0s, t_max=T, transient=0.3,
                                   progress=progress)
@@ -270,12 +271,14 @@ def reproduce(out_dir="wallchaos-output", *, quick: bool = False, settings: Repr
     split = _pick_split_phi(sq, 49 * math.pi / 64)
     phis = [49 * math.pi / 64, 15 * math.pi / 16]
     ds = analysis.poincare("square", phi=phis, y0=y0s, t_max=T, transient=0.3)
-    save("poincare", ds, "poincare", f"{figures.describe_run(ds.attrs, skip=('phi',))}; (a) Φ = 49π/64, (b) Φ = 15π/16; "
-         "nine initial states (0, y0, 0), forward crossings in colour, backward ones as red crosses.")
+    save("poincare", ds, "poincare", f"{figures.describe_run(ds.attrs, skip=('phi',))}; "
+         "(a) Φ = 49π/64, (b) Φ = 15π/16; nine initial states (0, y0, 0), forward crossings in colour, backward "
+         "ones as red crosses (axes fitted to the forward crossings).")
     att_phis = [49 * math.pi / 64] + ([split] if split is not None and abs(split - 49 * math.pi / 64) > 1e-12 else [])
     ds = analysis.attractor_paths("square", phi=att_phis, y0=y0s, t_max=T, transient=0.3, stride=st.stride_3d)
-    note = ("; (b) Φ = " + format_phi(split) + ", the Φ nearest 49π/64 at which the diagram's runs split into two or "
-            "more attractor groups") if len(att_phis) > 1 else "; no Φ of the diagram splits the runs into two groups"
+    note = ("; (b) Φ = " + format_phi(split) + ", the Φ nearest 49π/64 at which the diagram's runs split into "
+            "two or more attractor groups") if len(att_phis) > 1 else (
+        "; no Φ of the diagram splits the runs into two groups")
     save("attractors", ds, "attractors_3d", f"{figures.describe_run(ds.attrs, skip=('phi',))}; (a) Φ = 49π/64{note}; "
          f"every {st.stride_3d}th state after the transient; colour = attractor group.")
     prog.done()

@@ -19,7 +19,7 @@ import numpy as np
 import xarray as xr
 
 from .. import config
-from ..params import ParameterError, check_range, check_steps, parse_phi
+from ..params import ParameterError, check_finite, check_range, check_steps, parse_phi
 from ..sweep import register_record, run_grid
 from ..walls import get_wall
 from . import measures
@@ -99,15 +99,7 @@ def _check_y0(y0) -> np.ndarray:
     arr = np.atleast_1d(np.asarray(y0, dtype=object)).ravel()
     if arr.size == 0:
         raise ParameterError("y0 must hold at least one initial height, got an empty list")
-    out = []
-    for v in arr:
-        try:
-            x = float(v)
-        except (TypeError, ValueError):
-            raise ParameterError(f"y0 must be finite numbers, got {v!r}") from None
-        if not math.isfinite(x):
-            raise ParameterError(f"y0 must be finite numbers, got {x!r}")
-        out.append(x)
+    out = [check_finite("y0", v) for v in arr]
     if len(set(out)) != len(out):
         raise ParameterError(f"y0 values must be distinct, got {out!r}")
     return np.array(out)

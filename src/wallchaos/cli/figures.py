@@ -40,6 +40,16 @@ def _save(ds, figure, a, caption, **options) -> int:
     return 0
 
 
+def _one_run_command(sub, name, help_text, description):
+    """A subcommand about one run: the wall, the robot, the start and the run length."""
+    p = add_command(sub, name, help_text, description)
+    add_wall_options(p)
+    add_robot_options(p)
+    add_start_options(p)
+    add_time_options(p)
+    return p
+
+
 def _y0_list(p, help_text):
     from ..analysis import PAPER_Y0
 
@@ -51,12 +61,8 @@ def register(sub) -> None:
     from ..analysis.bifurcation import DIRECTIONS, VALUES
     from ..plots import TRAJECTORY_KINDS
 
-    p = add_command(sub, "trajectory", "draw a path: x–y, x–θ and y–θ with x mod λ",
-                    "Integrate one run and draw it as the paper does (one point per RK4 step, x taken mod λ).")
-    add_wall_options(p)
-    add_robot_options(p)
-    add_start_options(p)
-    add_time_options(p)
+    p = _one_run_command(sub, "trajectory", "draw a path: x–y, x–θ and y–θ with x mod λ",
+                         "Integrate one run and draw it as the paper does (one point per RK4 step, x taken mod λ).")
     p.add_argument("--kind", choices=[*TRAJECTORY_KINDS, "all"], default="all",
                    help="which plane to draw (all: x–y, x–θ and y–θ side by side)")
     p.add_argument("--no-mod", action="store_true", help="draw x itself, not x mod λ")
@@ -64,13 +70,10 @@ def register(sub) -> None:
     _outputs(p)
     p.set_defaults(func=_trajectory)
 
-    p = add_command(sub, "cobweb", "draw the cobweb (Verhulst) diagram of one run's section values",
-                    "The return map u_{n+1} against u_n of one run's section values, the diagonal and the "
-                    "staircase; u = y (or θ), or log(y + c) with --log-shift c (the paper uses 2.65 on the sawtooth).")
-    add_wall_options(p)
-    add_robot_options(p)
-    add_start_options(p)
-    add_time_options(p)
+    p = _one_run_command(sub, "cobweb", "draw the cobweb (Verhulst) diagram of one run's section values",
+                         "The return map u_{n+1} against u_n of one run's section values, the diagonal and the "
+                         "staircase; u = y (or θ), or log(y + c) with --log-shift c (the paper uses 2.65 on "
+                         "the sawtooth).")
     p.add_argument("--value", choices=VALUES, default="y", help="section coordinate")
     p.add_argument("--log-shift", type=float, default=None,
                    help="draw log(value + c); every value must exceed −c (else the command fails, naming it)")
@@ -104,7 +107,8 @@ def register(sub) -> None:
                     "Section values (y, θ) of runs from several initial states, one panel per Φ.")
     add_wall_options(p)
     add_robot_options(p, phi=False)
-    p.add_argument("--phi", nargs="+", required=True, help="one or more Φ (radians or multiples of π), one panel each")
+    p.add_argument("--phi", nargs="+", required=True,
+                   help="one or more Φ (radians or multiples of π), one panel each")
     _y0_list(p, "initial heights")
     p.add_argument("--t-max", type=float, default=3000.0, help="run time T")
     p.add_argument("--transient", type=float, default=0.3, help="fraction of the section values discarded")
@@ -119,13 +123,9 @@ def register(sub) -> None:
     _outputs(p)
     p.set_defaults(func=_walls)
 
-    p = add_command(sub, "animate", "animate the robot driving (GIF, or MP4 with ffmpeg)",
-                    "Draw the wall, the path, the robot, its field-of-view sector and the sensed point frame by "
-                    "frame. GIF needs only Pillow; MP4 needs ffmpeg on PATH.")
-    add_wall_options(p)
-    add_robot_options(p)
-    add_start_options(p)
-    add_time_options(p)
+    p = _one_run_command(sub, "animate", "animate the robot driving (GIF, or MP4 with ffmpeg)",
+                         "Draw the wall, the path, the robot, its field-of-view sector and the sensed point frame by "
+                         "frame. GIF needs only Pillow; MP4 needs ffmpeg on PATH.")
     p.add_argument("--fps", type=float, default=20.0, help="frames per second")
     p.add_argument("--stride", type=int, default=5, help="draw every stride-th RK4 state")
     p.add_argument("--trail", type=int, default=400, help="states of path drawn behind the robot")
@@ -135,8 +135,8 @@ def register(sub) -> None:
     p.set_defaults(func=_animate)
 
     p = add_command(sub, "reproduce", "reproduce every figure of the paper, with data and a report",
-                    "Every figure of MODEL.md's 'What the paper shows' plus the x–θ, y–θ and 3-D views, as PNG and "
-                    "SVG with their data (netCDF), and report.md / report.html setting the paper's claims beside "
+                    "Every figure of MODEL.md's 'What the paper shows' plus the x–θ, y–θ and 3-D views, as PNG "
+                    "and SVG with their data (netCDF), and report.md / report.html setting the paper's claims beside "
                     "this project's measurements. Full fidelity takes minutes; --quick under one.")
     p.add_argument("--out", default="wallchaos-output", help="output folder (created if missing)")
     p.add_argument("--quick", action="store_true", help="coarse but complete: 64 Φ values, T = 1000")
