@@ -116,3 +116,22 @@ def test_redraw_command(tmp_path, capsys):
     assert (tmp_path / "w.svg").is_file()
     assert main(["redraw", str(tmp_path / "none.nc")]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_mp4_goes_through_ffmpeg(tmp_path, monkeypatch):
+    """A stand-in ffmpeg that checks the raw frames it is piped and writes the file it is told to."""
+    bindir = tmp_path / "bin"
+    bindir.mkdir()
+    fake = bindir / "ffmpeg"
+    fake.write_text("#!/bin/sh\n"
+                    "for last; do :; done\n"
+                    "n=$(wc -c | tr -d ' ')\n"
+                    "[ \"$n\" -gt 0 ] || exit 3\n"
+                    "printf 'mp4 %s' \"$n\" > \"$last\"\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("PATH", f"{bindir}:{__import__('os').environ['PATH']}")
+    out = tmp_path / "robot.mp4"
+    assert main(["animate", "--phi", "1", "--steps", "30", "--stride", "10", "--dpi", "40", "--out", str(out)]) == 0
+    text = out.read_text()
+    assert text.startswith("mp4 ") and int(text.split()[1]) % 3 == 0  # whole RGB frames were piped
+    assert (tmp_path / "robot.nc").is_file() and not list(tmp_path.glob("*.part"))
