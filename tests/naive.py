@@ -69,7 +69,9 @@ def ray_hit(p, e, a, d, R):
     if max(ta, tb) < 0:
         return None
     if min(ta, tb) <= 0:
-        return 0.0
+        # The segment spans the robot along the ray: its point nearest p is the foot of
+        # the perpendicular (0 when it truly passes through p, ~1e-12 when it grazes).
+        return abs(wx * d[1] - wy * d[0]) / length
     q = a if ta <= tb else (a[0] + d[0], a[1] + d[1])
     return math.sqrt((q[0] - p[0]) ** 2 + (q[1] - p[1]) ** 2)
 

@@ -408,6 +408,9 @@ def _claim_first_chaos(ds, name, paper, paper_text, fig) -> Claim:
 
 
 def _claim_disconnect(ds, name, paper, paper_text, fig, y0=None) -> Claim:
+    key = f"{name}_disconnect" + ("" if y0 is None else "_y0")
+    if y0 is not None and not np.isclose(ds["y0"].values, y0).any():
+        return Claim(key, paper_text, f"No run of the diagram starts from (0, {y0:g}, 0).", UNDECIDED, fig)
     events = disconnects(ds, y0)
     near = _closest(events, paper)
     who = "the column" if y0 is None else f"the run from (0, {y0:g}, 0)"
@@ -421,7 +424,7 @@ def _claim_disconnect(ds, name, paper, paper_text, fig, y0=None) -> Claim:
                     f"{'' if i == 0 else ' (' + str(int(ds['n_groups'].values[i - 1])) + ' just before)'}.")
         nums["nearest"] = near
     verdict = AGREES if near is not None and abs(near[0] - paper) <= PHI_TOL else DIFFERS
-    return Claim(f"{name}_disconnect" + ("" if y0 is None else "_y0"), paper_text, finding, verdict, fig, nums)
+    return Claim(key, paper_text, finding, verdict, fig, nums)
 
 
 def _claim_sharp(ds, paper, fig) -> Claim:
