@@ -91,7 +91,10 @@ def _edge_hit(px, py, ex, ey, ax, ay, dx, dy, length, R):
     if max(ta, tb) < 0.0:
         return math.inf, 0.0, 0.0, False
     if min(ta, tb) <= 0.0:
-        return 0.0, px, py, False  # p itself lies on the segment
+        # The segment spans the robot along the ray: its point nearest p is the foot of
+        # the perpendicular (at a distance below COLLINEAR_REL·R).
+        u = -(wx * dx + wy * dy) / (length * length)
+        return abs(wx * dy - wy * dx) / length, ax + u * dx, ay + u * dy, False
     if ta <= tb:
         return math.sqrt(wx * wx + wy * wy), ax, ay, True
     qx = ax + dx

@@ -17,6 +17,7 @@ SUBCOMMANDS = (
     "wallchaos.cli.core",
     "wallchaos.cli.sweep",
     "wallchaos.cli.chaos",
+    "wallchaos.cli.figures",
 )
 
 
