@@ -29,13 +29,6 @@ def test_missing_image_is_an_error(tmp_path):
         report.markdown_to_html("![x](gone.png)", base=tmp_path)
 
 
-def test_beyond_the_paper_absent_without_the_chaos_package(tmp_path, monkeypatch):
-    import sys
-
-    monkeypatch.setitem(sys.modules, "wallchaos.chaos", None)  # import fails
-    assert report.beyond_the_paper(tmp_path, True) is None
-
-
 # --- verdict rules on synthetic diagrams -------------------------------------------------
 
 

@@ -3,7 +3,7 @@
 The Markdown is converted with the ``markdown`` package (tables and fenced code), and
 every local image it references is inlined as a base64 ``data:`` URI, so the HTML file
 can be mailed or moved on its own. The "beyond the paper" section comes from
-:func:`wallchaos.chaos.beyond_the_paper` when that package is installed.
+:func:`wallchaos.chaos.beyond_the_paper`.
 """
 
 from __future__ import annotations
@@ -37,14 +37,11 @@ pre { background: #f5f5f5; padding: 0.6em; overflow-x: auto; }
 """
 
 
-def beyond_the_paper(out_dir: Path, quick: bool) -> str | None:
-    """The chaos measures' Markdown section, or None when :mod:`wallchaos.chaos` does not provide it."""
-    try:
-        from . import chaos  # noqa: PLC0415 - optional, written separately
-        section = chaos.beyond_the_paper
-    except (ImportError, AttributeError):
-        return None
-    return section(Path(out_dir), quick)
+def beyond_the_paper(out_dir: Path, quick: bool) -> str:
+    """The chaos measures' Markdown section (Lyapunov exponents, regimes, basins)."""
+    from . import chaos  # imported here: the chaos records load only when a report needs them
+
+    return chaos.beyond_the_paper(Path(out_dir), quick)
 
 
 def _md_escape_cell(text: str) -> str:

@@ -65,7 +65,8 @@ SPEC_FORMAT = "wallchaos-sweep/1"
 
 
 def _fail(key: str, problem: str):
-    raise ParameterError(f"{key}: {problem}")
+    # "t_max must be > 0" already names its key; "axes.y0: y0 must be ..." adds where it is.
+    raise ParameterError(problem if problem.startswith(f"{key} ") else f"{key}: {problem}")
 
 
 # --- values ------------------------------------------------------------------------------
@@ -370,7 +371,7 @@ def _plain(params: dict) -> dict:
 def _positive(key: str, value) -> float:
     x = _number(key, value)
     if not x > 0:
-        _fail(key, f"must be > 0, got {value!r}")
+        _fail(key, f"{key.rsplit('.', 1)[-1]} must be > 0, got {value!r}")
     return x
 
 
