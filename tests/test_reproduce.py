@@ -151,7 +151,7 @@ def test_out_dir_checks(tmp_path):
         rp.ReproduceSettings(phi_count=2)
 
 
-def test_beyond_the_paper_section_is_included_when_provided(monkeypatch, tmp_path):
+def test_beyond_the_paper_section_reaches_the_report(monkeypatch, tmp_path):
     """A stand-in ``wallchaos.chaos`` whose Markdown (with a table and an image) reaches both reports."""
     import sys
     import types
@@ -173,6 +173,20 @@ def test_beyond_the_paper_section_is_included_when_provided(monkeypatch, tmp_pat
     assert "Lyapunov" in text
     page = report.markdown_to_html(text, base=tmp_path)
     assert "<table>" in page and 'src="data:image/png;base64,' in page
-    # Without the function the section is simply absent.
-    monkeypatch.delattr(fake, "beyond_the_paper")
-    assert report.beyond_the_paper(tmp_path, True) is None
+
+
+def test_claims_of_chaos_read_the_lyapunov_exponent(out):
+    """Where the paper names chaos, the verdict rests on λ⊥ of the nine runs there."""
+    from wallchaos.claims import LYAPUNOV_POINTS
+
+    lyap = _open(out / "lyapunov_claims.nc")
+    assert lyap.sizes["run"] == 9 * len(LYAPUNOV_POINTS)
+    for wall, phi in LYAPUNOV_POINTS:
+        sel = (lyap["wall"].values == wall) & np.isclose(lyap["phi"].values, phi)
+        assert sel.sum() == 9 and np.isfinite(lyap["lyapunov_transverse"].values[sel]).all()
+    claims = {c["key"]: c for c in json.loads((out / "claims.json").read_text())}
+    for key in ("sawtooth_channel", "triangle_first_chaos", "square_first_chaos"):
+        L = claims[key]["numbers"]["lyapunov"]
+        assert L["runs"] == 9 and "Transverse Lyapunov exponents" in claims[key]["finding"]
+        if L["reading"] == "not chaotic":
+            assert claims[key]["verdict"] == "differs"

@@ -17,11 +17,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .config import LYAP_ZERO
 from .params import format_phi
 
 __all__ = ["Claim", "evaluate", "RULES", "AGREES", "DIFFERS", "UNDECIDED", "column_summary",
            "irregular_onset", "visible_onset", "disconnects", "sharp_transitions", "band_doublings",
-           "full_chaos_onset", "PHI_TOL"]
+           "full_chaos_onset", "PHI_TOL", "LYAPUNOV_POINTS", "lyapunov_at"]
+
+#: (wall, Φ) where the claims read the transverse Lyapunov exponent of the nine runs.
+LYAPUNOV_POINTS = (("sawtooth", math.pi / 64), ("sawtooth", 19 * math.pi / 64), ("triangle", 3 * math.pi / 16),
+                   ("square", math.pi / 4))
 
 AGREES = "agrees"
 DIFFERS = "differs"
@@ -65,8 +70,11 @@ RULES = [
     f"A run is irregular when its section values after the transient repeat with no period up to "
     f"the longest looked for, and the spread of their second half is at least {SETTLED_RATIO:g} times "
     f"that of the first (it is not still converging). Irregular means chaotic or quasi-periodic: "
-    f"these measures do not tell the two apart (Lyapunov exponents do), so a claim of chaos that "
-    f"rests on irregularity alone cannot be decided here.",
+    f"the section values alone do not tell the two apart.",
+    f"Chaos at a Φ the paper names is decided by the largest transverse Lyapunov exponent λ⊥ "
+    f"(wallchaos.chaos, two-trajectory method) of the nine runs there: chaotic when λ⊥ > "
+    f"{LYAP_ZERO:g} for most runs, not chaotic when λ⊥ ≤ {LYAP_ZERO:g} for every run, "
+    f"undecided in between.",
     f"Chaos starts at the least Φ from which at least {100 * ONSET_FRACTION:g} % of the runs are "
     f"irregular over [Φ, Φ + π/32]; it is visible in the diagram when the runs' spread is also at "
     f"least {100 * VISIBLE_FRACTION:g} % of the diagram's value range.",
@@ -252,10 +260,41 @@ def _fmt(x, digits=3) -> str:
     return f"{x:.{digits}g}"
 
 
+def lyapunov_at(lyap, wall: str, phi: float) -> dict | None:
+    """The nine runs' transverse exponents λ⊥ at (wall, Φ), and what they say of chaos."""
+    if lyap is None:
+        return None
+    sel = (lyap["wall"].values == wall) & np.isclose(lyap["phi"].values, phi, rtol=0, atol=1e-12)
+    if not sel.any():
+        return None
+    lam = lyap["lyapunov_transverse"].values[sel]
+    chaotic = int((lam > LYAP_ZERO).sum())
+    if chaotic > lam.size / 2:
+        word = "chaotic"
+    elif chaotic == 0:
+        word = "not chaotic"
+    else:
+        word = "mixed"
+    return {"lambda_max": float(lam.max()), "lambda_min": float(lam.min()), "chaotic_runs": chaotic,
+            "runs": int(lam.size), "reading": word}
+
+
+def _lyap_text(L, phi) -> str:
+    return (f" Transverse Lyapunov exponents at Φ = {format_phi(phi)}: λ⊥ from {L['lambda_min']:.3g} to "
+            f"{L['lambda_max']:.3g} per unit time, {L['chaotic_runs']} of {L['runs']} runs above {LYAP_ZERO:g}: "
+            f"{L['reading']}.")
+
+
+def _lyap_verdict(L, fallback: str) -> str:
+    if L is None:
+        return fallback
+    return {"chaotic": AGREES, "not chaotic": DIFFERS}.get(L["reading"], UNDECIDED)
+
+
 # --- the claims ---------------------------------------------------------------------------
 
 
-def _claim_channel(saw, fig) -> Claim:
+def _claim_channel(saw, fig, lyap=None) -> Claim:
     phi = 19 * math.pi / 64
     c = column_summary(saw, phi)
     rng = _range(saw)
@@ -275,20 +314,26 @@ def _claim_channel(saw, fig) -> Claim:
     if narrow_win.size:
         finding += (f" Within ±π/16 the irregular channel is widest at Φ = {_pi(widest)} "
                     f"({_fmt(np.nanmax(col_sp[narrow_win]))}).")
+    L = lyapunov_at(lyap, "sawtooth", phi)
     if narrow and irregular:
-        verdict = UNDECIDED
-        finding += (" A narrow, stable channel with aperiodic motion inside it, as described; whether that "
-                    "motion is chaotic or quasi-periodic these measures cannot tell.")
+        finding += " A narrow, stable channel with aperiodic motion inside it, as described."
         if np.isfinite(widest) and abs(widest - phi) > PHI_TOL:
             finding += " 'Most pronounced at 19π/64' is not borne out."
+        if L is not None:
+            finding += _lyap_text(L, phi)
+            if L["reading"] == "not chaotic":
+                finding += " The motion in the channel is aperiodic but not chaotic."
+        else:
+            finding += " Whether that motion is chaotic or quasi-periodic these measures cannot tell."
+        verdict = _lyap_verdict(L, UNDECIDED)
     else:
         verdict = DIFFERS
     return Claim("sawtooth_channel", "Sawtooth: the path stays in a very narrow, stable channel but is chaotic "
                  "within it, most pronounced near Φ ≈ 19π/64.", finding, verdict, fig,
-                 {**c, "widest_channel_phi_in_window": widest, "value_range": rng})
+                 {**c, "widest_channel_phi_in_window": widest, "value_range": rng, "lyapunov": L})
 
 
-def _claim_low_phi(saw, fig) -> Claim:
+def _claim_low_phi(saw, fig, lyap=None) -> Claim:
     phis = saw["phi"].values
     low = phis < 19 * math.pi / 64
     irr = _irregular(saw)[low]
@@ -298,14 +343,21 @@ def _claim_low_phi(saw, fig) -> Claim:
     finding = (f"For Φ < 19π/64 ({int(low.sum())} columns, {n} runs), {int(irr.sum())} runs are irregular, "
                f"{int(hidden.sum())} of them with a spread below {100 * VISIBLE_FRACTION:g} % of the diagram's "
                f"range: irregular but invisible at the diagram's scale.")
+    L = lyapunov_at(lyap, "sawtooth", math.pi / 64)
     if hidden.sum() > 0:
-        verdict = UNDECIDED
-        finding += " Aperiodic motion that looks stable exists; chaotic or quasi-periodic, these measures cannot tell."
+        finding += " Aperiodic motion that looks stable exists."
+        if L is not None:
+            finding += _lyap_text(L, math.pi / 64)
+            if L["reading"] == "not chaotic":
+                finding += " It is aperiodic, not chaotic."
+        else:
+            finding += " Chaotic or quasi-periodic, these measures cannot tell."
+        verdict = _lyap_verdict(L, UNDECIDED)
     else:
         verdict = DIFFERS
     return Claim("sawtooth_low_phi", "Sawtooth: chaotic behaviour even at low Φ where the path appears stable "
                  "(perhaps because of the sharp corners).", finding, verdict, fig,
-                 {"runs": n, "irregular": int(irr.sum()), "irregular_invisible": int(hidden.sum())})
+                 {"runs": n, "irregular": int(irr.sum()), "irregular_invisible": int(hidden.sum()), "lyapunov": L})
 
 
 def _claim_dies_down(bifs, figs) -> Claim:
@@ -390,7 +442,7 @@ def _claim_backward(saw, path, figs) -> Claim:
                  {**nums, "first_backward_phi": float(back_cols.min()) if back_cols.size else math.nan})
 
 
-def _claim_first_chaos(ds, name, paper, paper_text, fig) -> Claim:
+def _claim_first_chaos(ds, name, paper, paper_text, fig, lyap=None) -> Claim:
     onset = irregular_onset(ds)
     vis = visible_onset(ds)
     finding = (f"Irregular runs dominate from Φ = {_pi(onset)}; chaos visible at the diagram's scale from "
@@ -403,8 +455,16 @@ def _claim_first_chaos(ds, name, paper, paper_text, fig) -> Claim:
         for label, p in (("irregularity", onset), ("visible chaos", vis)):
             if np.isfinite(p):
                 finding += f" The onset of {label} is {'earlier' if p < paper else 'later'} by {_pi(abs(p - paper))}."
+    L = lyapunov_at(lyap, name, paper)
+    if L is not None:
+        finding += _lyap_text(L, paper)
+        # The exponent decides whether the motion at the paper's Φ is chaos at all.
+        if L["reading"] == "not chaotic":
+            verdict = DIFFERS
+        elif L["reading"] == "chaotic" and verdict == DIFFERS and not np.isfinite(vis):
+            verdict = UNDECIDED
     return Claim(f"{name}_first_chaos", paper_text, finding, verdict, fig,
-                 {"irregular_onset": onset, "visible_onset": vis, "paper": paper})
+                 {"irregular_onset": onset, "visible_onset": vis, "paper": paper, "lyapunov": L})
 
 
 def _claim_disconnect(ds, name, paper, paper_text, fig, y0=None) -> Claim:
@@ -510,7 +570,7 @@ def evaluate(data: dict, figures: dict) -> list[Claim]:
     ----------
     data : dict of xarray.Dataset
         Keys ``bif_sawtooth``, ``bif_triangle``, ``bif_square`` (bifurcation data), and,
-        when present, ``channel``, ``backward``, ``attractors``, ``r_sweep``,
+        when present, ``lyapunov`` (see :data:`LYAPUNOV_POINTS`), ``channel``, ``backward``, ``attractors``, ``r_sweep``,
         ``r_extremes``, ``cobweb``. A missing key skips its claims; a
         cobweb whose shift failed is passed as the error message under
         ``cobweb_error``.
@@ -519,19 +579,20 @@ def evaluate(data: dict, figures: dict) -> list[Claim]:
     """
     f = lambda *keys: [figures[k] for k in keys if k in figures]  # noqa: E731
     saw, tri, sq = data["bif_sawtooth"], data["bif_triangle"], data["bif_square"]
+    lyap = data.get("lyapunov")
     out = [
-        _claim_channel(saw, f("channel", "bif_sawtooth")),
-        _claim_low_phi(saw, f("bif_sawtooth")),
+        _claim_channel(saw, f("channel", "bif_sawtooth"), lyap),
+        _claim_low_phi(saw, f("bif_sawtooth"), lyap),
         _claim_dies_down({"sawtooth": saw, "triangle": tri, "square": sq},
                          f("bif_sawtooth", "bif_triangle", "bif_square")),
         _claim_sawtooth_doubling(saw, f("bif_sawtooth")),
         _claim_backward(saw, data.get("backward"), f("backward", "bif_sawtooth")),
         _claim_first_chaos(tri, "triangle", 3 * math.pi / 16, "Triangle: the first chaotic behaviour around "
-                           "Φ ≈ 3π/16.", f("bif_triangle")),
+                           "Φ ≈ 3π/16.", f("bif_triangle"), lyap),
         _claim_disconnect(tri, "triangle", 3 * math.pi / 4, "Triangle: a sharp disconnect near Φ ≈ 3π/4, which "
                           "appears to indicate a second attractor.", f("bif_triangle")),
         _claim_first_chaos(sq, "square", math.pi / 4, "Square: the first expression of chaos around Φ ≈ π/4.",
-                           f("bif_square")),
+                           f("bif_square"), lyap),
         _claim_disconnect(sq, "square", 49 * math.pi / 64, "Square: a disconnect around Φ ≈ 49π/64 with the "
                           "initial state (0, −2, 0).", f("bif_square"), y0=-2.0),
         _claim_sharp(sq, 3 * math.pi / 4, f("bif_square")),

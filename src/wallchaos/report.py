@@ -128,7 +128,7 @@ def write_report(out: Path, *, settings, specs, saved: dict, claim_list, rows, b
                f"Files: [PNG]({png.name}), {others}, data [{res['data'].name}]({res['data'].name}) "
                f"(`wallchaos redraw {res['data'].name}` rebuilds the figure).", ""]
     if beyond:
-        md += ["## Beyond the paper", "", beyond.strip(), ""]
+        md += [beyond.strip(), ""]  # the section brings its own "## Beyond the paper" heading
     text = "\n".join(md)
     md_path = out / "report.md"
     html_path = out / "report.html"

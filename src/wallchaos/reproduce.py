@@ -22,9 +22,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import xarray as xr
 
 from . import analysis, claims, figures, report
-from .io import atomic_path
+from .io import atomic_path, write_dataset
 from .params import ParameterError, format_phi
 
 __all__ = ["ReproduceSettings", "reproduce", "FIGURES", "check_out_dir"]
@@ -194,7 +195,7 @@ def reproduce(out_dir="wallchaos-output", *, quick: bool = False, settings: Repr
     out = check_out_dir(out_dir)
     st = settings or (ReproduceSettings.coarse() if quick else ReproduceSettings.full())
     figures.use_agg()
-    prog = _Progress(7, enabled=progress)
+    prog = _Progress(8, enabled=progress)
     data, saved, errors = {}, {}, {}
     specs = {f.key: f for f in FIGURES}
     y0s = analysis.PAPER_Y0
@@ -222,6 +223,20 @@ def reproduce(out_dir="wallchaos-output", *, quick: bool = False, settings: Repr
                  "cross only backwards, or never cross.")
         save(key, ds, "bifurcation", cap, color_by_y0=colour)
         prog.done()
+
+    # --- exponents where the paper names chaos: they decide chaotic or not ----------------
+    prog.start("Lyapunov exponents at the Φ where the paper names chaos")
+    from .chaos import batch_lyapunov  # noqa: PLC0415 - the chaos package loads its records on import
+
+    parts = []
+    for wall in dict.fromkeys(w for w, _ in claims.LYAPUNOV_POINTS):
+        phis = [p for w, p in claims.LYAPUNOV_POINTS if w == wall]
+        ds = batch_lyapunov(wall, phi=phis, y0=y0s, outer=True, t_max=T, transient=0.3)
+        parts.append(ds.assign(wall=("run", np.full(ds.sizes["run"], wall))))
+    lyap = xr.concat(parts, dim="run")
+    data["lyapunov"] = lyap
+    write_dataset(lyap, out / "lyapunov_claims.nc")
+    prog.done()
 
     # --- paths --------------------------------------------------------------------------
     prog.start("walls, paths at Φ = π/64 and 19π/64, the r sweep")
