@@ -139,3 +139,14 @@ def test_console_script_exit_code(tmp_path):
     r = subprocess.run([sys.executable, "-m", "wallchaos.cli", "simulate", "--phi", "7", "--out",
                         str(tmp_path / "a.csv")], capture_output=True, text=True)
     assert r.returncode == 2 and "phi must be in (0, pi], got 7.0" in r.stderr
+
+
+def test_missing_optional_dependency_is_named(tmp_path, capsys, monkeypatch):
+    import sys
+
+    for name in [m for m in sys.modules if m == "matplotlib" or m.startswith("matplotlib.")]:
+        monkeypatch.delitem(sys.modules, name)
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # as if the 'plot' extra were not installed
+    assert main(["walls", "--out", str(tmp_path / "w.png")]) == 2
+    assert "needs matplotlib, from the 'plot' extra" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []

@@ -192,9 +192,9 @@ def reproduce(out_dir="wallchaos-output", *, quick: bool = False, settings: Repr
         ``seconds``.
     """
     t_start = time.perf_counter()
+    figures.use_agg()  # first: without matplotlib nothing, not even the folder, is made
     out = check_out_dir(out_dir)
     st = settings or (ReproduceSettings.coarse() if quick else ReproduceSettings.full())
-    figures.use_agg()
     prog = _Progress(8, enabled=progress)
     data, saved, errors = {}, {}, {}
     specs = {f.key: f for f in FIGURES}

@@ -21,6 +21,10 @@ SUBCOMMANDS = (
 )
 
 
+# Optional dependencies and the extra that installs each (pyproject.toml).
+_EXTRAS = {"matplotlib": "plot", "PIL": "plot", "markdown": "plot", "dask": "dask", "distributed": "dask"}
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .. import __version__
 
@@ -43,6 +47,13 @@ def main(argv=None) -> int:
         return int(args.func(args) or 0)
     except ParameterError as exc:
         print(f"wallchaos {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except ModuleNotFoundError as exc:
+        extra = _EXTRAS.get((exc.name or "").split(".")[0])
+        if extra is None:
+            raise
+        print(f"wallchaos {args.command}: error: this command needs {exc.name}, from the '{extra}' extra: "
+              f"python3 -m pip install 'wallchaos[{extra}]'", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"wallchaos {args.command}: interrupted", file=sys.stderr)
