@@ -86,6 +86,32 @@ def test_flat_wall_is_a_centre_not_an_attractor():
     assert np.ptp(ds["y"].values[-2000:]) > 0.5
 
 
+@pytest.mark.parametrize("frac", [0.55, 0.6, 0.7])
+def test_flat_wall_wide_orbits_are_damped_onto_the_foot_visibility_boundary(frac):
+    # For π/2 < Φ < π the foot of the perpendicular is in view while |θ| <= Φ − π/2;
+    # an orbit swinging wider loses it, sees a farther edge crossing, and is damped onto
+    # the boundary orbit. Smaller orbits are closed (E is conserved) and stay as they are.
+    phi = frac * math.pi
+    wide = wc.simulate("flat", phi=phi, y0=-1.5, steps=60000)["theta"].values
+    assert abs(np.abs(wide[-5000:]).max() - (phi - math.pi / 2)) < 0.01
+    assert np.abs(wide[:3000]).max() > phi - math.pi / 2 + 0.1
+    small = wc.simulate("flat", phi=phi, y0=-2.9, steps=60000)["theta"].values
+    np.testing.assert_allclose(np.abs(small[-5000:]).max(), np.abs(small[:3000]).max(), rtol=1e-3)
+
+
+def test_flat_wall_settles_at_distance_r_only_for_phi_half_pi():
+    # At Φ = π/2 the family of closed orbits shrinks to the set point: the robot settles
+    # (slowly); below π/2 it settles where a sector edge meets the wall, not at distance r.
+    ds = wc.simulate("flat", phi=math.pi / 2, y0=-2.5, steps=200000)
+    late = ds["y"].values[-5000:]
+    assert np.ptp(late) < 1e-3 and abs(late.mean() + 3.0) < 1e-3
+    below = wc.simulate("flat", phi=0.3 * math.pi, y0=-2.5, steps=40000)
+    y = below["y"].values[-5000:]
+    assert np.ptp(y) < 1e-9
+    # The edge ray at θ + Φ meets the wall at distance r: −y = r sin(Φ).
+    np.testing.assert_allclose(-y[-1], 3.0 * math.sin(0.3 * math.pi), rtol=1e-6)
+
+
 def test_r_equal_R_never_turns_left_and_r_zero_never_right():
     ds = wc.simulate("square", phi=1.0, r=4.0, steps=3000)
     assert (np.diff(ds["theta_unwrapped"].values) <= 1e-15).all()

@@ -20,7 +20,9 @@ from .params import ParameterError
 
 __all__ = ["beyond_the_paper", "write_report", "markdown_to_html", "inline_images", "VERDICT_MARK"]
 
-VERDICT_MARK = {"agrees": "✅ agrees", "differs": "❌ differs", "cannot be decided": "❔ cannot be decided"}
+# Marks from fonts every browser has (DejaVu, Liberation, Arial): emoji are missing from
+# many Linux and headless setups and show as empty boxes in the HTML report.
+VERDICT_MARK = {"agrees": "✓ agrees", "differs": "✗ differs", "cannot be decided": "? cannot be decided"}
 
 _MIME = {".png": "image/png", ".svg": "image/svg+xml", ".jpg": "image/jpeg", ".jpeg": "image/jpeg",
          ".gif": "image/gif"}
