@@ -1,8 +1,13 @@
 import os
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, settings
+
+# The naive twins and helpers live beside this file; test modules in sub-folders import them by name.
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 # Derandomised by default so CI is repeatable; WALLCHAOS_HYPOTHESIS=random explores afresh.
 settings.register_profile(

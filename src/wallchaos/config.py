@@ -85,7 +85,7 @@ CHUNKS_PER_WORKER = 4
 #: of the section variables to almost nothing).
 STORE_COMPLEVEL = 1
 
-# --- Chaos measures (wallchaos.chaos) ----------------------------------------------------
+# --- Chaos measures (wallchaos.measures) ----------------------------------------------------
 # Defaults of the measurements; none of them changes the model. The sweep records
 # ("regime", "lyapunov") use these values, since a record sees nothing but its RunContext.
 
@@ -138,7 +138,7 @@ ATTRACTOR_TOL = 0.1
 #: Points of a section cloud kept (evenly, the last ones) when clouds are compared.
 ATTRACTOR_POINTS = 256
 
-# --- Figures and their measures (wallchaos.analysis) -------------------------------------
+# --- Figures and their measures (wallchaos.measures) -------------------------------------
 
 #: Two section values closer than this (length for y, radians for θ) count as the same
 #: value when counting distinct values and testing for a period. A settled periodic orbit

@@ -2,7 +2,7 @@
 
 Each module listed in ``SUBCOMMANDS`` adds its subcommands with a ``register(subparsers)``
 function; every handler returns an exit status, and :func:`main` turns a
-:class:`~wallchaos.params.ParameterError` into a one-line message and exit status 2.
+:class:`~wallchaos.model.params.ParameterError` into a one-line message and exit status 2.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import argparse
 import importlib
 import sys
 
-from ..params import ParameterError
+from wallchaos.model.params import ParameterError
 
 SUBCOMMANDS = (
     "wallchaos.cli.core",
@@ -26,7 +26,7 @@ _EXTRAS = {"matplotlib": "plot", "PIL": "plot", "markdown": "plot", "dask": "das
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .. import __version__
+    from wallchaos._version import __version__
 
     parser = argparse.ArgumentParser(
         prog="wallchaos",

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from ..params import ParameterError, check_steps
-from ..walls import BUILTIN_WALLS, KINDS, get_wall
+from wallchaos.model.params import ParameterError, check_steps
+from wallchaos.model.walls import BUILTIN_WALLS, KINDS, get_wall
 
 
 class Formatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):

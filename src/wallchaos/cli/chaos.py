@@ -12,11 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import config
-from ..io import check_output
-from ..params import ParameterError, check_positive, check_range, check_steps, parse_phi
-from ._common import (_steps, add_command, add_robot_options, add_start_options, add_wall_options, robot_kwargs,
-                      start_kwargs, wall_from_args)
+from wallchaos import config
+from wallchaos.io import check_output
+from wallchaos.model.params import ParameterError, check_positive, check_range, check_steps, parse_phi
+from wallchaos.cli._common import _steps, add_command, add_robot_options, add_start_options, add_wall_options, robot_kwargs, start_kwargs, wall_from_args
 
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
@@ -189,10 +188,10 @@ def _figure_backend():
 
 
 def _lyapunov(a) -> int:
-    from ..chaos._io import write_table
-    from ..chaos.lyapunov import lyapunov_exponent, lyapunov_settings, section_map_lyapunov
-    from ..chaos.plots import plot_lyapunov_history, plot_lyapunov_settings, save_figure
-    from ..io import write_dataset
+    from wallchaos.io import write_table
+    from wallchaos.measures.lyapunov import lyapunov_exponent, lyapunov_settings, section_map_lyapunov
+    from wallchaos.plots.chaos import plot_lyapunov_history, plot_lyapunov_settings, save_figure
+    from wallchaos.io import write_dataset
 
     out, fig_path = _outputs(a)
     wall = wall_from_args(a)
@@ -242,8 +241,8 @@ def _lyapunov(a) -> int:
 
 
 def _regimes(a) -> int:
-    from ..chaos.plots import plot_regime_map, save_figure
-    from ..chaos.regimes import regime_map, write_regime_map
+    from wallchaos.plots.chaos import plot_regime_map, save_figure
+    from wallchaos.measures.regimes import regime_map, write_regime_map
 
     out, fig_path, wall, kw = _grid_setup(a)
     ds = regime_map(wall, **kw, lyapunov=not a.no_lyapunov, tol=a.tol, max_period=a.max_period)
@@ -255,8 +254,8 @@ def _regimes(a) -> int:
 
 
 def _bifurcation_points(a) -> int:
-    from ..chaos.bifpoints import bifurcation_points, write_bifurcation_points
-    from ..chaos.plots import plot_bifurcation_points, save_figure
+    from wallchaos.measures.bifpoints import bifurcation_points, write_bifurcation_points
+    from wallchaos.plots.chaos import plot_bifurcation_points, save_figure
 
     out, fig_path, wall, kw = _grid_setup(a)
     res = bifurcation_points(wall, **kw, precision=a.precision, jump_tol=a.jump_tol, border=not a.no_border)
@@ -270,8 +269,8 @@ def _bifurcation_points(a) -> int:
 
 
 def _basins(a) -> int:
-    from ..chaos.basins import basins_of_attraction, write_basins
-    from ..chaos.plots import plot_attractor_clouds, plot_basins, save_figure
+    from wallchaos.measures.basins import basins_of_attraction, write_basins
+    from wallchaos.plots.chaos import plot_attractor_clouds, plot_basins, save_figure
 
     out, fig_path = _outputs(a)
     wall = wall_from_args(a)

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from ..integrate import simulate
-from ..io import check_output, write_dataset
-from ..section import section
-from ._common import (add_command, add_robot_options, add_start_options, add_time_options,
-                      add_wall_options, robot_kwargs, start_kwargs, time_kwargs, wall_from_args)
+from wallchaos.integrate.rk4 import simulate
+from wallchaos.io import check_output, write_dataset
+from wallchaos.integrate.section import section
+from wallchaos.cli._common import add_command, add_robot_options, add_start_options, add_time_options, add_wall_options, robot_kwargs, start_kwargs, time_kwargs, wall_from_args
 
 TRAJECTORY_COLUMNS = ["t", "x", "y", "theta", "s"]
 SECTION_COLUMNS = ["k", "t", "y", "theta", "direction"]

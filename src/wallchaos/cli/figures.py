@@ -10,10 +10,9 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from ..io import check_output
-from ..params import ParameterError, check_finite
-from ._common import (add_command, add_robot_options, add_start_options, add_time_options, add_wall_options,
-                      robot_kwargs, start_kwargs, time_kwargs, wall_from_args)
+from wallchaos.io import check_output
+from wallchaos.model.params import ParameterError, check_finite
+from wallchaos.cli._common import add_command, add_robot_options, add_start_options, add_time_options, add_wall_options, robot_kwargs, start_kwargs, time_kwargs, wall_from_args
 
 
 def _outputs(p) -> None:
@@ -22,7 +21,7 @@ def _outputs(p) -> None:
 
 
 def _check_outputs(a) -> tuple[Path, Path]:
-    from ..figures import FIGURE_SUFFIXES
+    from wallchaos.paper.figures import FIGURE_SUFFIXES
 
     fig = check_output(a.out, FIGURE_SUFFIXES)
     data = check_output(a.data if a.data else fig.with_suffix(".nc"), (".nc",))
@@ -32,7 +31,7 @@ def _check_outputs(a) -> tuple[Path, Path]:
 
 
 def _save(ds, figure, a, caption, **options) -> int:
-    from .. import figures
+    from wallchaos.paper import figures
 
     fig, data = _check_outputs(a)
     figures.use_agg()
@@ -51,15 +50,15 @@ def _one_run_command(sub, name, help_text, description):
 
 
 def _y0_list(p, help_text):
-    from ..analysis import PAPER_Y0
+    from wallchaos.measures import PAPER_Y0
 
     p.add_argument("--y0", type=float, nargs="+", default=list(PAPER_Y0), metavar="Y0",
                    help=help_text + " (default the paper's −1.0, −1.5, …, −5.0)")
 
 
 def register(sub) -> None:
-    from ..analysis.bifurcation import DIRECTIONS, VALUES
-    from ..plots import TRAJECTORY_KINDS
+    from wallchaos.measures.bifurcation import DIRECTIONS, VALUES
+    from wallchaos.plots import TRAJECTORY_KINDS
 
     p = _one_run_command(sub, "trajectory", "draw a path: x–y, x–θ and y–θ with x mod λ",
                          "Integrate one run and draw it as the paper does (one point per RK4 step, x taken mod λ).")
@@ -154,13 +153,14 @@ def register(sub) -> None:
 
 
 def _transient(a) -> float:
-    from ..params import check_range
+    from wallchaos.model.params import check_range
 
     return check_range("transient", a.transient, 0.0, 1.0, lo_open=False, hi_open=True)
 
 
 def _trajectory(a) -> int:
-    from .. import analysis, figures
+    from wallchaos import measures as analysis
+    from wallchaos.paper import figures
 
     _check_outputs(a)
     ds = analysis.trajectory(wall_from_args(a), **robot_kwargs(a), **start_kwargs(a), **time_kwargs(a),
@@ -171,7 +171,8 @@ def _trajectory(a) -> int:
 
 
 def _cobweb(a) -> int:
-    from .. import analysis, figures
+    from wallchaos import measures as analysis
+    from wallchaos.paper import figures
 
     _check_outputs(a)
     if a.log_shift is not None:
@@ -183,7 +184,8 @@ def _cobweb(a) -> int:
 
 
 def _bifurcation(a) -> int:
-    from .. import analysis, figures
+    from wallchaos import measures as analysis
+    from wallchaos.paper import figures
 
     _check_outputs(a)
     _transient(a)
@@ -197,7 +199,8 @@ def _bifurcation(a) -> int:
 
 
 def _poincare(a) -> int:
-    from .. import analysis, figures
+    from wallchaos import measures as analysis
+    from wallchaos.paper import figures
 
     _check_outputs(a)
     _transient(a)
@@ -208,7 +211,7 @@ def _poincare(a) -> int:
 
 
 def _walls(a) -> int:
-    from .. import analysis
+    from wallchaos import measures as analysis
 
     _check_outputs(a)
     ds = analysis.wall_profiles(a.walls, periods=a.periods, amplitude=a.amplitude, wavelength=a.wavelength)
@@ -216,11 +219,11 @@ def _walls(a) -> int:
 
 
 def _animate(a) -> int:
-    from .. import analysis
-    from ..animation import check_animation_path, write_animation
-    from ..io import write_dataset
+    from wallchaos import measures as analysis
+    from wallchaos.plots.animation import check_animation_path, write_animation
+    from wallchaos.io import write_dataset
 
-    from ..figures import use_agg
+    from wallchaos.paper.figures import use_agg
 
     out = check_animation_path(a.out)
     data = check_output(a.data if a.data else out.with_suffix(".nc"), (".nc",))
@@ -232,7 +235,7 @@ def _animate(a) -> int:
 
 
 def _reproduce(a) -> int:
-    from ..reproduce import reproduce
+    from wallchaos.paper.reproduce import reproduce
 
     res = reproduce(a.out, quick=a.quick, progress=not a.quiet, beyond=not a.no_beyond)
     if not a.quiet:
@@ -245,7 +248,7 @@ def _reproduce(a) -> int:
 
 
 def _redraw(a) -> int:
-    from .. import figures
+    from wallchaos.paper import figures
 
     data = Path(a.data)
     outs = a.out or [str(data.with_suffix(".png")), str(data.with_suffix(".svg"))]

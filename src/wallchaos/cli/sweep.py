@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ._common import add_command
+from wallchaos.cli._common import add_command
 
 DESCRIPTION = """\
 Run the grid of runs a TOML spec describes (walls × parameter axes; docs/sweeps.md) and
@@ -46,7 +46,7 @@ def register(sub) -> None:
 
 
 def _sweep(a) -> int:
-    from ..sweep import run_sweep
+    from wallchaos.sweep import run_sweep
 
     run_sweep(a.spec, a.out, scheduler=a.scheduler, workers=a.workers, chunk_runs=a.chunk_runs,
               progress=a.progress, summary=True)

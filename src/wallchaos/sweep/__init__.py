@@ -11,10 +11,10 @@ share the same chunking, storage and executors:
 - ``grid``: :func:`run_grid` and the records (:func:`register_record`).
 """
 
-from .grid import RECORDS, Record, RunContext, register_record, run_grid
-from .engine import SweepSummary, run_sweep
-from .spec import SweepSpec, load_spec
-from .store import open_store
+from wallchaos.sweep.grid import RECORDS, Record, RunContext, register_record, run_grid
+from wallchaos.sweep.engine import SweepSummary, run_sweep
+from wallchaos.sweep.spec import SweepSpec, load_spec
+from wallchaos.sweep.store import open_store
 
 __all__ = ["run_grid", "run_sweep", "open_store", "load_spec", "SweepSpec", "SweepSummary",
            "register_record", "RECORDS", "Record", "RunContext"]

@@ -35,11 +35,11 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import xarray as xr
 
-from ..params import ParameterError
-from .grid import compute_runs
-from .plan import Chunk, Plan, assemble, auto_chunk_runs, canonical_array, make_plan
-from .spec import SweepSpec, load_spec
-from .store import Store, open_store, write_chunk
+from wallchaos.model.params import ParameterError
+from wallchaos.sweep.grid import compute_runs
+from wallchaos.sweep.plan import Chunk, Plan, assemble, auto_chunk_runs, canonical_array, make_plan
+from wallchaos.sweep.spec import SweepSpec, load_spec
+from wallchaos.sweep.store import Store, open_store, write_chunk
 
 __all__ = ["run_sweep", "execute", "run_chunk", "ChunkTask", "ChunkResult", "SweepSummary"]
 

@@ -26,10 +26,10 @@ from typing import Callable
 import numpy as np
 import xarray as xr
 
-from ..dynamics import get_law
-from ..integrate import _RUN_FIELDS, _wrap_array, batch_runs, resolve_section_period, run_section_kernel
-from ..params import ParameterError, parse_phi
-from ..walls import get_wall
+from wallchaos.model.dynamics import get_law
+from wallchaos.integrate.rk4 import _RUN_FIELDS, _wrap_array, batch_runs, resolve_section_period, run_section_kernel
+from wallchaos.model.params import ParameterError, parse_phi
+from wallchaos.model.walls import get_wall
 
 __all__ = ["run_grid", "register_record", "RECORDS", "Record", "grid_runs", "section_record"]
 
@@ -247,8 +247,8 @@ def run_grid(wall="square", *, axes: dict, fixed: dict | None = None, steps=None
         ``point`` for section values); parameters in the attributes. Bitwise the same for
         any executor, chunking or number of interruptions.
     """
-    from .engine import execute
-    from .spec import SweepSpec
+    from wallchaos.sweep.engine import execute
+    from wallchaos.sweep.spec import SweepSpec
 
     spec = SweepSpec(walls=(get_wall(wall),), axes=dict(axes), fixed=dict(fixed or {}), steps=steps,
                      t_max=t_max, law=law if isinstance(law, str) else get_law(law).name,

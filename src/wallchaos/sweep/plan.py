@@ -25,11 +25,11 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from .. import config
-from ..integrate import resolve_section_period, resolve_steps
-from ..params import ParameterError
-from .grid import RECORDS, default_max_points, grid_dataset, grid_runs
-from .spec import SweepSpec
+from wallchaos import config
+from wallchaos.integrate.rk4 import resolve_section_period, resolve_steps
+from wallchaos.model.params import ParameterError
+from wallchaos.sweep.grid import RECORDS, default_max_points, grid_dataset, grid_runs
+from wallchaos.sweep.spec import SweepSpec
 
 __all__ = ["Plan", "WallPlan", "Chunk", "make_plan", "auto_chunk_runs", "assemble", "canonical_array"]
 

@@ -42,10 +42,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..dynamics import LAWS
-from ..params import ParameterError, check_finite, check_range, check_steps, parse_phi
-from ..walls import BUILTIN_WALLS, KINDS, Wall, load_wall
-from .grid import DEFAULTS, RECORDS
+from wallchaos.model.dynamics import LAWS
+from wallchaos.model.params import ParameterError, check_finite, check_range, check_steps, parse_phi
+from wallchaos.model.walls import BUILTIN_WALLS, KINDS, Wall, load_wall
+from wallchaos.sweep.grid import DEFAULTS, RECORDS
 
 __all__ = ["SweepSpec", "load_spec", "spec_from_dict", "first_difference", "PARAMETERS"]
 

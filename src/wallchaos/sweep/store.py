@@ -36,11 +36,12 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from .. import __version__, config
-from ..io import atomic_path
-from ..params import ParameterError
-from .plan import assemble, canonical_array, make_plan
-from .spec import SweepSpec, first_difference
+from wallchaos._version import __version__
+from wallchaos import config
+from wallchaos.io import atomic_path
+from wallchaos.model.params import ParameterError
+from wallchaos.sweep.plan import assemble, canonical_array, make_plan
+from wallchaos.sweep.spec import SweepSpec, first_difference
 
 __all__ = ["Store", "open_store", "write_chunk", "read_chunk", "CorruptChunk", "data_digest", "STORE_FORMAT"]
 

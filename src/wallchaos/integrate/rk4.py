@@ -1,0 +1,481 @@
+"""Fixed-step RK4 and the runners built on it: one trajectory, or a batch of sections.
+
+The kernels (``_rk4``, ``_trajectory``, ``_advance_*``) are pure compiled functions on
+plain arrays. The public functions :func:`simulate` and :func:`batch_section` validate
+their keywords, build the parameter rows, run the kernels and return labelled
+:class:`xarray.Dataset` objects.
+
+Speed: the kernels that loop over steps are compiled with ``_nrt=False`` (numba's
+reference counting off). They allocate nothing, and without it every inlined sensor call
+paid about a dozen atomic reference-count updates on the wall's arrays, which cost more
+than the geometry itself (2.7x fewer steps per second on the square wall).
+
+Determinism: every run is integrated by the same scalar code from its own parameter row,
+and time is ``n·Δt`` rather than an accumulated sum, so a run's numbers do not depend on
+the thread count, the batch it is in, its position there, or how often the driver stopped
+and resumed it to empty its section buffer.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+import xarray as xr
+from numba import njit, prange
+
+from wallchaos import config
+from wallchaos.model.dynamics import N_PARAM, P_COSPHI, P_DT, P_LAW, P_PHI, P_R, P_SINPHI, _rhs, get_law, param_row
+from wallchaos.model.params import ParameterError, RobotParams, check_finite, check_positive, check_steps, parse_phi
+from wallchaos.integrate.section import _wrap
+from wallchaos.model.sensor import _sense
+from wallchaos.model.walls import Wall, get_wall
+
+__all__ = ["simulate", "batch_section", "resolve_steps", "run_params", "UNITS"]
+
+UNITS = {
+    "t": "time", "x": "length", "y": "length", "theta": "rad", "theta_unwrapped": "rad",
+    "s": "length", "sensed_x": "length", "sensed_y": "length",
+    "phi": "rad", "v": "length/time", "alpha": "rad/(time*length)", "R": "length", "r": "length",
+    "dt": "time", "x0": "length", "y0": "length", "theta0": "rad",
+}
+
+
+# --- kernels -----------------------------------------------------------------------------
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _rk4(x, y, th, prm, geo):
+    """One classic RK4 step; also returns the sensor report at the step's start."""
+    dt = prm[P_DT]
+    h2 = 0.5 * dt
+    h6 = dt / 6.0
+    k1x, k1y, k1t, rep = _rhs(x, y, th, prm, geo)
+    k2x, k2y, k2t, _r2 = _rhs(x + h2 * k1x, y + h2 * k1y, th + h2 * k1t, prm, geo)
+    k3x, k3y, k3t, _r3 = _rhs(x + h2 * k2x, y + h2 * k2y, th + h2 * k2t, prm, geo)
+    k4x, k4y, k4t, _r4 = _rhs(x + dt * k3x, y + dt * k3y, th + dt * k3t, prm, geo)
+    return (x + h6 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x),
+            y + h6 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y),
+            th + h6 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t),
+            rep)
+
+
+@njit(cache=True, _nrt=False)
+def _trajectory(x, y, th, n, prm, geo, out_f, out_i):
+    """Fill rows 0..n of ``out_f`` (t, x, y, θ, s, qx, qy) and ``out_i`` (segment, copy, kind)."""
+    dt = prm[P_DT]
+    for i in range(n + 1):
+        if i < n:
+            x1, y1, th1, rep = _rk4(x, y, th, prm, geo)
+        else:
+            c = math.cos(th)
+            sn = math.sin(th)
+            rep = _sense_at(x, y, c, sn, prm, geo)
+            x1, y1, th1 = x, y, th
+        out_f[i, 0] = i * dt
+        out_f[i, 1] = x
+        out_f[i, 2] = y
+        out_f[i, 3] = th
+        out_f[i, 4] = rep[0]
+        out_f[i, 5] = rep[1]
+        out_f[i, 6] = rep[2]
+        out_i[i, 0] = rep[3]
+        out_i[i, 1] = rep[4]
+        out_i[i, 2] = rep[5]
+        x, y, th = x1, y1, th1
+
+
+@njit(cache=True, _nrt=False)
+def _sense_at(x, y, c, sn, prm, geo):
+    return _sense(x, y, c, sn, prm[P_COSPHI], prm[P_SINPHI], prm[P_PHI] >= math.pi, prm[P_R], geo)
+
+
+@njit(cache=True, _nrt=False)
+def _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d):
+    """Advance run j from step[j] towards stop[j], recording section crossings.
+
+    Stops early when the run's buffer row is full; the state and step count are written
+    back so the driver can resume it exactly. Returns the number of crossings recorded.
+    """
+    x = st[j, 0]
+    y = st[j, 1]
+    th = st[j, 2]
+    n = step[j]
+    end = stop[j]
+    cap = buf_k.shape[1]
+    p = prm[j]
+    dt = p[P_DT]
+    cnt = 0
+    c0 = math.floor(x / lam)
+    while n < end and cnt < cap:
+        x1, y1, th1, _rep = _rk4(x, y, th, p, geo)
+        c1 = math.floor(x1 / lam)
+        if c1 != c0:
+            if x1 > x:
+                k = c1
+                d = 1
+            else:
+                k = c0
+                d = -1
+            f = (k * lam - x) / (x1 - x)
+            t0 = n * dt
+            t1 = (n + 1) * dt
+            buf_k[j, cnt] = k
+            buf_v[j, cnt, 0] = t0 + f * (t1 - t0)
+            buf_v[j, cnt, 1] = y + f * (y1 - y)
+            buf_v[j, cnt, 2] = _wrap(th + f * (th1 - th))
+            buf_d[j, cnt] = d
+            cnt += 1
+        x = x1
+        y = y1
+        th = th1
+        c0 = c1
+        n += 1
+    st[j, 0] = x
+    st[j, 1] = y
+    st[j, 2] = th
+    step[j] = n
+    return cnt
+
+
+@njit(cache=True, parallel=True)
+def _advance_parallel(st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, counts):
+    for j in prange(st.shape[0]):
+        counts[j] = _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d)
+
+
+@njit(cache=True, _nrt=False)
+def _advance_serial(st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, counts):
+    for j in range(st.shape[0]):
+        counts[j] = _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d)
+
+
+# --- parameter handling ------------------------------------------------------------------
+
+
+def resolve_steps(dt: float, steps=None, t_max=None) -> int:
+    """Step count from exactly one of ``steps`` and ``t_max`` (t_max/Δt rounded up)."""
+    if steps is not None and t_max is not None:
+        raise ParameterError("give either steps or t_max, not both")
+    if steps is None and t_max is None:
+        return 1000
+    if steps is not None:
+        return check_steps("steps", steps)
+    t_max = check_positive("t_max", t_max)
+    n = t_max / dt
+    # 3000 / 0.1 is 29999.999999999996: a ratio within rounding of a whole number is that number.
+    n = round(n) if abs(n - round(n)) <= 1e-9 * max(1.0, n) else math.ceil(n)
+    return check_steps("steps (t_max/dt)", max(n, 1))
+
+
+def run_params(*, phi, v=1.0, alpha=1.0, R=4.0, r=3.0, dt=0.1) -> RobotParams:
+    return RobotParams(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
+
+
+def _attrs(wall: Wall, law, extra: dict) -> dict:
+    a = {"model": "wallchaos (MODEL.md)", "control_law": get_law(law).name, "integrator": "RK4 fixed step"}
+    a.update(wall.describe())
+    a.update({k: v for k, v in extra.items() if v is not None})
+    return a
+
+
+def _label(ds: xr.Dataset) -> xr.Dataset:
+    for name, var in ds.variables.items():
+        if name in UNITS:
+            var.attrs.setdefault("units", UNITS[name])
+    return ds
+
+
+# --- public runners ----------------------------------------------------------------------
+
+
+def simulate(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, theta0: float = 0.0,
+             v: float = 1.0, alpha: float = 1.0, R: float = 4.0, r: float = 3.0, dt: float = 0.1,
+             steps: int | None = None, t_max: float | None = None, law="linear") -> xr.Dataset:
+    """Integrate one trajectory and return every state.
+
+    Parameters
+    ----------
+    wall : Wall or str, default "square"
+        A :class:`~wallchaos.model.walls.Wall`, a built-in name or a CSV/JSON file of points.
+    phi : float or str
+        Half field of view Φ in radians, 0 < Φ ≤ π (``"19/64pi"`` style accepted).
+    x0, y0, theta0 : float, default 0, −2, 0
+        Initial position and heading (radians).
+    v, alpha, R, r, dt : float, default 1, 1, 4, 3, 0.1
+        Speed, turn gain, sensor range, set-point distance (0 ≤ r ≤ R), RK4 step.
+    steps : int, optional
+        Number of RK4 steps (default 1000 when ``t_max`` is not given either).
+    t_max : float, optional
+        Integration time instead of ``steps`` (``ceil(t_max/dt)`` steps).
+    law : str or ControlLaw, default "linear"
+        The control law (``"linear"``: ω = α(s − r)).
+
+    Returns
+    -------
+    xarray.Dataset
+        On dimension ``time`` (steps + 1 states, t = nΔt): ``x``, ``y``, ``theta``
+        (wrapped to (−π, π]), ``theta_unwrapped``, ``s`` (the reading), and what the
+        sensor saw: ``sensed_x``, ``sensed_y``, ``segment``, ``copy``, ``kind`` (see
+        :mod:`wallchaos.model.sensor`). Parameters are in the attributes.
+    """
+    wall = get_wall(wall)
+    p = run_params(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
+    n = resolve_steps(p.dt, steps, t_max)
+    x0, y0, theta0 = (check_finite(k, val) for k, val in (("x0", x0), ("y0", y0), ("theta0", theta0)))
+    law = get_law(law)
+    out_f = np.empty((n + 1, 7))
+    out_i = np.empty((n + 1, 3), np.int64)
+    _trajectory(x0, y0, theta0, n, param_row(p, law), tuple(wall.geometry(p.R)), out_f, out_i)
+    th = out_f[:, 3]
+    ds = xr.Dataset(
+        {
+            "x": ("time", out_f[:, 1]),
+            "y": ("time", out_f[:, 2]),
+            "theta": ("time", _wrap_array(th)),
+            "theta_unwrapped": ("time", th),
+            "s": ("time", out_f[:, 4]),
+            "sensed_x": ("time", out_f[:, 5]),
+            "sensed_y": ("time", out_f[:, 6]),
+            "segment": ("time", out_i[:, 0]),
+            "copy": ("time", out_i[:, 1]),
+            "kind": ("time", out_i[:, 2].astype(np.int8)),
+        },
+        coords={"t": ("time", out_f[:, 0])},
+        attrs=_attrs(wall, law, {**p.as_dict(), "x0": x0, "y0": y0, "theta0": theta0, "steps": n}),
+    )
+    ds["kind"].attrs["flag_values"] = [0, 1, 2, 3, 4]
+    ds["kind"].attrs["flag_meanings"] = "none interior vertex edge_left edge_right"
+    return _label(ds)
+
+
+def _wrap_array(th: np.ndarray) -> np.ndarray:
+    w = np.mod(th, 2 * np.pi)
+    return np.where(w > np.pi, w - 2 * np.pi, w)
+
+
+_RUN_FIELDS = ("phi", "x0", "y0", "theta0", "v", "alpha", "R", "r", "dt")
+
+
+def _check_array(name, arr, lo=None, hi=None, lo_open=True, hi_open=False, shown=None):
+    bad = ~np.isfinite(arr)
+    if lo is not None:
+        bad |= (arr <= lo) if lo_open else (arr < lo)
+    if hi is not None:
+        bad |= (arr >= hi) if hi_open else (arr > hi)
+    if bad.any():
+        value = arr[bad].flat[0]
+        if not np.isfinite(value):
+            raise ParameterError(f"{name} must be a finite number, got {value!r}")
+        raise ParameterError(f"{name} must be {shown}, got {float(value)!r}")
+
+
+def batch_runs(*, phi, x0=0.0, y0=-2.0, theta0=0.0, v=1.0, alpha=1.0, R=4.0, r=3.0, dt=0.1,
+               outer: bool = False) -> dict[str, np.ndarray]:
+    """Validated, flattened per-run parameter arrays (broadcast, or outer product when ``outer``)."""
+    raw = dict(phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt)
+    arrays = {}
+    for k, val in raw.items():
+        if k == "phi":
+            val = [parse_phi(q) for q in np.atleast_1d(np.asarray(val, dtype=object)).ravel()] \
+                if np.asarray(val).dtype.kind in "OUS" else val
+        try:
+            arrays[k] = np.asarray(val, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ParameterError(f"{k} must be numbers, got {val!r}") from None
+    if outer:
+        vecs = [np.atleast_1d(arrays[k]).ravel() for k in _RUN_FIELDS]
+        grids = np.meshgrid(*vecs, indexing="ij")
+        flat = {k: g.ravel() for k, g in zip(_RUN_FIELDS, grids)}
+    else:
+        try:
+            b = np.broadcast_arrays(*(arrays[k] for k in _RUN_FIELDS))
+        except ValueError:
+            shapes = {k: arrays[k].shape for k in _RUN_FIELDS}
+            raise ParameterError(f"batch parameters do not broadcast together: {shapes}") from None
+        flat = {k: np.ascontiguousarray(a).ravel() for k, a in zip(_RUN_FIELDS, b)}
+    if flat["phi"].size == 0:
+        raise ParameterError("the batch is empty: every parameter needs at least one value")
+    _check_array("phi", flat["phi"], 0.0, math.pi, shown="in (0, pi]")
+    for k in ("v", "alpha", "R", "dt"):
+        _check_array(k, flat[k], 0.0, shown="> 0")
+    for k in ("x0", "y0", "theta0"):
+        _check_array(k, flat[k])
+    _check_array("r", flat["r"], 0.0, None, lo_open=False, shown="in [0, R]")
+    over = flat["r"] > flat["R"]
+    if over.any():
+        i = int(np.flatnonzero(over)[0])
+        raise ParameterError(f"r must be in [0, R] = [0, {flat['R'][i]:g}], got {flat['r'][i]!r}")
+    return flat
+
+
+def _param_rows(runs: dict[str, np.ndarray], law) -> np.ndarray:
+    n = runs["phi"].size
+    prm = np.empty((n, N_PARAM))
+    prm[:, 0], prm[:, 1], prm[:, 2], prm[:, 3] = runs["v"], runs["alpha"], runs["R"], runs["r"]
+    prm[:, P_PHI], prm[:, P_DT] = runs["phi"], runs["dt"]
+    prm[:, P_COSPHI] = np.cos(runs["phi"])
+    prm[:, P_SINPHI] = np.sin(runs["phi"])
+    prm[:, P_LAW] = get_law(law).number
+    return prm
+
+
+def resolve_section_period(wall: Wall, period) -> float:
+    if period is not None:
+        return check_positive("section_period", period)
+    if wall.period is None:
+        raise ParameterError(
+            f"wall '{wall.name}' is not periodic: give section_period, the spacing of the section lines x = k·λ"
+        )
+    return wall.period
+
+
+def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarray, law, lam: float,
+                       *, parallel: bool = True, progress=None, geometry_R: float | None = None):
+    """Drive the compiled section kernel over validated runs; returns per-run section arrays.
+
+    The runs are fed to the kernel in groups whose section buffers fit
+    ``config.BUFFER_POINTS``, and each call advances them by a bounded number of steps, so
+    memory holds only the section points and progress can be reported between calls.
+    Returns ``(k, values, direction, counts, final_state)`` where ``values`` has columns
+    t, y, θ and the section points of run j are the ``counts[j]`` rows starting at
+    ``counts[:j].sum()``. ``geometry_R`` (default the runs' largest R) is the sensor range
+    the wall's spatial hash is built for; a sweep passes its grid's largest R so that
+    every chunk of it uses the same hash.
+    """
+    n_runs = steps.size
+    law = get_law(law)
+    r_max = float(runs["R"].max())
+    if geometry_R is None:
+        geometry_R = r_max
+    elif not geometry_R >= r_max:
+        raise ParameterError(f"geometry_R must be >= every run's R ({r_max!r}), got {geometry_R!r}")
+    geo = tuple(wall.geometry(float(geometry_R)))
+    prm = _param_rows(runs, law)
+    state = np.column_stack([runs["x0"], runs["y0"], runs["theta0"]]).astype(np.float64)
+    done = np.zeros(n_runs, np.int64)
+    # Each run's expected forward crossings, a little headroom, and the memory budget.
+    expect = np.ceil(steps * runs["v"] * runs["dt"] / lam).astype(np.int64) + 8
+    cap = int(min(max(expect.max(), 16), config.SECTION_BUFFER))
+    group = max(1, min(n_runs, config.BUFFER_POINTS // cap))
+    kernel = _advance_parallel if parallel else _advance_serial
+    per_run = [[] for _ in range(n_runs)]
+    threads = _threads() if parallel else 1
+    for g0 in range(0, n_runs, group):
+        idx = np.arange(g0, min(n_runs, g0 + group))
+        st = state[idx].copy()
+        stp = done[idx].copy()
+        tot = steps[idx]
+        p = np.ascontiguousarray(prm[idx])
+        buf_k = np.empty((idx.size, cap), np.int64)
+        buf_v = np.empty((idx.size, cap, 3))
+        buf_d = np.empty((idx.size, cap), np.int8)
+        counts = np.empty(idx.size, np.int64)
+        # Steps per call: enough to amortise the call, few enough to report progress often.
+        chunk = max(1000, config.STEPS_PER_CALL * threads // idx.size)
+        while (stp < tot).any():
+            stop = np.minimum(tot, stp + chunk)
+            before = stp.copy()
+            kernel(st, stp, stop, p, geo, lam, buf_k, buf_v, buf_d, counts)
+            for jj in np.flatnonzero(counts):
+                c = counts[jj]
+                per_run[idx[jj]].append((buf_k[jj, :c].copy(), buf_v[jj, :c].copy(), buf_d[jj, :c].copy()))
+            if progress is not None:
+                progress.update(int((stp - before).sum()))
+        state[idx] = st
+        done[idx] = stp
+    counts = np.array([sum(len(c[0]) for c in chunks) for chunks in per_run], np.int64)
+    if counts.sum():
+        k = np.concatenate([c[0] for chunks in per_run for c in chunks])
+        vals = np.concatenate([c[1] for chunks in per_run for c in chunks])
+        dirs = np.concatenate([c[2] for chunks in per_run for c in chunks])
+    else:
+        k, vals, dirs = np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros(0, np.int8)
+    return k, vals, dirs, counts, state
+
+
+def _threads() -> int:
+    import numba
+
+    return numba.get_num_threads()
+
+
+def batch_section(wall="square", *, phi, x0=0.0, y0=-2.0, theta0=0.0, v=1.0, alpha=1.0, R=4.0,
+                  r=3.0, dt=0.1, steps=None, t_max=None, law="linear", outer: bool = False,
+                  section_period: float | None = None, parallel: bool = True,
+                  progress: bool = False) -> xr.Dataset:
+    """Poincaré sections of many runs at once, on all cores, without storing trajectories.
+
+    Every parameter may be a scalar or an array; arrays are broadcast together (numpy
+    rules) or, with ``outer=True``, combined as an outer product (a grid). ``steps`` or
+    ``t_max`` is one value for the whole batch. See :func:`simulate` for the parameters
+    and :func:`wallchaos.integrate.section.section` for the section's definition.
+
+    Parameters
+    ----------
+    section_period : float, optional
+        Spacing λ of the section lines x = kλ; default the wall's period (required for a
+        wall that is not periodic).
+    parallel : bool, default True
+        Spread the runs over all numba threads (results are identical either way).
+    progress : bool, default False
+        Show a progress bar of RK4 steps.
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimension ``run``: the parameters of each run, ``first`` and ``count`` (where its
+        crossings start in the ``crossing`` dimension, and how many), and its final state
+        ``x_final``, ``y_final``, ``theta_final``. Dimension ``crossing``: ``run``, ``k``,
+        ``t``, ``y``, ``theta`` (wrapped) and ``direction`` (+1 forward, −1 backward),
+        grouped by run in order.
+    """
+    wall = get_wall(wall)
+    runs = batch_runs(phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt, outer=outer)
+    dts = runs["dt"]
+    if steps is not None or t_max is not None:
+        if t_max is not None and steps is None:
+            n_steps = np.array([resolve_steps(d, None, t_max) for d in dts], np.int64)
+        else:
+            n_steps = np.full(dts.size, resolve_steps(dts[0], steps, t_max), np.int64)
+    else:
+        n_steps = np.full(dts.size, resolve_steps(dts[0]), np.int64)
+    lam = resolve_section_period(wall, section_period)
+    law = get_law(law)
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=int(n_steps.sum()), unit="step", unit_scale=True, desc=f"{wall.name} batch")
+    try:
+        k, vals, dirs, counts, final = run_section_kernel(wall, runs, n_steps, law, lam, parallel=parallel,
+                                                          progress=bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    return section_dataset(wall, law, runs, n_steps, lam, k, vals, dirs, counts, final)
+
+
+def section_dataset(wall, law, runs, n_steps, lam, k, vals, dirs, counts, final) -> xr.Dataset:
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+    run_of = np.repeat(np.arange(counts.size), counts)
+    data = {key: ("run", runs[key]) for key in _RUN_FIELDS}
+    data.update(
+        steps=("run", n_steps),
+        first=("run", first),
+        count=("run", counts),
+        x_final=("run", final[:, 0]),
+        y_final=("run", final[:, 1]),
+        theta_final=("run", _wrap_array(final[:, 2])),
+        run_index=("crossing", run_of),
+        k=("crossing", k),
+        t=("crossing", vals[:, 0]),
+        y=("crossing", vals[:, 1]),
+        theta=("crossing", vals[:, 2]),
+        direction=("crossing", dirs),
+    )
+    ds = xr.Dataset(data, attrs=_attrs(wall, law, {"section_period": lam}))
+    ds["direction"].attrs["flag_values"] = [-1, 1]
+    ds["direction"].attrs["flag_meanings"] = "backward forward"
+    return _label(ds)

@@ -1,0 +1,563 @@
+"""Largest Lyapunov exponents by the two-trajectory (Benettin) method, for the flow and the section map.
+
+Why two trajectories
+--------------------
+The right-hand side jumps whenever the sensed point switches (a vertex comes into view,
+an edge ray sweeps onto a nearer segment): ω = α(s − r) is only piecewise smooth. A
+Jacobian method integrates the variational equation of each smooth piece and misses the
+kicks a perturbation gets where the pieces meet, so it is wrong here. The two-trajectory
+method needs no derivative: a reference trajectory and a copy displaced by ``d0`` are
+integrated side by side with the model's own RK4 step (``integrate._rk4``, sensor at
+every stage, exactly MODEL.md); every ``renorm`` time units the separation d is measured,
+``log(d/d0)`` accumulated, and the copy pulled back to distance d0 along the separation.
+After a ``transient`` the sum divided by the elapsed time is the largest exponent.
+
+Two copies ride along the reference in the same kernel:
+
+- ``flow``: the textbook largest exponent of the flow (per unit time), separation
+  measured in the Euclidean norm of (x, y, θ);
+- ``transverse``: the same, but at every renormalisation the separation's component
+  along the flow vector F = (v cos θ, v sin θ, ω) is removed. A time shift along the
+  orbit is (nearly) neutral, so for a stable periodic orbit ``flow`` is ≈ 0 while
+  ``transverse`` is its (negative) Floquet exponent; for chaos the two agree.
+
+The section map's exponent, per crossing, is measured two ways: ``map`` is the
+transverse sum divided by the number of crossings in the measured window (the same
+sum of logarithms, renormalised every ``renorm`` instead of at each crossing, which does
+not change it), and :func:`section_map_lyapunov` runs the same two-trajectory method on
+the section map itself (:class:`SectionMap`, which restarts every iterate on x = 0).
+
+Parameters of the method and their defaults (``wallchaos.config``): d0 = 1e-8 (state
+units), renorm = 1.0 time unit (rounded to whole RK4 steps), transient = 0.3 of the run,
+total time t_max = 3000 (the paper's run; the sums cover the last 2100), first
+perturbation along (1, 1, 1)/√3. The estimate does not depend on them: on the
+square wall at Φ = 60π/64 (T = 3000) the flow exponent changes by 0.1 % for d0 from 1e-9
+to 1e-6 and renorm from 0.1 to 5, the transverse one by 1.5 % (docs/chaos.md, tested).
+At d0 = 1e-10 the separation starts to drown in the rounding of x ~ 10^3 (±2 %); above
+≈ 1e-4 the two trajectories straddle switches of the sensed point within one RK4 stage
+(a probability proportional to d0) often enough to bias the sum.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+from numba import njit, prange
+
+from wallchaos import config
+from wallchaos.model.dynamics import P_DT, _rhs, get_law
+from wallchaos.integrate.rk4 import _param_rows, _rk4, batch_runs, resolve_section_period, resolve_steps, run_params
+from wallchaos.model.params import ParameterError, check_finite, check_positive, check_range, check_steps, parse_phi
+from wallchaos.model.walls import get_wall
+
+__all__ = ["lyapunov_exponent", "batch_lyapunov", "lyapunov_settings", "LyapunovResult", "SectionMap", "section_map",
+           "map_lyapunov", "MapLyapunovResult", "section_map_lyapunov", "method_steps"]
+
+# Layout of the kernel's result row.
+O_FLOW = 0       # Σ log(d/d0), full separation
+O_TRANS = 1      # Σ log(d/d0), transverse separation
+O_INTERVALS = 2  # measured renormalisation intervals
+O_FORWARD = 3    # forward section crossings of the reference in the measured window
+O_BACKWARD = 4   # backward ones
+O_COLLAPSE = 5   # times a separation vanished (copy re-seeded), both copies together
+N_OUT = 6
+
+
+# --- kernels -----------------------------------------------------------------------------
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _renormalise(x, y, th, dx, dy, dt_, d0, ux, uy, ut):
+    """log(d/d0) of a separation and the copy pulled back to distance d0 along it.
+
+    A vanished (or non-finite) separation re-seeds the copy along u and counts once in
+    the last value returned; its logarithm counts as 0.
+    """
+    d = math.sqrt(dx * dx + dy * dy + dt_ * dt_)
+    if d > 0.0 and d < math.inf:
+        f = d0 / d
+        return math.log(d / d0), x + dx * f, y + dy * f, th + dt_ * f, 0
+    return 0.0, x + d0 * ux, y + d0 * uy, th + d0 * ut, 1
+
+
+@njit(cache=True, _nrt=False)
+def _benettin(x, y, th, prm, geo, lam, d0, ux, uy, ut, n_renorm, n_skip, n_total, hist, out):
+    """Two-trajectory Lyapunov sums for one run, written to ``out`` (see O_*).
+
+    The reference starts at (x, y, θ), each copy at reference + d0·u. ``n_total // n_renorm``
+    intervals of ``n_renorm`` RK4 steps are integrated; an interval is measured when it
+    starts at or after step ``n_skip``. ``hist``, when it has rows, receives each measured
+    interval's two logarithms (full, transverse), in order.
+    """
+    xa = x + d0 * ux
+    ya = y + d0 * uy
+    ta = th + d0 * ut
+    xb = xa
+    yb = ya
+    tb = ta
+    s_full = 0.0
+    s_tr = 0.0
+    n_meas = 0
+    n_f = 0
+    n_b = 0
+    n_col = 0
+    n_int = n_total // n_renorm
+    c0 = math.floor(x / lam)
+    for m in range(n_int):
+        measured = m * n_renorm >= n_skip
+        for _ in range(n_renorm):
+            x1, y1, th1, _r = _rk4(x, y, th, prm, geo)
+            xa, ya, ta, _r = _rk4(xa, ya, ta, prm, geo)
+            xb, yb, tb, _r = _rk4(xb, yb, tb, prm, geo)
+            c1 = math.floor(x1 / lam)
+            if c1 != c0 and measured:
+                if x1 > x:
+                    n_f += 1
+                else:
+                    n_b += 1
+            x = x1
+            y = y1
+            th = th1
+            c0 = c1
+        la, xa, ya, ta, col = _renormalise(x, y, th, xa - x, ya - y, ta - th, d0, ux, uy, ut)
+        n_col += col
+        # Transverse copy: remove the separation's component along the flow vector at the reference.
+        fx, fy, ft, _r = _rhs(x, y, th, prm, geo)
+        dx = xb - x
+        dy = yb - y
+        dt_ = tb - th
+        c = (dx * fx + dy * fy + dt_ * ft) / (fx * fx + fy * fy + ft * ft)
+        lb, xb, yb, tb, col = _renormalise(x, y, th, dx - c * fx, dy - c * fy, dt_ - c * ft, d0, ux, uy, ut)
+        n_col += col
+        if measured:
+            if n_meas < hist.shape[0]:
+                hist[n_meas, 0] = la
+                hist[n_meas, 1] = lb
+            s_full += la
+            s_tr += lb
+            n_meas += 1
+    out[O_FLOW] = s_full
+    out[O_TRANS] = s_tr
+    out[O_INTERVALS] = n_meas
+    out[O_FORWARD] = n_f
+    out[O_BACKWARD] = n_b
+    out[O_COLLAPSE] = n_col
+
+
+@njit(cache=True, parallel=True)
+def _benettin_batch(state, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, out):
+    hist = np.empty((0, 2))
+    for j in prange(state.shape[0]):
+        _benettin(state[j, 0], state[j, 1], state[j, 2], prm[j], geo, lam, d0, u[0], u[1], u[2],
+                  n_renorm[j], n_skip[j], n_total[j], hist, out[j])
+
+
+@njit(cache=True, _nrt=False)
+def _next_forward_crossing(y, th, prm, geo, lam, max_steps):
+    """From (0, y, θ), RK4 until the first forward crossing of any line x = kλ.
+
+    Returns ``(y, θ, t, ok)`` at the crossing, interpolated as MODEL.md's section (θ not
+    wrapped: it continues the start's θ); ``ok`` is False when none came in ``max_steps``.
+    """
+    dt = prm[P_DT]
+    x = 0.0
+    c0 = 0.0
+    for n in range(max_steps):
+        x1, y1, th1, _r = _rk4(x, y, th, prm, geo)
+        c1 = math.floor(x1 / lam)
+        if c1 != c0 and x1 > x:
+            f = (c1 * lam - x) / (x1 - x)
+            return y + f * (y1 - y), th + f * (th1 - th), (n + f) * dt, True
+        x = x1
+        y = y1
+        th = th1
+        c0 = c1
+    return math.nan, math.nan, max_steps * dt, False
+
+
+# --- the flow ----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class LyapunovResult:
+    """Largest Lyapunov exponents of one run (see :func:`lyapunov_exponent`).
+
+    flow : largest exponent of the flow, per unit time.
+    transverse : largest exponent transverse to the flow, per unit time.
+    map : the section map's exponent, per crossing (transverse sum / crossings).
+    time : measured time (after the transient); intervals : renormalisations in it.
+    crossings_forward, crossings_backward : section crossings of the reference in it.
+    collapsed : renormalisations at which a separation vanished (the copy was re-seeded).
+    d0, renorm, transient, steps : the method's settings as used (renorm in whole steps · Δt).
+    history : (intervals, 2) log(d/d0) of every measured interval (full, transverse), or None.
+    """
+
+    flow: float
+    transverse: float
+    map: float
+    time: float
+    intervals: int
+    crossings_forward: int
+    crossings_backward: int
+    collapsed: int
+    d0: float
+    renorm: float
+    transient: float
+    steps: int
+    history: np.ndarray | None = None
+
+    def running(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(t, flow, transverse)``: the estimates after each measured interval (needs ``history``)."""
+        if self.history is None:
+            raise ParameterError("this result has no history: call lyapunov_exponent(..., history=True)")
+        t = self.renorm * np.arange(1, self.history.shape[0] + 1)
+        return t, np.cumsum(self.history[:, 0]) / t, np.cumsum(self.history[:, 1]) / t
+
+
+def method_steps(dt: float, steps: int, *, renorm=config.LYAP_RENORM, transient=0.3) -> tuple[int, int]:
+    """``(n_renorm, n_skip)`` in RK4 steps for a run of ``steps`` steps, validated.
+
+    ``renorm`` (time) is rounded to whole steps, at least one; ``n_skip`` is the transient
+    fraction of the run. Refuses a run too short to leave a measured interval.
+    """
+    renorm = check_positive("renorm", renorm)
+    transient = check_range("transient", transient, 0.0, 1.0, lo_open=False, hi_open=True)
+    n_renorm = int(round(renorm / dt))
+    if n_renorm < 1:
+        raise ParameterError(f"renorm must be >= dt/2 = {dt / 2:g} (one RK4 step), got {renorm!r}")
+    n_skip = int(math.ceil(transient * steps - 1e-9))
+    n_int = steps // n_renorm
+    first = -(-n_skip // n_renorm)
+    if n_int - first < 1:
+        raise ParameterError(
+            f"the run ({steps} steps) is too short to measure an exponent: with renorm = {renorm:g} "
+            f"({n_renorm} steps) and transient = {transient:g} it leaves no interval after the transient")
+    return n_renorm, n_skip
+
+
+def _direction(direction) -> np.ndarray:
+    u = np.asarray(config.LYAP_DIRECTION if direction is None else direction, dtype=np.float64)
+    if u.shape != (3,) or not np.isfinite(u).all() or not np.linalg.norm(u) > 0:
+        raise ParameterError(f"direction must be three finite numbers, not all zero, got {direction!r}")
+    return u / np.linalg.norm(u)
+
+
+def _check_d0(d0) -> float:
+    return check_range("d0", d0, 0.0, 1.0, lo_open=True, hi_open=True)
+
+
+def _exponents(out: np.ndarray, n_renorm: np.ndarray, dt: np.ndarray) -> dict[str, np.ndarray]:
+    time = out[:, O_INTERVALS] * n_renorm * dt
+    n_f, n_b = out[:, O_FORWARD], out[:, O_BACKWARD]
+    main = np.where(n_f >= n_b, n_f, n_b)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return {
+            "flow": out[:, O_FLOW] / time,
+            "transverse": out[:, O_TRANS] / time,
+            "map": np.where(main > 0, out[:, O_TRANS] / np.maximum(main, 1), np.nan),
+            "time": time,
+        }
+
+
+def run_benettin(wall, runs: dict, steps: np.ndarray, *, law="linear", section_period=None,
+                 d0=config.LYAP_D0, renorm=config.LYAP_RENORM, transient=0.3, direction=None) -> dict:
+    """The batch kernel on validated flat runs (as ``integrate.batch_runs`` returns them).
+
+    Returns ``{"flow", "transverse", "map", "time", "intervals", "crossings_forward",
+    "crossings_backward", "collapsed", "renorm"}``, one value per run.
+    """
+    wall = get_wall(wall)
+    d0 = _check_d0(d0)
+    u = _direction(direction)
+    lam = resolve_section_period(wall, section_period)
+    steps = np.asarray(steps, np.int64)
+    dts = runs["dt"]
+    n_renorm = np.empty(steps.size, np.int64)
+    n_skip = np.empty(steps.size, np.int64)
+    for j in range(steps.size):
+        n_renorm[j], n_skip[j] = method_steps(float(dts[j]), int(steps[j]), renorm=renorm, transient=transient)
+    prm = _param_rows(runs, law)
+    geo = tuple(wall.geometry(float(runs["R"].max())))
+    state = np.ascontiguousarray(np.column_stack([runs["x0"], runs["y0"], runs["theta0"]]), dtype=np.float64)
+    out = np.zeros((steps.size, N_OUT))
+    _benettin_batch(state, prm, geo, lam, d0, u, n_renorm, n_skip, steps, out)
+    res = _exponents(out, n_renorm, dts)
+    res.update(intervals=out[:, O_INTERVALS].astype(np.int64), crossings_forward=out[:, O_FORWARD].astype(np.int64),
+               crossings_backward=out[:, O_BACKWARD].astype(np.int64), collapsed=out[:, O_COLLAPSE].astype(np.int64),
+               renorm=n_renorm * dts)
+    return res
+
+
+def lyapunov_exponent(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, theta0: float = 0.0,
+                      v: float = 1.0, alpha: float = 1.0, R: float = 4.0, r: float = 3.0, dt: float = 0.1,
+                      steps: int | None = None, t_max: float | None = 3000.0, law="linear", transient: float = 0.3,
+                      d0: float = config.LYAP_D0, renorm: float = config.LYAP_RENORM, direction=None,
+                      section_period: float | None = None, history: bool = False) -> LyapunovResult:
+    """Largest Lyapunov exponents of one run by the two-trajectory method (see the module).
+
+    Parameters
+    ----------
+    wall, phi, x0, y0, theta0, v, alpha, R, r, dt, law
+        The run, as in :func:`wallchaos.simulate` (defaults 0, −2, 0, 1, 1, 4, 3, 0.1, "linear").
+    steps : int, optional
+        RK4 steps of the whole run (transient included); give this or ``t_max``.
+    t_max : float, default 3000
+        Length of the run in time units, when ``steps`` is not given.
+    transient : float, default 0.3
+        Fraction of the run discarded before the sums start, in [0, 1); the copies are
+        renormalised during it too, so that the separation has turned towards the most
+        unstable direction when measuring begins.
+    d0 : float, default 1e-8
+        Initial and renormalised separation (state units: length and radians), in (0, 1).
+    renorm : float, default 1.0
+        Time between renormalisations, rounded to whole RK4 steps (at least one).
+    direction : 3 floats, optional
+        First perturbation in (x, y, θ), default (1, 1, 1)/√3.
+    section_period : float, optional
+        Spacing λ of the section lines for the crossing counts (default the wall's period).
+    history : bool, default False
+        Also return every measured interval's log(d/d0).
+
+    Returns
+    -------
+    LyapunovResult
+        ``flow`` and ``transverse`` per unit time, ``map`` per section crossing (forward
+        crossings, or backward ones for a robot that drives backwards; NaN with none).
+    """
+    wall = get_wall(wall)
+    if steps is not None:
+        t_max = None
+    p = run_params(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
+    n = resolve_steps(p.dt, steps, t_max)
+    x0, y0, theta0 = (check_finite(k, val) for k, val in (("x0", x0), ("y0", y0), ("theta0", theta0)))
+    d0 = _check_d0(d0)
+    u = _direction(direction)
+    n_renorm, n_skip = method_steps(p.dt, n, renorm=renorm, transient=transient)
+    lam = resolve_section_period(wall, section_period)
+    runs = batch_runs(phi=p.phi, x0=x0, y0=y0, theta0=theta0, v=p.v, alpha=p.alpha, R=p.R, r=p.r, dt=p.dt)
+    prm = _param_rows(runs, get_law(law))[0]
+    n_meas = n // n_renorm - (-(-n_skip // n_renorm))
+    hist = np.zeros((n_meas if history else 0, 2))
+    out = np.zeros(N_OUT)
+    _benettin(x0, y0, theta0, prm, tuple(wall.geometry(p.R)), lam, d0, u[0], u[1], u[2], n_renorm, n_skip, n,
+              hist, out)
+    ex = _exponents(out[None, :], np.array([n_renorm]), np.array([p.dt]))
+    return LyapunovResult(
+        flow=float(ex["flow"][0]), transverse=float(ex["transverse"][0]), map=float(ex["map"][0]),
+        time=float(ex["time"][0]), intervals=int(out[O_INTERVALS]), crossings_forward=int(out[O_FORWARD]),
+        crossings_backward=int(out[O_BACKWARD]), collapsed=int(out[O_COLLAPSE]), d0=d0,
+        renorm=n_renorm * p.dt, transient=float(transient), steps=n, history=hist if history else None)
+
+
+def batch_lyapunov(wall="square", *, phi, x0=0.0, y0=-2.0, theta0=0.0, v=1.0, alpha=1.0, R=4.0, r=3.0, dt=0.1,
+                   steps=None, t_max=3000.0, law="linear", outer: bool = False, transient: float = 0.3,
+                   d0: float = config.LYAP_D0, renorm: float = config.LYAP_RENORM, direction=None,
+                   section_period=None) -> xr.Dataset:
+    """:func:`lyapunov_exponent` for many runs at once, on all cores.
+
+    Run parameters may be arrays, broadcast together (or combined as an outer product with
+    ``outer=True``), as in :func:`wallchaos.batch_section`; the method's parameters are one
+    value for the batch. Returns a Dataset on dimension ``run`` with the run parameters and
+    ``lyapunov`` (flow), ``lyapunov_transverse``, ``lyapunov_map``, ``time``, ``intervals``,
+    ``crossings_forward``, ``crossings_backward``, ``collapsed``.
+    """
+    wall = get_wall(wall)
+    if steps is not None:
+        t_max = None
+    runs = batch_runs(phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt, outer=outer)
+    n_steps = np.array([resolve_steps(d, steps, t_max) for d in runs["dt"]], np.int64)
+    res = run_benettin(wall, runs, n_steps, law=law, section_period=section_period, d0=d0, renorm=renorm,
+                       transient=transient, direction=direction)
+    data = {k: ("run", val) for k, val in runs.items()}
+    data.update(steps=("run", n_steps), lyapunov=("run", res["flow"]),
+                lyapunov_transverse=("run", res["transverse"]), lyapunov_map=("run", res["map"]),
+                time=("run", res["time"]), intervals=("run", res["intervals"]),
+                crossings_forward=("run", res["crossings_forward"]),
+                crossings_backward=("run", res["crossings_backward"]), collapsed=("run", res["collapsed"]))
+    ds = xr.Dataset(data, attrs={"method": "two-trajectory (Benettin) with renormalisation", "d0": _check_d0(d0),
+                                 "renorm": float(renorm), "transient": float(transient), **wall.describe()})
+    for name, units in (("lyapunov", "1/time"), ("lyapunov_transverse", "1/time"), ("lyapunov_map", "1/crossing"),
+                        ("time", "time")):
+        ds[name].attrs["units"] = units
+    return ds
+
+
+def lyapunov_settings(wall="square", *, phi, d0=(1e-10, 1e-9, 1e-8, 1e-7, 1e-6), renorm=(0.1, 0.5, 1.0, 2.0, 5.0),
+                      **run) -> xr.Dataset:
+    """The same run's exponents for every method setting: does the estimate depend on them?
+
+    ``d0`` and ``renorm`` are the values tried (defaults 1e-10 … 1e-6 and 0.1 … 5 time
+    units); ``run`` holds the keywords of :func:`lyapunov_exponent` (y0, t_max, transient …).
+    Returns a Dataset on (``d0``, ``renorm``) with ``lyapunov``, ``lyapunov_transverse``
+    and ``lyapunov_map``, and the spread of each (max − min) in the attributes.
+    """
+    d0s = np.array([_check_d0(d) for d in np.atleast_1d(d0)], dtype=np.float64)
+    taus = np.array([check_positive("renorm", t) for t in np.atleast_1d(renorm)], dtype=np.float64)
+    out = {k: np.empty((d0s.size, taus.size)) for k in ("lyapunov", "lyapunov_transverse", "lyapunov_map")}
+    for i, d in enumerate(d0s):
+        for j, t in enumerate(taus):
+            res = lyapunov_exponent(wall, phi=phi, d0=float(d), renorm=float(t), **run)
+            out["lyapunov"][i, j], out["lyapunov_transverse"][i, j], out["lyapunov_map"][i, j] = \
+                res.flow, res.transverse, res.map
+    ds = xr.Dataset({k: (("d0", "renorm"), v) for k, v in out.items()}, coords={"d0": d0s, "renorm": taus},
+                    attrs={"phi": parse_phi(phi), **get_wall(wall).describe()})
+    for k, v in out.items():
+        ds.attrs[f"{k}_spread"] = float(np.nanmax(v) - np.nanmin(v))
+    return ds
+
+
+# --- the section map ---------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class SectionMap:
+    """The Poincaré map of the section x = kλ as a map of (y, θ): P(y, θ) = (y', θ').
+
+    An iterate starts the robot at (0, y, θ) -- on the line x = 0, every line being the
+    same for a periodic wall -- and integrates with the model's RK4 until the first
+    forward crossing of any line, read as MODEL.md's section (linear interpolation). The
+    step grid restarts at every iterate, so this map has no hidden step phase; it differs
+    from one long run's section by the interpolation error, O(Δt²).
+
+    Calling it returns ``(point, time)``: the next (y, θ) (θ continuing the input's, not
+    wrapped) and the return time; NaN when no forward crossing came within ``max_steps``.
+    Build it with :func:`section_map`.
+    """
+
+    prm: np.ndarray
+    geo: tuple
+    period: float
+    max_steps: int
+
+    def __call__(self, point):
+        y, th = (float(q) for q in point)
+        y1, th1, t, ok = _next_forward_crossing(y, th, self.prm, self.geo, self.period, self.max_steps)
+        return np.array([y1, th1]), t
+
+
+def section_map(wall="square", *, phi, v: float = 1.0, alpha: float = 1.0, R: float = 4.0, r: float = 3.0,
+                dt: float = 0.1, law="linear", max_steps: int = config.SECTION_MAP_MAX_STEPS) -> SectionMap:
+    """The section map of a periodic wall for one robot (see :class:`SectionMap`).
+
+    Parameters are those of :func:`wallchaos.simulate`; ``max_steps`` (default 100 000)
+    bounds the RK4 steps of one iterate.
+    """
+    wall = get_wall(wall)
+    if wall.period is None:
+        raise ParameterError(f"wall '{wall.name}' is not periodic: the section map needs a periodic wall")
+    p = run_params(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
+    runs = batch_runs(phi=p.phi, v=p.v, alpha=p.alpha, R=p.R, r=p.r, dt=p.dt)
+    return SectionMap(_param_rows(runs, get_law(law))[0], tuple(wall.geometry(p.R)), float(wall.period),
+                      check_steps("max_steps", max_steps))
+
+
+@dataclass(frozen=True)
+class MapLyapunovResult:
+    """Largest Lyapunov exponent of a map (see :func:`map_lyapunov`).
+
+    exponent : per iterate. per_time : per unit of the iterates' durations (NaN when the
+    map reports none). iterations : measured iterates. time : their total duration.
+    left_at : iterate at which the map returned a non-finite point (None if it never did;
+    the exponent is then NaN). history : log(d/d0) of every measured iterate.
+    """
+
+    exponent: float
+    per_time: float
+    iterations: int
+    time: float
+    d0: float
+    left_at: int | None
+    history: np.ndarray
+
+
+def map_lyapunov(f, u0, *, n: int = 2000, transient: float = 0.3, d0: float = config.LYAP_D0,
+                 direction=None) -> MapLyapunovResult:
+    """Largest Lyapunov exponent of a map u ↦ f(u) by the two-trajectory method.
+
+    The same method as for the flow, on iterates: the reference u and a copy at u + d0·e
+    are mapped, the separation d measured, log(d/d0) accumulated and the copy pulled back
+    to distance d0 -- every iterate. Works for any map, smooth or not (the logistic map,
+    :class:`SectionMap`).
+
+    Parameters
+    ----------
+    f : callable
+        ``f(u)`` returns the next point (array_like of the same length), or a pair
+        ``(next point, duration)`` whose durations are summed for ``per_time``.
+    u0 : array_like or float
+        Starting point.
+    n : int, default 2000
+        Iterates in all, transient included.
+    transient : float, default 0.3
+        Fraction of the iterates discarded before the sum starts, in [0, 1).
+    d0 : float, default 1e-8
+        Separation, in (0, 1).
+    direction : array_like, optional
+        First perturbation (default all ones, normalised).
+    """
+    n = check_steps("n", n)
+    transient = check_range("transient", transient, 0.0, 1.0, lo_open=False, hi_open=True)
+    d0 = _check_d0(d0)
+    u = np.atleast_1d(np.asarray(u0, dtype=np.float64)).copy()
+    if u.ndim != 1 or not np.isfinite(u).all():
+        raise ParameterError(f"u0 must be a finite point, got {u0!r}")
+    e = np.ones_like(u) if direction is None else np.atleast_1d(np.asarray(direction, dtype=np.float64))
+    if e.shape != u.shape or not np.isfinite(e).all() or not np.linalg.norm(e) > 0:
+        raise ParameterError(f"direction must be a finite, non-zero vector like u0, got {direction!r}")
+    e = e / np.linalg.norm(e)
+    skip = int(math.ceil(transient * n - 1e-9))
+    if skip >= n:
+        raise ParameterError(f"n = {n} with transient = {transient:g} leaves no iterate to measure")
+    w = u + d0 * e
+    logs = np.zeros(n - skip)
+    total_t = 0.0
+    timed = True
+    left = None
+    for i in range(n):
+        fu, tu = _apply(f, u)
+        fw, _ = _apply(f, w)
+        if not (np.isfinite(fu).all() and np.isfinite(fw).all()):
+            left = i
+            break
+        sep = fw - fu
+        d = float(np.linalg.norm(sep))
+        if i >= skip:
+            logs[i - skip] = math.log(d / d0) if d > 0 else -math.inf
+            if tu is None:
+                timed = False
+            else:
+                total_t += tu
+        u = fu
+        w = fu + sep * (d0 / d) if d > 0 else fu + d0 * e
+    m = n - skip
+    if left is not None:
+        return MapLyapunovResult(math.nan, math.nan, max(0, left - skip), total_t, d0, left, logs[:max(0, left - skip)])
+    total = float(logs.sum())
+    per_time = total / total_t if timed and total_t > 0 else math.nan
+    return MapLyapunovResult(total / m, per_time, m, total_t if timed else math.nan, d0, None, logs)
+
+
+def _apply(f, u):
+    res = f(u)
+    if isinstance(res, tuple) and len(res) == 2:
+        return np.atleast_1d(np.asarray(res[0], dtype=np.float64)), float(res[1])
+    return np.atleast_1d(np.asarray(res, dtype=np.float64)), None
+
+
+def section_map_lyapunov(wall="square", *, phi, y0: float = -2.0, theta0: float = 0.0, v: float = 1.0,
+                         alpha: float = 1.0, R: float = 4.0, r: float = 3.0, dt: float = 0.1, law="linear",
+                         n: int = 1000, transient: float = 0.3, d0: float = config.LYAP_D0,
+                         max_steps: int = config.SECTION_MAP_MAX_STEPS) -> MapLyapunovResult:
+    """The section map's largest exponent, by :func:`map_lyapunov` on :func:`section_map`.
+
+    Starts at the section point (y0, θ0) on x = 0 and iterates ``n`` times (default 1000,
+    the first ``transient`` fraction discarded). ``exponent`` is per crossing,
+    ``per_time`` per unit time (divided by the mean return time) for comparison with the
+    flow's exponent. NaN, with ``left_at`` set, when the robot stops crossing forwards.
+    """
+    y0, theta0 = check_finite("y0", y0), check_finite("theta0", theta0)
+    m = section_map(wall, phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt, law=law, max_steps=max_steps)
+    return map_lyapunov(m, [y0, theta0], n=n, transient=transient, d0=d0, direction=[1.0, 1.0])

@@ -1,0 +1,189 @@
+"""Period detection and regime classification of a run from its Poincaré section series.
+
+A run is classified from the section points left after the transient, using their
+direction (MODEL.md: forward +1, backward −1) and the section lines they lie on:
+
+``left``
+    No crossing after the transient, or no progress along the wall (all of them within
+    one line of each other: the robot circles in place, away from the wall).
+``backward``
+    More backward than forward crossings: the robot drives in −x (the paper's sawtooth at
+    Φ = 15π/16). Its period is read from the backward series.
+``fixed point``
+    Period 1 on the forward section: the same (y, θ) at every line, within ``tol``.
+``periodic``
+    Period k, 2 ≤ k ≤ ``max_period``: the smallest k with |P_{n+k} − P_n| ≤ tol in y and in
+    θ (wrapped) for every post-transient point, given at least 2k points.
+``quasi-periodic``
+    No period up to ``max_period`` and a 0–1 test K below 0.5.
+``chaotic``
+    No period and K ≥ 0.5.
+``undetermined``
+    Too few points (fewer than ``min_points``) to tell.
+
+The tolerance matters in this model: a periodic orbit of the flow, integrated with a
+fixed step, crosses the section at a slightly different step phase each time, which
+jitters its section points by up to a few 1e-2 (more near switches of the sensed point);
+the default ``tol`` = 0.05 reads such an orbit as periodic. With ``tol`` ~ 1e-9 the
+classification is that of the discrete RK4 map itself, whose orbits often lock onto long
+exact periods (15, 22, …) that are artefacts of the step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from wallchaos import config
+from wallchaos.model.params import ParameterError, check_positive, check_steps
+from wallchaos.measures.zero_one import MIN_LENGTH, zero_one_test
+
+__all__ = ["detect_period", "classify", "Regime", "REGIMES", "REGIME_CODES",
+           "LEFT", "BACKWARD", "FIXED_POINT", "PERIODIC", "QUASI_PERIODIC", "CHAOTIC", "UNDETERMINED",
+           "regime_name"]
+
+LEFT = 0
+BACKWARD = 1
+FIXED_POINT = 2
+PERIODIC = 3
+QUASI_PERIODIC = 4
+CHAOTIC = 5
+UNDETERMINED = 6
+#: Regime codes (as stored in tables) and their names.
+REGIMES = {LEFT: "left", BACKWARD: "backward", FIXED_POINT: "fixed point", PERIODIC: "periodic",
+           QUASI_PERIODIC: "quasi-periodic", CHAOTIC: "chaotic", UNDETERMINED: "undetermined"}
+REGIME_CODES = {name: code for code, name in REGIMES.items()}
+
+
+def regime_name(code: int) -> str:
+    return REGIMES[int(code)]
+
+
+def _points(points, angular) -> tuple[np.ndarray, np.ndarray]:
+    try:
+        p = np.asarray(points, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ParameterError("points must be numbers") from None
+    if p.ndim == 1:
+        p = p[:, None]
+    if p.ndim != 2:
+        raise ParameterError(f"points must be a series (N,) or (N, d), got shape {p.shape}")
+    p = p[np.isfinite(p).all(axis=1)]
+    ang = np.zeros(p.shape[1], bool)
+    if angular is not None:
+        idx = np.atleast_1d(np.asarray(angular, dtype=np.int64))
+        if idx.size and (idx.min() < 0 or idx.max() >= p.shape[1]):
+            raise ParameterError(f"angular columns {list(idx)} out of range for {p.shape[1]} columns")
+        ang[idx] = True
+    return p, ang
+
+
+def detect_period(points, *, tol: float = config.PERIOD_TOL, max_period: int = config.PERIOD_MAX,
+                  angular=None) -> int:
+    """The period of a series of section points, or 0 when it has none up to ``max_period``.
+
+    Parameters
+    ----------
+    points : array_like, (N,) or (N, d)
+        The series after its transient (rows with NaN, such as padding, are dropped).
+    tol : float, default 0.05
+        Two points are the same when every coordinate differs by at most this (absolute,
+        in the coordinates' own units; angles wrapped first).
+    max_period : int, default 64
+        Longest period looked for. A period k needs at least 2k points.
+    angular : int or sequence of int, optional
+        Columns holding angles (differences wrapped to (−π, π]), e.g. 1 for (y, θ).
+
+    Returns
+    -------
+    int
+        The smallest k with |P_{n+k} − P_n| ≤ tol for every n, 0 if there is none.
+    """
+    tol = check_positive("tol", tol)
+    max_period = check_steps("max_period", max_period)
+    p, ang = _points(points, angular)
+    n = p.shape[0]
+    for k in range(1, min(max_period, n // 2) + 1):
+        d = p[k:] - p[:-k]
+        if ang.any():
+            d[:, ang] = (d[:, ang] + math.pi) % (2 * math.pi) - math.pi
+        if np.abs(d).max() <= tol:
+            return k
+    return 0
+
+
+@dataclass(frozen=True)
+class Regime:
+    """The regime of one run: ``code`` (see :data:`REGIMES`), ``name``, ``period`` (0 when
+    none), ``zero_one`` (K of the 0–1 test, NaN when not computed), and the post-transient
+    crossing counts and progress (section lines advanced) it was read from."""
+
+    code: int
+    name: str
+    period: int
+    zero_one: float
+    n_forward: int
+    n_backward: int
+    progress: int | None
+
+
+def classify(y, theta=None, *, y_back=None, theta_back=None, progress: int | None = None,
+             tol: float = config.PERIOD_TOL, max_period: int = config.PERIOD_MAX,
+             min_points: int = config.MIN_SECTION_POINTS, chaotic_k: float = config.ZERO_ONE_CHAOTIC) -> Regime:
+    """Classify a run from its post-transient section series (see the module for the classes).
+
+    Parameters
+    ----------
+    y, theta : array_like
+        Forward section values after the transient (NaN padding allowed). ``theta`` may be
+        omitted for a plain 1-D series (the logistic map, say).
+    y_back, theta_back : array_like, optional
+        Backward section values after the transient.
+    progress : int, optional
+        Section lines advanced over the kept crossings (``k_last − k_first``); below 2 in
+        absolute value the run has left the wall. Not checked when omitted.
+    tol, max_period : see :func:`detect_period` (defaults 0.05, 64).
+    min_points : int, default 16
+        Fewest points to classify at all (``undetermined`` below).
+    chaotic_k : float, default 0.5
+        K of the 0–1 test at or above which a series without period is chaotic.
+    """
+    if y_back is not None and (theta is None) != (theta_back is None):
+        raise ParameterError("give theta and theta_back together (or neither)")
+    fwd = _series_points(y, theta)
+    bwd = _series_points(y_back, theta_back) if y_back is not None else np.zeros((0, fwd.shape[1]))
+    n_f, n_b = fwd.shape[0], bwd.shape[0]
+    main, code_if = (fwd, None) if n_f >= n_b else (bwd, BACKWARD)
+    angular = 1 if main.shape[1] > 1 else None
+    if n_f + n_b == 0 or (progress is not None and abs(int(progress)) < 2):
+        return Regime(LEFT, REGIMES[LEFT], 0, math.nan, n_f, n_b, progress)
+    if main.shape[0] < min_points:
+        code = code_if if code_if is not None else UNDETERMINED
+        return Regime(code, REGIMES[code], 0, math.nan, n_f, n_b, progress)
+    period = detect_period(main, tol=tol, max_period=max_period, angular=angular)
+    k = zero_one_test(main[:, 0]) if period == 0 and main.shape[0] >= MIN_LENGTH else math.nan
+    if code_if is not None:
+        code = code_if
+    elif period == 1:
+        code = FIXED_POINT
+    elif period > 1:
+        code = PERIODIC
+    elif math.isnan(k):
+        code = UNDETERMINED
+    else:
+        code = CHAOTIC if k >= chaotic_k else QUASI_PERIODIC
+    return Regime(code, REGIMES[code], period, k, n_f, n_b, progress)
+
+
+def _series_points(y, theta) -> np.ndarray:
+    yy = np.atleast_1d(np.asarray(y, dtype=np.float64))
+    if theta is None:
+        p = yy[:, None]
+    else:
+        tt = np.atleast_1d(np.asarray(theta, dtype=np.float64))
+        if tt.shape != yy.shape:
+            raise ParameterError(f"y and theta must have the same shape, got {yy.shape} and {tt.shape}")
+        p = np.column_stack([yy, tt])
+    return p[np.isfinite(p).all(axis=1)]

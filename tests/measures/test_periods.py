@@ -1,0 +1,109 @@
+"""Period detection and regime classification: synthetic series, the logistic map, the model."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import naive_chaos
+from wallchaos.measures import periods as P
+from wallchaos.measures.maps import logistic_series
+from wallchaos.measures.regimes import regime_map
+from wallchaos.model.params import ParameterError
+
+
+@settings(max_examples=60)
+@given(k=st.integers(1, 64), extra=st.integers(0, 40), seed=st.integers(0, 2**31), jitter=st.floats(0.0, 0.02))
+def test_detects_every_period_up_to_64(k, extra, seed, jitter):
+    rng = np.random.default_rng(seed)
+    orbit = rng.permutation(k).astype(float)             # k distinct values, 1 apart
+    n = 2 * k + extra
+    series = np.tile(orbit, n // k + 1)[:n] + rng.uniform(-jitter, jitter, n)
+    assert P.detect_period(series, tol=0.05, max_period=64) == k
+
+
+@settings(max_examples=60)
+@given(seed=st.integers(0, 2**31), n=st.integers(2, 60), k=st.integers(1, 8), noise=st.floats(0.0, 0.3),
+       tol=st.floats(0.01, 0.5), angular=st.booleans())
+def test_matches_naive_twin(seed, n, k, noise, tol, angular):
+    rng = np.random.default_rng(seed)
+    orbit = rng.uniform(-math.pi, math.pi, (k, 2))
+    pts = np.tile(orbit, (n // k + 1, 1))[:n] + rng.normal(0, noise, (n, 2))
+    if angular:
+        pts[:, 1] = (pts[:, 1] + math.pi) % (2 * math.pi) - math.pi
+    ang = (1,) if angular else ()
+    got = P.detect_period(pts, tol=tol, max_period=16, angular=1 if angular else None)
+    assert got == naive_chaos.detect_period(pts, tol, 16, ang)
+
+
+def test_tolerance_is_a_parameter():
+    rng = np.random.default_rng(3)
+    series = np.tile([0.0, 1.0], 100) + rng.uniform(-0.01, 0.01, 200)
+    assert P.detect_period(series, tol=0.05) == 2
+    assert P.detect_period(series, tol=1e-3) == 0
+
+
+def test_angles_are_compared_wrapped():
+    th = np.where(np.arange(100) % 2 == 0, math.pi - 1e-3, -math.pi + 1e-3)
+    pts = np.column_stack([np.zeros(100), th])
+    assert P.detect_period(pts, tol=0.01, angular=1) == 1
+    assert P.detect_period(pts, tol=0.01) == 2
+
+
+def test_needs_two_repeats():
+    assert P.detect_period(np.tile(np.arange(40.0), 2)[:79], max_period=64) == 0
+    assert P.detect_period(np.tile(np.arange(40.0), 2), max_period=64) == 40
+
+
+@pytest.mark.parametrize("r, period", [(3.2, 2), (3.5, 4), (3.83, 3), (3.55, 8), (4.0, 0)])
+def test_logistic_periods(r, period):
+    series = logistic_series(r, 1000, transient=20000)
+    assert P.detect_period(series, tol=1e-6) == period
+
+
+def test_logistic_regimes():
+    assert P.classify(logistic_series(3.2, 1000), tol=1e-6).name == "periodic"
+    assert P.classify(logistic_series(3.2, 1000), tol=1e-6).period == 2
+    assert P.classify(logistic_series(2.5, 1000), tol=1e-6).name == "fixed point"
+    chaos = P.classify(logistic_series(4.0, 1000), tol=1e-6)
+    assert chaos.name == "chaotic" and chaos.zero_one > 0.9
+
+
+def test_classes_from_direction_and_progress():
+    fwd = np.arange(50.0)                           # no period, K ~ 0
+    assert P.classify([], [], y_back=[], theta_back=[]).name == "left"
+    assert P.classify(fwd, np.zeros(50), progress=1).name == "left"      # circles in place
+    back = P.classify(fwd[:3], np.zeros(3), y_back=np.zeros(40), theta_back=np.zeros(40), progress=-40)
+    assert back.name == "backward" and back.period == 1
+    assert P.classify(fwd[:10], np.zeros(10)).name == "undetermined"
+    qp = np.sin(2 * math.pi * np.arange(300) * (math.sqrt(5) - 1) / 2)
+    assert P.classify(qp, np.zeros(300), progress=300).name == "quasi-periodic"
+
+
+def test_model_runs_are_classified():
+    """Fixed point, backward and left the wall, through the regime record on real runs."""
+    flat = regime_map("flat", phi=[1.0], y0=[-2.0], t_max=600, lyapunov=False)
+    assert P.REGIMES[int(flat["regime"][0, 0])] == "fixed point"
+    back = regime_map("flat", phi=[1.0], y0=[-50.0], theta0=math.pi, r=4.0, t_max=600, lyapunov=False)
+    assert P.REGIMES[int(back["regime"][0, 0])] == "backward"
+    circle = regime_map("square", phi=[1.0], y0=[-60.0], t_max=600, lyapunov=False)
+    assert P.REGIMES[int(circle["regime"][0, 0])] == "left" and int(circle["n_forward"][0, 0]) > 0
+
+
+@pytest.mark.parametrize("kw, pattern", [
+    (dict(tol=0.0), "tol must be > 0"),
+    (dict(max_period=0), "max_period must be a positive integer"),
+    (dict(angular=3), "out of range"),
+])
+def test_validation(kw, pattern):
+    with pytest.raises(ParameterError, match=pattern):
+        P.detect_period(np.zeros((10, 2)), **kw)
+
+
+def test_classify_validation():
+    with pytest.raises(ParameterError, match="same shape"):
+        P.classify(np.zeros(5), np.zeros(4))
+    with pytest.raises(ParameterError, match="together"):
+        P.classify(np.zeros(5), np.zeros(5), y_back=np.zeros(3))

@@ -1,0 +1,184 @@
+"""Executors: the same bits embedded, on a real Dask cluster, with any chunking, after
+SIGKILLs of the sweep and of a Dask worker."""
+
+import signal
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+
+import numpy as np
+import pytest
+from sweep_helpers import TESTS, ProcessCluster, _env, assert_bitwise, chunk_files
+
+from wallchaos.cli import main
+from wallchaos.model.params import ParameterError
+from wallchaos.sweep import open_store, run_grid, run_sweep
+from wallchaos.sweep.store import Store
+from wallchaos.model.walls import triangle
+
+pytestmark = pytest.mark.timeout(300)
+
+KW = dict(axes={"phi": np.pi * np.arange(1, 8) / 7, "y0": [-1.0, -2.5, -4.0]}, t_max=400,
+          records=("section", "final", "spread"))
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return run_grid("sawtooth", **KW)
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    c = ProcessCluster(tmp_path_factory.mktemp("dask"), n_workers=2)
+    yield c
+    c.close()
+
+
+def test_any_chunking_gives_the_same_bits(reference):
+    for chunk_runs in (1, 4, 20, 21, 1000):
+        assert_bitwise(reference, run_grid("sawtooth", chunk_runs=chunk_runs, **KW))
+
+
+def test_grid_wide_values_do_not_depend_on_chunks():
+    # R and dt vary along axes: the spatial hash's range, the steps (t_max/dt) and the
+    # section padding must come from the whole grid, not from each chunk's runs.
+    kw = dict(axes={"R": [3.0, 4.0, 6.0], "dt": [0.05, 0.1], "phi": [0.4, 2.0]}, fixed={"r": 2.5}, t_max=60)
+    whole = run_grid("square", **kw)
+    assert whole.attrs["max_points"] == 1 + 8 + int(np.ceil(1200 * 0.1 / 10 * 0.7)) - 1
+    for chunk_runs in (1, 5):
+        assert_bitwise(whole, run_grid("square", chunk_runs=chunk_runs, **kw))
+
+
+def test_dask_cluster_of_processes_matches_embedded(cluster, reference, tmp_path):
+    assert_bitwise(reference, run_grid("sawtooth", scheduler=cluster.address, chunk_runs=2, **KW))
+    store = tmp_path / "s"
+    ds = run_grid("sawtooth", scheduler=cluster.client, store=store, chunk_runs=5, **KW)
+    assert_bitwise(reference, ds)
+    log = Store.open(store).sessions()[-1]
+    assert log["computed"] == 5 and "2 workers" in log["executor"]
+    assert cluster.client.status == "running"   # a Client passed in is left open
+
+
+def test_relative_store_path_reaches_the_workers(cluster, reference, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)                  # the workers run in another folder
+    ds = run_grid("sawtooth", scheduler=cluster.address, store="rel.store", chunk_runs=7, **KW)
+    assert_bitwise(reference, ds)
+    assert len(chunk_files(tmp_path / "rel.store")) == 3
+
+
+def test_finished_store_starts_no_cluster(tmp_path, reference, monkeypatch, capsys):
+    import wallchaos.sweep.engine as engine
+
+    store = tmp_path / "s"
+    run_grid("sawtooth", store=store, chunk_runs=7, **KW)
+    monkeypatch.setattr(engine, "DaskExecutor", lambda **kw: pytest.fail("a cluster was started"))
+    assert_bitwise(reference, run_grid("sawtooth", store=store, workers=2, progress=True, **KW))
+    assert "nothing left to compute" in capsys.readouterr().err
+    with pytest.raises(ParameterError, match="workers must be a positive integer, got 0"):
+        run_grid("sawtooth", store=tmp_path / "new", workers=0, **KW)
+    assert not (tmp_path / "new").exists()
+
+
+def test_local_cluster_from_the_cli_matches_embedded(tmp_path):
+    spec = tmp_path / "two_walls.toml"
+    spec.write_text(textwrap.dedent("""\
+        t_max = 150
+        records = ["section", "final", "spread"]
+        imports = ["sweep_helpers"]
+        [[walls]]
+        type = "sine"
+        n = 16
+        [[walls]]
+        type = "triangle"
+        amplitude = 2.0
+        [axes]
+        r = [1.5, 3.0]
+        phi = { start = 1, stop = 5, step = 1, times = "pi", over = 5 }
+        """))
+    embedded = run_sweep(spec, progress=False)
+    assert embedded["y"].dims == ("wall", "r", "phi", "point")
+    assert embedded["wall"].values.tolist() == ["sine", "triangle"]
+    store = tmp_path / "s"
+    assert main(["sweep", str(spec), "--out", str(store), "--workers", "1", "--chunk-runs", "3",
+                 "--no-progress"]) == 0
+    assert_bitwise(embedded, open_store(store))
+    # Each wall of a multi-wall sweep is that wall's own grid (given the same padding).
+    alone = run_grid(triangle(2.0), axes={"r": [1.5, 3.0], "phi": np.pi * np.arange(1, 6) / 5}, t_max=150,
+                     records=("section", "final", "spread"), max_points=embedded.attrs["max_points"])
+    assert_bitwise(alone.drop_attrs(), embedded.sel(wall="triangle").drop_vars("wall").drop_attrs())
+
+
+def _sweep_spec(tmp_path, chunk_runs):
+    spec = tmp_path / "fault.toml"
+    spec.write_text(textwrap.dedent(f"""\
+        steps = 20000
+        chunk_runs = {chunk_runs}
+        records = ["section", "final"]
+        [[walls]]
+        type = "sawtooth"
+        [axes]
+        phi = {{ start = 1, stop = 8, step = 1, times = "pi", over = 8 }}
+        y0 = [-1.0, -2.0, -3.0, -4.0, -5.0, -1.5]
+        """))
+    return spec
+
+
+def test_sigkill_of_the_sweep_at_random_points_then_resume(tmp_path):
+    spec = _sweep_spec(tmp_path, chunk_runs=2)     # 48 runs, 24 chunks
+    reference = run_sweep(spec, progress=False)
+    store = tmp_path / "s"
+    cmd = [sys.executable, "-m", "wallchaos", "sweep", str(spec), "--out", str(store), "--no-progress"]
+    rng = np.random.default_rng(5)
+    kills = 0
+    for target in (0, 4, 10, 17):
+        proc = subprocess.Popen(cmd, env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        deadline = time.monotonic() + 120
+        while len(chunk_files(store)) < target and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.005)
+        time.sleep(rng.uniform(0.0, 0.6 if target == 0 else 0.08))
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGKILL)
+            kills += 1
+        proc.wait(timeout=60)
+        proc.stderr.close()
+    assert kills >= 3
+    before = len(chunk_files(store))
+    done = subprocess.run(cmd, env=_env(), capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "already done" in done.stderr and "24 chunks" in done.stderr
+    last = Store.open(store).sessions()[-1]
+    assert last["skipped"] == before >= 10 and last["computed"] == 24 - before
+    assert not list((store / "chunks").glob(".*.part")) and not list((store / "chunks").glob("*.corrupt"))
+    assert len(chunk_files(store)) == 24
+    assert_bitwise(reference, open_store(store))
+
+
+def test_killing_a_dask_worker_mid_sweep(tmp_path):
+    spec = _sweep_spec(tmp_path, chunk_runs=3)     # 16 chunks
+    reference = run_sweep(spec, progress=False)
+    c = ProcessCluster(tmp_path / "dask", n_workers=2)
+    try:
+        store = tmp_path / "s"
+        box = {}
+        t = threading.Thread(target=lambda: box.setdefault("ds", run_sweep(spec, store, scheduler=c.address,
+                                                                            progress=False)))
+        t.start()
+        deadline = time.monotonic() + 120
+        while len(chunk_files(store)) < 3 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        at_kill = len(chunk_files(store))
+        victim = next(a for a, w in c.client.scheduler_info()["workers"].items() if w["name"] == "w0")
+        busy = c.client.processing()[victim]
+        c.workers[0].send_signal(signal.SIGKILL)
+        c.workers[0].wait(timeout=30)
+        t.join(timeout=200)
+        assert not t.is_alive()
+    finally:
+        c.close()
+    assert 3 <= at_kill < 16 and busy   # it died holding a chunk
+    assert_bitwise(reference, box["ds"])
+    assert_bitwise(reference, open_store(store))
+    assert not list((store / "chunks").glob(".*.part"))
+    assert Store.open(store).sessions()[-1]["computed"] == 16

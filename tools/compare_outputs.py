@@ -1,0 +1,52 @@
+"""Compare two output folders of `wallchaos reproduce`: every data variable of every netCDF file, bitwise.
+
+    python tools/compare_outputs.py BEFORE_DIR AFTER_DIR
+
+Exits 1 and names the first differences when any file, variable, shape, dtype or bit differs
+(NaNs compare equal when their positions match). Coordinates are compared too; attributes
+are not (they name versions and timings).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+
+def same(a: np.ndarray, b: np.ndarray) -> bool:
+    if a.shape != b.shape or a.dtype != b.dtype:
+        return False
+    if a.dtype.kind in "fc":
+        return bool(np.array_equal(a.view(np.uint8), b.view(np.uint8)) or
+                    (np.array_equal(np.isnan(a), np.isnan(b)) and np.array_equal(a[~np.isnan(a)], b[~np.isnan(b)])
+                     and np.array_equal(np.signbit(a), np.signbit(b))))
+    return bool(np.array_equal(a, b))
+
+
+def main(before: str, after: str) -> int:
+    b_files = {p.name for p in Path(before).glob("*.nc")}
+    a_files = {p.name for p in Path(after).glob("*.nc")}
+    problems = [f"only in {before}: {n}" for n in sorted(b_files - a_files)]
+    problems += [f"only in {after}: {n}" for n in sorted(a_files - b_files)]
+    n_vars = 0
+    for name in sorted(b_files & a_files):
+        with xr.open_dataset(Path(before) / name) as db, xr.open_dataset(Path(after) / name) as da:
+            names = sorted(set(db.variables) | set(da.variables))
+            for v in names:
+                if v not in db.variables or v not in da.variables:
+                    problems.append(f"{name}: variable {v} missing on one side")
+                    continue
+                n_vars += 1
+                if not same(db[v].values, da[v].values):
+                    problems.append(f"{name}: {v} differs")
+    print(f"compared {len(b_files & a_files)} files, {n_vars} variables: {len(problems)} differences")
+    for p in problems[:50]:
+        print("  " + p)
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(*sys.argv[1:3]))
