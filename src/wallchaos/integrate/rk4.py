@@ -1,6 +1,6 @@
 """Fixed-step RK4 and the runners built on it: one trajectory, or a batch of sections.
 
-The kernels (``_rk4``, ``_trajectory``, ``_advance_*``) are pure compiled functions on
+The kernels (``rk4_step``, ``_trajectory``, ``_advance_*``) are pure compiled functions on
 plain arrays. The public functions :func:`simulate` and :func:`batch_section` validate
 their keywords, build the parameter rows, run the kernels and return labelled
 :class:`xarray.Dataset` objects.
@@ -26,10 +26,10 @@ import xarray as xr
 from numba import njit, prange
 
 from wallchaos import config
-from wallchaos.model.dynamics import N_PARAM, P_COSPHI, P_DT, P_LAW, P_PHI, P_R, P_SINPHI, _rhs, get_law, param_row
+from wallchaos.model.dynamics import N_PARAM, P_COSPHI, P_DT, P_LAW, P_PHI, P_R, P_SINPHI, rhs_kernel, get_law, param_row
 from wallchaos.model.params import ParameterError, RobotParams, check_finite, check_positive, check_steps, parse_phi
-from wallchaos.integrate.section import _wrap
-from wallchaos.model.sensor import _sense
+from wallchaos.integrate.section import wrap_angle
+from wallchaos.model.sensor import sensor_kernel
 from wallchaos.model.walls import Wall, get_wall
 
 __all__ = ["simulate", "batch_section", "resolve_steps", "run_params", "UNITS"]
@@ -46,15 +46,15 @@ UNITS = {
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _rk4(x, y, th, prm, geo):
+def rk4_step(x, y, th, prm, geo):
     """One classic RK4 step; also returns the sensor report at the step's start."""
     dt = prm[P_DT]
     h2 = 0.5 * dt
     h6 = dt / 6.0
-    k1x, k1y, k1t, rep = _rhs(x, y, th, prm, geo)
-    k2x, k2y, k2t, _r2 = _rhs(x + h2 * k1x, y + h2 * k1y, th + h2 * k1t, prm, geo)
-    k3x, k3y, k3t, _r3 = _rhs(x + h2 * k2x, y + h2 * k2y, th + h2 * k2t, prm, geo)
-    k4x, k4y, k4t, _r4 = _rhs(x + dt * k3x, y + dt * k3y, th + dt * k3t, prm, geo)
+    k1x, k1y, k1t, rep = rhs_kernel(x, y, th, prm, geo)
+    k2x, k2y, k2t, _r2 = rhs_kernel(x + h2 * k1x, y + h2 * k1y, th + h2 * k1t, prm, geo)
+    k3x, k3y, k3t, _r3 = rhs_kernel(x + h2 * k2x, y + h2 * k2y, th + h2 * k2t, prm, geo)
+    k4x, k4y, k4t, _r4 = rhs_kernel(x + dt * k3x, y + dt * k3y, th + dt * k3t, prm, geo)
     return (x + h6 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x),
             y + h6 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y),
             th + h6 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t),
@@ -67,7 +67,7 @@ def _trajectory(x, y, th, n, prm, geo, out_f, out_i):
     dt = prm[P_DT]
     for i in range(n + 1):
         if i < n:
-            x1, y1, th1, rep = _rk4(x, y, th, prm, geo)
+            x1, y1, th1, rep = rk4_step(x, y, th, prm, geo)
         else:
             c = math.cos(th)
             sn = math.sin(th)
@@ -88,7 +88,7 @@ def _trajectory(x, y, th, n, prm, geo, out_f, out_i):
 
 @njit(cache=True, _nrt=False)
 def _sense_at(x, y, c, sn, prm, geo):
-    return _sense(x, y, c, sn, prm[P_COSPHI], prm[P_SINPHI], prm[P_PHI] >= math.pi, prm[P_R], geo)
+    return sensor_kernel(x, y, c, sn, prm[P_COSPHI], prm[P_SINPHI], prm[P_PHI] >= math.pi, prm[P_R], geo)
 
 
 @njit(cache=True, _nrt=False)
@@ -109,7 +109,7 @@ def _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d):
     cnt = 0
     c0 = math.floor(x / lam)
     while n < end and cnt < cap:
-        x1, y1, th1, _rep = _rk4(x, y, th, p, geo)
+        x1, y1, th1, _rep = rk4_step(x, y, th, p, geo)
         c1 = math.floor(x1 / lam)
         if c1 != c0:
             if x1 > x:
@@ -124,7 +124,7 @@ def _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d):
             buf_k[j, cnt] = k
             buf_v[j, cnt, 0] = t0 + f * (t1 - t0)
             buf_v[j, cnt, 1] = y + f * (y1 - y)
-            buf_v[j, cnt, 2] = _wrap(th + f * (th1 - th))
+            buf_v[j, cnt, 2] = wrap_angle(th + f * (th1 - th))
             buf_d[j, cnt] = d
             cnt += 1
         x = x1

@@ -25,7 +25,7 @@ BACKWARD = -1
 
 
 @njit(cache=True, _nrt=False)
-def _wrap(theta):
+def wrap_angle(theta):
     """θ wrapped to (−π, π] (Python's float %, which numba and numpy reproduce exactly)."""
     w = theta % (2.0 * math.pi)
     if w > math.pi:

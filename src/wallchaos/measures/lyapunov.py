@@ -7,7 +7,7 @@ an edge ray sweeps onto a nearer segment): ω = α(s − r) is only piecewise sm
 Jacobian method integrates the variational equation of each smooth piece and misses the
 kicks a perturbation gets where the pieces meet, so it is wrong here. The two-trajectory
 method needs no derivative: a reference trajectory and a copy displaced by ``d0`` are
-integrated side by side with the model's own RK4 step (``integrate._rk4``, sensor at
+integrated side by side with the model's own RK4 step (``integrate.rk4_step``, sensor at
 every stage, exactly MODEL.md); every ``renorm`` time units the separation d is measured,
 ``log(d/d0)`` accumulated, and the copy pulled back to distance d0 along the separation.
 After a ``transient`` the sum divided by the elapsed time is the largest exponent.
@@ -48,8 +48,8 @@ import xarray as xr
 from numba import njit, prange
 
 from wallchaos import config
-from wallchaos.model.dynamics import P_DT, _rhs, get_law
-from wallchaos.integrate.rk4 import _param_rows, _rk4, batch_runs, resolve_section_period, resolve_steps, run_params
+from wallchaos.model.dynamics import P_DT, rhs_kernel, get_law
+from wallchaos.integrate.rk4 import _param_rows, rk4_step, batch_runs, resolve_section_period, resolve_steps, run_params
 from wallchaos.model.params import ParameterError, check_finite, check_positive, check_range, check_steps, parse_phi
 from wallchaos.model.walls import get_wall
 
@@ -109,9 +109,9 @@ def _benettin(x, y, th, prm, geo, lam, d0, ux, uy, ut, n_renorm, n_skip, n_total
     for m in range(n_int):
         measured = m * n_renorm >= n_skip
         for _ in range(n_renorm):
-            x1, y1, th1, _r = _rk4(x, y, th, prm, geo)
-            xa, ya, ta, _r = _rk4(xa, ya, ta, prm, geo)
-            xb, yb, tb, _r = _rk4(xb, yb, tb, prm, geo)
+            x1, y1, th1, _r = rk4_step(x, y, th, prm, geo)
+            xa, ya, ta, _r = rk4_step(xa, ya, ta, prm, geo)
+            xb, yb, tb, _r = rk4_step(xb, yb, tb, prm, geo)
             c1 = math.floor(x1 / lam)
             if c1 != c0 and measured:
                 if x1 > x:
@@ -125,7 +125,7 @@ def _benettin(x, y, th, prm, geo, lam, d0, ux, uy, ut, n_renorm, n_skip, n_total
         la, xa, ya, ta, col = _renormalise(x, y, th, xa - x, ya - y, ta - th, d0, ux, uy, ut)
         n_col += col
         # Transverse copy: remove the separation's component along the flow vector at the reference.
-        fx, fy, ft, _r = _rhs(x, y, th, prm, geo)
+        fx, fy, ft, _r = rhs_kernel(x, y, th, prm, geo)
         dx = xb - x
         dy = yb - y
         dt_ = tb - th
@@ -166,7 +166,7 @@ def _next_forward_crossing(y, th, prm, geo, lam, max_steps):
     x = 0.0
     c0 = 0.0
     for n in range(max_steps):
-        x1, y1, th1, _r = _rk4(x, y, th, prm, geo)
+        x1, y1, th1, _r = rk4_step(x, y, th, prm, geo)
         c1 = math.floor(x1 / lam)
         if c1 != c0 and x1 > x:
             f = (c1 * lam - x) / (x1 - x)

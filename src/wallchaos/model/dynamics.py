@@ -1,7 +1,7 @@
 """Control laws and the right-hand side of the robot's equations of motion.
 
 The integrator never knows which law it runs: each run's parameter row carries a law
-number, and :func:`_rhs` asks :func:`_omega` for ω. Adding a law means a branch in
+number, and :func:`rhs_kernel` asks :func:`_omega` for ω. Adding a law means a branch in
 ``_omega`` and an entry in ``LAWS`` here; nothing in ``integrate`` changes. (Laws are
 numbered rather than passed as compiled functions because numba cannot cache kernels
 that take a function argument: every process would recompile them.)
@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit
 
 from wallchaos.model.params import ParameterError, RobotParams
-from wallchaos.model.sensor import _sense
+from wallchaos.model.sensor import sensor_kernel
 
 __all__ = ["ControlLaw", "LAWS", "get_law", "param_row",
            "P_V", "P_ALPHA", "P_R", "P_SET", "P_PHI", "P_DT", "P_COSPHI", "P_SINPHI", "P_LAW", "N_PARAM"]
@@ -88,10 +88,10 @@ def param_row(p: RobotParams, law="linear") -> np.ndarray:
 
 
 @njit(cache=True, _nrt=False, inline="always")
-def _rhs(x, y, th, prm, geo):
+def rhs_kernel(x, y, th, prm, geo):
     """(dx/dt, dy/dt, dθ/dt) and the full sensor report at state (x, y, θ)."""
     c = math.cos(th)
     sn = math.sin(th)
-    rep = _sense(x, y, c, sn, prm[P_COSPHI], prm[P_SINPHI], prm[P_PHI] >= math.pi, prm[P_R], geo)
+    rep = sensor_kernel(x, y, c, sn, prm[P_COSPHI], prm[P_SINPHI], prm[P_PHI] >= math.pi, prm[P_R], geo)
     v = prm[P_V]
     return v * c, v * sn, _omega(int(prm[P_LAW]), rep[0], prm), rep

@@ -4,10 +4,10 @@ MODEL.md's sector is ``S = {q : |q - p| <= R, angle(q - p, h) <= Φ}``. Over one
 the nearest point of ``segment ∩ S`` is the segment's closest point when that lies in S,
 and otherwise one of the segment's crossings with the two edge rays (the distance along a
 segment is convex, so leaving the sector can only move the minimum to where the segment
-leaves it). :func:`_sense` therefore tests the closest point first and computes the edge
+leaves it). :func:`sensor_kernel` therefore tests the closest point first and computes the edge
 crossings only for segments whose closest point is hidden.
 
-``_sense`` is the compiled kernel, pure and on plain arrays; :func:`sense` is the public,
+``sensor_kernel`` is the compiled kernel, pure and on plain arrays; :func:`sense` is the public,
 validating wrapper, which also reports what was seen.
 """
 
@@ -124,7 +124,7 @@ def _box_hidden(x0, x1, y0, y1, lx, ly, rx, ry, wide, eps):
 
 
 @njit(cache=True, _nrt=False)
-def _sense(px, py, hx, hy, cphi, sphi, full, R, geo):
+def sensor_kernel(px, py, hx, hy, cphi, sphi, full, R, geo):
     """Sensor reading at p = (px, py) heading h = (hx, hy); Φ given by its cos and sin.
 
     ``full`` is True when Φ = π (the sector is the whole disc). ``geo`` is a
@@ -262,7 +262,7 @@ def _sense_many(px, py, theta, phi, R, geo, out_s, out_q, out_seg, out_copy, out
     sphi = math.sin(phi)
     full = phi >= math.pi
     for n in range(px.shape[0]):
-        s, qx, qy, i, m, kind = _sense(px[n], py[n], math.cos(theta[n]), math.sin(theta[n]),
+        s, qx, qy, i, m, kind = sensor_kernel(px[n], py[n], math.cos(theta[n]), math.sin(theta[n]),
                                        cphi, sphi, full, R, geo)
         out_s[n] = s
         out_q[n, 0] = qx

@@ -49,7 +49,7 @@ KINDS = ("periodic", "polyline", "polygon")
 
 
 class WallGeometry(NamedTuple):
-    """Plain arrays the compiled sensor reads (see ``sensor._sense``).
+    """Plain arrays the compiled sensor reads (see ``sensor.sensor_kernel``).
 
     seg : (n, 12) float64 -- ax, ay, bx, by, dx, dy, |d|², xmin, xmax, ymin, ymax, |d|
     node_box : (nn, 4) float64 -- bounding box (xmin, xmax, ymin, ymax) of each tree node
