@@ -20,10 +20,15 @@ def same(a: np.ndarray, b: np.ndarray) -> bool:
     if a.shape != b.shape or a.dtype != b.dtype:
         return False
     if a.dtype.kind in "fc":
-        return bool(np.array_equal(a.view(np.uint8), b.view(np.uint8)) or
-                    (np.array_equal(np.isnan(a), np.isnan(b)) and np.array_equal(a[~np.isnan(a)], b[~np.isnan(b)])
-                     and np.array_equal(np.signbit(a), np.signbit(b))))
-    return bool(np.array_equal(a, b))
+        # Bitwise, except that every NaN is the same NaN (netCDF fill values).
+        nan_a, nan_b = np.isnan(a), np.isnan(b)
+        return bool(np.array_equal(nan_a, nan_b)
+                    and np.array_equal(np.ascontiguousarray(a[~nan_a]).view(np.uint8),
+                                       np.ascontiguousarray(b[~nan_b]).view(np.uint8)))
+    if a.dtype.kind == "O":
+        return bool(np.array_equal(a, b))
+    return bool(np.array_equal(np.ascontiguousarray(a).reshape(-1).view(np.uint8),
+                               np.ascontiguousarray(b).reshape(-1).view(np.uint8)))
 
 
 def main(before: str, after: str) -> int:

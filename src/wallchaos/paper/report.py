@@ -41,9 +41,9 @@ pre { background: #f5f5f5; padding: 0.6em; overflow-x: auto; }
 
 def beyond_the_paper(out_dir: Path, quick: bool) -> str:
     """The chaos measures' Markdown section (Lyapunov exponents, regimes, basins)."""
-    from wallchaos import measures as chaos  # imported here: the chaos records load only when a report needs them
+    from wallchaos.paper.beyond import beyond_the_paper
 
-    return chaos.beyond_the_paper(Path(out_dir), quick)
+    return beyond_the_paper(Path(out_dir), quick)
 
 
 def _md_escape_cell(text: str) -> str:
