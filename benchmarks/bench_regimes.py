@@ -35,7 +35,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_kernel import _cpu_name, _median_time  # noqa: E402  (the kernel benchmark's timing helpers)
 
-from wallchaos.measures.regimes import PAPER_Y0, paper_phi  # noqa: E402  (importing registers the records)
+from wallchaos.measures.bifurcation import phi_grid as paper_phi  # noqa: E402
+from wallchaos.model.params import PAPER_Y0  # noqa: E402
 from wallchaos.sweep import run_grid  # noqa: E402
 
 TARGET_SECONDS = 300.0

@@ -32,7 +32,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_kernel import _cpu_name  # noqa: E402
 
-from wallchaos.measures import PAPER_Y0  # noqa: E402
+from wallchaos.model.params import PAPER_Y0  # noqa: E402
 from wallchaos.paper.reproduce import ReproduceSettings  # noqa: E402
 from wallchaos.sweep import run_grid  # noqa: E402
 

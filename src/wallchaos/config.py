@@ -98,8 +98,8 @@ LYAP_D0 = 1e-8
 #: Time between renormalisations of the separation (rounded to whole RK4 steps).
 LYAP_RENORM = 1.0
 
-#: Direction of the first perturbation in (x, y, θ) (normalised when used).
-LYAP_DIRECTION = (1.0, 1.0, 1.0)
+#: The first perturbation of the copy, in (x, y, θ) (normalised when used).
+LYAP_PERTURBATION = (1.0, 1.0, 1.0)
 
 #: |λ| below this (per unit time) counts as zero when a sign is read off an exponent:
 #: the finite-time estimate of a neutral direction decays like log(C)/T, ~1e-3 at T = 2100.
@@ -110,12 +110,10 @@ LYAP_ZERO = 5e-3
 SECTION_MAP_MAX_STEPS = 100_000
 
 #: Absolute tolerance of period detection: section points (y in lengths, θ in radians)
-#: closer than this in both coordinates are the same point. The fixed-step model jitters
+#: closer than this in both coordinates are the same point when a run's regime is read
+#: (`periods.detect_period`, `classify`). The fixed-step model jitters
 #: flow-periodic orbits by up to a few 1e-2 through the phase of the step grid.
 PERIOD_TOL = 0.05
-
-#: Longest period looked for in a section series.
-PERIOD_MAX = 64
 
 #: Fewest post-transient section points a run needs to be classified at all.
 MIN_SECTION_POINTS = 16
@@ -141,13 +139,15 @@ ATTRACTOR_POINTS = 256
 # --- Figures and their measures (wallchaos.measures) -------------------------------------
 
 #: Two section values closer than this (length for y, radians for θ) count as the same
-#: value when counting distinct values and testing for a period. A settled periodic orbit
+#: value when counting distinct values and reading a bifurcation diagram's periods
+#: (`periods.series_periods`). A settled periodic orbit
 #: repeats its section values to about 1e-11 (RK4, Δt = 0.1); the narrowest aperiodic
 #: channels seen span 1e-5 with a few hundred values, so neighbours lie 1e-7 apart.
 DISTINCT_TOL = 1e-8
 
-#: Longest period looked for: a run whose section values repeat with no period up to
-#: this is reported as aperiodic (period 0).
+#: Longest period looked for (regime classification and bifurcation diagrams alike): a
+#: run whose section values repeat with no period up to this is reported as aperiodic
+#: (period 0).
 MAX_PERIOD = 64
 
 #: Two runs of one Φ column land on the same attractor when the Hausdorff distance

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from wallchaos.model.params import ParameterError, check_steps
+from wallchaos.model.params import DEFAULTS, T_MAX, ParameterError, check_positive, check_range, check_steps
 from wallchaos.model.walls import BUILTIN_WALLS, KINDS, get_wall
 
 
@@ -40,26 +40,30 @@ def add_robot_options(p: argparse.ArgumentParser, *, phi: bool = True) -> None:
     if phi:
         g.add_argument("--phi", required=True,
                        help="half field of view Φ in (0, π]: radians (0.93) or a multiple of π (19/64pi, 0.25pi, pi/4)")
-    g.add_argument("--R", type=float, default=4.0, help="sensor range R > 0")
-    g.add_argument("--r", type=float, default=3.0, help="set-point distance r in [0, R]")
-    g.add_argument("--alpha", type=float, default=1.0, help="turn gain α > 0")
-    g.add_argument("--v", type=float, default=1.0, help="forward speed v > 0")
-    g.add_argument("--dt", type=float, default=0.1, help="RK4 step Δt > 0")
+    g.add_argument("--R", type=float, default=DEFAULTS["R"], help="sensor range R > 0")
+    g.add_argument("--r", type=float, default=DEFAULTS["r"], help="set-point distance r in [0, R]")
+    g.add_argument("--alpha", type=float, default=DEFAULTS["alpha"], help="turn gain α > 0")
+    g.add_argument("--v", type=float, default=DEFAULTS["v"], help="forward speed v > 0")
+    g.add_argument("--dt", type=float, default=DEFAULTS["dt"], help="RK4 step Δt > 0")
     g.add_argument("--law", default="linear", help="control law (linear: ω = α(s − r), bang_bang, saturated)")
 
 
 def add_start_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("initial state")
-    g.add_argument("--x0", type=float, default=0.0, help="initial x")
-    g.add_argument("--y0", type=float, default=-2.0, help="initial y (below the wall)")
-    g.add_argument("--theta0", type=float, default=0.0, help="initial heading θ (radians)")
+    g.add_argument("--x0", type=float, default=DEFAULTS["x0"], help="initial x")
+    g.add_argument("--y0", type=float, default=DEFAULTS["y0"], help="initial y (below the wall)")
+    g.add_argument("--theta0", type=float, default=DEFAULTS["theta0"], help="initial heading θ (radians)")
 
 
-def add_time_options(p: argparse.ArgumentParser, default_steps: int | None = None) -> None:
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--steps", type=_steps, default=None,
-                   help=f"number of RK4 steps (default {default_steps or 1000} unless --t-max is given)")
-    g.add_argument("--t-max", type=float, default=None, help="integration time T instead of --steps")
+def add_time_options(p: argparse.ArgumentParser, *, transient: float | None = None,
+                     transient_help: str = "fraction of each run's section values discarded, in [0, 1)") -> None:
+    """``--steps`` or ``--t-max`` (neither: T = T_MAX), and ``--transient`` when a default is given."""
+    g = p.add_argument_group("run length")
+    x = g.add_mutually_exclusive_group()
+    x.add_argument("--steps", type=_steps, default=None, help="number of RK4 steps (instead of --t-max)")
+    x.add_argument("--t-max", type=float, default=None, help=f"run time T (default {T_MAX:g} unless --steps)")
+    if transient is not None:
+        g.add_argument("--transient", type=float, default=transient, help=transient_help)
 
 
 def wall_from_args(a):
@@ -78,4 +82,12 @@ def start_kwargs(a) -> dict:
 
 
 def time_kwargs(a) -> dict:
-    return dict(steps=a.steps, t_max=a.t_max)
+    """``steps`` or ``t_max`` (T_MAX when neither was given), checked; and ``transient`` when the
+    command has it."""
+    if a.steps is not None:
+        kw = dict(steps=a.steps, t_max=None)
+    else:
+        kw = dict(steps=None, t_max=check_positive("--t-max", T_MAX if a.t_max is None else a.t_max))
+    if getattr(a, "transient", None) is not None:
+        kw["transient"] = check_range("--transient", a.transient, 0.0, 1.0, lo_open=False, hi_open=True)
+    return kw

@@ -14,8 +14,9 @@ import numpy as np
 
 from wallchaos import config
 from wallchaos.io import check_output
-from wallchaos.model.params import ParameterError, check_positive, check_range, check_steps, parse_phi
-from wallchaos.cli._common import _steps, add_command, add_robot_options, add_start_options, add_wall_options, robot_kwargs, start_kwargs, wall_from_args
+from wallchaos.model.params import PAPER_Y0, TRANSIENT, ParameterError, check_range, check_steps, parse_phi
+from wallchaos.cli._common import (add_command, add_robot_options, add_start_options, add_time_options, add_wall_options,
+                                   robot_kwargs, start_kwargs, time_kwargs, wall_from_args)
 
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
@@ -45,12 +46,10 @@ def register(sub) -> None:
                     "backward, left the wall) from its section series, and its largest exponents. Writes "
                     "netCDF (everything, with the section values) or CSV (one row per run), and a figure: the "
                     "bifurcation diagram with the regimes and the exponent aligned under it.")
-    # MODEL.md's nine initial states (chaos.regimes.PAPER_Y0; the parser is built without the chaos package).
-    _grid_command_options(p, 256, [-1.0 - 0.5 * i for i in range(9)],
-                          "initial heights (default the paper's nine, −1 … −5)")
-    p.add_argument("--tol", type=float, default=config.PERIOD_TOL,
+    _grid_command_options(p, 256, list(PAPER_Y0), "initial heights (default the paper's nine, −1 … −5)")
+    p.add_argument("--period-tol", type=float, default=config.PERIOD_TOL,
                    help="period detection tolerance (y and θ, absolute)")
-    p.add_argument("--max-period", type=int, default=config.PERIOD_MAX, help="longest period looked for")
+    p.add_argument("--max-period", type=int, default=config.MAX_PERIOD, help="longest period looked for")
     p.add_argument("--no-lyapunov", action="store_true", help="skip the exponents (about 4x faster)")
     p.add_argument("--var", choices=("y", "theta"), default="y", help="section variable of the diagram")
     _output_options(p)
@@ -79,13 +78,13 @@ def register(sub) -> None:
     g = p.add_argument_group("initial states")
     g.add_argument("--y0-min", type=float, default=-5.0, help="lowest initial height")
     g.add_argument("--y0-max", type=float, default=-1.0, help="highest initial height")
-    g.add_argument("--y0-n", type=int, default=33, help="number of initial heights")
+    g.add_argument("--y0-count", type=int, default=33, help="number of initial heights")
     g.add_argument("--theta0-min", default="-pi/2",
                    help="lowest initial heading, radians or a multiple of pi (negative: --theta0-min=-pi/4)")
     g.add_argument("--theta0-max", default="pi/2", help="highest initial heading")
-    g.add_argument("--theta0-n", type=int, default=33, help="number of initial headings")
+    g.add_argument("--theta0-count", type=int, default=33, help="number of initial headings")
     _run_options(p)
-    p.add_argument("--tol", type=float, default=config.ATTRACTOR_TOL, help="attractor matching tolerance")
+    p.add_argument("--attractor-tol", type=float, default=config.ATTRACTOR_TOL, help="attractor matching tolerance")
     _output_options(p)
     p.set_defaults(func=_basins)
 
@@ -94,11 +93,7 @@ def register(sub) -> None:
 
 
 def _run_options(p) -> None:
-    g = p.add_argument_group("run length")
-    x = g.add_mutually_exclusive_group()
-    x.add_argument("--steps", type=_steps, default=None, help="RK4 steps per run (instead of --t-max)")
-    x.add_argument("--t-max", type=float, default=3000.0, help="length of every run (time units)")
-    g.add_argument("--transient", type=float, default=0.3, help="fraction of each run discarded, in [0, 1)")
+    add_time_options(p, transient=TRANSIENT, transient_help="fraction of each run discarded, in [0, 1)")
 
 
 def _method_options(p) -> None:
@@ -113,7 +108,7 @@ def _grid_command_options(p, default_n: int, default_y0: list, y0_help: str) -> 
     add_wall_options(p)
     add_robot_options(p, phi=False)
     g = p.add_argument_group("Φ grid")
-    g.add_argument("--phi-n", type=int, default=default_n, help="N of the grid Φ_k = kπ/N, k = 1..N")
+    g.add_argument("--phi-count", type=int, default=default_n, help="N of the grid Φ_k = kπ/N, k = 1..N")
     g.add_argument("--phi-min", default="0", help="smallest Φ kept (radians or a multiple of pi)")
     g.add_argument("--phi-max", default="pi", help="largest Φ kept")
     p.add_argument("--y0", type=float, nargs="+", default=default_y0, help=y0_help)
@@ -136,19 +131,14 @@ def _outputs(a) -> tuple[Path, Path]:
     return out, fig
 
 
-def _run_kwargs(a) -> dict:
-    check_range("transient", a.transient, 0.0, 1.0, lo_open=False, hi_open=True)
-    if a.steps is not None:
-        return dict(steps=a.steps, t_max=None, transient=a.transient)
-    return dict(steps=None, t_max=check_positive("--t-max", a.t_max), transient=a.transient)
-
-
 def _phi_grid(a) -> np.ndarray:
-    n = check_steps("--phi-n", a.phi_n)
+    from wallchaos.measures.bifurcation import phi_grid
+
+    n = check_steps("--phi-count", a.phi_count)
     lo, hi = parse_phi(a.phi_min), parse_phi(a.phi_max)
     check_range("--phi-min", lo, 0.0, math.pi, lo_open=False, hi_open=False, shown="[0, pi]")
     check_range("--phi-max", hi, lo, math.pi, lo_open=True, hi_open=False, shown=f"({lo:g}, pi]")
-    grid = math.pi * np.arange(1, n + 1) / n
+    grid = phi_grid(n)
     grid = grid[(grid >= lo - 1e-12) & (grid <= hi + 1e-12)]
     if grid.size < 2:
         raise ParameterError(f"the Φ grid kπ/{n} has fewer than two values in [{lo:g}, {hi:g}]")
@@ -170,52 +160,40 @@ def _grid_setup(a) -> tuple[Path, Path, object, dict]:
     """Outputs, wall and the keywords of a Φ-grid command, all checked before any work."""
     out, fig_path = _outputs(a)
     wall = wall_from_args(a)
-    kw = dict(phi=_phi_grid(a), y0=a.y0, theta0=a.theta0, **robot_kwargs(a, phi=False), **_run_kwargs(a),
+    kw = dict(phi=_phi_grid(a), y0=a.y0, theta0=a.theta0, **robot_kwargs(a, phi=False), **time_kwargs(a),
               progress=a.progress)
     return out, fig_path, wall, kw
-
-
-def _figure_backend():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 # --- handlers ----------------------------------------------------------------------------
 
 
 def _lyapunov(a) -> int:
-    from wallchaos.io import write_table
+    from wallchaos.io import write_dataset, write_table
     from wallchaos.measures.lyapunov import lyapunov_exponent, lyapunov_settings, section_map_lyapunov
-    from wallchaos.plots.chaos import plot_lyapunov_history, plot_lyapunov_settings, save_figure
-    from wallchaos.io import write_dataset
+    from wallchaos.paper.beyond import settings_figure
+    from wallchaos.paper.figures import new_figure, save_figure
+    from wallchaos.plots.chaos import plot_lyapunov_history
 
     out, fig_path = _outputs(a)
     wall = wall_from_args(a)
-    run = dict(**robot_kwargs(a), **start_kwargs(a), **_run_kwargs(a))
+    run = dict(**robot_kwargs(a), **start_kwargs(a), **time_kwargs(a))
     if a.section_map_n < 0:
         raise ParameterError(f"--section-map-n must be >= 0, got {a.section_map_n}")
-    plt = _figure_backend()
     if a.vary:
         tab = lyapunov_settings(wall, d0=(1e-10, 1e-9, 1e-8, 1e-7, 1e-6), renorm=(0.1, 0.5, 1.0, 2.0, 5.0), **run)
-        fig, axs = plt.subplots(1, 2, figsize=(9, 3.2))
-        plot_lyapunov_settings(tab, axs[0], var="lyapunov")
-        plot_lyapunov_settings(tab, axs[1], var="lyapunov_transverse")
         if out.suffix.lower() == ".nc":
             write_dataset(tab, out)
         else:
             flat = tab.stack(setting=("d0", "renorm")).reset_index("setting")
             write_dataset(flat, out, ["d0", "renorm", "lyapunov", "lyapunov_transverse", "lyapunov_map"])
-        save_figure(fig, fig_path)
+        save_figure(settings_figure(tab), fig_path)
         return 0
     res = lyapunov_exponent(wall, d0=a.d0, renorm=a.renorm, history=True, **run)
     sm = None
     if a.section_map_n:
         sm = section_map_lyapunov(wall, phi=a.phi, y0=a.y0, theta0=a.theta0, v=a.v, alpha=a.alpha, R=a.R, r=a.r,
-                                  dt=a.dt, law=a.law, n=a.section_map_n, transient=a.transient, d0=a.d0)
+                                  dt=a.dt, law=a.law, n=a.section_map_n, transient=run["transient"], d0=a.d0)
     row = dict(phi=[parse_phi(a.phi)], x0=[a.x0], y0=[a.y0], theta0=[a.theta0], lyapunov=[res.flow],
                lyapunov_transverse=[res.transverse], lyapunov_map=[res.map],
                section_map=[sm.exponent if sm else math.nan], section_map_per_time=[sm.per_time if sm else math.nan],
@@ -223,8 +201,8 @@ def _lyapunov(a) -> int:
                crossings_backward=[res.crossings_backward], collapsed=[res.collapsed], d0=[res.d0],
                renorm=[res.renorm], transient=[res.transient])
     t, flow, trans = res.running()
-    fig, ax = plt.subplots(figsize=(5, 3))
-    plot_lyapunov_history(t, flow, trans, ax=ax)
+    fig = new_figure(5, 3, layout=None)
+    ax = plot_lyapunov_history(t, flow, trans, ax=fig.subplots())
     ax.set_title(f"{wall.name}, Φ = {a.phi}: λ = {res.flow:.4f}, λ⊥ = {res.transverse:.4f}", fontsize=9)
     if out.suffix.lower() == ".nc":
         import xarray as xr
@@ -241,55 +219,51 @@ def _lyapunov(a) -> int:
 
 
 def _regimes(a) -> int:
-    from wallchaos.plots.chaos import plot_regime_map, save_figure
     from wallchaos.measures.regimes import regime_map, write_regime_map
+    from wallchaos.paper.beyond import regime_map_figure
+    from wallchaos.paper.figures import save_figure
 
     out, fig_path, wall, kw = _grid_setup(a)
-    ds = regime_map(wall, **kw, lyapunov=not a.no_lyapunov, tol=a.tol, max_period=a.max_period)
-    _figure_backend()
-    axes = plot_regime_map(ds, var=a.var, zero=config.LYAP_ZERO, title=f"{wall.name} wall")
+    ds = regime_map(wall, **kw, lyapunov=not a.no_lyapunov, period_tol=a.period_tol, max_period=a.max_period)
+    fig = regime_map_figure(ds, var=a.var, title=f"{wall.name} wall")
     write_regime_map(ds, out)
-    save_figure(axes[0].figure, fig_path)
+    save_figure(fig, fig_path)
     return 0
 
 
 def _bifurcation_points(a) -> int:
     from wallchaos.measures.bifpoints import bifurcation_points, write_bifurcation_points
-    from wallchaos.plots.chaos import plot_bifurcation_points, save_figure
+    from wallchaos.paper.beyond import bifurcation_points_figure
+    from wallchaos.paper.figures import save_figure
 
     out, fig_path, wall, kw = _grid_setup(a)
     res = bifurcation_points(wall, **kw, precision=a.precision, jump_tol=a.jump_tol, border=not a.no_border)
-    _figure_backend()
-    ax = plot_bifurcation_points(res)
-    ax.set_title(f"{wall.name} wall, y0 = {a.y0[0]:g}: "
-                 + ("; ".join(c.describe() for c in res.cascades[:2]) or "no period-doubling cascade"), fontsize=8)
+    fig = bifurcation_points_figure(res, f"{wall.name} wall, y0 = {a.y0[0]:g}: "
+                                    + ("; ".join(c.describe() for c in res.cascades[:2])
+                                       or "no period-doubling cascade"))
     write_bifurcation_points(res, out)
-    save_figure(ax.figure, fig_path)
+    save_figure(fig, fig_path)
     return 0
 
 
 def _basins(a) -> int:
     from wallchaos.measures.basins import basins_of_attraction, write_basins
-    from wallchaos.plots.chaos import plot_attractor_clouds, plot_basins, save_figure
+    from wallchaos.paper.beyond import basins_figure
+    from wallchaos.paper.figures import save_figure
 
     out, fig_path = _outputs(a)
     wall = wall_from_args(a)
-    n_y = check_steps("--y0-n", a.y0_n)
-    n_t = check_steps("--theta0-n", a.theta0_n)
+    n_y = check_steps("--y0-count", a.y0_count)
+    n_t = check_steps("--theta0-count", a.theta0_count)
     if not a.y0_min <= a.y0_max:
         raise ParameterError(f"--y0-min must be <= --y0-max, got {a.y0_min:g} > {a.y0_max:g}")
     t_lo, t_hi = _angle("--theta0-min", a.theta0_min), _angle("--theta0-max", a.theta0_max)
     if not t_lo <= t_hi:
         raise ParameterError(f"--theta0-min must be <= --theta0-max, got {t_lo:g} > {t_hi:g}")
     b = basins_of_attraction(wall, phi=a.phi, y0=np.linspace(a.y0_min, a.y0_max, n_y),
-                             theta0=np.linspace(t_lo, t_hi, n_t),
-               **robot_kwargs(a, phi=False), **_run_kwargs(a), tol=a.tol, progress=a.progress)
-    plt = _figure_backend()
-    fig, axs = plt.subplots(1, 2, figsize=(10, 4), gridspec_kw={"width_ratios": [1.3, 1]})
-    plot_basins(b, axs[0])
-    plot_attractor_clouds(b, axs[1])
-    axs[0].set_title(f"{wall.name}, Φ = {a.phi}: basins")
-    fig.subplots_adjust(wspace=0.9)
+                             theta0=np.linspace(t_lo, t_hi, n_t), **robot_kwargs(a, phi=False), **time_kwargs(a),
+                             attractor_tol=a.attractor_tol, progress=a.progress)
+    fig = basins_figure(b, f"{wall.name}, Φ = {a.phi}: basins")
     write_basins(b, out)
     save_figure(fig, fig_path)
     return 0

@@ -11,7 +11,7 @@ import math
 from pathlib import Path
 
 from wallchaos.io import check_output
-from wallchaos.model.params import ParameterError, check_finite
+from wallchaos.model.params import PAPER_Y0, T_MAX, TRANSIENT, ParameterError, check_finite, check_range
 from wallchaos.cli._common import add_command, add_robot_options, add_start_options, add_time_options, add_wall_options, robot_kwargs, start_kwargs, time_kwargs, wall_from_args
 
 
@@ -34,24 +34,25 @@ def _save(ds, figure, a, caption, **options) -> int:
     from wallchaos.paper import figures
 
     fig, data = _check_outputs(a)
-    figures.use_agg()
     figures.save(ds, figure, [fig], data_path=data, caption=caption, **options)
     return 0
 
 
-def _one_run_command(sub, name, help_text, description):
-    """A subcommand about one run: the wall, the robot, the start and the run length."""
+def _one_run_command(sub, name, help_text, description, transient_help: str | None = None):
+    """A subcommand about one run: the wall, the robot, the start and the run length (and, with
+    ``transient_help``, a ``--transient`` fraction, default 0: the whole run)."""
     p = add_command(sub, name, help_text, description)
     add_wall_options(p)
     add_robot_options(p)
     add_start_options(p)
-    add_time_options(p)
+    if transient_help:
+        add_time_options(p, transient=0.0, transient_help=transient_help)
+    else:
+        add_time_options(p)
     return p
 
 
 def _y0_list(p, help_text):
-    from wallchaos.measures import PAPER_Y0
-
     p.add_argument("--y0", type=float, nargs="+", default=list(PAPER_Y0), metavar="Y0",
                    help=help_text + " (default the paper's −1.0, −1.5, …, −5.0)")
 
@@ -61,23 +62,22 @@ def register(sub) -> None:
     from wallchaos.plots import TRAJECTORY_KINDS
 
     p = _one_run_command(sub, "trajectory", "draw a path: x–y, x–θ and y–θ with x mod λ",
-                         "Integrate one run and draw it as the paper does (one point per RK4 step, x taken mod λ).")
+                         "Integrate one run and draw it as the paper does (one point per RK4 step, x taken mod λ).",
+                         "fraction of the run drawn in grey as transient")
     p.add_argument("--kind", choices=[*TRAJECTORY_KINDS, "all"], default="all",
                    help="which plane to draw (all: x–y, x–θ and y–θ side by side)")
     p.add_argument("--no-mod", action="store_true", help="draw x itself, not x mod λ")
-    p.add_argument("--transient", type=float, default=0.0, help="fraction of the run drawn in grey as transient")
     _outputs(p)
     p.set_defaults(func=_trajectory)
 
     p = _one_run_command(sub, "cobweb", "draw the cobweb (Verhulst) diagram of one run's section values",
                          "The return map u_{n+1} against u_n of one run's section values, the diagonal and the "
                          "staircase; u = y (or θ), or log(y + c) with --log-shift c (the paper uses 2.65 on "
-                         "the sawtooth).")
+                         "the sawtooth).", "fraction of the values discarded first")
     p.add_argument("--value", choices=VALUES, default="y", help="section coordinate")
     p.add_argument("--log-shift", type=float, default=None,
                    help="draw log(value + c); every value must exceed −c (else the command fails, naming it)")
     p.add_argument("--direction", choices=DIRECTIONS, default="forward", help="which crossings form the sequence")
-    p.add_argument("--transient", type=float, default=0.0, help="fraction of the values discarded first")
     _outputs(p)
     p.set_defaults(func=_cobweb)
 
@@ -94,8 +94,8 @@ def register(sub) -> None:
     _y0_list(p, "initial heights")
     p.add_argument("--x0", type=float, default=0.0, help="initial x")
     p.add_argument("--theta0", type=float, default=0.0, help="initial heading (radians)")
-    p.add_argument("--t-max", type=float, default=3000.0, help="run time T of every run")
-    p.add_argument("--transient", type=float, default=0.3, help="fraction of each run's section values discarded")
+    p.add_argument("--t-max", type=float, default=T_MAX, help="run time T of every run")
+    p.add_argument("--transient", type=float, default=TRANSIENT, help="fraction of each run's section values discarded")
     p.add_argument("--direction", choices=DIRECTIONS, default="forward", help="which crossings are drawn")
     p.add_argument("--color-by-y0", action="store_true", help="colour points by initial state instead of density")
     p.add_argument("--progress", action="store_true", help="show a progress bar")
@@ -109,8 +109,8 @@ def register(sub) -> None:
     p.add_argument("--phi", nargs="+", required=True,
                    help="one or more Φ (radians or multiples of π), one panel each")
     _y0_list(p, "initial heights")
-    p.add_argument("--t-max", type=float, default=3000.0, help="run time T")
-    p.add_argument("--transient", type=float, default=0.3, help="fraction of the section values discarded")
+    p.add_argument("--t-max", type=float, default=T_MAX, help="run time T")
+    p.add_argument("--transient", type=float, default=TRANSIENT, help="fraction of the section values discarded")
     _outputs(p)
     p.set_defaults(func=_poincare)
 
@@ -153,9 +153,7 @@ def register(sub) -> None:
 
 
 def _transient(a) -> float:
-    from wallchaos.model.params import check_range
-
-    return check_range("transient", a.transient, 0.0, 1.0, lo_open=False, hi_open=True)
+    return check_range("--transient", a.transient, 0.0, 1.0, lo_open=False, hi_open=True)
 
 
 def _trajectory(a) -> int:
@@ -163,8 +161,7 @@ def _trajectory(a) -> int:
     from wallchaos.paper import figures
 
     _check_outputs(a)
-    ds = analysis.trajectory(wall_from_args(a), **robot_kwargs(a), **start_kwargs(a), **time_kwargs(a),
-                             transient=_transient(a))
+    ds = analysis.trajectory(wall_from_args(a), **robot_kwargs(a), **start_kwargs(a), **time_kwargs(a))
     kinds = list(("xy", "x_theta", "y_theta") if a.kind == "all" else (a.kind,))
     return _save(ds, "trajectory", a, figures.describe_run(ds.attrs) + ("; x mod λ" if not a.no_mod else ""),
                  kinds=kinds, mod=not a.no_mod)
@@ -178,7 +175,7 @@ def _cobweb(a) -> int:
     if a.log_shift is not None:
         check_finite("log_shift", a.log_shift)
     ds = analysis.cobweb(wall_from_args(a), **robot_kwargs(a), **start_kwargs(a), **time_kwargs(a),
-                         value=a.value, log_shift=a.log_shift, direction=a.direction, transient=_transient(a))
+                         value=a.value, log_shift=a.log_shift, direction=a.direction)
     shift = "" if a.log_shift is None else f"; u = log({a.value} + {a.log_shift:g})"
     return _save(ds, "cobweb", a, figures.describe_run(ds.attrs) + f"; {a.direction} crossings{shift}")
 
@@ -223,11 +220,8 @@ def _animate(a) -> int:
     from wallchaos.plots.animation import check_animation_path, write_animation
     from wallchaos.io import write_dataset
 
-    from wallchaos.paper.figures import use_agg
-
     out = check_animation_path(a.out)
     data = check_output(a.data if a.data else out.with_suffix(".nc"), (".nc",))
-    use_agg()
     ds = analysis.trajectory(wall_from_args(a), **robot_kwargs(a), **start_kwargs(a), **time_kwargs(a))
     write_animation(ds, out, fps=a.fps, stride=a.stride, trail=a.trail, dpi=a.dpi)
     write_dataset(ds, data)
@@ -254,6 +248,5 @@ def _redraw(a) -> int:
     outs = a.out or [str(data.with_suffix(".png")), str(data.with_suffix(".svg"))]
     for o in outs:
         check_output(o, figures.FIGURE_SUFFIXES)
-    figures.use_agg()
     figures.redraw(data, outs)
     return 0

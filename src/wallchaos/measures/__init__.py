@@ -6,8 +6,8 @@ Data behind the figures:
 - :mod:`~wallchaos.measures.cobweb`: the return map of one run's section values;
 - :mod:`~wallchaos.measures.paths`: paths with x mod λ, r sweeps, attractors in 3-D,
   Poincaré plots, the walls;
-- :mod:`~wallchaos.measures.series`: distinct values, periods, spreads, jumps and
-  attractor groups of section values.
+- :mod:`~wallchaos.measures.series`: distinct values, bands, spreads and jumps of
+  section values.
 
 Chaos:
 
@@ -15,9 +15,11 @@ Chaos:
   method, for the flow (:func:`lyapunov_exponent`, :func:`batch_lyapunov`) and the section
   map (:func:`section_map_lyapunov`, :func:`map_lyapunov` for any map);
 - :mod:`~wallchaos.measures.zero_one`: the 0–1 test for chaos (Gottwald–Melbourne);
-- :mod:`~wallchaos.measures.periods`: period detection and regime classification;
+- :mod:`~wallchaos.measures.periods`: the period rule (one series, or every run of a
+  diagram at once) and regime classification;
 - :mod:`~wallchaos.measures.regimes`: regime maps over Φ and initial states;
-- :mod:`~wallchaos.measures.attractors`: comparing and matching attractors by their clouds;
+- :mod:`~wallchaos.measures.attractors`: the "same attractor" rules (section clouds for
+  basins and jumps; value sets for a diagram's column);
 - :mod:`~wallchaos.measures.bifpoints`: bifurcation points by bisection, period-doubling
   cascades, border collisions;
 - :mod:`~wallchaos.measures.basins`: basins of attraction over (y0, θ0).
@@ -28,7 +30,7 @@ The methods, their parameters and what was measured with them are in docs/chaos.
 from wallchaos.measures.attractors import cloud_distance, match_attractors
 from wallchaos.measures.basins import basins_of_attraction, write_basins
 from wallchaos.measures.bifpoints import FEIGENBAUM_DELTA, bifurcation_points, write_bifurcation_points
-from wallchaos.measures.bifurcation import PAPER_Y0, bifurcation, phi_grid
+from wallchaos.measures.bifurcation import bifurcation, phi_grid
 from wallchaos.measures.cobweb import PAPER_LOG_SHIFT, cobweb, cobweb_from_section
 from wallchaos.measures.lyapunov import (LyapunovResult, MapLyapunovResult, SectionMap, batch_lyapunov,
                                          lyapunov_exponent, lyapunov_settings, map_lyapunov, section_map,
@@ -36,16 +38,16 @@ from wallchaos.measures.lyapunov import (LyapunovResult, MapLyapunovResult, Sect
 from wallchaos.measures.maps import logistic, logistic_series
 from wallchaos.measures.paths import (PAPER_R_VALUES, PAPER_WALLS, attractor_paths, poincare, r_sweep,
                                       trajectory, wall_profiles)
-from wallchaos.measures.periods import REGIMES, Regime, classify, detect_period
-from wallchaos.measures.regimes import paper_phi, reclassify, regime_map, write_regime_map
+from wallchaos.measures.periods import REGIMES, Regime, classify, detect_period, series_periods
+from wallchaos.measures.regimes import reclassify, regime_map, write_regime_map
 from wallchaos.measures.zero_one import zero_one_test
 
 __all__ = [
     "lyapunov_exponent", "batch_lyapunov", "lyapunov_settings", "LyapunovResult",
     "section_map", "SectionMap", "section_map_lyapunov", "map_lyapunov", "MapLyapunovResult",
     "zero_one_test",
-    "detect_period", "classify", "Regime", "REGIMES",
-    "regime_map", "reclassify", "write_regime_map", "paper_phi", "PAPER_Y0",
+    "detect_period", "series_periods", "classify", "Regime", "REGIMES",
+    "regime_map", "reclassify", "write_regime_map",
     "bifurcation_points", "write_bifurcation_points", "FEIGENBAUM_DELTA",
     "basins_of_attraction", "write_basins", "cloud_distance", "match_attractors",
     "logistic", "logistic_series",

@@ -1,4 +1,10 @@
-"""Telling attractors apart: distances between section point clouds, and matching them.
+"""Telling attractors apart: the package's two "same attractor" rules, for two purposes.
+
+:func:`same_attractor` / :func:`match_attractors` compare runs' post-transient section
+*clouds* in (y, θ) (basins of attraction, attractor jumps at bifurcation points), as
+below. :func:`attractor_groups` groups the runs of one bifurcation-diagram column by a
+single coordinate's *value sets* (Hausdorff distance within an absolute plus a spread-
+relative tolerance), the cheap rule that colours the diagrams.
 
 An attractor is seen through the section points a run leaves after its transient. Two
 runs reached the same attractor when their clouds cover each other: the distance used is
@@ -12,9 +18,9 @@ sparsely sampled, so each cloud also has a *spacing* s, the same quantile of the
 distances from its points to their nearest other point (0 for a periodic orbit, whose
 points repeat). Clouds A and B are the same attractor when
 
-    d(A, B) ≤ tol + max(s_A, s_B)
+    d(A, B) ≤ attractor_tol + max(s_A, s_B)
 
-with ``tol`` (default ``config.ATTRACTOR_TOL`` = 0.1) above the step-phase jitter of
+with ``attractor_tol`` (default ``config.ATTRACTOR_TOL`` = 0.1) above the step-phase jitter of
 periodic orbits and below the distance between the distinct attractors found.
 """
 
@@ -29,9 +35,28 @@ import xarray as xr
 from wallchaos import config
 from wallchaos.model.params import ParameterError, check_positive
 from wallchaos.measures.periods import BACKWARD, LEFT, REGIMES
+from wallchaos.measures.series import finite_count, hausdorff, spread
 
 __all__ = ["cloud_distance", "cloud_spacing", "thin", "Signature", "same_attractor", "match_attractors",
-           "grid_signatures"]
+           "grid_signatures", "attractor_groups"]
+
+
+class _Partition:
+    """Union-find over 0..n-1 (path halving): the connected components of a "same" relation."""
+
+    def __init__(self, n: int):
+        self.parent = list(range(n))
+
+    def find(self, i: int) -> int:
+        parent = self.parent
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    def join(self, a: int, b: int) -> None:
+        """Put ``a``'s component under ``b``'s root."""
+        self.parent[self.find(a)] = self.find(b)
 
 
 def thin(cloud, n: int = config.ATTRACTOR_POINTS) -> np.ndarray:
@@ -96,9 +121,9 @@ class Signature:
         return f"period {self.period}" if self.period > 1 else name
 
 
-def same_attractor(a: Signature, b: Signature, *, tol: float = config.ATTRACTOR_TOL, angular=1,
+def same_attractor(a: Signature, b: Signature, *, attractor_tol: float = config.ATTRACTOR_TOL, angular=1,
                    by_regime: bool = True) -> bool:
-    """Same direction and clouds within ``tol`` plus their spacing (see the module); with ``by_regime`` also
+    """Same direction and clouds within ``attractor_tol`` plus their spacing (see the module); with ``by_regime`` also
     the same regime and period.
 
     Without ``by_regime`` only the clouds count: a jittered long period and a
@@ -111,10 +136,11 @@ def same_attractor(a: Signature, b: Signature, *, tol: float = config.ATTRACTOR_
         return False
     if a.regime == LEFT:
         return True
-    return cloud_distance(a.cloud, b.cloud, angular=angular) <= tol + max(a.spacing, b.spacing)
+    return cloud_distance(a.cloud, b.cloud, angular=angular) <= attractor_tol + max(a.spacing, b.spacing)
 
 
-def match_attractors(signatures, *, tol: float = config.ATTRACTOR_TOL, angular=1, by_regime: bool = False):
+def match_attractors(signatures, *, attractor_tol: float = config.ATTRACTOR_TOL, angular=1,
+                     by_regime: bool = False):
     """Label runs by the attractor they reached.
 
     Each run is compared with one representative (its first run) of every attractor found
@@ -127,7 +153,8 @@ def match_attractors(signatures, *, tol: float = config.ATTRACTOR_TOL, angular=1
     Returns ``(labels, representatives)``: an int array, one label per run (0, 1, … in
     order of first appearance), and the representative Signature of each label.
     """
-    tol = check_positive("tol", tol)
+    attractor_tol = check_positive("attractor_tol", attractor_tol)
+    same = dict(attractor_tol=attractor_tol, angular=angular, by_regime=by_regime)
     sigs = list(signatures)
     labels = np.full(len(sigs), -1, np.int64)
     reps: list[int] = []
@@ -135,28 +162,21 @@ def match_attractors(signatures, *, tol: float = config.ATTRACTOR_TOL, angular=1
         if s.regime == LEFT:
             continue
         for i, rj in enumerate(reps):
-            if same_attractor(s, sigs[rj], tol=tol, angular=angular, by_regime=by_regime):
+            if same_attractor(s, sigs[rj], **same):
                 labels[j] = i
                 break
         else:
             labels[j] = len(reps)
             reps.append(j)
     # Merge representatives that match (union-find over the few attractors found).
-    parent = list(range(len(reps)))
-
-    def root(i):
-        while parent[i] != i:
-            i = parent[i]
-        return i
-
+    part = _Partition(len(reps))
     for i in range(len(reps)):
         for k in range(i):
-            if root(i) != root(k) and same_attractor(sigs[reps[i]], sigs[reps[k]], tol=tol, angular=angular,
-                                                                  by_regime=by_regime):
-                parent[root(i)] = root(k)
-    roots = sorted({root(i) for i in range(len(reps))})
+            if part.find(i) != part.find(k) and same_attractor(sigs[reps[i]], sigs[reps[k]], **same):
+                part.join(i, k)
+    roots = sorted({part.find(i) for i in range(len(reps))})
     new = {r: n for n, r in enumerate(roots)}
-    mapped = np.array([new[root(i)] for i in range(len(reps))], np.int64)
+    mapped = np.array([new[part.find(i)] for i in range(len(reps))], np.int64)
     out = np.where(labels >= 0, mapped[np.maximum(labels, 0)] if reps else labels, -1)
     return out, [sigs[reps[r]] for r in roots]
 
@@ -177,3 +197,42 @@ def grid_signatures(ds: xr.Dataset, dims: tuple[str, ...]) -> list[Signature]:
         direction = 0 if cloud.shape[0] == 0 else (-1 if backward else 1)
         out.append(Signature(int(code[j]), int(period[j]), direction, cloud, cloud_spacing(cloud)))
     return out
+
+
+def attractor_groups(runs: np.ndarray, circular: bool = False, attractor_abs: float = config.ATTRACTOR_ABS,
+                     attractor_rel: float = config.ATTRACTOR_REL) -> np.ndarray:
+    """Label the runs of one bifurcation-diagram column by the attractor their values land on.
+
+    Two runs share an attractor when the Hausdorff distance between their value sets is
+    at most ``attractor_abs + attractor_rel · max(spread)``; groups are the connected
+    components of that relation (single linkage), numbered in order of first appearance.
+
+    Parameters
+    ----------
+    runs : array, (n_runs, n_points)
+        Each run's section values of one coordinate, NaN-padded.
+    circular : bool, default False
+        The values are angles.
+
+    Returns
+    -------
+    int array, (n_runs,)
+        Group of each run, 0, 1, ...; −1 for a run with no values.
+    """
+    runs = np.asarray(runs, dtype=np.float64)
+    m = runs.shape[0]
+    has = finite_count(runs) > 0
+    sp = np.nan_to_num(spread(runs), nan=0.0)
+    part = _Partition(m)
+    for i in range(m):
+        for j in range(i + 1, m):
+            if not (has[i] and has[j]) or part.find(i) == part.find(j):
+                continue
+            if hausdorff(runs[i], runs[j], circular) <= attractor_abs + attractor_rel * max(sp[i], sp[j]):
+                part.join(j, i)
+    labels = np.full(m, -1, np.int64)
+    seen: dict[int, int] = {}
+    for i in range(m):
+        if has[i]:
+            labels[i] = seen.setdefault(part.find(i), len(seen))
+    return labels

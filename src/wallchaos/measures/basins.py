@@ -18,10 +18,9 @@ import xarray as xr
 
 from wallchaos import config
 from wallchaos.io import check_output, write_dataset
-from wallchaos.model.params import ParameterError, check_positive, parse_phi
+from wallchaos.model.params import DEFAULTS, TRANSIENT, T_MAX, ParameterError, check_positive, parse_phi
 from wallchaos.sweep import run_grid
 from wallchaos.model.walls import get_wall
-from wallchaos.measures import regimes as _regimes  # noqa: F401  (registers the "regime" record)
 from wallchaos.measures.attractors import grid_signatures, match_attractors
 from wallchaos.measures.periods import REGIMES
 
@@ -30,10 +29,11 @@ __all__ = ["basins_of_attraction", "write_basins", "BASIN_COLUMNS"]
 BASIN_COLUMNS = ["y0", "theta0", "attractor", "regime", "period"]
 
 
-def basins_of_attraction(wall="square", *, phi, y0=None, theta0=None, v: float = 1.0, alpha: float = 1.0,
-                         R: float = 4.0, r: float = 3.0, dt: float = 0.1, steps: int | None = None,
-                         t_max: float | None = 3000.0, law="linear", transient: float = 0.3,
-                         tol: float = config.ATTRACTOR_TOL, progress: bool = False) -> xr.Dataset:
+def basins_of_attraction(wall="square", *, phi, y0=None, theta0=None, v: float = DEFAULTS["v"],
+                         alpha: float = DEFAULTS["alpha"], R: float = DEFAULTS["R"], r: float = DEFAULTS["r"],
+                         dt: float = DEFAULTS["dt"], steps: int | None = None, t_max: float | None = T_MAX,
+                         law="linear", transient: float = TRANSIENT, attractor_tol: float = config.ATTRACTOR_TOL,
+                         progress: bool = False) -> xr.Dataset:
     """The basins of attraction of one Φ over a grid of initial states (0, y0, θ0).
 
     Parameters
@@ -47,7 +47,7 @@ def basins_of_attraction(wall="square", *, phi, y0=None, theta0=None, v: float =
         Initial headings (radians).
     v, alpha, R, r, dt, law, steps, t_max, transient
         As in :func:`~wallchaos.measures.regimes.regime_map` (default t_max = 3000, transient 0.3).
-    tol : float, default 0.1
+    attractor_tol : float, default 0.1
         Attractor matching tolerance (see :mod:`wallchaos.measures.attractors`).
     progress : bool, default False
 
@@ -63,7 +63,7 @@ def basins_of_attraction(wall="square", *, phi, y0=None, theta0=None, v: float =
     wall = get_wall(wall)
     if steps is not None:
         t_max = None
-    tol = check_positive("tol", tol)
+    attractor_tol = check_positive("attractor_tol", attractor_tol)
     phi = parse_phi(phi)
     y0 = np.linspace(-5.0, -1.0, 33) if y0 is None else np.atleast_1d(np.asarray(y0, dtype=np.float64))
     theta0 = (np.linspace(-math.pi / 2, math.pi / 2, 33) if theta0 is None
@@ -73,7 +73,7 @@ def basins_of_attraction(wall="square", *, phi, y0=None, theta0=None, v: float =
                   records=("section", "regime"), transient=transient, max_points=config.ATTRACTOR_POINTS,
                   progress=progress)
     sigs = grid_signatures(ds, ("y0", "theta0"))
-    labels, reps = match_attractors(sigs, tol=tol)
+    labels, reps = match_attractors(sigs, attractor_tol=attractor_tol)
     shape = (y0.size, theta0.size)
     n_att = len(reps)
     frac = np.array([(labels == i).mean() for i in range(n_att)])
@@ -104,7 +104,7 @@ def basins_of_attraction(wall="square", *, phi, y0=None, theta0=None, v: float =
             "cloud_theta": (("attractor_id", "point"), ct),
         },
         coords={"y0": y0, "theta0": theta0, "attractor_id": np.arange(n_att)},
-        attrs={**{k: val for k, val in ds.attrs.items() if k != "records"}, "phi": phi, "attractor_tol": tol,
+        attrs={**{k: val for k, val in ds.attrs.items() if k != "records"}, "phi": phi, "attractor_tol": attractor_tol,
                "left_fraction": float((labels < 0).mean())},
     )
     out["regime"].attrs.update(flag_values=list(REGIMES),

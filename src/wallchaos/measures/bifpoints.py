@@ -40,11 +40,11 @@ import xarray as xr
 
 from wallchaos import config
 from wallchaos.integrate.rk4 import simulate
-from wallchaos.model.params import ParameterError, check_positive, check_range, check_steps, parse_phi
+from wallchaos.model.params import (DEFAULTS, TRANSIENT, T_MAX, ParameterError, check_positive, check_range,
+                                    check_steps, parse_phi)
 from wallchaos.model.sensor import KIND_NAMES
 from wallchaos.sweep import run_grid
 from wallchaos.model.walls import get_wall
-from wallchaos.measures import regimes as _regimes  # noqa: F401  (registers the "regime" record)
 from wallchaos.io import write_table
 from wallchaos.measures.attractors import Signature, grid_signatures, same_attractor
 from wallchaos.measures.periods import FIXED_POINT, PERIODIC, REGIMES
@@ -122,8 +122,9 @@ def locate_changes(evaluate, grid, *, differ, precision: float, progress=None) -
 # --- what the sensor sees on an orbit ----------------------------------------------------
 
 
-def orbit_symbols(wall, *, phi, y0=-2.0, theta0=0.0, period: int = 1, v=1.0, alpha=1.0, R=4.0, r=3.0, dt=0.1,
-                  steps=None, t_max=3000.0, law="linear", transient=0.3) -> dict:
+def orbit_symbols(wall, *, phi, y0=DEFAULTS["y0"], theta0=DEFAULTS["theta0"], period: int = 1, v=DEFAULTS["v"],
+                  alpha=DEFAULTS["alpha"], R=DEFAULTS["R"], r=DEFAULTS["r"], dt=DEFAULTS["dt"], steps=None,
+                  t_max=T_MAX, law="linear", transient=TRANSIENT) -> dict:
     """What the sensor sees on a run's post-transient orbit.
 
     Returns ``{(kind, segment): share}``: for each symbol -- the sensed point's kind
@@ -303,9 +304,10 @@ def find_cascades(points, y0: float | None = None) -> list[Cascade]:
     return sorted(out, key=lambda c: min(c.phis))
 
 
-def bifurcation_points(wall="square", *, phi, y0=-2.0, theta0: float = 0.0, v: float = 1.0, alpha: float = 1.0,
-                       R: float = 4.0, r: float = 3.0, dt: float = 0.1, steps: int | None = None,
-                       t_max: float | None = 3000.0, law="linear", transient: float = 0.3,
+def bifurcation_points(wall="square", *, phi, y0=DEFAULTS["y0"], theta0: float = DEFAULTS["theta0"],
+                       v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"], R: float = DEFAULTS["R"],
+                       r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"], steps: int | None = None,
+                       t_max: float | None = T_MAX, law="linear", transient: float = TRANSIENT,
                        precision: float = 1e-4, jump_tol: float = config.ATTRACTOR_TOL, border: bool = True,
                        progress: bool = False) -> BifurcationPoints:
     """Locate the bifurcation points of a wall along Φ, for one or more initial states.
@@ -346,7 +348,7 @@ def bifurcation_points(wall="square", *, phi, y0=-2.0, theta0: float = 0.0, v: f
             return 2
         # Only an orbit of finitely many section points can be said to jump: two samples
         # of one chaotic or quasi-periodic band differ by their sampling as much as by Φ.
-        if a.period == 0 or same_attractor(a, b, tol=jump_tol, by_regime=True):
+        if a.period == 0 or same_attractor(a, b, attractor_tol=jump_tol, by_regime=True):
             return 0
         return 1
 

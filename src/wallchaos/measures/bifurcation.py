@@ -19,16 +19,16 @@ import numpy as np
 import xarray as xr
 
 from wallchaos import config
-from wallchaos.model.params import ParameterError, check_finite, check_range, check_steps, parse_phi
-from wallchaos.sweep import register_record, run_grid
+from wallchaos.model.params import (DEFAULTS, PAPER_Y0, T_MAX, TRANSIENT, ParameterError, check_finite, check_range,
+                                    check_steps, parse_phi)
 from wallchaos.model.walls import get_wall
+from wallchaos.sweep import run_grid
 from wallchaos.measures import series as measures
+from wallchaos.measures.attractors import attractor_groups
+from wallchaos.measures.periods import series_periods
 
-__all__ = ["bifurcation", "phi_grid", "measure_columns", "density", "PAPER_Y0", "VALUES", "DIRECTIONS",
-           "MOTION_NONE", "MOTION_FORWARD", "MOTION_BACKWARD", "MOTION_MIXED"]
-
-#: The paper's nine initial heights, y0 = −1.0, −1.5, …, −5.0.
-PAPER_Y0 = tuple(-1.0 - 0.5 * i for i in range(9))
+__all__ = ["bifurcation", "phi_grid", "measure_columns", "density", "late_drift_record", "check_y0", "VALUES",
+           "DIRECTIONS", "MOTION_NONE", "MOTION_FORWARD", "MOTION_BACKWARD", "MOTION_MIXED"]
 
 VALUES = ("y", "theta")
 DIRECTIONS = ("forward", "backward")
@@ -40,7 +40,8 @@ MOTION_MIXED = 2      # both: the robot loops back over the section line
 
 
 def late_drift_record(ctx) -> dict:
-    """Record ``late_drift``: mean x velocity after the transient time, (x_T − kλ)/(T − t_k).
+    """Record ``late_drift`` (built in, :data:`wallchaos.sweep.records.BUILTIN_RECORDS`): mean x
+    velocity after the transient time, (x_T − kλ)/(T − t_k).
 
     Measured from the first crossing (either direction) at or after ``transient · T``,
     where x = kλ exactly, to the final state; NaN for a run with no crossing then. It is
@@ -61,8 +62,6 @@ def late_drift_record(ctx) -> dict:
             out[j] = (ctx.final[j, 0] - k[i] * ctx.section_period) / (total - t[i])
     return {"late_drift": ((), out)}
 
-
-register_record("late_drift", late_drift_record, "mean x velocity after the transient time")
 
 
 def phi_grid(count: int = 512, phi_min=None, phi_max=None) -> np.ndarray:
@@ -95,7 +94,8 @@ def phi_grid(count: int = 512, phi_min=None, phi_max=None) -> np.ndarray:
     return np.linspace(lo, hi, n) if n > 1 else np.array([lo])
 
 
-def _check_y0(y0) -> np.ndarray:
+def check_y0(y0) -> np.ndarray:
+    """Distinct finite initial heights as a float array (refusing an empty list)."""
     arr = np.atleast_1d(np.asarray(y0, dtype=object)).ravel()
     if arr.size == 0:
         raise ParameterError("y0 must hold at least one initial height, got an empty list")
@@ -106,9 +106,10 @@ def _check_y0(y0) -> np.ndarray:
 
 
 def bifurcation(wall="sawtooth", *, value: str = "y", phi=None, phi_count: int = 512, phi_min=None,
-                phi_max=None, y0=PAPER_Y0, x0: float = 0.0, theta0: float = 0.0, t_max: float = 3000.0,
-                transient: float = 0.3, direction: str = "forward", v: float = 1.0, alpha: float = 1.0,
-                R: float = 4.0, r: float = 3.0, dt: float = 0.1, law="linear", bins: int = config.DENSITY_BINS,
+                phi_max=None, y0=PAPER_Y0, x0: float = DEFAULTS["x0"], theta0: float = DEFAULTS["theta0"],
+                t_max: float = T_MAX, transient: float = TRANSIENT, direction: str = "forward",
+                v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"], R: float = DEFAULTS["R"],
+                r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"], law="linear", bins: int = config.DENSITY_BINS,
                 progress: bool = False) -> xr.Dataset:
     """Section values against Φ for several initial states, measured column by column.
 
@@ -156,7 +157,7 @@ def bifurcation(wall="sawtooth", *, value: str = "y", phi=None, phi_count: int =
         phis = phi_grid(phi_count, phi_min, phi_max)
     else:
         phis = np.array([parse_phi(p) for p in np.atleast_1d(np.asarray(phi, dtype=object)).ravel()])
-    y0s = _check_y0(y0)
+    y0s = check_y0(y0)
     bins = check_steps("bins", bins)
     grid = run_grid(wall, axes={"phi": phis, "y0": y0s},
                     fixed=dict(x0=x0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt),
@@ -212,14 +213,14 @@ def measure_columns(ds: xr.Dataset) -> xr.Dataset:
         jump[i] = measures.hausdorff(pooled[i - 1], pooled[i], circular)
         for j in range(vals.shape[1]):
             jump_run[i, j] = measures.hausdorff(vals[i - 1, j], vals[i, j], circular)
-    groups = np.stack([measures.attractor_groups(vals[i], circular) for i in range(n_phi)])
+    groups = np.stack([attractor_groups(vals[i], circular) for i in range(n_phi)])
     t_total = ds.attrs["steps"] * ds.attrs["dt"]
     runs_dims = ("phi", "y0")
     out = ds.assign(
         n_kept=(runs_dims, n_kept),
         n_kept_back=(runs_dims, n_bwd_kept if ds.attrs["direction"] == "forward" else n_fwd_kept),
         motion=(runs_dims, motion),
-        period=(runs_dims, measures.detect_period(vals, circular=circular)),
+        period=(runs_dims, series_periods(vals, circular=circular)),
         n_distinct_run=(runs_dims, measures.distinct_count(vals, circular=circular)),
         spread_run=(runs_dims, measures.spread(vals)),
         drift=(runs_dims, (ds["x_final"].values - ds.attrs["x0"]) / t_total),

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import xarray as xr
 
-from wallchaos.model.params import ParameterError, check_finite, check_range
+from wallchaos.model.params import DEFAULTS, ParameterError, check_finite, check_range
 from wallchaos.integrate.section import BACKWARD, FORWARD, section
 from wallchaos.measures.bifurcation import DIRECTIONS, VALUES
 
@@ -102,9 +102,10 @@ def cobweb_from_section(sec: xr.Dataset, *, value: str = "y", log_shift=None, tr
     return ds
 
 
-def cobweb(wall="sawtooth", *, phi, value: str = "y", log_shift=None, x0: float = 0.0, y0: float = -2.0,
-           theta0: float = 0.0, v: float = 1.0, alpha: float = 1.0, R: float = 4.0, r: float = 3.0,
-           dt: float = 0.1, steps=None, t_max=None, law="linear", transient: float = 0.0,
+def cobweb(wall="sawtooth", *, phi, value: str = "y", log_shift=None, x0: float = DEFAULTS["x0"],
+           y0: float = DEFAULTS["y0"], theta0: float = DEFAULTS["theta0"], v: float = DEFAULTS["v"],
+           alpha: float = DEFAULTS["alpha"], R: float = DEFAULTS["R"], r: float = DEFAULTS["r"],
+           dt: float = DEFAULTS["dt"], steps=None, t_max=None, law="linear", transient: float = 0.0,
            direction: str = "forward") -> xr.Dataset:
     """Integrate one run and return its cobweb (see :func:`cobweb_from_section`).
 

@@ -50,7 +50,8 @@ from numba import njit, prange
 from wallchaos import config
 from wallchaos.model.dynamics import P_DT, rhs_kernel, get_law
 from wallchaos.integrate.rk4 import _param_rows, rk4_step, batch_runs, resolve_section_period, resolve_steps, run_params
-from wallchaos.model.params import ParameterError, check_finite, check_positive, check_range, check_steps, parse_phi
+from wallchaos.model.params import (DEFAULTS, TRANSIENT, T_MAX, ParameterError, check_finite, check_positive,
+                                    check_range, check_steps, parse_phi)
 from wallchaos.model.walls import get_wall
 
 __all__ = ["lyapunov_exponent", "batch_lyapunov", "lyapunov_settings", "LyapunovResult", "SectionMap", "section_map",
@@ -217,7 +218,7 @@ class LyapunovResult:
         return t, np.cumsum(self.history[:, 0]) / t, np.cumsum(self.history[:, 1]) / t
 
 
-def method_steps(dt: float, steps: int, *, renorm=config.LYAP_RENORM, transient=0.3) -> tuple[int, int]:
+def method_steps(dt: float, steps: int, *, renorm=config.LYAP_RENORM, transient=TRANSIENT) -> tuple[int, int]:
     """``(n_renorm, n_skip)`` in RK4 steps for a run of ``steps`` steps, validated.
 
     ``renorm`` (time) is rounded to whole steps, at least one; ``n_skip`` is the transient
@@ -238,10 +239,10 @@ def method_steps(dt: float, steps: int, *, renorm=config.LYAP_RENORM, transient=
     return n_renorm, n_skip
 
 
-def _direction(direction) -> np.ndarray:
-    u = np.asarray(config.LYAP_DIRECTION if direction is None else direction, dtype=np.float64)
+def _perturbation(perturbation) -> np.ndarray:
+    u = np.asarray(config.LYAP_PERTURBATION if perturbation is None else perturbation, dtype=np.float64)
     if u.shape != (3,) or not np.isfinite(u).all() or not np.linalg.norm(u) > 0:
-        raise ParameterError(f"direction must be three finite numbers, not all zero, got {direction!r}")
+        raise ParameterError(f"perturbation must be three finite numbers, not all zero, got {perturbation!r}")
     return u / np.linalg.norm(u)
 
 
@@ -263,7 +264,7 @@ def _exponents(out: np.ndarray, n_renorm: np.ndarray, dt: np.ndarray) -> dict[st
 
 
 def run_benettin(wall, runs: dict, steps: np.ndarray, *, law="linear", section_period=None,
-                 d0=config.LYAP_D0, renorm=config.LYAP_RENORM, transient=0.3, direction=None) -> dict:
+                 d0=config.LYAP_D0, renorm=config.LYAP_RENORM, transient=TRANSIENT, perturbation=None) -> dict:
     """The batch kernel on validated flat runs (as ``integrate.batch_runs`` returns them).
 
     Returns ``{"flow", "transverse", "map", "time", "intervals", "crossings_forward",
@@ -271,7 +272,7 @@ def run_benettin(wall, runs: dict, steps: np.ndarray, *, law="linear", section_p
     """
     wall = get_wall(wall)
     d0 = _check_d0(d0)
-    u = _direction(direction)
+    u = _perturbation(perturbation)
     lam = resolve_section_period(wall, section_period)
     steps = np.asarray(steps, np.int64)
     dts = runs["dt"]
@@ -291,11 +292,13 @@ def run_benettin(wall, runs: dict, steps: np.ndarray, *, law="linear", section_p
     return res
 
 
-def lyapunov_exponent(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, theta0: float = 0.0,
-                      v: float = 1.0, alpha: float = 1.0, R: float = 4.0, r: float = 3.0, dt: float = 0.1,
-                      steps: int | None = None, t_max: float | None = 3000.0, law="linear", transient: float = 0.3,
-                      d0: float = config.LYAP_D0, renorm: float = config.LYAP_RENORM, direction=None,
-                      section_period: float | None = None, history: bool = False) -> LyapunovResult:
+def lyapunov_exponent(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFAULTS["y0"],
+                      theta0: float = DEFAULTS["theta0"], v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"],
+                      R: float = DEFAULTS["R"], r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"],
+                      steps: int | None = None, t_max: float | None = T_MAX, law="linear",
+                      transient: float = TRANSIENT, d0: float = config.LYAP_D0, renorm: float = config.LYAP_RENORM,
+                      perturbation=None, section_period: float | None = None,
+                      history: bool = False) -> LyapunovResult:
     """Largest Lyapunov exponents of one run by the two-trajectory method (see the module).
 
     Parameters
@@ -314,7 +317,7 @@ def lyapunov_exponent(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, 
         Initial and renormalised separation (state units: length and radians), in (0, 1).
     renorm : float, default 1.0
         Time between renormalisations, rounded to whole RK4 steps (at least one).
-    direction : 3 floats, optional
+    perturbation : 3 floats, optional
         First perturbation in (x, y, θ), default (1, 1, 1)/√3.
     section_period : float, optional
         Spacing λ of the section lines for the crossing counts (default the wall's period).
@@ -334,7 +337,7 @@ def lyapunov_exponent(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, 
     n = resolve_steps(p.dt, steps, t_max)
     x0, y0, theta0 = (check_finite(k, val) for k, val in (("x0", x0), ("y0", y0), ("theta0", theta0)))
     d0 = _check_d0(d0)
-    u = _direction(direction)
+    u = _perturbation(perturbation)
     n_renorm, n_skip = method_steps(p.dt, n, renorm=renorm, transient=transient)
     lam = resolve_section_period(wall, section_period)
     runs = batch_runs(phi=p.phi, x0=x0, y0=y0, theta0=theta0, v=p.v, alpha=p.alpha, R=p.R, r=p.r, dt=p.dt)
@@ -352,9 +355,10 @@ def lyapunov_exponent(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, 
         renorm=n_renorm * p.dt, transient=float(transient), steps=n, history=hist if history else None)
 
 
-def batch_lyapunov(wall="square", *, phi, x0=0.0, y0=-2.0, theta0=0.0, v=1.0, alpha=1.0, R=4.0, r=3.0, dt=0.1,
-                   steps=None, t_max=3000.0, law="linear", outer: bool = False, transient: float = 0.3,
-                   d0: float = config.LYAP_D0, renorm: float = config.LYAP_RENORM, direction=None,
+def batch_lyapunov(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], theta0=DEFAULTS["theta0"],
+                   v=DEFAULTS["v"], alpha=DEFAULTS["alpha"], R=DEFAULTS["R"], r=DEFAULTS["r"], dt=DEFAULTS["dt"],
+                   steps=None, t_max=T_MAX, law="linear", outer: bool = False, transient: float = TRANSIENT,
+                   d0: float = config.LYAP_D0, renorm: float = config.LYAP_RENORM, perturbation=None,
                    section_period=None) -> xr.Dataset:
     """:func:`lyapunov_exponent` for many runs at once, on all cores.
 
@@ -370,7 +374,7 @@ def batch_lyapunov(wall="square", *, phi, x0=0.0, y0=-2.0, theta0=0.0, v=1.0, al
     runs = batch_runs(phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt, outer=outer)
     n_steps = np.array([resolve_steps(d, steps, t_max) for d in runs["dt"]], np.int64)
     res = run_benettin(wall, runs, n_steps, law=law, section_period=section_period, d0=d0, renorm=renorm,
-                       transient=transient, direction=direction)
+                       transient=transient, perturbation=perturbation)
     data = {k: ("run", val) for k, val in runs.items()}
     data.update(steps=("run", n_steps), lyapunov=("run", res["flow"]),
                 lyapunov_transverse=("run", res["transverse"]), lyapunov_map=("run", res["map"]),
@@ -438,8 +442,9 @@ class SectionMap:
         return np.array([y1, th1]), t
 
 
-def section_map(wall="square", *, phi, v: float = 1.0, alpha: float = 1.0, R: float = 4.0, r: float = 3.0,
-                dt: float = 0.1, law="linear", max_steps: int = config.SECTION_MAP_MAX_STEPS) -> SectionMap:
+def section_map(wall="square", *, phi, v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"],
+                R: float = DEFAULTS["R"], r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"], law="linear",
+                max_steps: int = config.SECTION_MAP_MAX_STEPS) -> SectionMap:
     """The section map of a periodic wall for one robot (see :class:`SectionMap`).
 
     Parameters are those of :func:`wallchaos.simulate`; ``max_steps`` (default 100 000)
@@ -473,8 +478,8 @@ class MapLyapunovResult:
     history: np.ndarray
 
 
-def map_lyapunov(f, u0, *, n: int = 2000, transient: float = 0.3, d0: float = config.LYAP_D0,
-                 direction=None) -> MapLyapunovResult:
+def map_lyapunov(f, u0, *, n: int = 2000, transient: float = TRANSIENT, d0: float = config.LYAP_D0,
+                 perturbation=None) -> MapLyapunovResult:
     """Largest Lyapunov exponent of a map u ↦ f(u) by the two-trajectory method.
 
     The same method as for the flow, on iterates: the reference u and a copy at u + d0·e
@@ -495,7 +500,7 @@ def map_lyapunov(f, u0, *, n: int = 2000, transient: float = 0.3, d0: float = co
         Fraction of the iterates discarded before the sum starts, in [0, 1).
     d0 : float, default 1e-8
         Separation, in (0, 1).
-    direction : array_like, optional
+    perturbation : array_like, optional
         First perturbation (default all ones, normalised).
     """
     n = check_steps("n", n)
@@ -504,9 +509,9 @@ def map_lyapunov(f, u0, *, n: int = 2000, transient: float = 0.3, d0: float = co
     u = np.atleast_1d(np.asarray(u0, dtype=np.float64)).copy()
     if u.ndim != 1 or not np.isfinite(u).all():
         raise ParameterError(f"u0 must be a finite point, got {u0!r}")
-    e = np.ones_like(u) if direction is None else np.atleast_1d(np.asarray(direction, dtype=np.float64))
+    e = np.ones_like(u) if perturbation is None else np.atleast_1d(np.asarray(perturbation, dtype=np.float64))
     if e.shape != u.shape or not np.isfinite(e).all() or not np.linalg.norm(e) > 0:
-        raise ParameterError(f"direction must be a finite, non-zero vector like u0, got {direction!r}")
+        raise ParameterError(f"perturbation must be a finite, non-zero vector like u0, got {perturbation!r}")
     e = e / np.linalg.norm(e)
     skip = int(math.ceil(transient * n - 1e-9))
     if skip >= n:
@@ -547,9 +552,10 @@ def _apply(f, u):
     return np.atleast_1d(np.asarray(res, dtype=np.float64)), None
 
 
-def section_map_lyapunov(wall="square", *, phi, y0: float = -2.0, theta0: float = 0.0, v: float = 1.0,
-                         alpha: float = 1.0, R: float = 4.0, r: float = 3.0, dt: float = 0.1, law="linear",
-                         n: int = 1000, transient: float = 0.3, d0: float = config.LYAP_D0,
+def section_map_lyapunov(wall="square", *, phi, y0: float = DEFAULTS["y0"], theta0: float = DEFAULTS["theta0"],
+                         v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"], R: float = DEFAULTS["R"],
+                         r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"], law="linear", n: int = 1000,
+                         transient: float = TRANSIENT, d0: float = config.LYAP_D0,
                          max_steps: int = config.SECTION_MAP_MAX_STEPS) -> MapLyapunovResult:
     """The section map's largest exponent, by :func:`map_lyapunov` on :func:`section_map`.
 
@@ -560,4 +566,4 @@ def section_map_lyapunov(wall="square", *, phi, y0: float = -2.0, theta0: float 
     """
     y0, theta0 = check_finite("y0", y0), check_finite("theta0", theta0)
     m = section_map(wall, phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt, law=law, max_steps=max_steps)
-    return map_lyapunov(m, [y0, theta0], n=n, transient=transient, d0=d0, direction=[1.0, 1.0])
+    return map_lyapunov(m, [y0, theta0], n=n, transient=transient, d0=d0, perturbation=[1.0, 1.0])

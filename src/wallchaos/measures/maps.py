@@ -28,8 +28,8 @@ def logistic(r: float):
     return f
 
 
-def logistic_series(r, n: int, *, x0: float = 0.3, transient: int = 1000) -> np.ndarray:
-    """Orbits of the logistic map: ``n`` values after ``transient`` iterates, for every r.
+def logistic_series(r, n: int, *, x0: float = 0.3, n_transient: int = 1000) -> np.ndarray:
+    """Orbits of the logistic map: ``n`` values after ``n_transient`` iterates, for every r.
 
     ``r`` may be an array (one orbit per value, returned as rows, all iterated at once).
     """
@@ -38,10 +38,10 @@ def logistic_series(r, n: int, *, x0: float = 0.3, transient: int = 1000) -> np.
         raise ParameterError(f"r must be in (0, 4], got {rr[~((rr > 0) & (rr <= 4))][0]!r}")
     n = check_steps("n", n)
     x0 = check_range("x0", x0, 0.0, 1.0, lo_open=True, hi_open=True)
-    if isinstance(transient, bool) or int(transient) != transient or transient < 0:
-        raise ParameterError(f"transient must be a whole number of iterates >= 0, got {transient!r}")
+    if isinstance(n_transient, bool) or int(n_transient) != n_transient or n_transient < 0:
+        raise ParameterError(f"n_transient must be a whole number of iterates >= 0, got {n_transient!r}")
     x = np.full(rr.shape, x0)
-    for _ in range(int(transient)):
+    for _ in range(int(n_transient)):
         x = rr * x * (1.0 - x)
     out = np.empty(rr.shape + (n,))
     for i in range(n):

@@ -14,12 +14,13 @@ import numpy as np
 import xarray as xr
 
 from wallchaos.integrate.rk4 import simulate
-from wallchaos.model.params import ParameterError, check_positive, check_range, check_steps, parse_phi
+from wallchaos.model.params import (DEFAULTS, PAPER_Y0, TRANSIENT, T_MAX, ParameterError, check_positive, check_range,
+                                    check_steps, parse_phi)
 from wallchaos.integrate.section import section
 from wallchaos.sweep import run_grid
 from wallchaos.model.walls import BUILTIN_WALLS, get_wall
-from wallchaos.measures import series as measures
-from wallchaos.measures.bifurcation import PAPER_Y0, _check_y0
+from wallchaos.measures.attractors import attractor_groups
+from wallchaos.measures.bifurcation import check_y0
 
 __all__ = ["trajectory", "r_sweep", "attractor_paths", "poincare", "wall_profiles", "PAPER_WALLS",
            "PAPER_R_VALUES"]
@@ -47,9 +48,10 @@ def _x_mod(wall, x: np.ndarray) -> np.ndarray:
     return np.mod(x, wall.period) if wall.periodic else np.asarray(x, dtype=np.float64).copy()
 
 
-def trajectory(wall="sawtooth", *, phi, x0: float = 0.0, y0: float = -2.0, theta0: float = 0.0,
-               v: float = 1.0, alpha: float = 1.0, R: float = 4.0, r: float = 3.0, dt: float = 0.1,
-               steps=None, t_max=None, law="linear", transient: float = 0.0) -> xr.Dataset:
+def trajectory(wall="sawtooth", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFAULTS["y0"],
+               theta0: float = DEFAULTS["theta0"], v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"],
+               R: float = DEFAULTS["R"], r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"], steps=None, t_max=None,
+               law="linear", transient: float = 0.0) -> xr.Dataset:
     """One run with everything its figures draw: the path, x mod λ, the section, the wall.
 
     Parameters
@@ -118,9 +120,10 @@ def _late_measures(ds: xr.Dataset, transient: float, r: float) -> dict:
     return {k: ((), float(v)) for k, v in scalar.items()}
 
 
-def r_sweep(wall="sawtooth", *, phi, r=PAPER_R_VALUES, x0: float = 0.0, y0: float = -2.0, theta0: float = 0.0,
-            v: float = 1.0, alpha: float = 1.0, R: float = 4.0, dt: float = 0.1, steps=None, t_max=None,
-            law="linear", transient: float = 0.0) -> xr.Dataset:
+def r_sweep(wall="sawtooth", *, phi, r=PAPER_R_VALUES, x0: float = DEFAULTS["x0"], y0: float = DEFAULTS["y0"],
+            theta0: float = DEFAULTS["theta0"], v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"],
+            R: float = DEFAULTS["R"], dt: float = DEFAULTS["dt"], steps=None, t_max=None, law="linear",
+            transient: float = 0.0) -> xr.Dataset:
     """The same start driven with several set points r (the paper's r from 1.5 to 3.5).
 
     Parameters
@@ -161,9 +164,10 @@ def _phis(phi) -> np.ndarray:
     return np.array([parse_phi(p) for p in arr], dtype=np.float64)
 
 
-def attractor_paths(wall="square", *, phi, y0=PAPER_Y0, x0: float = 0.0, theta0: float = 0.0, v: float = 1.0,
-                    alpha: float = 1.0, R: float = 4.0, r: float = 3.0, dt: float = 0.1, t_max: float = 3000.0,
-                    transient: float = 0.3, law="linear", stride: int = 1) -> xr.Dataset:
+def attractor_paths(wall="square", *, phi, y0=PAPER_Y0, x0: float = DEFAULTS["x0"],
+                    theta0: float = DEFAULTS["theta0"], v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"],
+                    R: float = DEFAULTS["R"], r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"],
+                    t_max: float = T_MAX, transient: float = TRANSIENT, law="linear", stride: int = 1) -> xr.Dataset:
     """Paths from several initial states after the transient, for the 3-D view (x mod λ, y, θ).
 
     Parameters
@@ -184,7 +188,7 @@ def attractor_paths(wall="square", *, phi, y0=PAPER_Y0, x0: float = 0.0, theta0:
     xarray.Dataset
         Dimensions ``phi``, ``y0``, ``time``: ``x_mod``, ``y``, ``theta``; per run the
         forward section values ``section_y`` (dimension ``point``) and ``group``
-        (attractor label, see :func:`wallchaos.measures.series.attractor_groups`); per
+        (attractor label, see :func:`wallchaos.measures.attractors.attractor_groups`); per
         Φ ``n_groups``.
     """
     wall = get_wall(wall)
@@ -193,7 +197,7 @@ def attractor_paths(wall="square", *, phi, y0=PAPER_Y0, x0: float = 0.0, theta0:
     transient = check_range("transient", transient, 0.0, 1.0, lo_open=False, hi_open=True)
     stride = check_steps("stride", stride)
     phis = _phis(phi)
-    y0s = _check_y0(y0)
+    y0s = check_y0(y0)
     paths, sec_y = [], []
     attrs = {}
     for p in phis:
@@ -213,7 +217,7 @@ def attractor_paths(wall="square", *, phi, y0=PAPER_Y0, x0: float = 0.0, theta0:
     padded = np.full(shape + (width,), np.nan)
     for i, q in enumerate(sec_y):
         padded.reshape(-1, width)[i, :q.size] = q
-    groups = np.stack([measures.attractor_groups(padded[i]) for i in range(phis.size)])
+    groups = np.stack([attractor_groups(padded[i]) for i in range(phis.size)])
     n = min(len(q[0]) for q in paths)
 
     def stack(k):
@@ -236,9 +240,10 @@ def attractor_paths(wall="square", *, phi, y0=PAPER_Y0, x0: float = 0.0, theta0:
     return ds
 
 
-def poincare(wall="square", *, phi, y0=PAPER_Y0, x0: float = 0.0, theta0: float = 0.0, v: float = 1.0,
-             alpha: float = 1.0, R: float = 4.0, r: float = 3.0, dt: float = 0.1, t_max: float = 3000.0,
-             transient: float = 0.3, law="linear", progress: bool = False) -> xr.Dataset:
+def poincare(wall="square", *, phi, y0=PAPER_Y0, x0: float = DEFAULTS["x0"], theta0: float = DEFAULTS["theta0"],
+             v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"], R: float = DEFAULTS["R"],
+             r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"], t_max: float = T_MAX, transient: float = TRANSIENT,
+             law="linear", progress: bool = False) -> xr.Dataset:
     """Section values (y, θ) at x = kλ of several runs: the Poincaré plot's data.
 
     Parameters
@@ -257,11 +262,11 @@ def poincare(wall="square", *, phi, y0=PAPER_Y0, x0: float = 0.0, theta0: float 
         run ``group`` (attractor label from y) and per Φ ``n_groups``.
     """
     wall = get_wall(wall)
-    y0s = _check_y0(y0)
+    y0s = check_y0(y0)
     ds = run_grid(wall, axes={"phi": _phis(phi), "y0": y0s},
                   fixed=dict(x0=x0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt),
                   t_max=t_max, law=law, records=("section", "final"), transient=transient, progress=progress)
-    groups = np.stack([measures.attractor_groups(ds["y"].values[i]) for i in range(ds.sizes["phi"])])
+    groups = np.stack([attractor_groups(ds["y"].values[i]) for i in range(ds.sizes["phi"])])
     ds["group"] = (("phi", "y0"), groups)
     ds["n_groups"] = ("phi", groups.max(axis=1) + 1)
     ds.attrs.update(t_max=float(t_max))

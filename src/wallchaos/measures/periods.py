@@ -10,9 +10,9 @@ direction (MODEL.md: forward +1, backward −1) and the section lines they lie o
     More backward than forward crossings: the robot drives in −x (the paper's sawtooth at
     Φ = 15π/16). Its period is read from the backward series.
 ``fixed point``
-    Period 1 on the forward section: the same (y, θ) at every line, within ``tol``.
+    Period 1 on the forward section: the same (y, θ) at every line, within ``period_tol``.
 ``periodic``
-    Period k, 2 ≤ k ≤ ``max_period``: the smallest k with |P_{n+k} − P_n| ≤ tol in y and in
+    Period k, 2 ≤ k ≤ ``max_period``: the smallest k with |P_{n+k} − P_n| ≤ period_tol in y and in
     θ (wrapped) for every post-transient point, given at least 2k points.
 ``quasi-periodic``
     No period up to ``max_period`` and a 0–1 test K below 0.5.
@@ -24,7 +24,7 @@ direction (MODEL.md: forward +1, backward −1) and the section lines they lie o
 The tolerance matters in this model: a periodic orbit of the flow, integrated with a
 fixed step, crosses the section at a slightly different step phase each time, which
 jitters its section points by up to a few 1e-2 (more near switches of the sensed point);
-the default ``tol`` = 0.05 reads such an orbit as periodic. With ``tol`` ~ 1e-9 the
+the default ``period_tol`` = 0.05 reads such an orbit as periodic. With ``period_tol`` ~ 1e-9 the
 classification is that of the discrete RK4 map itself, whose orbits often lock onto long
 exact periods (15, 22, …) that are artefacts of the step.
 """
@@ -40,7 +40,7 @@ from wallchaos import config
 from wallchaos.model.params import ParameterError, check_positive, check_steps
 from wallchaos.measures.zero_one import MIN_LENGTH, zero_one_test
 
-__all__ = ["detect_period", "classify", "Regime", "REGIMES", "REGIME_CODES",
+__all__ = ["detect_period", "series_periods", "classify", "Regime", "REGIMES", "REGIME_CODES",
            "LEFT", "BACKWARD", "FIXED_POINT", "PERIODIC", "QUASI_PERIODIC", "CHAOTIC", "UNDETERMINED",
            "regime_name"]
 
@@ -80,18 +80,42 @@ def _points(points, angular) -> tuple[np.ndarray, np.ndarray]:
     return p, ang
 
 
-def detect_period(points, *, tol: float = config.PERIOD_TOL, max_period: int = config.PERIOD_MAX,
+def _least_periods(v: np.ndarray, angular: np.ndarray, period_tol: float, max_period: int) -> np.ndarray:
+    """The one period rule, for series ``v`` of shape (..., n, d) (NaN rows only at the end).
+
+    The least p ≤ ``max_period`` with |v[m + p] − v[m]| ≤ ``period_tol`` in every
+    coordinate (``angular`` ones wrapped to (−π, π]) for every m, claimed only when the
+    series shows it at least twice over (n ≥ 2p); 0 when there is none. Pairs reaching into
+    the NaN padding neither pass nor fail.
+    """
+    n = np.isfinite(v).all(axis=-1).sum(axis=-1)
+    out = np.zeros(v.shape[:-2], np.int64)
+    for p in range(1, max_period + 1):
+        if 2 * p > v.shape[-2]:
+            break
+        d = v[..., p:, :] - v[..., :-p, :]
+        if angular.any():
+            d[..., angular] = np.mod(d[..., angular] + math.pi, 2 * math.pi) - math.pi
+        d = np.abs(d)
+        with np.errstate(invalid="ignore"):
+            worst = np.where(np.isfinite(d), d, -1.0).max(axis=(-2, -1))
+        ok = (out == 0) & (n >= 2 * p) & (worst <= period_tol)
+        out[ok] = p
+    return out
+
+
+def detect_period(points, *, period_tol: float = config.PERIOD_TOL, max_period: int = config.MAX_PERIOD,
                   angular=None) -> int:
-    """The period of a series of section points, or 0 when it has none up to ``max_period``.
+    """The period of one series of section points, or 0 when it has none up to ``max_period``.
 
     Parameters
     ----------
     points : array_like, (N,) or (N, d)
         The series after its transient (rows with NaN, such as padding, are dropped).
-    tol : float, default 0.05
+    period_tol : float, default ``config.PERIOD_TOL`` = 0.05
         Two points are the same when every coordinate differs by at most this (absolute,
         in the coordinates' own units; angles wrapped first).
-    max_period : int, default 64
+    max_period : int, default ``config.MAX_PERIOD`` = 64
         Longest period looked for. A period k needs at least 2k points.
     angular : int or sequence of int, optional
         Columns holding angles (differences wrapped to (−π, π]), e.g. 1 for (y, θ).
@@ -99,19 +123,37 @@ def detect_period(points, *, tol: float = config.PERIOD_TOL, max_period: int = c
     Returns
     -------
     int
-        The smallest k with |P_{n+k} − P_n| ≤ tol for every n, 0 if there is none.
+        The smallest k with |P_{n+k} − P_n| ≤ period_tol for every n, 0 if there is none.
     """
-    tol = check_positive("tol", tol)
+    period_tol = check_positive("period_tol", period_tol)
     max_period = check_steps("max_period", max_period)
     p, ang = _points(points, angular)
-    n = p.shape[0]
-    for k in range(1, min(max_period, n // 2) + 1):
-        d = p[k:] - p[:-k]
-        if ang.any():
-            d[:, ang] = (d[:, ang] + math.pi) % (2 * math.pi) - math.pi
-        if np.abs(d).max() <= tol:
-            return k
-    return 0
+    return int(_least_periods(p, ang, period_tol, max_period))
+
+
+def series_periods(values, *, period_tol: float = config.DISTINCT_TOL, max_period: int = config.MAX_PERIOD,
+                   circular: bool = False) -> np.ndarray:
+    """The period of every series of values along the last axis (leading axes kept), 0 for none.
+
+    The rule of :func:`detect_period` on one coordinate at a time, vectorised over a whole
+    bifurcation diagram (runs padded at the end with NaN, as :func:`wallchaos.sweep.run_grid`
+    stores them). Its default tolerance is the tight ``config.DISTINCT_TOL`` (1e-8): a
+    diagram's period counts the values an orbit *repeats*, where the regime classification
+    (0.05) forgives the fixed step's jitter.
+
+    Parameters
+    ----------
+    values : array, (..., n)
+    period_tol, max_period : see :func:`detect_period`
+    circular : bool, default False
+        The values are angles (differences wrapped).
+
+    Returns
+    -------
+    int array, (...)
+    """
+    v = np.asarray(values, dtype=np.float64)[..., None]
+    return _least_periods(v, np.array([bool(circular)]), period_tol, max_period)
 
 
 @dataclass(frozen=True)
@@ -130,7 +172,7 @@ class Regime:
 
 
 def classify(y, theta=None, *, y_back=None, theta_back=None, progress: int | None = None,
-             tol: float = config.PERIOD_TOL, max_period: int = config.PERIOD_MAX,
+             period_tol: float = config.PERIOD_TOL, max_period: int = config.MAX_PERIOD,
              min_points: int = config.MIN_SECTION_POINTS, chaotic_k: float = config.ZERO_ONE_CHAOTIC) -> Regime:
     """Classify a run from its post-transient section series (see the module for the classes).
 
@@ -144,7 +186,7 @@ def classify(y, theta=None, *, y_back=None, theta_back=None, progress: int | Non
     progress : int, optional
         Section lines advanced over the kept crossings (``k_last − k_first``); below 2 in
         absolute value the run has left the wall. Not checked when omitted.
-    tol, max_period : see :func:`detect_period` (defaults 0.05, 64).
+    period_tol, max_period : see :func:`detect_period` (defaults 0.05, 64).
     min_points : int, default 16
         Fewest points to classify at all (``undetermined`` below).
     chaotic_k : float, default 0.5
@@ -162,7 +204,7 @@ def classify(y, theta=None, *, y_back=None, theta_back=None, progress: int | Non
     if main.shape[0] < min_points:
         code = code_if if code_if is not None else UNDETERMINED
         return Regime(code, REGIMES[code], 0, math.nan, n_f, n_b, progress)
-    period = detect_period(main, tol=tol, max_period=max_period, angular=angular)
+    period = detect_period(main, period_tol=period_tol, max_period=max_period, angular=angular)
     k = zero_one_test(main[:, 0]) if period == 0 and main.shape[0] >= MIN_LENGTH else math.nan
     if code_if is not None:
         code = code_if

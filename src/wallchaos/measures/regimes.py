@@ -1,7 +1,8 @@
 """Regime maps: regime, period and largest exponent for every Φ and initial state.
 
 The map is computed by :func:`wallchaos.sweep.run_grid`, like every grid of the package,
-with two records registered here:
+with two built-in records defined here (named in :data:`wallchaos.sweep.records.BUILTIN_RECORDS`,
+which loads them when a grid asks for them):
 
 ``regime``
     From the chunk's raw section (:class:`~wallchaos.sweep.grid.RunContext`): the regime
@@ -19,25 +20,21 @@ run_grid sends a chunk (an embedded loop or a Dask worker that imports this modu
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import xarray as xr
 
 from wallchaos import config
 from wallchaos.io import check_output, write_dataset
-from wallchaos.model.params import ParameterError, check_positive, check_steps
-from wallchaos.sweep import register_record, run_grid
-from wallchaos.sweep.grid import _after_transient
+from wallchaos.model.params import DEFAULTS, PAPER_Y0, TRANSIENT, T_MAX, ParameterError, check_positive, check_steps
+from wallchaos.sweep import run_grid
+from wallchaos.sweep.grid import after_transient
 from wallchaos.model.walls import get_wall
 from wallchaos.measures.lyapunov import run_benettin
 from wallchaos.measures.periods import REGIMES, classify
 
-__all__ = ["regime_map", "write_regime_map", "reclassify", "regime_record", "lyapunov_record", "PAPER_Y0",
-           "REGIME_COLUMNS", "paper_phi"]
-
-#: The paper's nine initial states y0 = −1.0, −1.5, …, −5.0 (MODEL.md).
-PAPER_Y0 = tuple(-1.0 - 0.5 * i for i in range(9))
+__all__ = ["regime_map", "write_regime_map", "reclassify", "regime_table", "regime_record", "lyapunov_record",
+           "REGIME_COLUMNS"]
 
 #: Blocks of Φ a regime map is cut into when it shows progress.
 PROGRESS_BLOCKS = 16
@@ -45,12 +42,6 @@ PROGRESS_BLOCKS = 16
 #: Columns of the CSV table.
 REGIME_COLUMNS = ["phi", "y0", "regime", "period", "zero_one", "progress", "n_forward", "n_backward",
                   "lyapunov", "lyapunov_transverse", "lyapunov_map"]
-
-
-def paper_phi(n: int) -> np.ndarray:
-    """MODEL.md's Φ grid Φ_k = kπ/N, k = 1..N."""
-    n = check_steps("n_phi", n)
-    return math.pi * np.arange(1, n + 1) / n
 
 
 def _tails(ctx, j0: int, j1: int):
@@ -62,7 +53,7 @@ def _tails(ctx, j0: int, j1: int):
     for sign in (1, -1):
         sel = dirs == sign
         rows = np.column_stack([ks[sel], vals[sel]])
-        out.append(_after_transient(rows, ctx.transient))
+        out.append(after_transient(rows, ctx.transient))
     return out
 
 
@@ -93,11 +84,8 @@ def lyapunov_record(ctx) -> dict:
             "lyapunov_map": ((), res["map"])}
 
 
-register_record("regime", regime_record, "regime code, period, 0-1 test K and progress of each run")
-register_record("lyapunov", lyapunov_record, "largest Lyapunov exponents (flow, transverse, map) of each run")
 
-
-def _label(ds: xr.Dataset, tol, max_period) -> xr.Dataset:
+def _label(ds: xr.Dataset, period_tol, max_period) -> xr.Dataset:
     ds["regime"].attrs.update(flag_values=list(REGIMES), flag_meanings=" ".join(n.replace(" ", "_") for n in
                                                                                  REGIMES.values()))
     ds["period"].attrs["description"] = "period on the section (0: none up to max_period)"
@@ -106,18 +94,19 @@ def _label(ds: xr.Dataset, tol, max_period) -> xr.Dataset:
     for name, units in (("lyapunov", "1/time"), ("lyapunov_transverse", "1/time"), ("lyapunov_map", "1/crossing")):
         if name in ds:
             ds[name].attrs["units"] = units
-    ds.attrs.update(period_tol=float(tol), max_period=int(max_period), lyapunov_d0=config.LYAP_D0,
+    ds.attrs.update(period_tol=float(period_tol), max_period=int(max_period), lyapunov_d0=config.LYAP_D0,
                     lyapunov_renorm=config.LYAP_RENORM)
     return ds
 
 
-def reclassify(ds: xr.Dataset, *, tol: float = config.PERIOD_TOL, max_period: int = config.PERIOD_MAX) -> xr.Dataset:
+def reclassify(ds: xr.Dataset, *, period_tol: float = config.PERIOD_TOL,
+               max_period: int = config.MAX_PERIOD) -> xr.Dataset:
     """Classify a regime map again with another tolerance, from its stored section values.
 
     Needs the ``section`` and ``regime`` records' variables (``y``, ``theta``, ``y_back``,
     ``theta_back``, ``progress``); uses the kept points (``max_points`` of them per run).
     """
-    tol = check_positive("tol", tol)
+    period_tol = check_positive("period_tol", period_tol)
     max_period = check_steps("max_period", max_period)
     missing = [v for v in ("y", "theta", "y_back", "theta_back", "progress") if v not in ds]
     if missing:
@@ -132,19 +121,21 @@ def reclassify(ds: xr.Dataset, *, tol: float = config.PERIOD_TOL, max_period: in
     k01 = np.full(n, np.nan)
     for j in range(n):
         reg = classify(flat["y"][j], flat["theta"][j], y_back=flat["y_back"][j], theta_back=flat["theta_back"][j],
-                       progress=int(flat["progress"][j]), tol=tol, max_period=max_period)
+                       progress=int(flat["progress"][j]), period_tol=period_tol,
+                       max_period=max_period)
         code[j], period[j], k01[j] = reg.code, reg.period, reg.zero_one
     shape = ds["progress"].shape
     out["regime"] = (grid, code.reshape(shape))
     out["period"] = (grid, period.reshape(shape))
     out["zero_one"] = (grid, k01.reshape(shape))
-    return _label(out, tol, max_period)
+    return _label(out, period_tol, max_period)
 
 
-def regime_map(wall="square", *, phi, y0=PAPER_Y0, theta0: float = 0.0, v: float = 1.0, alpha: float = 1.0,
-               R: float = 4.0, r: float = 3.0, dt: float = 0.1, steps: int | None = None,
-               t_max: float | None = 3000.0, law="linear", transient: float = 0.3, lyapunov: bool = True,
-               tol: float = config.PERIOD_TOL, max_period: int = config.PERIOD_MAX, max_points: int | None = None,
+def regime_map(wall="square", *, phi, y0=PAPER_Y0, theta0: float = DEFAULTS["theta0"], v: float = DEFAULTS["v"],
+               alpha: float = DEFAULTS["alpha"], R: float = DEFAULTS["R"], r: float = DEFAULTS["r"],
+               dt: float = DEFAULTS["dt"], steps: int | None = None, t_max: float | None = T_MAX, law="linear",
+               transient: float = TRANSIENT, lyapunov: bool = True, period_tol: float = config.PERIOD_TOL,
+               max_period: int = config.MAX_PERIOD, max_points: int | None = None,
                progress: bool = False) -> xr.Dataset:
     """Regime, period and largest exponents for every Φ and initial state, with the section.
 
@@ -152,7 +143,8 @@ def regime_map(wall="square", *, phi, y0=PAPER_Y0, theta0: float = 0.0, v: float
     ----------
     wall : Wall or str, default "square"
     phi : array_like
-        The Φ grid (radians, or strings such as "19/64pi"); see :func:`paper_phi`.
+        The Φ grid (radians, or strings such as "19/64pi"); see
+        :func:`~wallchaos.measures.bifurcation.phi_grid`.
     y0 : array_like, default the paper's nine states −1.0 … −5.0
         Initial heights; every run starts at (0, y0, theta0).
     theta0, v, alpha, R, r, dt, law
@@ -163,7 +155,7 @@ def regime_map(wall="square", *, phi, y0=PAPER_Y0, theta0: float = 0.0, v: float
         Fraction discarded, of each direction's crossings and of the Lyapunov run.
     lyapunov : bool, default True
         Also compute the exponents (a reference and two copies: about four times the cost).
-    tol, max_period : default 0.05, 64
+    period_tol, max_period : default 0.05, 64
         Period detection (see :mod:`wallchaos.measures.periods`); other values than the
         defaults reclassify from the kept section points.
     max_points : int, optional
@@ -183,7 +175,7 @@ def regime_map(wall="square", *, phi, y0=PAPER_Y0, theta0: float = 0.0, v: float
     wall = get_wall(wall)
     if steps is not None:
         t_max = None
-    tol = check_positive("tol", tol)
+    period_tol = check_positive("period_tol", period_tol)
     max_period = check_steps("max_period", max_period)
     records = ("section", "regime") + (("lyapunov",) if lyapunov else ())
     phis = np.atleast_1d(np.asarray(phi, dtype=object))
@@ -204,9 +196,9 @@ def regime_map(wall="square", *, phi, y0=PAPER_Y0, theta0: float = 0.0, v: float
                        combine_attrs="override")
     else:
         ds = run_grid(wall, axes={"phi": phis, "y0": y0s}, **kw)
-    if tol != config.PERIOD_TOL or max_period != config.PERIOD_MAX:
-        return reclassify(ds, tol=tol, max_period=max_period)
-    return _label(ds, tol, max_period)
+    if period_tol != config.PERIOD_TOL or max_period != config.MAX_PERIOD:
+        return reclassify(ds, period_tol=period_tol, max_period=max_period)
+    return _label(ds, period_tol, max_period)
 
 
 def regime_table(ds: xr.Dataset) -> xr.Dataset:

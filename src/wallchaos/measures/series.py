@@ -7,6 +7,9 @@ whole bifurcation diagram is measured in a few vectorised passes.
 
 ``circular=True`` treats the values as angles: θ = π and θ = −π are the same heading, so
 differences are taken modulo 2π.
+
+Periods of such series are in :mod:`~wallchaos.measures.periods` (:func:`series_periods`),
+attractor groups of a column in :mod:`~wallchaos.measures.attractors`.
 """
 
 from __future__ import annotations
@@ -17,8 +20,7 @@ import numpy as np
 
 from wallchaos import config
 
-__all__ = ["finite_count", "distinct_count", "band_count", "detect_period", "spread", "settling_ratio",
-           "hausdorff", "attractor_groups"]
+__all__ = ["finite_count", "distinct_count", "band_count", "spread", "settling_ratio", "hausdorff"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -35,14 +37,15 @@ def finite_count(values: np.ndarray) -> np.ndarray:
     return np.count_nonzero(np.isfinite(values), axis=-1)
 
 
-def distinct_count(values: np.ndarray, tol: float = config.DISTINCT_TOL, circular: bool = False) -> np.ndarray:
-    """Number of distinct values along the last axis: clusters whose gaps exceed ``tol``.
+def distinct_count(values: np.ndarray, distinct_tol: float = config.DISTINCT_TOL,
+                   circular: bool = False) -> np.ndarray:
+    """Number of distinct values along the last axis: clusters whose gaps exceed ``distinct_tol``.
 
     Parameters
     ----------
     values : array, (..., n)
         Section values padded with NaN.
-    tol : float, default ``config.DISTINCT_TOL``
+    distinct_tol : float, default ``config.DISTINCT_TOL``
         Largest gap (same units as the values) inside one cluster.
     circular : bool, default False
         Angles: the gap between the largest and the smallest value wraps through ±π.
@@ -56,51 +59,24 @@ def distinct_count(values: np.ndarray, tol: float = config.DISTINCT_TOL, circula
     v = np.sort(np.asarray(values, dtype=np.float64), axis=-1)  # NaN sorts last
     n = finite_count(v)
     with np.errstate(invalid="ignore"):
-        gaps = np.count_nonzero(np.diff(v, axis=-1) > tol, axis=-1)
+        gaps = np.count_nonzero(np.diff(v, axis=-1) > distinct_tol, axis=-1)
     out = np.where(n > 0, gaps + 1, 0)
     if circular:
         idx = np.maximum(n - 1, 0)[..., None]
         last = np.take_along_axis(v, idx, axis=-1)[..., 0]
         wrap_gap = v[..., 0] + TWO_PI - last
         # The two ends of the sorted list are one cluster when they meet through ±π.
-        out = np.where((n > 1) & (out > 1) & (wrap_gap <= tol), out - 1, out)
+        out = np.where((n > 1) & (out > 1) & (wrap_gap <= distinct_tol), out - 1, out)
     return out.astype(np.int64)
 
 
-def band_count(values: np.ndarray, gap: float = config.BAND_GAP, circular: bool = False) -> np.ndarray:
-    """Number of bands along the last axis: clusters of values separated by gaps > ``gap``.
+def band_count(values: np.ndarray, band_gap: float = config.BAND_GAP, circular: bool = False) -> np.ndarray:
+    """Number of bands along the last axis: clusters of values separated by gaps > ``band_gap``.
 
     The same clustering as :func:`distinct_count` with a coarse tolerance: a chaotic band
     is one band however many values it holds; period doubling of bands shows as 1, 2, 4.
     """
-    return distinct_count(values, gap, circular)
-
-
-def detect_period(values: np.ndarray, tol: float = config.DISTINCT_TOL, max_period: int = config.MAX_PERIOD,
-                  circular: bool = False) -> np.ndarray:
-    """The least p ≤ ``max_period`` with |v[n + p] − v[n]| ≤ ``tol`` for every n, else 0.
-
-    A period is only claimed when the values show it at least twice over (n ≥ 2p), so a
-    short record never passes for periodic.
-
-    Returns
-    -------
-    int array, (...)
-        The period, or 0 (aperiodic, or too few values to tell).
-    """
-    v = np.asarray(values, dtype=np.float64)
-    n = finite_count(v)
-    out = np.zeros(v.shape[:-1], np.int64)
-    for p in range(1, max_period + 1):
-        if v.shape[-1] <= p:
-            break
-        d = _diff(v[..., p:], v[..., :-p], circular)
-        with np.errstate(invalid="ignore"):
-            # NaN pairs (beyond a run's end) neither pass nor fail: max ignores them.
-            worst = np.where(np.isfinite(d), d, -1.0).max(axis=-1)
-        ok = (out == 0) & (n >= 2 * p) & (worst <= tol)
-        out[ok] = p
-    return out
+    return distinct_count(values, band_gap, circular)
 
 
 def spread(values: np.ndarray) -> np.ndarray:
@@ -156,47 +132,3 @@ def hausdorff(a: np.ndarray, b: np.ndarray, circular: bool = False) -> float:
     if a.size == 0 or b.size == 0:
         return math.nan
     return float(max(_nearest(b, a, circular).max(), _nearest(a, b, circular).max()))
-
-
-def attractor_groups(runs: np.ndarray, circular: bool = False, abs_tol: float = config.ATTRACTOR_ABS,
-                     rel_tol: float = config.ATTRACTOR_REL) -> np.ndarray:
-    """Label the runs of one column by the attractor they land on.
-
-    Two runs share an attractor when the Hausdorff distance between their value sets is
-    at most ``abs_tol + rel_tol · max(spread)``; groups are the connected components of
-    that relation (single linkage), numbered in order of first appearance.
-
-    Parameters
-    ----------
-    runs : array, (n_runs, n_points)
-        Each run's section values, NaN-padded.
-
-    Returns
-    -------
-    int array, (n_runs,)
-        Group of each run, 0, 1, ...; −1 for a run with no values.
-    """
-    runs = np.asarray(runs, dtype=np.float64)
-    m = runs.shape[0]
-    has = finite_count(runs) > 0
-    sp = np.nan_to_num(spread(runs), nan=0.0)
-    parent = list(range(m))
-
-    def find(i):
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    for i in range(m):
-        for j in range(i + 1, m):
-            if not (has[i] and has[j]) or find(i) == find(j):
-                continue
-            if hausdorff(runs[i], runs[j], circular) <= abs_tol + rel_tol * max(sp[i], sp[j]):
-                parent[find(j)] = find(i)
-    labels = np.full(m, -1, np.int64)
-    seen: dict[int, int] = {}
-    for i in range(m):
-        if has[i]:
-            labels[i] = seen.setdefault(find(i), len(seen))
-    return labels

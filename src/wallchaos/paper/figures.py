@@ -20,7 +20,7 @@ from wallchaos.io import atomic_path, write_dataset
 from wallchaos.model.params import ParameterError, format_phi
 
 __all__ = ["COMPOSERS", "compose", "save", "save_figure", "redraw", "describe_run", "FIGURE_SUFFIXES",
-           "use_agg"]
+           "new_figure", "require_matplotlib"]
 
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
@@ -28,18 +28,20 @@ FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 DPI = 150
 
 
-def use_agg() -> None:
-    """Select matplotlib's non-interactive Agg backend (for the CLI, tests and batch work)."""
-    import matplotlib
+def require_matplotlib() -> None:
+    """Refuse, before any work, when matplotlib is missing (figures need it)."""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError as exc:
+        raise ParameterError(f"drawing figures needs matplotlib ({exc}): pip install 'wallchaos[plot]'") from None
 
-    matplotlib.use("Agg", force=True)
 
-
-def _new_figure(width: float, height: float):
+def new_figure(width: float, height: float, *, layout: str | None = "constrained"):
+    """A bare matplotlib Figure (not pyplot): no backend is chosen, nothing global is kept,
+    nothing is shown; saving goes through its own Agg canvas."""
     from matplotlib.figure import Figure
 
-    # A bare Figure (not pyplot): nothing global is kept, nothing is shown.
-    return Figure(figsize=(width, height), layout="constrained")
+    return Figure(figsize=(width, height), layout=layout)
 
 
 def describe_run(attrs: dict, skip=()) -> str:
@@ -85,7 +87,7 @@ def _caption(fig, text: str | None) -> None:
 
 def _walls(ds, **_):
     names = [str(w) for w in ds["wall"].values]
-    fig = _new_figure(7.5, 1.5 * len(names) + 0.5)
+    fig = new_figure(7.5, 1.5 * len(names) + 0.5)
     axes = fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0]
     for ax, name in zip(axes, names):
         plots.plot_wall(ds, ax=ax, wall=name)
@@ -97,7 +99,7 @@ def _trajectory(ds, kinds=plots.TRAJECTORY_KINDS, mod=True, **_):
     for k in kinds:
         if k not in plots.TRAJECTORY_KINDS:
             raise ParameterError(f"kind must be one of {', '.join(plots.TRAJECTORY_KINDS)}, got {k!r}")
-    fig = _new_figure(5.2 * len(kinds) if len(kinds) > 1 else 7.5, 4.2)
+    fig = new_figure(5.2 * len(kinds) if len(kinds) > 1 else 7.5, 4.2)
     axes = fig.subplots(1, len(kinds), squeeze=False)[0]
     for ax, k in zip(axes, kinds):
         plots.plot_trajectory(ds, ax=ax, kind=k, mod=mod)
@@ -107,7 +109,7 @@ def _trajectory(ds, kinds=plots.TRAJECTORY_KINDS, mod=True, **_):
 
 
 def _path_and_section(ds, mod=True, **_):
-    fig = _new_figure(11.0, 4.2)
+    fig = new_figure(11.0, 4.2)
     a, b = fig.subplots(1, 2, width_ratios=[1.2, 1])
     plots.plot_trajectory(ds, ax=a, kind="xy", mod=mod)
     a.set_title("(a) path", loc="left", fontsize=10)
@@ -117,7 +119,7 @@ def _path_and_section(ds, mod=True, **_):
 
 
 def _backward_path(ds, last=400, **_):
-    fig = _new_figure(15.0, 4.5)
+    fig = new_figure(15.0, 4.5)
     a, b, c = fig.subplots(1, 3, width_ratios=[1.3, 1, 1])
     plots.plot_trajectory(ds, ax=a, kind="xy", mod=True)
     a.set_title("(a) path, x mod λ", loc="left", fontsize=10)
@@ -133,11 +135,11 @@ def _backward_path(ds, last=400, **_):
 
 def _r_sweep(ds, mod=True, panels=False, **_):
     if not panels:
-        fig = _new_figure(7.5, 4.5)
+        fig = new_figure(7.5, 4.5)
         plots.plot_r_sweep(ds, ax=fig.subplots(), mod=mod)
         return fig
     n = ds.sizes["r"]
-    fig = _new_figure(5.0 * n, 4.5)
+    fig = new_figure(5.0 * n, 4.5)
     axes = fig.subplots(1, n, squeeze=False)[0]
     for i, ax in enumerate(axes):
         plots.plot_r_sweep(ds.isel(r=[i]), ax=ax, mod=mod, fit_path=True)
@@ -146,13 +148,13 @@ def _r_sweep(ds, mod=True, panels=False, **_):
 
 
 def _cobweb(ds, **_):
-    fig = _new_figure(6.0, 5.5)
+    fig = new_figure(6.0, 5.5)
     plots.plot_cobweb(ds, ax=fig.subplots())
     return fig
 
 
 def _bifurcation(ds, color_by_y0=False, **_):
-    fig = _new_figure(11.0, 7.0)
+    fig = new_figure(11.0, 7.0)
     main, motion = fig.subplots(2, 1, sharex=True, height_ratios=[4, 1])
     plots.plot_bifurcation(ds, ax=main, color_by_y0=color_by_y0, mark_runs=False, colorbar=[main, motion])
     main.set_xlabel("")
@@ -166,7 +168,7 @@ def _panel_label(ds, i, letters="abcdefgh"):
 
 def _poincare(ds, **_):
     n = ds.sizes["phi"]
-    fig = _new_figure(6.0 * n, 5.0)
+    fig = new_figure(6.0 * n, 5.0)
     axes = fig.subplots(1, n, squeeze=False)[0]
     for i, ax in enumerate(axes):
         plots.plot_poincare(ds.isel(phi=i), ax=ax)
@@ -176,7 +178,7 @@ def _poincare(ds, **_):
 
 def _attractors(ds, color_by="group", **_):
     n = ds.sizes["phi"]
-    fig = _new_figure(6.0 * n, 5.5)
+    fig = new_figure(6.0 * n, 5.5)
     for i in range(n):
         ax = fig.add_subplot(1, n, i + 1, projection="3d")
         plots.plot_attractors_3d(ds.isel(phi=i), ax=ax, color_by=color_by)

@@ -18,7 +18,7 @@ from pathlib import Path
 from wallchaos.io import atomic_path
 from wallchaos.model.params import ParameterError
 
-__all__ = ["beyond_the_paper", "write_report", "markdown_to_html", "inline_images", "VERDICT_MARK"]
+__all__ = ["write_report", "markdown_to_html", "inline_images", "VERDICT_MARK"]
 
 # Marks from fonts every browser has (DejaVu, Liberation, Arial): emoji are missing from
 # many Linux and headless setups and show as empty boxes in the HTML report.
@@ -37,13 +37,6 @@ img { max-width: 100%; height: auto; border: 1px solid #eee; }
 code { background: #f5f5f5; padding: 0 0.2em; }
 pre { background: #f5f5f5; padding: 0.6em; overflow-x: auto; }
 """
-
-
-def beyond_the_paper(out_dir: Path, quick: bool) -> str:
-    """The chaos measures' Markdown section (Lyapunov exponents, regimes, basins)."""
-    from wallchaos.paper.beyond import beyond_the_paper
-
-    return beyond_the_paper(Path(out_dir), quick)
 
 
 def _md_escape_cell(text: str) -> str:

@@ -18,7 +18,7 @@ import json
 import math
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -28,10 +28,13 @@ from wallchaos import measures as analysis
 from wallchaos.paper import claims
 from wallchaos.paper import figures
 from wallchaos.paper import report
+from wallchaos.paper.beyond import beyond_the_paper
 from wallchaos.io import atomic_path, write_dataset
-from wallchaos.model.params import ParameterError, format_phi
+from wallchaos.model.params import DEFAULTS, PAPER_Y0, T_MAX, TRANSIENT, ParameterError, format_phi
 
-__all__ = ["ReproduceSettings", "reproduce", "FIGURES", "check_out_dir"]
+__all__ = ["ReproduceSettings", "reproduce", "FIGURES", "FigureData", "check_out_dir", "save_figures",
+           "compute_diagram", "compute_claim_exponents", "compute_paths", "compute_cobweb",
+           "compute_backward_and_extremes", "compute_square_attractors"]
 
 
 @dataclass(frozen=True)
@@ -54,7 +57,7 @@ class ReproduceSettings:
 
     quick: bool = False
     phi_count: int = 512
-    t_max: float = 3000.0
+    t_max: float = T_MAX
     path_t_max: float = 500.0
     stride_3d: int = 4
 
@@ -170,6 +173,132 @@ def _pick_split_phi(bif, phi: float) -> float | None:
     return float(phis[sel[np.argmin(np.abs(phis[sel] - phi))]])
 
 
+@dataclass(frozen=True)
+class FigureData:
+    """One figure's data, the composer that draws it, its caption and options.
+
+    ``claims``: the data is handed to the claims (False for a fallback drawn instead of what
+    the paper shows).
+    """
+
+    ds: xr.Dataset
+    composer: str
+    caption: str
+    options: dict = field(default_factory=dict)
+    claims: bool = True
+
+
+#: The three bifurcation diagrams: figure key, wall, section value, coloured by initial state.
+DIAGRAMS = (("bif_sawtooth", "sawtooth", "y", False), ("bif_triangle", "triangle", "theta", False),
+            ("bif_square", "square", "y", True))
+
+
+def compute_diagram(st: ReproduceSettings, wall: str, value: str, colour: bool,
+                    progress: bool = False) -> FigureData:
+    """One of the bifurcation diagrams (other figures choose their parameters from them)."""
+    ds = analysis.bifurcation(wall, value=value, phi_count=st.phi_count, y0=PAPER_Y0, t_max=st.t_max,
+                              transient=TRANSIENT, progress=progress)
+    cap = (f"{figures.describe_run(ds.attrs)}; Φ_k = kπ/{st.phi_count}, nine initial states (0, y0, 0), "
+           f"y0 = −1.0, −1.5, …, −5.0; forward crossings only. "
+           + ("Points coloured by initial state, drawn in interleaved layers. " if colour else
+              "Colour: values per bin over the column's peak (log scale). ")
+           + "Lower panel: runs per column that loop back over the section, drift in −x after the transient, "
+             "cross only backwards, or never cross.")
+    return FigureData(ds, "bifurcation", cap, {"color_by_y0": colour})
+
+
+def compute_claim_exponents(st: ReproduceSettings) -> xr.Dataset:
+    """The exponents at the Φ where the paper names chaos (they decide chaotic or not)."""
+    parts = []
+    for wall in dict.fromkeys(w for w, _ in claims.LYAPUNOV_POINTS):
+        phis = [p for w, p in claims.LYAPUNOV_POINTS if w == wall]
+        ds = analysis.batch_lyapunov(wall, phi=phis, y0=PAPER_Y0, outer=True, t_max=st.t_max, transient=TRANSIENT)
+        parts.append(ds.assign(wall=("run", np.full(ds.sizes["run"], wall))))
+    return xr.concat(parts, dim="run")
+
+
+def compute_paths(st: ReproduceSettings) -> dict[str, FigureData]:
+    """The walls, the paths at Φ = π/64 and 19π/64, the r sweep and the phase planes."""
+    describe = figures.describe_run
+    out = {"walls": FigureData(analysis.wall_profiles(), "walls", "Two periods of each wall, A = 1, λ = 10 (the "
+                               "paper studies the square, triangle and sawtooth; the sine wall is Mesburger and "
+                               "Hübler's).")}
+    ds = analysis.trajectory("sawtooth", phi=math.pi / 64, y0=-2.0, t_max=st.path_t_max, transient=TRANSIENT)
+    out["path_low"] = FigureData(ds, "trajectory", f"{describe(ds.attrs)}; one point per RK4 step, transient in "
+                                 "grey.", {"kinds": ["xy"]})
+    ds = analysis.r_sweep("sawtooth", phi=math.pi / 64, r=analysis.PAPER_R_VALUES, y0=-2.0, t_max=st.path_t_max,
+                          transient=TRANSIENT)
+    out["r_sweep"] = FigureData(ds, "r_sweep", f"{describe(ds.attrs, skip=('r',))}; r = "
+                                + ", ".join(f"{r:g}" for r in analysis.PAPER_R_VALUES) + "; one point per RK4 step.")
+    ds = analysis.trajectory("sawtooth", phi=19 * math.pi / 64, y0=-2.0, t_max=st.t_max, transient=TRANSIENT)
+    out["channel"] = FigureData(ds, "path_and_section", f"{describe(ds.attrs)}. (b) shows the channel's width: the "
+                                "section values after the first few crossings vary in the fourth decimal.")
+    out["phase_planes"] = FigureData(ds, "trajectory", f"{describe(ds.attrs)}; x taken mod λ as in the paper.",
+                                     {"kinds": ["xy", "x_theta", "y_theta"]})
+    return out
+
+
+def compute_cobweb(st: ReproduceSettings) -> tuple[FigureData, str | None]:
+    """The cobweb of log(y + 2.65); when the paper's shift does not fit, y itself and the reason."""
+    describe = figures.describe_run
+    try:
+        ds = analysis.cobweb("sawtooth", phi=19 * math.pi / 64, y0=-2.0, t_max=st.t_max,
+                             log_shift=analysis.PAPER_LOG_SHIFT)
+        return FigureData(ds, "cobweb", f"{describe(ds.attrs)}; every forward section value, "
+                          f"u = log(y + {analysis.PAPER_LOG_SHIFT:g})."), None
+    except ParameterError as exc:
+        ds = analysis.cobweb("sawtooth", phi=19 * math.pi / 64, y0=-2.0, t_max=st.t_max)
+        return FigureData(ds, "cobweb", f"{describe(ds.attrs)}; the paper's log shift could not be applied "
+                          f"({exc}), so y itself is drawn.", claims=False), str(exc)
+
+
+def compute_backward_and_extremes(st: ReproduceSettings, bif_sawtooth: xr.Dataset) -> dict[str, FigureData]:
+    """The backward path at 15π/16 (the diagram's most backward-drifting start) and r = R, r = 0."""
+    describe = figures.describe_run
+    y0b, why = _pick_backward_y0(bif_sawtooth, 15 * math.pi / 16)
+    ds = analysis.trajectory("sawtooth", phi=15 * math.pi / 16, y0=y0b, t_max=st.t_max, transient=TRANSIENT)
+    out = {"backward": FigureData(ds, "backward_path", f"{describe(ds.attrs)}; {why}. Mean dx/dt after the "
+                                  f"transient {float(ds['late_x_speed']):.3f}, mean dθ/dt "
+                                  f"{float(ds['late_turn_rate']):.3f}.")}
+    ds = analysis.r_sweep("sawtooth", phi=math.pi / 64, r=[DEFAULTS["R"], 0.0], R=DEFAULTS["R"], y0=-2.0,
+                          t_max=min(st.path_t_max, 300.0), transient=TRANSIENT)
+    out["r_extremes"] = FigureData(ds, "r_sweep", f"{describe(ds.attrs, skip=('r',))}; left r = R = 4, right "
+                                   "r = 0; x not reduced mod λ.", {"mod": False, "panels": True})
+    return out
+
+
+def compute_square_attractors(st: ReproduceSettings, bif_square: xr.Dataset) -> dict[str, FigureData]:
+    """The Poincaré plot at 49π/64 and 15π/16 and the 3-D attractors (with the nearest split Φ)."""
+    describe = figures.describe_run
+    split = _pick_split_phi(bif_square, 49 * math.pi / 64)
+    ds = analysis.poincare("square", phi=[49 * math.pi / 64, 15 * math.pi / 16], y0=PAPER_Y0, t_max=st.t_max,
+                           transient=TRANSIENT)
+    out = {"poincare": FigureData(ds, "poincare", f"{describe(ds.attrs, skip=('phi',))}; (a) Φ = 49π/64, (b) "
+                                  "Φ = 15π/16; nine initial states (0, y0, 0), forward crossings in colour, backward "
+                                  "ones as red crosses (axes fitted to the forward crossings).")}
+    att_phis = [49 * math.pi / 64] + ([split] if split is not None and abs(split - 49 * math.pi / 64) > 1e-12 else [])
+    ds = analysis.attractor_paths("square", phi=att_phis, y0=PAPER_Y0, t_max=st.t_max, transient=TRANSIENT,
+                                  stride=st.stride_3d)
+    note = ("; (b) Φ = " + format_phi(split) + ", the Φ nearest 49π/64 at which the diagram's runs split into "
+            "two or more attractor groups") if len(att_phis) > 1 else (
+        "; no Φ of the diagram splits the runs into two groups")
+    out["attractors"] = FigureData(ds, "attractors_3d", f"{describe(ds.attrs, skip=('phi',))}; (a) Φ = 49π/64"
+                                   f"{note}; every {st.stride_3d}th state after the transient; colour = attractor "
+                                   "group.")
+    return out
+
+
+def save_figures(out: Path, items: dict[str, FigureData]) -> dict:
+    """Draw and save each figure (PNG, SVG) with its data; returns stem → what :func:`figures.save` returns."""
+    specs = {f.key: f for f in FIGURES}
+    saved = {}
+    for key, item in items.items():
+        spec = specs[key]
+        saved[spec.stem] = figures.save(item.ds, item.composer, [out / f"{spec.stem}{s}" for s in FORMATS],
+                                        caption=_caption(spec, item.caption), **item.options)
+    return saved
+
+
 def reproduce(out_dir="wallchaos-output", *, quick: bool = False, settings: ReproduceSettings | None = None,
               progress: bool = True, beyond: bool = True) -> dict:
     """Compute every figure of the paper, save figures, data and the report into ``out_dir``.
@@ -185,126 +314,63 @@ def reproduce(out_dir="wallchaos-output", *, quick: bool = False, settings: Repr
     progress : bool, default True
         Print each stage, and progress bars for the long ones, on stderr.
     beyond : bool, default True
-        Include the "beyond the paper" section of :mod:`wallchaos.measures` when installed.
+        Include the "beyond the paper" section (:mod:`wallchaos.paper.beyond`).
 
     Returns
     -------
     dict
         ``figures`` (stem → {"data", "figures", "caption"}), ``claims`` (list of
         :class:`~wallchaos.paper.claims.Claim`), ``report`` and ``report_html`` (paths),
-        ``seconds``.
+        ``seconds``, ``errors``.
     """
     t_start = time.perf_counter()
-    figures.use_agg()  # first: without matplotlib nothing, not even the folder, is made
+    figures.require_matplotlib()  # first: without matplotlib nothing, not even the folder, is made
     out = check_out_dir(out_dir)
     st = settings or (ReproduceSettings.coarse() if quick else ReproduceSettings.full())
     prog = _Progress(8, enabled=progress)
-    data, saved, errors = {}, {}, {}
-    specs = {f.key: f for f in FIGURES}
-    y0s = analysis.PAPER_Y0
-    T = st.t_max
+    items: dict[str, FigureData] = {}
+    saved, errors = {}, {}
 
-    def save(key, ds, figure, caption, **options):
-        spec = specs[key]
-        res = figures.save(ds, figure, [out / f"{spec.stem}{s}" for s in FORMATS], caption=_caption(spec, caption),
-                           **options)
-        saved[spec.stem] = res
-        data[key] = ds
-
-    # --- the three bifurcation diagrams first: other figures choose from them ----------
-    diagrams = (("bif_sawtooth", "sawtooth", "y", False), ("bif_triangle", "triangle", "theta", False),
-                ("bif_square", "square", "y", True))
-    for key, wall, value, colour in diagrams:
-        prog.start(f"{specs[key].stem}: {wall}, {st.phi_count} Φ × {len(y0s)} initial states × T = {T:g}")
-        ds = analysis.bifurcation(wall, value=value, phi_count=st.phi_count, y0=y0s, t_max=T, transient=0.3,
-                                  progress=progress)
-        cap = (f"{figures.describe_run(ds.attrs)}; Φ_k = kπ/{st.phi_count}, nine initial states (0, y0, 0), "
-               f"y0 = −1.0, −1.5, …, −5.0; forward crossings only. "
-               + ("Points coloured by initial state, drawn in interleaved layers. " if colour else
-                  "Colour: values per bin over the column's peak (log scale). ")
-               + "Lower panel: runs per column that loop back over the section, drift in −x after the transient, "
-                 "cross only backwards, or never cross.")
-        save(key, ds, "bifurcation", cap, color_by_y0=colour)
+    def stage(what: str, compute):
+        prog.start(what)
+        new = compute()
+        if new is not None:
+            items.update(new)
+            saved.update(save_figures(out, new))
         prog.done()
 
-    # --- exponents where the paper names chaos: they decide chaotic or not ----------------
-    prog.start("Lyapunov exponents at the Φ where the paper names chaos")
-    from wallchaos.measures import batch_lyapunov  # noqa: PLC0415 - the chaos package loads its records on import
+    specs = {f.key: f for f in FIGURES}
+    for key, wall, value, colour in DIAGRAMS:
+        stage(f"{specs[key].stem}: {wall}, {st.phi_count} Φ × {len(PAPER_Y0)} initial states × T = {st.t_max:g}",
+              lambda key=key, wall=wall, value=value, colour=colour:
+              {key: compute_diagram(st, wall, value, colour, progress)})
+    lyap = None
 
-    parts = []
-    for wall in dict.fromkeys(w for w, _ in claims.LYAPUNOV_POINTS):
-        phis = [p for w, p in claims.LYAPUNOV_POINTS if w == wall]
-        ds = batch_lyapunov(wall, phi=phis, y0=y0s, outer=True, t_max=T, transient=0.3)
-        parts.append(ds.assign(wall=("run", np.full(ds.sizes["run"], wall))))
-    lyap = xr.concat(parts, dim="run")
-    data["lyapunov"] = lyap
-    write_dataset(lyap, out / "lyapunov_claims.nc")
-    prog.done()
+    def exponents():
+        nonlocal lyap
+        lyap = compute_claim_exponents(st)
+        write_dataset(lyap, out / "lyapunov_claims.nc")
 
-    # --- paths --------------------------------------------------------------------------
-    prog.start("walls, paths at Φ = π/64 and 19π/64, the r sweep")
-    ds = analysis.wall_profiles()
-    save("walls", ds, "walls", "Two periods of each wall, A = 1, λ = 10 (the paper studies the square, triangle "
-         "and sawtooth; the sine wall is Mesburger and Hübler's).")
-    ds = analysis.trajectory("sawtooth", phi=math.pi / 64, y0=-2.0, t_max=st.path_t_max, transient=0.3)
-    save("path_low", ds, "trajectory", f"{figures.describe_run(ds.attrs)}; one point per RK4 step, transient in grey.",
-         kinds=["xy"])
-    ds = analysis.r_sweep("sawtooth", phi=math.pi / 64, r=analysis.PAPER_R_VALUES, y0=-2.0, t_max=st.path_t_max,
-                          transient=0.3)
-    save("r_sweep", ds, "r_sweep", f"{figures.describe_run(ds.attrs, skip=('r',))}; r = "
-         + ", ".join(f"{r:g}" for r in analysis.PAPER_R_VALUES) + "; one point per RK4 step.")
-    ds = analysis.trajectory("sawtooth", phi=19 * math.pi / 64, y0=-2.0, t_max=T, transient=0.3)
-    save("channel", ds, "path_and_section", f"{figures.describe_run(ds.attrs)}. (b) shows the channel's width: "
-         "the section values after the first few crossings vary in the fourth decimal.")
-    save("phase_planes", ds, "trajectory", f"{figures.describe_run(ds.attrs)}; x taken mod λ as in the paper.",
-         kinds=["xy", "x_theta", "y_theta"])
-    prog.done()
+    stage("Lyapunov exponents at the Φ where the paper names chaos", exponents)
+    stage("walls, paths at Φ = π/64 and 19π/64, the r sweep", lambda: compute_paths(st))
 
-    prog.start("cobweb, backward path, r = R and r = 0")
-    try:
-        ds = analysis.cobweb("sawtooth", phi=19 * math.pi / 64, y0=-2.0, t_max=T,
-                             log_shift=analysis.PAPER_LOG_SHIFT)
-        save("cobweb", ds, "cobweb", f"{figures.describe_run(ds.attrs)}; every forward section value, "
-             f"u = log(y + {analysis.PAPER_LOG_SHIFT:g}).")
-    except ParameterError as exc:
-        # The paper's shift may not fit this model's values: report it, draw the unshifted map.
-        errors["cobweb"] = str(exc)
-        data["cobweb_error"] = str(exc)
-        ds = analysis.cobweb("sawtooth", phi=19 * math.pi / 64, y0=-2.0, t_max=T)
-        save("cobweb", ds, "cobweb", f"{figures.describe_run(ds.attrs)}; the paper's log shift could not be applied "
-             f"({exc}), so y itself is drawn.")
-        data.pop("cobweb")
-    y0b, why = _pick_backward_y0(data["bif_sawtooth"], 15 * math.pi / 16)
-    ds = analysis.trajectory("sawtooth", phi=15 * math.pi / 16, y0=y0b, t_max=T, transient=0.3)
-    save("backward", ds, "backward_path", f"{figures.describe_run(ds.attrs)}; {why}. Mean dx/dt after the transient "
-         f"{float(ds['late_x_speed']):.3f}, mean dθ/dt {float(ds['late_turn_rate']):.3f}.")
-    ds = analysis.r_sweep("sawtooth", phi=math.pi / 64, r=[4.0, 0.0], R=4.0, y0=-2.0, t_max=min(st.path_t_max, 300.0),
-                          transient=0.3)
-    save("r_extremes", ds, "r_sweep", f"{figures.describe_run(ds.attrs, skip=('r',))}; left r = R = 4, right "
-         "r = 0; x not reduced mod λ.", mod=False, panels=True)
-    prog.done()
+    def cobweb_and_more():
+        cob, err = compute_cobweb(st)
+        if err is not None:
+            # The paper's shift may not fit this model's values: report it, draw the unshifted map.
+            errors["cobweb"] = err
+        return {"cobweb": cob, **compute_backward_and_extremes(st, items["bif_sawtooth"].ds)}
 
-    prog.start("Poincaré plot and the 3-D attractors (square)")
-    sq = data["bif_square"]
-    split = _pick_split_phi(sq, 49 * math.pi / 64)
-    phis = [49 * math.pi / 64, 15 * math.pi / 16]
-    ds = analysis.poincare("square", phi=phis, y0=y0s, t_max=T, transient=0.3)
-    save("poincare", ds, "poincare", f"{figures.describe_run(ds.attrs, skip=('phi',))}; "
-         "(a) Φ = 49π/64, (b) Φ = 15π/16; nine initial states (0, y0, 0), forward crossings in colour, backward "
-         "ones as red crosses (axes fitted to the forward crossings).")
-    att_phis = [49 * math.pi / 64] + ([split] if split is not None and abs(split - 49 * math.pi / 64) > 1e-12 else [])
-    ds = analysis.attractor_paths("square", phi=att_phis, y0=y0s, t_max=T, transient=0.3, stride=st.stride_3d)
-    note = ("; (b) Φ = " + format_phi(split) + ", the Φ nearest 49π/64 at which the diagram's runs split into "
-            "two or more attractor groups") if len(att_phis) > 1 else (
-        "; no Φ of the diagram splits the runs into two groups")
-    save("attractors", ds, "attractors_3d", f"{figures.describe_run(ds.attrs, skip=('phi',))}; (a) Φ = 49π/64{note}; "
-         f"every {st.stride_3d}th state after the transient; colour = attractor group.")
-    prog.done()
+    stage("cobweb, backward path, r = R and r = 0", cobweb_and_more)
+    stage("Poincaré plot and the 3-D attractors (square)", lambda: compute_square_attractors(st, items["bif_square"].ds))
 
     prog.start("claims and report")
-    figure_names = {spec.key: spec.stem for spec in FIGURES}
-    found = claims.evaluate(data, figure_names)
-    beyond_md = report.beyond_the_paper(out, st.quick) if beyond else None
+    data = {key: item.ds for key, item in items.items() if item.claims}
+    data["lyapunov"] = lyap
+    if "cobweb" in errors:
+        data["cobweb_error"] = errors["cobweb"]
+    found = claims.evaluate(data, {spec.key: spec.stem for spec in FIGURES})
+    beyond_md = beyond_the_paper(out, st.quick) if beyond else None
     md_path, html_path = report.write_report(out, settings=st, specs=FIGURES, saved=saved, claim_list=found,
                                              rows=claims.summary_rows(data), beyond=beyond_md,
                                              seconds=time.perf_counter() - t_start)

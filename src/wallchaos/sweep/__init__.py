@@ -8,13 +8,17 @@ share the same chunking, storage and executors:
 - ``plan``: the runs, the chunks and the grid-wide values that keep results chunk-independent;
 - ``store``: the resumable chunked store (:func:`open_store`);
 - ``engine``: the embedded and Dask executors, progress and the summary (:func:`run_sweep`);
-- ``grid``: :func:`run_grid` and the records (:func:`register_record`).
+- ``records``: the records by name (:data:`RECORDS`, :func:`register_record`);
+- ``grid``: the runs of a grid, their context and the built-in records;
+- ``api``: :func:`run_grid`.
 """
 
-from wallchaos.sweep.grid import RECORDS, Record, RunContext, register_record, run_grid
+from wallchaos.sweep.api import run_grid
+from wallchaos.sweep.grid import RunContext
+from wallchaos.sweep.records import RECORDS, Record, get_record, register_record
 from wallchaos.sweep.engine import SweepSummary, run_sweep
 from wallchaos.sweep.spec import SweepSpec, load_spec
 from wallchaos.sweep.store import open_store
 
 __all__ = ["run_grid", "run_sweep", "open_store", "load_spec", "SweepSpec", "SweepSummary",
-           "register_record", "RECORDS", "Record", "RunContext"]
+           "register_record", "get_record", "RECORDS", "Record", "RunContext"]

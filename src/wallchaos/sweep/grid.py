@@ -14,62 +14,31 @@ run is integrated once; *records* turn its raw results into fixed-shape arrays:
 ``final``
     The final state ``x_final``, ``y_final``, ``theta_final``.
 
-Other modules add records with :func:`register_record`.
+Records are looked up by name in :mod:`wallchaos.sweep.records`; :func:`run_grid` itself is
+in :mod:`wallchaos.sweep.api` (it drives the executors of :mod:`wallchaos.sweep.engine`).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 import xarray as xr
 
 from wallchaos.model.dynamics import get_law
-from wallchaos.integrate.rk4 import _RUN_FIELDS, _wrap_array, batch_runs, resolve_section_period, run_section_kernel
-from wallchaos.model.params import ParameterError, parse_phi
+from wallchaos.integrate.rk4 import batch_runs, resolve_section_period, run_section_kernel
+from wallchaos.model.params import DEFAULTS as MODEL_DEFAULTS
+from wallchaos.model.params import TRANSIENT, ParameterError, parse_phi
 from wallchaos.model.walls import get_wall
+# RECORDS is imported from here by wallchaos.sweep.plan.
+from wallchaos.sweep.records import RECORDS, get_record
 
-__all__ = ["run_grid", "register_record", "RECORDS", "Record", "grid_runs", "section_record"]
+__all__ = ["RunContext", "grid_runs", "compute_runs", "section_record", "final_record", "after_transient",
+           "transient_drop", "default_max_points", "grid_dataset", "DEFAULTS", "RECORDS"]
 
-DEFAULTS = dict(phi=None, x0=0.0, y0=-2.0, theta0=0.0, v=1.0, alpha=1.0, R=4.0, r=3.0, dt=0.1)
-
-
-@dataclass(frozen=True)
-class Record:
-    """A per-run result: ``compute(ctx) -> {name: (extra_dims, array of shape (n_runs, ...))}``.
-
-    ``ctx`` is a :class:`RunContext` holding the chunk's runs and their raw section.
-    """
-
-    name: str
-    compute: Callable
-    description: str = ""
-
-
-RECORDS: dict[str, Record] = {}
-
-
-def register_record(name: str, compute: Callable, description: str = "") -> Record:
-    """Make ``compute`` available as record ``name`` of :func:`run_grid` and sweep specs.
-
-    Parameters
-    ----------
-    name : str
-        The name used in ``records=`` and in a spec's ``records`` list.
-    compute : callable
-        ``compute(ctx: RunContext) -> {var: (extra_dims, array of shape (n_runs, ...))}``.
-        Row j must depend on run j alone and the extra dimensions' lengths must not depend
-        on which runs ``ctx`` holds (use ``ctx.max_points`` or constants): sweeps call it
-        once per chunk, and their results must not depend on the chunking. Define it at
-        module level, so that Dask workers receive it by reference (they import its module).
-    description : str, default ""
-        One line shown in listings.
-    """
-    rec = Record(name, compute, description)
-    RECORDS[name] = rec
-    return rec
+#: A grid's run parameters in their canonical order, with MODEL.md's defaults (``phi`` has none).
+DEFAULTS = {"phi": None, **{k: MODEL_DEFAULTS[k] for k in ("x0", "y0", "theta0", "v", "alpha", "R", "r", "dt")}}
 
 
 @dataclass
@@ -90,12 +59,28 @@ class RunContext:
     final: np.ndarray
 
 
-def _after_transient(series: np.ndarray, transient: float) -> np.ndarray:
-    drop = int(math.ceil(transient * len(series) - 1e-9))
-    return series[drop:]
+def transient_drop(n: int, transient: float) -> int:
+    """How many of ``n`` values (or states) the ``transient`` fraction discards: ceil(transient · n).
+
+    The one transient rule of the package (MODEL.md's protocol); the 1e-9 keeps 0.3 · 10
+    from rounding up to 4.
+    """
+    return int(math.ceil(transient * n - 1e-9))
+
+
+def after_transient(series: np.ndarray, transient: float) -> np.ndarray:
+    """``series`` without its first ``transient`` fraction (see :func:`transient_drop`)."""
+    return series[transient_drop(len(series), transient):]
+
+
+def _wrapped(theta: np.ndarray) -> np.ndarray:
+    """Angles wrapped to (−π, π]: :func:`wallchaos.integrate.section.wrap_angle`, vectorised."""
+    w = np.mod(theta, 2 * np.pi)
+    return np.where(w > np.pi, w - 2 * np.pi, w)
 
 
 def section_record(ctx: RunContext) -> dict:
+    """The ``section`` record (see the module)."""
     n = ctx.counts.size
     cap = ctx.max_points
     out = {name: np.full((n, cap), np.nan) for name in ("y", "theta", "t", "y_back", "theta_back", "t_back")}
@@ -110,7 +95,7 @@ def section_record(ctx: RunContext) -> dict:
         for sign, suffix, counter in ((1, "", n_fwd), (-1, "_back", n_bwd)):
             sel = vals[dirs == sign]
             counter[j] = len(sel)
-            kept = _after_transient(sel, ctx.transient)[-cap:] if cap else sel[:0]
+            kept = after_transient(sel, ctx.transient)[-cap:] if cap else sel[:0]
             m = len(kept)
             out["t" + suffix][j, :m] = kept[:, 0]
             out["y" + suffix][j, :m] = kept[:, 1]
@@ -122,12 +107,10 @@ def section_record(ctx: RunContext) -> dict:
 
 
 def final_record(ctx: RunContext) -> dict:
+    """The ``final`` record: the final state of each run."""
     return {"x_final": ((), ctx.final[:, 0]), "y_final": ((), ctx.final[:, 1]),
-            "theta_final": ((), _wrap_array(ctx.final[:, 2]))}
+            "theta_final": ((), _wrapped(ctx.final[:, 2]))}
 
-
-register_record("section", section_record, "section values after the transient, both directions")
-register_record("final", final_record, "final state of each run")
 
 
 def grid_runs(axes: dict, fixed: dict | None = None) -> tuple[dict[str, np.ndarray], tuple[str, ...], dict]:
@@ -170,13 +153,13 @@ def grid_runs(axes: dict, fixed: dict | None = None) -> tuple[dict[str, np.ndarr
 
 
 def compute_runs(wall, runs: dict, steps: np.ndarray, *, law="linear", records=("section", "final"),
-                 transient: float = 0.3, max_points: int, section_period=None, parallel: bool = True,
+                 transient: float = TRANSIENT, max_points: int, section_period=None, parallel: bool = True,
                  progress=None, geometry_R: float | None = None) -> dict:
     """Integrate flat runs and evaluate the records: ``{name: (extra_dims, array)}``.
 
-    ``records`` holds names or :class:`Record` objects; a sweep's chunk tasks pass the
-    objects, so a worker needs only to import the module that defines each record's
-    function, not to have run its ``register_record``.
+    ``records`` holds names or :class:`~wallchaos.sweep.records.Record` objects; a sweep's
+    chunk tasks pass the objects, so a worker needs only to import the module that defines
+    each record's function, not to have run a ``register_record``.
     """
     wall = get_wall(wall)
     lam = resolve_section_period(wall, section_period)
@@ -185,11 +168,7 @@ def compute_runs(wall, runs: dict, steps: np.ndarray, *, law="linear", records=(
     ctx = RunContext(wall, runs, steps, get_law(law), lam, transient, max_points, k, vals, dirs, counts, final)
     out = {}
     for rec in records:
-        if not isinstance(rec, Record):
-            if rec not in RECORDS:
-                raise ParameterError(f"unknown record {rec!r}: use one of {', '.join(RECORDS)}")
-            rec = RECORDS[rec]
-        out.update(rec.compute(ctx))
+        out.update(get_record(rec).compute(ctx))
     return out
 
 
@@ -198,72 +177,13 @@ def default_max_points(steps: int, v: float, dt: float, period: float, transient
     return int(math.ceil(steps * v * dt / period * (1 - transient))) + 8
 
 
-def run_grid(wall="square", *, axes: dict, fixed: dict | None = None, steps=None, t_max=None, law="linear",
-             records=("section", "final"), transient: float = 0.3, max_points: int | None = None,
-             section_period=None, progress: bool = False, store=None, scheduler=None, workers: int | None = None,
-             chunk_runs: int | None = None) -> xr.Dataset:
-    """Run the outer product of ``axes`` and return the records labelled by the axes.
-
-    Parameters
-    ----------
-    wall : Wall or str
-    axes : dict
-        Grid axes, e.g. ``{"phi": np.pi * np.arange(1, 513) / 512, "y0": [-1, -1.5, ...]}``.
-        Keys among ``phi, x0, y0, theta0, v, alpha, R, r, dt``; their order is the
-        dimensions' order.
-    fixed : dict, optional
-        Values of the other parameters (MODEL.md's defaults otherwise; ``phi`` must be an
-        axis or fixed).
-    steps, t_max : int or float
-        Run length (one for the whole grid; 1000 steps when neither is given).
-    records : tuple of str, default ("section", "final")
-        What to keep of each run (see :data:`RECORDS`).
-    transient : float, default 0.3
-        Fraction of each run's section values discarded as transient, in [0, 1).
-    max_points : int, optional
-        Section values kept per run and direction (the last ones); default: room for a
-        robot that drives the whole run along the wall (computed from the whole grid).
-    section_period : float, optional
-        Spacing λ of the section lines (default the wall's period).
-    progress : bool, default False
-        Show a progress bar (steps, chunks done, rate, time left) and a summary.
-    store : str or Path, optional
-        A folder for a resumable chunked store (see :mod:`wallchaos.sweep.store`): chunks
-        already there are skipped, and a store of another grid is refused. Default: keep
-        the results in memory only.
-    scheduler : str or distributed.Client, optional
-        Run the chunks on this Dask cluster (an address such as ``"tcp://host:8786"``).
-    workers : int, optional
-        Run the chunks on a local Dask cluster of this many worker processes, started and
-        stopped here. Default (neither): embedded, all local cores, nothing to start.
-    chunk_runs : int, optional
-        Runs per chunk (default: the whole grid in memory; with a store or Dask, the rule
-        of :func:`wallchaos.sweep.plan.auto_chunk_runs`). Results never depend on it.
-
-    Returns
-    -------
-    xarray.Dataset
-        One variable per record output, with the axes as dimensions and coordinates (and
-        ``point`` for section values); parameters in the attributes. Bitwise the same for
-        any executor, chunking or number of interruptions.
-    """
-    from wallchaos.sweep.engine import execute
-    from wallchaos.sweep.spec import SweepSpec
-
-    spec = SweepSpec(walls=(get_wall(wall),), axes=dict(axes), fixed=dict(fixed or {}), steps=steps,
-                     t_max=t_max, law=law if isinstance(law, str) else get_law(law).name,
-                     records=tuple(records), transient=transient, max_points=max_points,
-                     section_period=section_period, chunk_runs=chunk_runs)
-    return execute(spec, store=store, scheduler=scheduler, workers=workers, progress=progress)
-
-
 def grid_dataset(wall, law, dims, coords, runs, out, attrs) -> xr.Dataset:
     shape = tuple(len(coords[d]) for d in dims)
     data = {}
     for name, (extra, arr) in out.items():
         data[name] = (dims + tuple(extra), arr.reshape(shape + arr.shape[1:]))
     ds = xr.Dataset(data, coords={d: coords[d] for d in dims})
-    fixed = {k: float(runs[k][0]) for k in _RUN_FIELDS if k not in dims}
+    fixed = {k: float(runs[k][0]) for k in DEFAULTS if k not in dims}
     ds.attrs.update({"model": "wallchaos (MODEL.md)", "control_law": get_law(law).name, **wall.describe(),
                      **fixed, **attrs})
     return ds

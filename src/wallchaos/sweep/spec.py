@@ -43,9 +43,10 @@ from pathlib import Path
 import numpy as np
 
 from wallchaos.model.dynamics import LAWS
-from wallchaos.model.params import ParameterError, check_finite, check_range, check_steps, parse_phi
+from wallchaos.model.params import TRANSIENT, ParameterError, check_finite, check_range, check_steps, parse_phi
 from wallchaos.model.walls import BUILTIN_WALLS, KINDS, Wall, load_wall
-from wallchaos.sweep.grid import DEFAULTS, RECORDS
+from wallchaos.sweep.grid import DEFAULTS
+from wallchaos.sweep.records import get_record
 
 __all__ = ["SweepSpec", "load_spec", "spec_from_dict", "first_difference", "PARAMETERS"]
 
@@ -193,7 +194,8 @@ class SweepSpec:
     transient : float, default 0.3
         Fraction of each run's section values discarded, in [0, 1).
     records : tuple of str, default ("section", "final")
-        Registered records to compute for each run (see :func:`register_record`).
+        Records to compute for each run: built-in or registered names, or ``"module:function"``
+        references (see :mod:`wallchaos.sweep.records`).
     max_points : int, optional
         Section values kept per run and direction; default from the whole grid
         (:func:`wallchaos.sweep.grid.default_max_points`).
@@ -210,7 +212,9 @@ class SweepSpec:
     description : str, default ""
         Free text, kept in the store's manifest; does not change results.
     imports : tuple of str, default ()
-        Modules imported before the records are looked up (modules that register records).
+        Modules imported before the records are looked up (modules whose import calls
+        :func:`~wallchaos.sweep.records.register_record`; a ``"module:function"`` record
+        needs none).
     """
 
     walls: tuple
@@ -218,7 +222,7 @@ class SweepSpec:
     fixed: dict = field(default_factory=dict)
     steps: int | None = None
     t_max: float | None = None
-    transient: float = 0.3
+    transient: float = TRANSIENT
     records: tuple = ("section", "final")
     max_points: int | None = None
     law: str = "linear"
@@ -295,9 +299,11 @@ class SweepSpec:
         for i, name in enumerate(records):
             if not isinstance(name, str):
                 _fail(f"records[{i}]", f"must be a record name, got {name!r}")
-            if name not in RECORDS:
-                _fail(f"records[{i}]", f"unknown record {name!r}: use one of {', '.join(RECORDS)} "
-                                       "(records of other modules need those modules in 'imports')")
+            try:
+                get_record(name)
+            except ParameterError as exc:
+                _fail(f"records[{i}]", f"{exc} (records registered by other modules need those modules in "
+                                       "'imports')")
         if len(set(records)) != len(records):
             _fail("records", f"a record is listed twice: {list(records)!r}")
         object.__setattr__(self, "records", records)

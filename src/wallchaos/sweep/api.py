@@ -1,0 +1,74 @@
+"""The grid entry point: :func:`run_grid` turns keywords into a sweep spec and runs it.
+
+It sits above :mod:`~wallchaos.sweep.spec` and :mod:`~wallchaos.sweep.engine` (which use
+:mod:`~wallchaos.sweep.grid` for the runs and records), so no module of the sweep imports
+another back.
+"""
+
+from __future__ import annotations
+
+import xarray as xr
+
+from wallchaos.model.dynamics import get_law
+from wallchaos.model.params import TRANSIENT
+from wallchaos.model.walls import get_wall
+from wallchaos.sweep.engine import execute
+from wallchaos.sweep.spec import SweepSpec
+
+__all__ = ["run_grid"]
+
+
+def run_grid(wall="square", *, axes: dict, fixed: dict | None = None, steps=None, t_max=None, law="linear",
+             records=("section", "final"), transient: float = TRANSIENT, max_points: int | None = None,
+             section_period=None, progress: bool = False, store=None, scheduler=None, workers: int | None = None,
+             chunk_runs: int | None = None) -> xr.Dataset:
+    """Run the outer product of ``axes`` and return the records labelled by the axes.
+
+    Parameters
+    ----------
+    wall : Wall or str
+    axes : dict
+        Grid axes, e.g. ``{"phi": np.pi * np.arange(1, 513) / 512, "y0": [-1, -1.5, ...]}``.
+        Keys among ``phi, x0, y0, theta0, v, alpha, R, r, dt``; their order is the
+        dimensions' order.
+    fixed : dict, optional
+        Values of the other parameters (MODEL.md's defaults otherwise; ``phi`` must be an
+        axis or fixed).
+    steps, t_max : int or float
+        Run length (one for the whole grid; 1000 steps when neither is given).
+    records : tuple of str, default ("section", "final")
+        What to keep of each run (see :data:`RECORDS`).
+    transient : float, default 0.3
+        Fraction of each run's section values discarded as transient, in [0, 1).
+    max_points : int, optional
+        Section values kept per run and direction (the last ones); default: room for a
+        robot that drives the whole run along the wall (computed from the whole grid).
+    section_period : float, optional
+        Spacing λ of the section lines (default the wall's period).
+    progress : bool, default False
+        Show a progress bar (steps, chunks done, rate, time left) and a summary.
+    store : str or Path, optional
+        A folder for a resumable chunked store (see :mod:`wallchaos.sweep.store`): chunks
+        already there are skipped, and a store of another grid is refused. Default: keep
+        the results in memory only.
+    scheduler : str or distributed.Client, optional
+        Run the chunks on this Dask cluster (an address such as ``"tcp://host:8786"``).
+    workers : int, optional
+        Run the chunks on a local Dask cluster of this many worker processes, started and
+        stopped here. Default (neither): embedded, all local cores, nothing to start.
+    chunk_runs : int, optional
+        Runs per chunk (default: the whole grid in memory; with a store or Dask, the rule
+        of :func:`wallchaos.sweep.plan.auto_chunk_runs`). Results never depend on it.
+
+    Returns
+    -------
+    xarray.Dataset
+        One variable per record output, with the axes as dimensions and coordinates (and
+        ``point`` for section values); parameters in the attributes. Bitwise the same for
+        any executor, chunking or number of interruptions.
+    """
+    spec = SweepSpec(walls=(get_wall(wall),), axes=dict(axes), fixed=dict(fixed or {}), steps=steps,
+                     t_max=t_max, law=law if isinstance(law, str) else get_law(law).name,
+                     records=tuple(records), transient=transient, max_points=max_points,
+                     section_period=section_period, chunk_runs=chunk_runs)
+    return execute(spec, store=store, scheduler=scheduler, workers=workers, progress=progress)
