@@ -47,16 +47,6 @@ def distinct_count(values, tol, circular=False):
     return n
 
 
-def detect_period(values, tol, max_period, circular=False):
-    v = [x for x in values if not math.isnan(x)]
-    for p in range(1, max_period + 1):
-        if len(v) < 2 * p:
-            break
-        if all(angle_diff(v[i + p], v[i], circular) <= tol for i in range(len(v) - p)):
-            return p
-    return 0
-
-
 def hausdorff(a, b, circular=False):
     a = [x for x in a if not math.isnan(x)]
     b = [x for x in b if not math.isnan(x)]

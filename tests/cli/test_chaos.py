@@ -42,7 +42,7 @@ def test_lyapunov_vary(tmp_path):
 
 def test_regimes(tmp_path):
     out = tmp_path / "r.csv"
-    assert main(["regimes", "--wall", "sawtooth", "--phi-n", "16", "--phi-min", "0.5pi", "--y0", "-2", "-3",
+    assert main(["regimes", "--wall", "sawtooth", "--phi-count", "16", "--phi-min", "0.5pi", "--y0", "-2", "-3",
                  "--t-max", "500", "--out", str(out)]) == 0
     rows = _rows(out)
     assert rows[0].startswith("phi,y0,regime,period") and len(rows) == 1 + 9 * 2
@@ -51,7 +51,7 @@ def test_regimes(tmp_path):
 
 def test_regimes_netcdf_without_exponents(tmp_path):
     out = tmp_path / "r.nc"
-    assert main(["regimes", "--phi-n", "4", "--y0", "-2", "--t-max", "300", "--no-lyapunov", "--var", "theta",
+    assert main(["regimes", "--phi-count", "4", "--y0", "-2", "--t-max", "300", "--no-lyapunov", "--var", "theta",
                  "--out", str(out)]) == 0
     ds = xr.open_dataset(out)
     assert "lyapunov" not in ds and ds.sizes["phi"] == 4
@@ -60,7 +60,7 @@ def test_regimes_netcdf_without_exponents(tmp_path):
 
 def test_bifurcation_points(tmp_path):
     out = tmp_path / "b.csv"
-    assert main(["bifurcation-points", "--wall", "sawtooth", "--phi-n", "32", "--phi-min", "25/32pi",
+    assert main(["bifurcation-points", "--wall", "sawtooth", "--phi-count", "32", "--phi-min", "25/32pi",
                  "--phi-max", "29/32pi", "--precision", "1e-3", "--t-max", "1500", "--out", str(out)]) == 0
     rows = _rows(out)
     assert rows[0].startswith("y0,phi,phi_lo,phi_hi,kind") and any("period doubling" in r for r in rows[1:])
@@ -69,7 +69,7 @@ def test_bifurcation_points(tmp_path):
 
 def test_basins(tmp_path):
     out = tmp_path / "b.nc"
-    assert main(["basins", "--wall", "triangle", "--phi", "3/4pi", "--y0-n", "3", "--theta0-n", "3",
+    assert main(["basins", "--wall", "triangle", "--phi", "3/4pi", "--y0-count", "3", "--theta0-count", "3",
                  "--theta0-min=-pi/4", "--t-max", "400", "--out", str(out)]) == 0
     ds = xr.open_dataset(out)
     assert ds["attractor"].shape == (3, 3)
@@ -86,19 +86,19 @@ def test_basins(tmp_path):
     ("lyapunov", ["--phi", "1", "--section-map-n", "-1"], "--section-map-n must be >= 0"),
     ("lyapunov", ["--phi", "1", "--wall", "hexagon"], "unknown wall 'hexagon'"),
     ("lyapunov", ["--phi", "1", "--figure", "f.txt"], "must end in one of .png, .svg, .pdf"),
-    ("regimes", ["--phi-n", "0"], "--phi-n must be a positive integer"),
+    ("regimes", ["--phi-count", "0"], "--phi-count must be a positive integer"),
     ("regimes", ["--phi-min", "2", "--phi-max", "1"], "--phi-max must be in"),
-    ("regimes", ["--phi-n", "4", "--phi-min", "0.9pi", "--phi-max", "0.95pi"], "fewer than two values"),
-    ("regimes", ["--tol", "0"], "tol must be > 0"),
+    ("regimes", ["--phi-count", "4", "--phi-min", "0.9pi", "--phi-max", "0.95pi"], "fewer than two values"),
+    ("regimes", ["--period-tol", "0"], "period_tol must be > 0"),
     ("regimes", ["--max-period", "0"], "max_period must be a positive integer"),
     ("regimes", ["--y0", "nan"], "y0 must be a finite number"),
     ("regimes", ["--r", "5"], "r must be in [0, R]"),
     ("bifurcation-points", ["--precision", "0"], "precision must be > 0"),
     ("bifurcation-points", ["--jump-tol", "-1"], "jump_tol must be > 0"),
     ("basins", ["--phi", "1", "--y0-min", "0", "--y0-max", "-1"], "--y0-min must be <= --y0-max"),
-    ("basins", ["--phi", "1", "--theta0-n", "0"], "--theta0-n must be a positive integer"),
+    ("basins", ["--phi", "1", "--theta0-count", "0"], "--theta0-count must be a positive integer"),
     ("basins", ["--phi", "1", "--theta0-min", "banana"], "--theta0-min must be radians or a multiple of pi"),
-    ("basins", ["--phi", "1", "--tol", "0"], "tol must be > 0"),
+    ("basins", ["--phi", "1", "--attractor-tol", "0"], "attractor_tol must be > 0"),
 ])
 def test_bad_input_exits_nonzero_and_writes_nothing(tmp_path, capsys, monkeypatch, command, args, message):
     monkeypatch.chdir(tmp_path)

@@ -14,10 +14,10 @@ from wallchaos.model.sensor import EDGE_LEFT, INTERIOR, VERTEX
 
 
 def _logistic_signatures(rs):
-    series = logistic_series(np.asarray(rs), 1000, transient=100_000)
+    series = logistic_series(np.asarray(rs), 1000, n_transient=100_000)
     out = []
     for s in np.atleast_2d(series):
-        reg = classify(s, tol=1e-6)
+        reg = classify(s, period_tol=1e-6)
         out.append(Signature(reg.code, reg.period, 1, s[:, None]))
     return out
 

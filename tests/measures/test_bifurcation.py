@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import wallchaos as wc
-from wallchaos.measures import PAPER_Y0, phi_grid
+from wallchaos.measures import phi_grid
+from wallchaos.model.params import PAPER_Y0
 from wallchaos.measures import bifurcation
 from wallchaos.measures.bifurcation import MOTION_BACKWARD, MOTION_FORWARD
 from wallchaos.model.params import ParameterError

@@ -119,7 +119,7 @@ def test_stable_orbits_have_nonpositive_exponents():
 def test_chaotic_exponent_does_not_depend_on_the_settings(name, phi):
     """Two independent settings of the method agree within 5 % (stated tolerance, docs/chaos.md)."""
     a = L.lyapunov_exponent(name, phi=phi, y0=-2.0, d0=1e-9, renorm=0.5)
-    b = L.lyapunov_exponent(name, phi=phi, y0=-2.0, d0=1e-7, renorm=2.0, direction=(0.0, 1.0, -1.0))
+    b = L.lyapunov_exponent(name, phi=phi, y0=-2.0, d0=1e-7, renorm=2.0, perturbation=(0.0, 1.0, -1.0))
     assert a.flow > 0.03 and b.flow > 0.03
     assert abs(a.flow - b.flow) < 0.05 * a.flow
     assert abs(a.transverse - b.transverse) < 0.05 * a.transverse
@@ -170,7 +170,7 @@ def test_running_estimate_ends_at_the_result():
     (dict(renorm=0.01), "renorm must be >= dt/2"),
     (dict(transient=1.0), r"transient must be in \[0, 1\)"),
     (dict(t_max=1.0, renorm=2.0), "too short"),
-    (dict(direction=(0, 0, 0)), "direction must be"),
+    (dict(perturbation=(0, 0, 0)), "perturbation must be"),
     (dict(phi=4.0), r"phi must be in \(0, pi\]"),
     (dict(y0=math.inf), "y0 must be a finite number"),
 ])

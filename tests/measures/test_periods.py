@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import naive_chaos
+from wallchaos import config
 from wallchaos.measures import periods as P
 from wallchaos.measures.maps import logistic_series
 from wallchaos.measures.regimes import regime_map
@@ -21,7 +22,7 @@ def test_detects_every_period_up_to_64(k, extra, seed, jitter):
     orbit = rng.permutation(k).astype(float)             # k distinct values, 1 apart
     n = 2 * k + extra
     series = np.tile(orbit, n // k + 1)[:n] + rng.uniform(-jitter, jitter, n)
-    assert P.detect_period(series, tol=0.05, max_period=64) == k
+    assert P.detect_period(series, period_tol=0.05, max_period=64) == k
 
 
 @settings(max_examples=60)
@@ -34,22 +35,22 @@ def test_matches_naive_twin(seed, n, k, noise, tol, angular):
     if angular:
         pts[:, 1] = (pts[:, 1] + math.pi) % (2 * math.pi) - math.pi
     ang = (1,) if angular else ()
-    got = P.detect_period(pts, tol=tol, max_period=16, angular=1 if angular else None)
+    got = P.detect_period(pts, period_tol=tol, max_period=16, angular=1 if angular else None)
     assert got == naive_chaos.detect_period(pts, tol, 16, ang)
 
 
 def test_tolerance_is_a_parameter():
     rng = np.random.default_rng(3)
     series = np.tile([0.0, 1.0], 100) + rng.uniform(-0.01, 0.01, 200)
-    assert P.detect_period(series, tol=0.05) == 2
-    assert P.detect_period(series, tol=1e-3) == 0
+    assert P.detect_period(series, period_tol=0.05) == 2
+    assert P.detect_period(series, period_tol=1e-3) == 0
 
 
 def test_angles_are_compared_wrapped():
     th = np.where(np.arange(100) % 2 == 0, math.pi - 1e-3, -math.pi + 1e-3)
     pts = np.column_stack([np.zeros(100), th])
-    assert P.detect_period(pts, tol=0.01, angular=1) == 1
-    assert P.detect_period(pts, tol=0.01) == 2
+    assert P.detect_period(pts, period_tol=0.01, angular=1) == 1
+    assert P.detect_period(pts, period_tol=0.01) == 2
 
 
 def test_needs_two_repeats():
@@ -59,15 +60,15 @@ def test_needs_two_repeats():
 
 @pytest.mark.parametrize("r, period", [(3.2, 2), (3.5, 4), (3.83, 3), (3.55, 8), (4.0, 0)])
 def test_logistic_periods(r, period):
-    series = logistic_series(r, 1000, transient=20000)
-    assert P.detect_period(series, tol=1e-6) == period
+    series = logistic_series(r, 1000, n_transient=20000)
+    assert P.detect_period(series, period_tol=1e-6) == period
 
 
 def test_logistic_regimes():
-    assert P.classify(logistic_series(3.2, 1000), tol=1e-6).name == "periodic"
-    assert P.classify(logistic_series(3.2, 1000), tol=1e-6).period == 2
-    assert P.classify(logistic_series(2.5, 1000), tol=1e-6).name == "fixed point"
-    chaos = P.classify(logistic_series(4.0, 1000), tol=1e-6)
+    assert P.classify(logistic_series(3.2, 1000), period_tol=1e-6).name == "periodic"
+    assert P.classify(logistic_series(3.2, 1000), period_tol=1e-6).period == 2
+    assert P.classify(logistic_series(2.5, 1000), period_tol=1e-6).name == "fixed point"
+    chaos = P.classify(logistic_series(4.0, 1000), period_tol=1e-6)
     assert chaos.name == "chaotic" and chaos.zero_one > 0.9
 
 
@@ -93,7 +94,7 @@ def test_model_runs_are_classified():
 
 
 @pytest.mark.parametrize("kw, pattern", [
-    (dict(tol=0.0), "tol must be > 0"),
+    (dict(period_tol=0.0), "period_tol must be > 0"),
     (dict(max_period=0), "max_period must be a positive integer"),
     (dict(angular=3), "out of range"),
 ])
@@ -107,3 +108,40 @@ def test_classify_validation():
         P.classify(np.zeros(5), np.zeros(4))
     with pytest.raises(ParameterError, match="together"):
         P.classify(np.zeros(5), np.zeros(5), y_back=np.zeros(3))
+
+
+TOL = config.DISTINCT_TOL
+
+
+def _rows(draw_values, n_rows, width):
+    out = np.full((n_rows, width), np.nan)
+    for i, vals in enumerate(draw_values):
+        out[i, :len(vals)] = vals
+    return out
+
+
+@st.composite
+def periodic_rows(draw):
+    p = draw(st.integers(1, 6))
+    base = draw(st.lists(st.floats(-5, 5, allow_nan=False), min_size=p, max_size=p))
+    n = draw(st.integers(0, 30))
+    vals = [base[i % p] for i in range(n)]
+    if draw(st.booleans()) and n:
+        i = draw(st.integers(0, n - 1))
+        vals[i] += draw(st.sampled_from([1e-12, 1e-3, 0.5]))
+    return vals
+
+
+@given(st.lists(periodic_rows(), min_size=1, max_size=4), st.booleans())
+def test_series_periods_match_the_naive_twin(rows, circular):
+    """The vectorised rule of a whole diagram is the one-series rule, run by loops."""
+    arr = _rows(rows, len(rows), 31)
+    got = P.series_periods(arr, period_tol=TOL, max_period=8, circular=circular)
+    assert list(got) == [naive_chaos.detect_period([[x] for x in r], TOL, 8, (0,) if circular else ()) for r in rows]
+
+
+def test_period_needs_two_repeats_and_ignores_padding():
+    assert P.series_periods(np.array([1.0, 2.0, 1.0, np.nan]), period_tol=TOL, max_period=4) == 0  # seen 1.5 times
+    assert P.series_periods(np.array([1.0, 2.0, 1.0, 2.0, np.nan]), period_tol=TOL, max_period=4) == 2
+    assert P.series_periods(np.array([3.0, 3.0, np.nan, np.nan]), period_tol=TOL, max_period=4) == 1
+    assert P.series_periods(np.full(5, np.nan), period_tol=TOL, max_period=4) == 0

@@ -72,9 +72,9 @@ def test_reclassify_with_another_tolerance():
     """At a tiny tolerance the step-locked long period of the square at Φ = 3π/64 shows (22)."""
     ds = Rg.regime_map("square", phi=["3/64pi"], y0=[-2.0], lyapunov=False)
     assert REGIMES[int(ds["regime"][0, 0])] == "fixed point"
-    fine = Rg.regime_map("square", phi=["3/64pi"], y0=[-2.0], lyapunov=False, tol=1e-9)
+    fine = Rg.regime_map("square", phi=["3/64pi"], y0=[-2.0], lyapunov=False, period_tol=1e-9)
     assert int(fine["period"][0, 0]) == 22 and fine.attrs["period_tol"] == 1e-9
-    again = Rg.reclassify(ds, tol=1e-9)
+    again = Rg.reclassify(ds, period_tol=1e-9)
     assert int(again["period"][0, 0]) == 22
 
 
@@ -94,7 +94,7 @@ def test_write_regime_map(tmp_path):
 
 @pytest.mark.parametrize("kw, pattern", [
     (dict(phi=[]), "non-empty"),
-    (dict(phi=[1.0], tol=-1.0), "tol must be > 0"),
+    (dict(phi=[1.0], period_tol=-1.0), "period_tol must be > 0"),
     (dict(phi=[1.0], max_period=0), "max_period must be a positive integer"),
     (dict(phi=[1.0], transient=1.5), r"transient must be in \[0, 1\)"),
     (dict(phi=[1.0], t_max=1.0), "too short"),

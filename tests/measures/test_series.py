@@ -42,32 +42,6 @@ def test_distinct_count_circular_matches_naive(rows, tol):
     assert list(got) == [naive_figures.distinct_count(r, tol, circular=True) for r in rows]
 
 
-@st.composite
-def periodic_rows(draw):
-    p = draw(st.integers(1, 6))
-    base = draw(st.lists(st.floats(-5, 5, allow_nan=False), min_size=p, max_size=p))
-    n = draw(st.integers(0, 30))
-    vals = [base[i % p] for i in range(n)]
-    if draw(st.booleans()) and n:
-        i = draw(st.integers(0, n - 1))
-        vals[i] += draw(st.sampled_from([1e-12, 1e-3, 0.5]))
-    return vals
-
-
-@given(st.lists(periodic_rows(), min_size=1, max_size=4), st.booleans())
-def test_detect_period_matches_naive(rows, circular):
-    arr = _rows(rows, len(rows), 31)
-    got = measures.detect_period(arr, TOL, 8, circular=circular)
-    assert list(got) == [naive_figures.detect_period(r, TOL, 8, circular) for r in rows]
-
-
-def test_period_needs_two_repeats_and_ignores_padding():
-    assert measures.detect_period(np.array([1.0, 2.0, 1.0, np.nan]), TOL, 4) == 0   # 2-cycle seen 1.5 times
-    assert measures.detect_period(np.array([1.0, 2.0, 1.0, 2.0, np.nan]), TOL, 4) == 2
-    assert measures.detect_period(np.array([3.0, 3.0, np.nan, np.nan]), TOL, 4) == 1
-    assert measures.detect_period(np.full(5, np.nan), TOL, 4) == 0
-
-
 @given(grid_values, grid_values)
 def test_hausdorff_matches_naive(a, b):
     got = measures.hausdorff(np.array(a + [np.nan]), np.array(b))
@@ -96,7 +70,7 @@ def test_spread_and_counts_with_padding():
     np.testing.assert_array_equal(measures.finite_count(arr), [2, 0, 3])
     sp = measures.spread(arr)
     assert sp[0] == 3.0 and math.isnan(sp[1]) and sp[2] == 0.0
-    assert list(measures.band_count(np.array([[0.0, 0.01, 1.0, 1.005, 3.0]]), gap=0.1)) == [3]
+    assert list(measures.band_count(np.array([[0.0, 0.01, 1.0, 1.005, 3.0]]), band_gap=0.1)) == [3]
 
 
 def test_settling_ratio_tells_converging_from_settled():
@@ -106,14 +80,3 @@ def test_settling_ratio_tells_converging_from_settled():
     arr = np.stack([converging, settled, np.full(200, 2.0)])
     r = measures.settling_ratio(arr)
     assert r[0] < 0.01 and 0.9 < r[1] < 1.1 and math.isnan(r[2])
-
-
-def test_attractor_groups():
-    runs = np.array([
-        [1.0, 1.0, 1.0],            # fixed point at 1
-        [1.0 + 1e-4, 1.0, np.nan],  # the same
-        [5.0, 5.5, 6.0],            # a band
-        [5.1, 5.9, 5.6],            # the same band, sampled differently
-        [np.nan, np.nan, np.nan],   # no crossings
-    ])
-    np.testing.assert_array_equal(measures.attractor_groups(runs), [0, 0, 1, 1, -1])

@@ -11,16 +11,14 @@ import xarray as xr
 import naive_figures
 import wallchaos as wc
 from wallchaos.paper import reproduce as rp
-from wallchaos.measures import PAPER_Y0
+from wallchaos.model.params import PAPER_Y0
 from wallchaos.cli import main
 from wallchaos.model.params import ParameterError
 
 
-@pytest.fixture(scope="module")
-def out(tmp_path_factory):
-    d = tmp_path_factory.mktemp("repro") / "wallchaos-output"
-    assert main(["reproduce", "--quick", "--out", str(d), "--quiet", "--no-beyond"]) == 0
-    return d
+@pytest.fixture
+def out(quick_out):
+    return quick_out
 
 
 def _open(path):
@@ -151,26 +149,14 @@ def test_out_dir_checks(tmp_path):
         rp.ReproduceSettings(phi_count=2)
 
 
-def test_beyond_the_paper_section_reaches_the_report(monkeypatch, tmp_path):
-    """A stand-in ``wallchaos.measures`` whose Markdown (with a table and an image) reaches both reports."""
-    import sys
-    import types
+def test_a_section_with_a_table_and_an_image_reaches_the_html(tmp_path):
+    """What the "beyond the paper" section holds (a table, a linked PNG) survives into the HTML, inlined."""
+    from PIL import Image
 
     from wallchaos.paper import report
 
-    fake = types.ModuleType("wallchaos.measures")
-
-    def beyond_the_paper(out_dir, quick):
-        from PIL import Image
-
-        Image.new("RGB", (4, 4), "red").save(out_dir / "lyap.png")
-        return "### Lyapunov exponents\n\n| Φ | λ |\n|---|---|\n| π/4 | 0.1 |\n\n![lyap](lyap.png)\n"
-
-    fake.beyond_the_paper = beyond_the_paper
-    monkeypatch.setitem(sys.modules, "wallchaos.measures", fake)
-    monkeypatch.setattr("wallchaos.measures", fake, raising=False)
-    text = report.beyond_the_paper(tmp_path, True)
-    assert "Lyapunov" in text
+    Image.new("RGB", (4, 4), "red").save(tmp_path / "lyap.png")
+    text = "### Lyapunov exponents\n\n| Φ | λ |\n|---|---|\n| π/4 | 0.1 |\n\n![lyap](lyap.png)\n"
     page = report.markdown_to_html(text, base=tmp_path)
     assert "<table>" in page and 'src="data:image/png;base64,' in page
 

@@ -49,10 +49,11 @@ def main(argv=None) -> int:
         print(f"wallchaos {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except ModuleNotFoundError as exc:
-        extra = _EXTRAS.get((exc.name or "").split(".")[0])
+        package = (exc.name or "").split(".")[0]
+        extra = _EXTRAS.get(package)
         if extra is None:
             raise
-        print(f"wallchaos {args.command}: error: this command needs {exc.name}, from the '{extra}' extra: "
+        print(f"wallchaos {args.command}: error: this command needs {package}, from the '{extra}' extra: "
               f"python3 -m pip install 'wallchaos[{extra}]'", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -123,6 +123,9 @@ def _output_options(p) -> None:
 
 
 def _outputs(a) -> tuple[Path, Path]:
+    from wallchaos.paper.figures import require_matplotlib
+
+    require_matplotlib()  # before any work: every command draws a figure
     out = check_output(a.out)
     fig = Path(a.figure) if a.figure else out.with_suffix(".png")
     fig = check_output(fig, FIGURE_SUFFIXES)

@@ -34,6 +34,7 @@ def _save(ds, figure, a, caption, **options) -> int:
     from wallchaos.paper import figures
 
     fig, data = _check_outputs(a)
+    figures.require_matplotlib()
     figures.save(ds, figure, [fig], data_path=data, caption=caption, **options)
     return 0
 

@@ -145,9 +145,9 @@ def match_attractors(signatures, *, attractor_tol: float = config.ATTRACTOR_TOL,
 
     Each run is compared with one representative (its first run) of every attractor found
     so far, in run order, and joins the first that :func:`same_attractor` accepts, or
-    founds a new one; then representatives that match each other are merged, so that the
-    labels do not depend on which run of an attractor came first. Runs that left the
-    wall get label −1. ``by_regime`` as in :func:`same_attractor` (default False: the
+    founds a new one. (Representatives never match each other: the rule is symmetric,
+    and each was compared with every earlier one when it founded its attractor.) Runs that
+    left the wall get label −1. ``by_regime`` as in :func:`same_attractor` (default False: the
     clouds decide).
 
     Returns ``(labels, representatives)``: an int array, one label per run (0, 1, … in
@@ -168,17 +168,7 @@ def match_attractors(signatures, *, attractor_tol: float = config.ATTRACTOR_TOL,
         else:
             labels[j] = len(reps)
             reps.append(j)
-    # Merge representatives that match (union-find over the few attractors found).
-    part = _Partition(len(reps))
-    for i in range(len(reps)):
-        for k in range(i):
-            if part.find(i) != part.find(k) and same_attractor(sigs[reps[i]], sigs[reps[k]], **same):
-                part.join(i, k)
-    roots = sorted({part.find(i) for i in range(len(reps))})
-    new = {r: n for n, r in enumerate(roots)}
-    mapped = np.array([new[part.find(i)] for i in range(len(reps))], np.int64)
-    out = np.where(labels >= 0, mapped[np.maximum(labels, 0)] if reps else labels, -1)
-    return out, [sigs[reps[r]] for r in roots]
+    return labels, [sigs[r] for r in reps]
 
 
 def grid_signatures(ds: xr.Dataset, dims: tuple[str, ...]) -> list[Signature]:

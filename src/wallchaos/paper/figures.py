@@ -29,11 +29,8 @@ DPI = 150
 
 
 def require_matplotlib() -> None:
-    """Refuse, before any work, when matplotlib is missing (figures need it)."""
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError as exc:
-        raise ParameterError(f"drawing figures needs matplotlib ({exc}): pip install 'wallchaos[plot]'") from None
+    """Fail before any work (ModuleNotFoundError naming matplotlib) when figures cannot be drawn."""
+    import matplotlib.figure  # noqa: F401
 
 
 def new_figure(width: float, height: float, *, layout: str | None = "constrained"):
