@@ -46,55 +46,121 @@ def _bare():
     return Figure().subplots()
 
 
-def test_single_panels_use_the_given_axes(regime_ds, basin_ds):
+def _offsets(collection) -> np.ndarray:
+    return np.asarray(collection.get_offsets())
+
+
+def test_panels_draw_on_the_given_axes_and_make_no_figure(regime_ds, basin_ds):
     before = plt.get_fignums()
     for fn, data in ((plots.plot_bifurcation, regime_ds), (plots.plot_regimes, regime_ds),
                      (plots.plot_exponents, regime_ds), (plots.plot_basins, basin_ds),
                      (plots.plot_attractor_clouds, basin_ds)):
         ax = _bare()
         assert fn(data, ax) is ax
-        assert ax.has_data() or ax.collections, fn.__name__
     assert plt.get_fignums() == before
 
 
-def test_bifurcation_points_rasterised_and_marked(regime_ds):
-    ax = _bare()
-    plots.plot_bifurcation(regime_ds, ax)
-    assert all(c.get_rasterized() for c in ax.collections)
-    res = BifurcationPoints("square", [BifurcationPoint(-2.0, 1.0, 1.001, 2, 3, 1, 2, "period doubling", True)], [],
-                            regime_ds["phi"].values, np.array([-2.0]), regime_ds["regime"].values[:, :1].T,
-                            np.ones((1, 8), np.int64))
-    ax = _bare()
-    assert plots.plot_bifurcation_points(res, ax) is ax
-    assert any(line.get_linestyle() == "--" for line in ax.lines)   # a border collision
+def test_bifurcation_draws_every_finite_section_value_at_its_phi(regime_ds):
+    ds = regime_ds.copy()
+    ds["y"][0, 0, 3:] = np.nan                       # padding is not drawn
+    ds["y_back"][2, 1, 0] = 7.0                      # one backward value, drawn apart
+    ax = plots.plot_bifurcation(ds, _bare())
+    fwd, back = ax.collections
+    vals = ds["y"].values.reshape(8, -1)
+    want = np.column_stack([np.repeat(ds["phi"].values, vals.shape[1]), vals.ravel()])
+    np.testing.assert_array_equal(_offsets(fwd), want[np.isfinite(want[:, 1])])
+    np.testing.assert_array_equal(_offsets(back), [[ds["phi"].values[2], 7.0]])
+    assert fwd.get_rasterized() and ax.get_ylabel() == "y at x = kλ" and ax.get_xlim() == (0, math.pi)
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["0", "π/4", "π/2", "3π/4", "π"]
+    assert len(plots.plot_bifurcation(ds, _bare(), backward=False).collections) == 1
 
 
-def test_regime_map_panels(regime_ds):
-    fig = Figure()
-    axes = fig.subplots(3, 1, sharex=True)
-    assert list(plots.plot_regime_map(regime_ds, axes, zero=0.005)) == list(axes)
+def test_regimes_colour_each_cell_by_its_code(regime_ds):
+    ax = plots.plot_regimes(regime_ds, _bare())
+    mesh = ax.collections[0]
+    np.testing.assert_array_equal(np.asarray(mesh.get_array()).reshape(2, 8), regime_ds["regime"].values.T)
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["-2", "-3"] and ax.get_ylabel() == "y0"
+    names = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert names == ["left", "backward", "fixed point", "periodic", "quasi-periodic", "chaotic"]
 
 
-def test_lyapunov_figures():
-    table = xr.Dataset({"lyapunov": (("d0", "renorm"), np.full((3, 2), 0.09))},
-                       coords={"d0": [1e-10, 1e-8, 1e-6], "renorm": [0.5, 2.0]})
-    ax = _bare()
-    assert plots.plot_lyapunov_settings(table, ax) is ax and len(ax.lines) == 2
-    ax = _bare()
+def test_exponents_one_line_per_initial_state_with_the_zero_band(regime_ds):
+    ax = plots.plot_exponents(regime_ds, _bare(), zero=0.005)
+    lam = regime_ds["lyapunov_transverse"].values
+    points = [ln for ln in ax.lines if ln.get_marker() == "."]
+    assert len(points) == 2
+    for j, ln in enumerate(points):
+        np.testing.assert_array_equal(ln.get_xdata(), regime_ds["phi"].values)
+        np.testing.assert_array_equal(ln.get_ydata(), lam[:, j])
+    assert ax.get_ylabel() == "λ⊥ [1/time]"
+    (band,) = ax.patches
+    ys = band.get_transform().transform(band.get_path().vertices)[:, 1]
+    lo, hi = ax.transData.inverted().transform([[0, ys.min()], [0, ys.max()]])[:, 1]
+    assert lo == pytest.approx(-0.005) and hi == pytest.approx(0.005)
+
+
+def test_bifurcation_points_step_and_mark_each_point():
+    phi = math.pi * np.arange(1, 9) / 8
+    period = np.array([[1, 1, 2, 2, 4, 0, 0, 1]])
+    regime = np.array([[2, 2, 3, 3, 3, 5, 5, 2]], np.int8)
+    pts = [BifurcationPoint(-2.0, 0.7, 0.8, 2, 3, 1, 2, "period doubling", True),
+           BifurcationPoint(-2.0, 2.0, 2.1, 3, 5, 4, 0, "regime change", False),
+           BifurcationPoint(-3.0, 1.0, 1.1, 2, 3, 1, 2, "period doubling", None)]   # another y0: not drawn
+    res = BifurcationPoints("square", pts, [], phi, np.array([-2.0]), regime, period)
+    ax = plots.plot_bifurcation_points(res, _bare())
+    step = ax.lines[0]
+    np.testing.assert_array_equal(step.get_xdata(), phi)
+    np.testing.assert_array_equal(step.get_ydata(), [1, 1, 2, 2, 4, np.nan, np.nan, 1])
+    np.testing.assert_array_equal(ax.lines[1].get_xdata(), phi[5:7])       # the chaotic columns
+    marks = ax.lines[2:]
+    assert [ln.get_xdata()[0] for ln in marks] == [pytest.approx(0.75), pytest.approx(2.05)]
+    assert [ln.get_linestyle() for ln in marks] == ["--", "-"]             # dashed: a border collision
+    assert [ln.get_color() for ln in marks] == [plots.KIND_COLORS["period doubling"],
+                                                 plots.KIND_COLORS["regime change"]]
+    assert ax.get_ylabel() == "period"
+
+
+def test_regime_map_stacks_diagram_regimes_and_exponent(regime_ds):
+    axes = Figure().subplots(3, 1, sharex=True)
+    out = plots.plot_regime_map(regime_ds, axes, zero=0.005, title="square wall")
+    assert list(out) == list(axes)
+    assert axes[0].get_title() == "square wall" and axes[0].get_xlabel() == "" and axes[1].get_xlabel() == ""
+    assert axes[0].collections and axes[1].collections and axes[2].get_ylabel() == "λ⊥ [1/time]"
+
+
+def test_basins_colour_each_state_by_its_attractor(basin_ds):
+    ax = plots.plot_basins(basin_ds, _bare())
+    np.testing.assert_array_equal(np.asarray(ax.collections[0].get_array()).reshape(2, 3),
+                                  basin_ds["attractor"].values + 1)
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == ["0: fixed point, y≈-4.00 (33%)", "1: chaotic, y≈-2.90 (50%)", "left the wall (17%)"]
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("θ0 [rad]", "y0")
+
+
+def test_attractor_clouds_draw_each_cloud(basin_ds):
+    ax = plots.plot_attractor_clouds(basin_ds, _bare())
+    for i, c in enumerate(ax.collections):
+        np.testing.assert_array_equal(_offsets(c), np.column_stack([basin_ds["cloud_theta"].values[i],
+                                                                    basin_ds["cloud_y"].values[i]]))
+    assert len(ax.collections) == 2 and ax.get_xlabel() == "θ at x = kλ"
+
+
+def test_lyapunov_settings_one_line_per_interval():
+    vals = np.array([[0.09, 0.091], [0.092, 0.093], [0.094, 0.095]])
+    table = xr.Dataset({"lyapunov": (("d0", "renorm"), vals)}, coords={"d0": [1e-10, 1e-8, 1e-6], "renorm": [0.5, 2.0]})
+    ax = plots.plot_lyapunov_settings(table, _bare())
+    assert [ln.get_label() for ln in ax.lines] == ["Δt = 0.5", "Δt = 2"]
+    for k, ln in enumerate(ax.lines):
+        np.testing.assert_array_equal(ln.get_xdata(), [1e-10, 1e-8, 1e-6])
+        np.testing.assert_array_equal(ln.get_ydata(), vals[:, k])
+    assert ax.get_xscale() == "log" and ax.get_ylabel() == "λ (flow) [1/time]"
+
+
+def test_lyapunov_history_draws_both_running_estimates():
     t = np.arange(1.0, 11.0)
-    assert plots.plot_lyapunov_history(t, 1 / t, -1 / t, ax=ax) is ax
-
-
-def test_save_figure_is_atomic(tmp_path, monkeypatch):
-    fig = Figure()
-    fig.subplots().plot([0, 1])
-    plots.save_figure(fig, tmp_path / "f.svg")
-    assert (tmp_path / "f.svg").exists()
-
-    def boom(*a, **k):
-        raise RuntimeError("disk full")
-
-    monkeypatch.setattr(fig, "savefig", boom)
-    with pytest.raises(RuntimeError):
-        plots.save_figure(fig, tmp_path / "g.png")
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["f.svg"]
+    ax = plots.plot_lyapunov_history(t, 1 / t, -1 / t, ax=_bare())
+    flow, trans = ax.lines[:2]
+    np.testing.assert_array_equal(flow.get_ydata(), 1 / t)
+    np.testing.assert_array_equal(trans.get_ydata(), -1 / t)
+    assert (flow.get_label(), trans.get_label()) == ("flow", "transverse")
+    assert ax.get_xlabel() == "time after the transient"

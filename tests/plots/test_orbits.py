@@ -12,7 +12,6 @@ import xarray as xr  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from wallchaos import measures as analysis
-from wallchaos.paper import figures
 from wallchaos import plots  # noqa: E402
 from wallchaos.model.params import ParameterError  # noqa: E402
 
@@ -114,42 +113,51 @@ def test_backward_runs_are_marked(data):
     assert "runs drifting in −x" in labels and "backward-only runs" in labels
 
 
-def test_every_composer_draws_and_saves(data, tmp_path):
-    cases = [("walls", data["walls"], {}), ("trajectory", data["traj"], {"kinds": ["xy", "y_theta"]}),
-             ("path_and_section", data["traj"], {}), ("backward_path", data["traj"], {}),
-             ("r_sweep", data["sweep"], {"panels": True}), ("cobweb", data["cobweb"], {}),
-             ("bifurcation", data["bif"], {"color_by_y0": True}), ("poincare", data["poincare"], {}),
-             ("attractors_3d", data["att"], {})]
-    assert {c[0] for c in cases} == set(figures.COMPOSERS)
-    for name, ds, opts in cases:
-        res = figures.save(ds, name, [tmp_path / f"{name}.png"], caption=f"caption of {name}", **opts)
-        assert res["figures"][0].read_bytes()[:4] == b"\x89PNG"
-        with xr.open_dataset(res["data"]) as back:
-            assert back.attrs["figure"] == name and back.attrs["caption"] == f"caption of {name}"
-        out = figures.redraw(res["data"], [tmp_path / f"{name}_again.svg"])
-        assert out[0].read_text().count("<svg") == 1
+# --- what is drawn: the data on the axes, the labels ------------------------------------------
 
 
-def test_save_and_redraw_refuse_bad_files(data, tmp_path):
-    with pytest.raises(ParameterError, match="must end in one of .png, .svg, .pdf"):
-        figures.save_figure(Figure(), tmp_path / "a.jpg")
-    with pytest.raises(ParameterError, match="unknown figure"):
-        figures.compose(data["walls"], "histogram")
-    with pytest.raises(ParameterError, match="does not exist"):
-        figures.redraw(tmp_path / "nothing.nc", [tmp_path / "x.png"])
-    plain = tmp_path / "plain.nc"
-    xr.Dataset({"a": ("x", np.arange(3))}).to_netcdf(plain, engine="h5netcdf")
-    with pytest.raises(ParameterError, match="no 'figure' attribute"):
-        figures.redraw(plain, [tmp_path / "x.png"])
-    junk = tmp_path / "junk.nc"
-    junk.write_text("not netcdf")
-    with pytest.raises(ParameterError, match="cannot be read as netCDF"):
-        figures.redraw(junk, [tmp_path / "x.png"])
-    assert not (tmp_path / "x.png").exists()
+def test_wall_draws_its_vertices(data):
+    ax = plots.plot_wall(data["walls"], ax=_ax(), wall="triangle")
+    row = data["walls"].sel(wall="triangle")
+    np.testing.assert_array_equal(ax.lines[0].get_xdata(), row["x"].values)
+    np.testing.assert_array_equal(ax.lines[0].get_ydata(), row["y"].values)
+    assert ax.get_title(loc="left") == "triangle" and (ax.get_xlabel(), ax.get_ylabel()) == ("x", "y")
 
 
-def test_describe_run_states_the_parameters(data):
-    text = figures.describe_run(data["traj"].attrs)
-    for part in ("sawtooth wall", "A = 1", "λ = 10", "Φ = 19/64π", "R = 4", "r = 3", "α = 1", "Δt = 0.1",
-                 "y0 = -2", "T = 100", "first 30 % discarded"):
-        assert part in text, part
+@pytest.mark.parametrize("kind, h, v, labels", [
+    ("xy", "x_mod", "y", ("x mod λ", "y")),
+    ("x_theta", "x_mod", "theta", ("x mod λ", "θ (rad)")),
+    ("y_theta", "y", "theta", ("y", "θ (rad)")),
+])
+def test_trajectory_draws_every_state_split_at_the_transient(data, kind, h, v, labels):
+    d = data["traj"]
+    ax = plots.plot_trajectory(d, ax=_ax(), kind=kind)
+    settled = d["settled"].values.astype(bool)
+    transient, path = ax.lines[:2]
+    np.testing.assert_array_equal(transient.get_xdata(), d[h].values[~settled])
+    np.testing.assert_array_equal(path.get_xdata(), d[h].values[settled])
+    np.testing.assert_array_equal(path.get_ydata(), d[v].values[settled])
+    assert (transient.get_label(), path.get_label()) == ("transient", "path")
+    assert (ax.get_xlabel(), ax.get_ylabel()) == labels
+    if kind == "xy":   # the wall over one period, under x mod λ
+        np.testing.assert_array_equal(ax.lines[2].get_xdata(), d["wall_period_x"].values)
+
+
+def test_cobweb_draws_the_return_map_and_the_staircase(data):
+    d = data["cobweb"]
+    ax = plots.plot_cobweb(d, ax=_ax())
+    stair, points = ax.lines[0], ax.lines[-1]
+    np.testing.assert_array_equal(stair.get_xdata(), d["stair_x"].values)
+    np.testing.assert_array_equal(points.get_xdata(), d["u_prev"].values)
+    np.testing.assert_array_equal(points.get_ydata(), d["u_next"].values)
+    assert ax.get_xlabel() == r"$\log(y_{n} + 2.65)$" and ax.get_ylabel() == r"$\log(y_{n+1} + 2.65)$"
+
+
+def test_poincare_draws_each_initial_state(data):
+    d = data["poincare"].isel(phi=0)
+    ax = plots.plot_poincare(d, ax=_ax(), show_backward=False)
+    assert [ln.get_label() for ln in ax.lines] == ["y0 = -2", "y0 = -3"]
+    for j, ln in enumerate(ax.lines):
+        np.testing.assert_array_equal(ln.get_xdata(), d["theta"].values[j])
+        np.testing.assert_array_equal(ln.get_ydata(), d["y"].values[j])
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("θ at x = kλ (rad)", "y at x = kλ")

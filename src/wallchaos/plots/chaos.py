@@ -14,7 +14,7 @@ from wallchaos.measures.periods import REGIMES
 
 __all__ = ["REGIME_COLORS", "plot_bifurcation", "plot_regimes", "plot_exponents", "plot_regime_map",
            "plot_basins", "plot_attractor_clouds", "plot_lyapunov_settings", "plot_lyapunov_history",
-           "plot_bifurcation_points", "save_figure"]
+           "plot_bifurcation_points"]
 
 #: One colour per regime code.
 REGIME_COLORS = {0: "#bbbbbb", 1: "#8c564b", 2: "#1f77b4", 3: "#2ca02c", 4: "#ff7f0e", 5: "#d62728", 6: "#000000"}
@@ -234,14 +234,3 @@ def _edges(v):
         return np.array([v[0] - 0.5, v[0] + 0.5])
     mid = 0.5 * (v[1:] + v[:-1])
     return np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
-
-
-def save_figure(fig, path) -> None:
-    """Save a figure atomically (the format from the suffix: .png, .svg, .pdf)."""
-    from pathlib import Path
-
-    from wallchaos.io import atomic_path
-
-    p = Path(path)
-    with atomic_path(p) as tmp:
-        fig.savefig(tmp, format=p.suffix.lstrip(".").lower(), dpi=150, bbox_inches="tight")
