@@ -54,3 +54,13 @@ def hausdorff(a, b, circular=False):
         return math.nan
     d = lambda x, y: angle_diff(x, y, circular)  # noqa: E731
     return max(max(min(d(x, y) for y in b) for x in a), max(min(d(x, y) for x in a) for y in b))
+
+
+def padded(rows, width):
+    """Series of different lengths as one array, NaN-padded at the end, as run_grid stores them."""
+    import numpy as np
+
+    out = np.full((len(rows), width), np.nan)
+    for i, vals in enumerate(rows):
+        out[i, :len(vals)] = vals
+    return out

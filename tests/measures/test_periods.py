@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import naive_chaos
+import naive_figures
 from wallchaos import config
 from wallchaos.measures import periods as P
 from wallchaos.measures.maps import logistic_series
@@ -113,13 +114,6 @@ def test_classify_validation():
 TOL = config.DISTINCT_TOL
 
 
-def _rows(draw_values, n_rows, width):
-    out = np.full((n_rows, width), np.nan)
-    for i, vals in enumerate(draw_values):
-        out[i, :len(vals)] = vals
-    return out
-
-
 @st.composite
 def periodic_rows(draw):
     p = draw(st.integers(1, 6))
@@ -135,7 +129,7 @@ def periodic_rows(draw):
 @given(st.lists(periodic_rows(), min_size=1, max_size=4), st.booleans())
 def test_series_periods_match_the_naive_twin(rows, circular):
     """The vectorised rule of a whole diagram is the one-series rule, run by loops."""
-    arr = _rows(rows, len(rows), 31)
+    arr = naive_figures.padded(rows, 31)
     got = P.series_periods(arr, period_tol=TOL, max_period=8, circular=circular)
     assert list(got) == [naive_chaos.detect_period([[x] for x in r], TOL, 8, (0,) if circular else ()) for r in rows]
 

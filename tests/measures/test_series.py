@@ -14,13 +14,6 @@ from wallchaos.measures import series as measures
 TOL = config.DISTINCT_TOL
 
 
-def _rows(draw_values, n_rows, width):
-    out = np.full((n_rows, width), np.nan)
-    for i, vals in enumerate(draw_values):
-        out[i, :len(vals)] = vals
-    return out
-
-
 # Values on a coarse grid so that clusters, exact repeats and near-ties all occur.
 grid_values = st.lists(st.integers(-40, 40).map(lambda k: k * 0.25) | st.floats(-10, 10, allow_nan=False),
                        min_size=0, max_size=30)
@@ -30,14 +23,14 @@ angle_values = st.lists(st.floats(-math.pi, math.pi, allow_nan=False) | st.sampl
 
 @given(st.lists(grid_values, min_size=1, max_size=4), st.sampled_from([TOL, 0.1, 0.3]))
 def test_distinct_count_matches_naive(rows, tol):
-    arr = _rows(rows, len(rows), 31)
+    arr = naive_figures.padded(rows, 31)
     got = measures.distinct_count(arr, tol)
     assert list(got) == [naive_figures.distinct_count(r, tol) for r in rows]
 
 
 @given(st.lists(angle_values, min_size=1, max_size=4), st.sampled_from([TOL, 0.05]))
 def test_distinct_count_circular_matches_naive(rows, tol):
-    arr = _rows(rows, len(rows), 31)
+    arr = naive_figures.padded(rows, 31)
     got = measures.distinct_count(arr, tol, circular=True)
     assert list(got) == [naive_figures.distinct_count(r, tol, circular=True) for r in rows]
 

@@ -1,28 +1,19 @@
 """Whole figures: every composer draws and saves with its data, redraws from it; saving is atomic."""
 
-import math
 
 import numpy as np
 import pytest
 import xarray as xr
 from matplotlib.figure import Figure
 
-from wallchaos import measures as analysis
+from figure_data import figure_data
 from wallchaos.model.params import ParameterError
 from wallchaos.paper import figures
 
 
 @pytest.fixture(scope="module")
 def data():
-    return {
-        "walls": analysis.wall_profiles(),
-        "traj": analysis.trajectory("sawtooth", phi="19/64pi", t_max=100, transient=0.3),
-        "sweep": analysis.r_sweep("sawtooth", phi=math.pi / 64, r=[2.0, 3.0], t_max=60),
-        "cobweb": analysis.cobweb("sawtooth", phi="19/64pi", t_max=300, log_shift=2.65),
-        "bif": analysis.bifurcation("square", phi_count=6, y0=[-1.0, -2.0, -3.0], t_max=150),
-        "poincare": analysis.poincare("square", phi=[math.pi / 2], y0=[-2.0, -3.0], t_max=150),
-        "att": analysis.attractor_paths("square", phi=[math.pi / 2], y0=[-2.0, -3.0], t_max=60),
-    }
+    return figure_data()
 
 
 def test_every_composer_draws_and_saves(data, tmp_path):

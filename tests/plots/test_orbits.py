@@ -8,9 +8,9 @@ matplotlib.use("Agg")
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
-import xarray as xr  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from figure_data import figure_data
 from wallchaos import measures as analysis
 from wallchaos import plots  # noqa: E402
 from wallchaos.model.params import ParameterError  # noqa: E402
@@ -18,15 +18,7 @@ from wallchaos.model.params import ParameterError  # noqa: E402
 
 @pytest.fixture(scope="module")
 def data():
-    return {
-        "walls": analysis.wall_profiles(),
-        "traj": analysis.trajectory("sawtooth", phi="19/64pi", t_max=100, transient=0.3),
-        "sweep": analysis.r_sweep("sawtooth", phi=math.pi / 64, r=[2.0, 3.0], t_max=60),
-        "cobweb": analysis.cobweb("sawtooth", phi="19/64pi", t_max=300, log_shift=2.65),
-        "bif": analysis.bifurcation("square", phi_count=6, y0=[-1.0, -2.0, -3.0], t_max=150),
-        "poincare": analysis.poincare("square", phi=[math.pi / 2], y0=[-2.0, -3.0], t_max=150),
-        "att": analysis.attractor_paths("square", phi=[math.pi / 2], y0=[-2.0, -3.0], t_max=60),
-    }
+    return figure_data()
 
 
 def _ax():

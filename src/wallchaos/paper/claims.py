@@ -291,6 +291,16 @@ def _lyap_verdict(L, fallback: str) -> str:
     return {"chaotic": AGREES, "not chaotic": DIFFERS}.get(L["reading"], UNDECIDED)
 
 
+def _read_by_exponent(finding: str, L, phi: float, not_chaotic: str, unknown: str) -> tuple[str, str]:
+    """Aperiodic motion was found: let the exponents at Φ decide chaos (UNDECIDED without them)."""
+    if L is None:
+        return finding + unknown, UNDECIDED
+    finding += _lyap_text(L, phi)
+    if L["reading"] == "not chaotic":
+        finding += not_chaotic
+    return finding, _lyap_verdict(L, UNDECIDED)
+
+
 # --- the claims ---------------------------------------------------------------------------
 
 
@@ -319,13 +329,9 @@ def _claim_channel(saw, fig, lyap=None) -> Claim:
         finding += " A narrow, stable channel with aperiodic motion inside it, as described."
         if np.isfinite(widest) and abs(widest - phi) > PHI_TOL:
             finding += " 'Most pronounced at 19π/64' is not borne out."
-        if L is not None:
-            finding += _lyap_text(L, phi)
-            if L["reading"] == "not chaotic":
-                finding += " The motion in the channel is aperiodic but not chaotic."
-        else:
-            finding += " Whether that motion is chaotic or quasi-periodic these measures cannot tell."
-        verdict = _lyap_verdict(L, UNDECIDED)
+        finding, verdict = _read_by_exponent(finding, L, phi, " The motion in the channel is aperiodic but not chaotic.",
+                                             " Whether that motion is chaotic or quasi-periodic these measures "
+                                             "cannot tell.")
     else:
         verdict = DIFFERS
     return Claim("sawtooth_channel", "Sawtooth: the path stays in a very narrow, stable channel but is chaotic "
@@ -346,13 +352,8 @@ def _claim_low_phi(saw, fig, lyap=None) -> Claim:
     L = lyapunov_at(lyap, "sawtooth", math.pi / 64)
     if hidden.sum() > 0:
         finding += " Aperiodic motion that looks stable exists."
-        if L is not None:
-            finding += _lyap_text(L, math.pi / 64)
-            if L["reading"] == "not chaotic":
-                finding += " It is aperiodic, not chaotic."
-        else:
-            finding += " Chaotic or quasi-periodic, these measures cannot tell."
-        verdict = _lyap_verdict(L, UNDECIDED)
+        finding, verdict = _read_by_exponent(finding, L, math.pi / 64, " It is aperiodic, not chaotic.",
+                                             " Chaotic or quasi-periodic, these measures cannot tell.")
     else:
         verdict = DIFFERS
     return Claim("sawtooth_low_phi", "Sawtooth: chaotic behaviour even at low Φ where the path appears stable "
