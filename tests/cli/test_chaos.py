@@ -16,7 +16,7 @@ def _rows(path):
 
 def test_lyapunov_csv_and_figure(tmp_path):
     out = tmp_path / "l.csv"
-    assert main(["lyapunov", "--wall", "square", "--phi", "60/64pi", "--t-max", "600", "--section-map-n", "200",
+    assert main(["lyapunov", "--wall", "square", "--phi", "60/64pi", "--t-max", "600", "--section-map-count", "200",
                  "--out", str(out)]) == 0
     header, row = _rows(out)
     cols = dict(zip(header.split(","), row.split(",")))
@@ -26,7 +26,7 @@ def test_lyapunov_csv_and_figure(tmp_path):
 
 def test_lyapunov_netcdf_keeps_the_history(tmp_path):
     out = tmp_path / "l.nc"
-    assert main(["lyapunov", "--phi", "pi/4", "--t-max", "200", "--renorm", "2", "--section-map-n", "0",
+    assert main(["lyapunov", "--phi", "pi/4", "--t-max", "200", "--renorm", "2", "--section-map-count", "0",
                  "--out", str(out), "--figure", str(tmp_path / "l.svg")]) == 0
     ds = xr.open_dataset(out)
     assert ds.sizes["interval"] == 70 and np.isnan(ds["section_map"].values[0])
@@ -83,7 +83,7 @@ def test_basins(tmp_path):
     ("lyapunov", ["--phi", "1", "--renorm", "-1"], "renorm must be > 0"),
     ("lyapunov", ["--phi", "1", "--transient", "1"], "transient must be in [0, 1)"),
     ("lyapunov", ["--phi", "1", "--t-max", "0"], "--t-max must be > 0"),
-    ("lyapunov", ["--phi", "1", "--section-map-n", "-1"], "--section-map-n must be >= 0"),
+    ("lyapunov", ["--phi", "1", "--section-map-count", "-1"], "--section-map-count must be >= 0"),
     ("lyapunov", ["--phi", "1", "--wall", "hexagon"], "unknown wall 'hexagon'"),
     ("lyapunov", ["--phi", "1", "--figure", "f.txt"], "must end in one of .png, .svg, .pdf"),
     ("regimes", ["--phi-count", "0"], "--phi-count must be a positive integer"),

@@ -33,7 +33,7 @@ def register(sub) -> None:
     add_start_options(p)
     _run_options(p)
     _method_options(p)
-    p.add_argument("--section-map-n", type=int, default=1000,
+    p.add_argument("--section-map-count", type=int, default=1000,
                    help="iterates of the section-map estimate (0: skip it)")
     p.add_argument("--vary", action="store_true",
                    help="tabulate the exponent for d0 in 1e-10 … 1e-6 and renorm in 0.1 … 5 instead")
@@ -181,8 +181,8 @@ def _lyapunov(a) -> int:
     out, fig_path = _outputs(a)
     wall = wall_from_args(a)
     run = dict(**robot_kwargs(a), **start_kwargs(a), **time_kwargs(a))
-    if a.section_map_n < 0:
-        raise ParameterError(f"--section-map-n must be >= 0, got {a.section_map_n}")
+    if a.section_map_count < 0:
+        raise ParameterError(f"--section-map-count must be >= 0, got {a.section_map_count}")
     if a.vary:
         tab = lyapunov_settings(wall, d0=(1e-10, 1e-9, 1e-8, 1e-7, 1e-6), renorm=(0.1, 0.5, 1.0, 2.0, 5.0), **run)
         if out.suffix.lower() == ".nc":
@@ -194,9 +194,9 @@ def _lyapunov(a) -> int:
         return 0
     res = lyapunov_exponent(wall, d0=a.d0, renorm=a.renorm, history=True, **run)
     sm = None
-    if a.section_map_n:
+    if a.section_map_count:
         sm = section_map_lyapunov(wall, phi=a.phi, y0=a.y0, theta0=a.theta0, v=a.v, alpha=a.alpha, R=a.R, r=a.r,
-                                  dt=a.dt, law=a.law, n=a.section_map_n, transient=run["transient"], d0=a.d0)
+                                  dt=a.dt, law=a.law, n=a.section_map_count, transient=run["transient"], d0=a.d0)
     row = dict(phi=[parse_phi(a.phi)], x0=[a.x0], y0=[a.y0], theta0=[a.theta0], lyapunov=[res.flow],
                lyapunov_transverse=[res.transverse], lyapunov_map=[res.map],
                section_map=[sm.exponent if sm else math.nan], section_map_per_time=[sm.per_time if sm else math.nan],

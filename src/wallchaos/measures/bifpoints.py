@@ -32,7 +32,6 @@ periodic-orbit bifurcation is smooth (as a flip bifurcation is).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -48,6 +47,7 @@ from wallchaos.model.walls import get_wall
 from wallchaos.io import write_table
 from wallchaos.measures.attractors import Signature, grid_signatures, same_attractor
 from wallchaos.measures.periods import FIXED_POINT, PERIODIC, REGIMES
+from wallchaos.sweep.grid import transient_drop
 
 __all__ = ["bifurcation_points", "BifurcationPoints", "BifurcationPoint", "Cascade", "Bracket", "locate_changes",
            "orbit_symbols", "border_symbols", "find_cascades", "FEIGENBAUM_DELTA", "write_bifurcation_points"]
@@ -137,7 +137,7 @@ def orbit_symbols(wall, *, phi, y0=DEFAULTS["y0"], theta0=DEFAULTS["theta0"], pe
     traj = simulate(wall, phi=phi, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt, steps=steps,
                     t_max=None if steps is not None else t_max, law=law)
     n = traj.sizes["time"]
-    start = int(math.ceil(transient * n - 1e-9))
+    start = transient_drop(n, transient)
     x = traj["x"].values[start:]
     kind = traj["kind"].values[start:].astype(np.int64)
     seg = np.where(kind == 0, -1, traj["segment"].values[start:])

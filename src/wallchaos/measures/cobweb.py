@@ -15,6 +15,7 @@ import xarray as xr
 from wallchaos.model.params import DEFAULTS, ParameterError, check_finite, check_range
 from wallchaos.integrate.section import BACKWARD, FORWARD, section
 from wallchaos.measures.bifurcation import DIRECTIONS, VALUES
+from wallchaos.sweep.grid import transient_drop
 
 __all__ = ["cobweb", "cobweb_from_section", "PAPER_LOG_SHIFT"]
 
@@ -58,7 +59,7 @@ def cobweb_from_section(sec: xr.Dataset, *, value: str = "y", log_shift=None, tr
     n_fwd, n_bwd = int((dirs == FORWARD).sum()), int((dirs == BACKWARD).sum())
     want = FORWARD if direction == "forward" else BACKWARD
     sel = np.flatnonzero(dirs == want)
-    drop = int(math.ceil(transient * sel.size - 1e-9))
+    drop = transient_drop(sel.size, transient)
     sel = sel[drop:]
     if sel.size < 2:
         raise ParameterError(

@@ -53,6 +53,7 @@ from wallchaos.integrate.rk4 import _param_rows, rk4_step, batch_runs, resolve_s
 from wallchaos.model.params import (DEFAULTS, TRANSIENT, T_MAX, ParameterError, check_finite, check_positive,
                                     check_range, check_steps, parse_phi)
 from wallchaos.model.walls import get_wall
+from wallchaos.sweep.grid import transient_drop
 
 __all__ = ["lyapunov_exponent", "batch_lyapunov", "lyapunov_settings", "LyapunovResult", "SectionMap", "section_map",
            "map_lyapunov", "MapLyapunovResult", "section_map_lyapunov", "method_steps"]
@@ -229,7 +230,7 @@ def method_steps(dt: float, steps: int, *, renorm=config.LYAP_RENORM, transient=
     n_renorm = int(round(renorm / dt))
     if n_renorm < 1:
         raise ParameterError(f"renorm must be >= dt/2 = {dt / 2:g} (one RK4 step), got {renorm!r}")
-    n_skip = int(math.ceil(transient * steps - 1e-9))
+    n_skip = transient_drop(steps, transient)
     n_int = steps // n_renorm
     first = -(-n_skip // n_renorm)
     if n_int - first < 1:
@@ -513,7 +514,7 @@ def map_lyapunov(f, u0, *, n: int = 2000, transient: float = TRANSIENT, d0: floa
     if e.shape != u.shape or not np.isfinite(e).all() or not np.linalg.norm(e) > 0:
         raise ParameterError(f"perturbation must be a finite, non-zero vector like u0, got {perturbation!r}")
     e = e / np.linalg.norm(e)
-    skip = int(math.ceil(transient * n - 1e-9))
+    skip = transient_drop(n, transient)
     if skip >= n:
         raise ParameterError(f"n = {n} with transient = {transient:g} leaves no iterate to measure")
     w = u + d0 * e

@@ -8,7 +8,6 @@ redrawn from the saved data without rerunning.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import xarray as xr
@@ -21,6 +20,7 @@ from wallchaos.sweep import run_grid
 from wallchaos.model.walls import BUILTIN_WALLS, get_wall
 from wallchaos.measures.attractors import attractor_groups
 from wallchaos.measures.bifurcation import check_y0
+from wallchaos.sweep.grid import after_transient
 
 __all__ = ["trajectory", "r_sweep", "attractor_paths", "poincare", "wall_profiles", "PAPER_WALLS",
            "PAPER_R_VALUES"]
@@ -210,7 +210,7 @@ def attractor_paths(wall="square", *, phi, y0=PAPER_Y0, x0: float = DEFAULTS["x0
             paths.append((t[sel], _x_mod(wall, d["x"].values[sel]), d["y"].values[sel], d["theta"].values[sel]))
             sec = section(wall, **kw)
             fy = sec["y"].values[sec["direction"].values == 1]
-            sec_y.append(fy[int(math.ceil(transient * fy.size - 1e-9)):])
+            sec_y.append(after_transient(fy, transient))
             attrs = d.attrs
     shape = (phis.size, y0s.size)
     width = max(1, max(len(q) for q in sec_y))
