@@ -23,6 +23,7 @@ from wallchaos.sweep import run_grid
 from wallchaos.model.walls import get_wall
 from wallchaos.measures.attractors import grid_signatures, match_attractors
 from wallchaos.measures.periods import REGIMES
+from wallchaos.sweep.grid import run_length
 
 __all__ = ["basins_of_attraction", "write_basins", "BASIN_COLUMNS"]
 
@@ -61,8 +62,7 @@ def basins_of_attraction(wall="square", *, phi, y0=None, theta0=None, v: float =
         (``attractor``, ``point``) the representative clouds ``cloud_y``, ``cloud_theta``.
     """
     wall = get_wall(wall)
-    if steps is not None:
-        t_max = None
+    steps, t_max = run_length(steps, t_max)
     attractor_tol = check_positive("attractor_tol", attractor_tol)
     phi = parse_phi(phi)
     y0 = np.linspace(-5.0, -1.0, 33) if y0 is None else np.atleast_1d(np.asarray(y0, dtype=np.float64))

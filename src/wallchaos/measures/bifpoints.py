@@ -47,7 +47,7 @@ from wallchaos.model.walls import get_wall
 from wallchaos.io import write_table
 from wallchaos.measures.attractors import Signature, grid_signatures, same_attractor
 from wallchaos.measures.periods import FIXED_POINT, PERIODIC, REGIMES
-from wallchaos.sweep.grid import transient_drop
+from wallchaos.sweep.grid import run_length, transient_drop
 
 __all__ = ["bifurcation_points", "BifurcationPoints", "BifurcationPoint", "Cascade", "Bracket", "locate_changes",
            "orbit_symbols", "border_symbols", "find_cascades", "FEIGENBAUM_DELTA", "write_bifurcation_points"]
@@ -134,8 +134,9 @@ def orbit_symbols(wall, *, phi, y0=DEFAULTS["y0"], theta0=DEFAULTS["theta0"], pe
     period = check_steps("period", period)
     transient = check_range("transient", transient, 0.0, 1.0, lo_open=False, hi_open=True)
     wall = get_wall(wall)
+    steps, t_max = run_length(steps, t_max)
     traj = simulate(wall, phi=phi, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt, steps=steps,
-                    t_max=None if steps is not None else t_max, law=law)
+                    t_max=t_max, law=law)
     n = traj.sizes["time"]
     start = transient_drop(n, transient)
     x = traj["x"].values[start:]
@@ -333,8 +334,7 @@ def bifurcation_points(wall="square", *, phi, y0=DEFAULTS["y0"], theta0: float =
         Show a progress bar (grid, then one tick per bisection level and border check).
     """
     wall = get_wall(wall)
-    if steps is not None:
-        t_max = None
+    steps, t_max = run_length(steps, t_max)
     precision = check_positive("precision", precision)
     jump_tol = check_positive("jump_tol", jump_tol)
     grid = np.array([parse_phi(q) for q in np.atleast_1d(np.asarray(phi, dtype=object))], dtype=np.float64)

@@ -15,7 +15,7 @@ import xarray as xr
 from wallchaos.model.params import DEFAULTS, ParameterError, check_finite, check_range
 from wallchaos.integrate.section import BACKWARD, FORWARD, section
 from wallchaos.measures.bifurcation import DIRECTIONS, VALUES
-from wallchaos.sweep.grid import transient_drop
+from wallchaos.sweep.grid import run_length, transient_drop
 
 __all__ = ["cobweb", "cobweb_from_section", "PAPER_LOG_SHIFT"]
 
@@ -110,12 +110,12 @@ def cobweb(wall="sawtooth", *, phi, value: str = "y", log_shift=None, x0: float 
            direction: str = "forward") -> xr.Dataset:
     """Integrate one run and return its cobweb (see :func:`cobweb_from_section`).
 
-    Takes the keywords of :func:`wallchaos.simulate` (default run length 1000 steps
-    when neither ``steps`` nor ``t_max`` is given) and those of
-    :func:`cobweb_from_section`.
+    Takes the keywords of :func:`wallchaos.simulate` (run length ``t_max = T_MAX`` when
+    neither ``steps`` nor ``t_max`` is given) and those of :func:`cobweb_from_section`.
     """
     if log_shift is not None:
         check_finite("log_shift", log_shift)
+    steps, t_max = run_length(steps, t_max)
     sec = section(wall, phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt,
                   steps=steps, t_max=t_max, law=law)
     return cobweb_from_section(sec, value=value, log_shift=log_shift, transient=transient, direction=direction)

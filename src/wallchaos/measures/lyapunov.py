@@ -53,7 +53,7 @@ from wallchaos.integrate.rk4 import _param_rows, rk4_step, batch_runs, resolve_s
 from wallchaos.model.params import (DEFAULTS, TRANSIENT, T_MAX, ParameterError, check_finite, check_positive,
                                     check_range, check_steps, parse_phi)
 from wallchaos.model.walls import get_wall
-from wallchaos.sweep.grid import transient_drop
+from wallchaos.sweep.grid import run_length, transient_drop
 
 __all__ = ["lyapunov_exponent", "batch_lyapunov", "lyapunov_settings", "LyapunovResult", "SectionMap", "section_map",
            "map_lyapunov", "MapLyapunovResult", "section_map_lyapunov", "method_steps"]
@@ -332,8 +332,7 @@ def lyapunov_exponent(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: flo
         crossings, or backward ones for a robot that drives backwards; NaN with none).
     """
     wall = get_wall(wall)
-    if steps is not None:
-        t_max = None
+    steps, t_max = run_length(steps, t_max)
     p = run_params(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
     n = resolve_steps(p.dt, steps, t_max)
     x0, y0, theta0 = (check_finite(k, val) for k, val in (("x0", x0), ("y0", y0), ("theta0", theta0)))
@@ -370,8 +369,7 @@ def batch_lyapunov(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], 
     ``crossings_forward``, ``crossings_backward``, ``collapsed``.
     """
     wall = get_wall(wall)
-    if steps is not None:
-        t_max = None
+    steps, t_max = run_length(steps, t_max)
     runs = batch_runs(phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt, outer=outer)
     n_steps = np.array([resolve_steps(d, steps, t_max) for d in runs["dt"]], np.int64)
     res = run_benettin(wall, runs, n_steps, law=law, section_period=section_period, d0=d0, renorm=renorm,

@@ -20,7 +20,7 @@ from wallchaos.sweep import run_grid
 from wallchaos.model.walls import BUILTIN_WALLS, get_wall
 from wallchaos.measures.attractors import attractor_groups
 from wallchaos.measures.bifurcation import check_y0
-from wallchaos.sweep.grid import after_transient
+from wallchaos.sweep.grid import after_transient, run_length
 
 __all__ = ["trajectory", "r_sweep", "attractor_paths", "poincare", "wall_profiles", "PAPER_WALLS",
            "PAPER_R_VALUES"]
@@ -57,7 +57,7 @@ def trajectory(wall="sawtooth", *, phi, x0: float = DEFAULTS["x0"], y0: float = 
     Parameters
     ----------
     wall, phi, x0, y0, theta0, v, alpha, R, r, dt, steps, t_max, law
-        As for :func:`wallchaos.simulate` (default 1000 steps).
+        As for :func:`wallchaos.simulate`; neither ``steps`` nor ``t_max``: ``t_max = T_MAX``.
     transient : float, default 0
         Fraction of the run's time marked as transient (``settled`` is 0 before it, 1
         after), in [0, 1).
@@ -73,6 +73,7 @@ def trajectory(wall="sawtooth", *, phi, x0: float = DEFAULTS["x0"], y0: float = 
     """
     transient = check_range("transient", transient, 0.0, 1.0, lo_open=False, hi_open=True)
     wall = get_wall(wall)
+    steps, t_max = run_length(steps, t_max)
     kw = dict(phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt, steps=steps,
               t_max=t_max, law=law)
     ds = simulate(wall, **kw)

@@ -28,7 +28,7 @@ from wallchaos import config
 from wallchaos.io import check_output, write_dataset
 from wallchaos.model.params import DEFAULTS, PAPER_Y0, TRANSIENT, T_MAX, ParameterError, check_positive, check_steps
 from wallchaos.sweep import run_grid
-from wallchaos.sweep.grid import after_transient
+from wallchaos.sweep.grid import after_transient, run_length
 from wallchaos.model.walls import get_wall
 from wallchaos.measures.lyapunov import run_benettin
 from wallchaos.measures.periods import REGIMES, classify
@@ -173,8 +173,7 @@ def regime_map(wall="square", *, phi, y0=PAPER_Y0, theta0: float = DEFAULTS["the
         ``lyapunov_transverse`` (1/time) and ``lyapunov_map`` (1/crossing).
     """
     wall = get_wall(wall)
-    if steps is not None:
-        t_max = None
+    steps, t_max = run_length(steps, t_max)
     period_tol = check_positive("period_tol", period_tol)
     max_period = check_steps("max_period", max_period)
     records = ("section", "regime") + (("lyapunov",) if lyapunov else ())

@@ -29,13 +29,13 @@ import xarray as xr
 from wallchaos.model.dynamics import get_law
 from wallchaos.integrate.rk4 import batch_runs, resolve_section_period, run_section_kernel
 from wallchaos.model.params import DEFAULTS as MODEL_DEFAULTS
-from wallchaos.model.params import TRANSIENT, ParameterError, parse_phi
+from wallchaos.model.params import T_MAX, TRANSIENT, ParameterError, parse_phi
 from wallchaos.model.walls import get_wall
 # RECORDS is imported from here by wallchaos.sweep.plan.
 from wallchaos.sweep.records import RECORDS, get_record
 
 __all__ = ["RunContext", "grid_runs", "compute_runs", "section_record", "final_record", "after_transient",
-           "transient_drop", "default_max_points", "grid_dataset", "DEFAULTS", "RECORDS"]
+           "transient_drop", "run_length", "default_max_points", "grid_dataset", "DEFAULTS", "RECORDS"]
 
 #: A grid's run parameters in their canonical order, with MODEL.md's defaults (``phi`` has none).
 DEFAULTS = {"phi": None, **{k: MODEL_DEFAULTS[k] for k in ("x0", "y0", "theta0", "v", "alpha", "R", "r", "dt")}}
@@ -57,6 +57,16 @@ class RunContext:
     direction: np.ndarray
     counts: np.ndarray
     final: np.ndarray
+
+
+def run_length(steps=None, t_max=None) -> tuple[int | None, float | None]:
+    """``(steps, t_max)`` with exactly one given: ``steps`` wins over ``t_max``; neither is ``T_MAX``.
+
+    The run-length rule of every measure (docs/vocabulary.md).
+    """
+    if steps is not None:
+        return steps, None
+    return None, T_MAX if t_max is None else t_max
 
 
 def transient_drop(n: int, transient: float) -> int:
