@@ -22,7 +22,8 @@ def test_basins_on_the_triangle_near_three_quarters_pi():
     labels = b["attractor"].values
     assert set(np.unique(labels[labels >= 0])) == set(range(n_att))
     np.testing.assert_allclose(b["attractor_fraction"].sum() + b.attrs["left_fraction"], 1.0)
-    # The fixed point near y = −4.1 found by the regime map at this Φ is one of them.
+    # Regression pin (the program's own output, docs/chaos.md, 'Basins of attraction'): the fixed
+    # point near y = −4.125 that the regime map finds at this Φ is one of them.
     assert np.any((np.abs(b["attractor_y"].values + 4.125) < 0.05) & (b["attractor_period"].values == 1))
 
 

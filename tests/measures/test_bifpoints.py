@@ -43,6 +43,8 @@ def test_logistic_doublings_and_feigenbaum_ratios():
 
 
 def test_sawtooth_period_doubling_cascade():
+    # Regression pin for the cascade 1 → 2 → 4 → 8 (the program's own output, docs/chaos.md); the
+    # sides of the first doubling are checked independently below by rerunning them.
     res = B.bifurcation_points("sawtooth", phi=np.linspace(50 / 64, 58 / 64, 17) * math.pi, precision=1e-3)
     doublings = [p for p in res.points if p.kind == "period doubling"]
     assert [(p.period_lo, p.period_hi) for p in doublings][:3] == [(1, 2), (2, 4), (4, 8)]
@@ -60,7 +62,11 @@ def test_sawtooth_period_doubling_cascade():
 
 
 def test_square_border_collision_is_seen_by_the_sensor():
-    """Near Φ = 43.14π/64 the square's orbit stops seeing a sector-edge crossing of segment 0."""
+    """Near Φ = 43.14π/64 the square's orbit stops seeing a sector-edge crossing of segment 0.
+
+    Regression pin: the symbol and the bracket are the program's own output (docs/chaos.md);
+    that a border collision is *typed* from the sensor's symbols is what is checked by rule in
+    test_border_symbols."""
     res = B.bifurcation_points("square", phi=np.array([43, 44]) / 64 * math.pi, precision=1e-3)
     (p,) = res.points
     assert p.border_collision is True and "edge_left@0" in p.disappeared
