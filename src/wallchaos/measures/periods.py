@@ -40,9 +40,8 @@ from wallchaos import config
 from wallchaos.model.params import ParameterError, check_positive, check_steps
 from wallchaos.measures.zero_one import MIN_LENGTH, zero_one_test
 
-__all__ = ["detect_period", "series_periods", "classify", "Regime", "REGIMES", "REGIME_CODES",
-           "LEFT", "BACKWARD", "FIXED_POINT", "PERIODIC", "QUASI_PERIODIC", "CHAOTIC", "UNDETERMINED",
-           "regime_name"]
+__all__ = ["detect_period", "series_periods", "classify", "Regime", "REGIMES", "regime_label",
+           "LEFT", "BACKWARD", "FIXED_POINT", "PERIODIC", "QUASI_PERIODIC", "CHAOTIC", "UNDETERMINED"]
 
 LEFT = 0
 BACKWARD = 1
@@ -54,11 +53,11 @@ UNDETERMINED = 6
 #: Regime codes (as stored in tables) and their names.
 REGIMES = {LEFT: "left", BACKWARD: "backward", FIXED_POINT: "fixed point", PERIODIC: "periodic",
            QUASI_PERIODIC: "quasi-periodic", CHAOTIC: "chaotic", UNDETERMINED: "undetermined"}
-REGIME_CODES = {name: code for code, name in REGIMES.items()}
 
 
-def regime_name(code: int) -> str:
-    return REGIMES[int(code)]
+def regime_label(code: int, period: int) -> str:
+    """A regime as tables and legends print it: "period 4" for a periodic run, else its name."""
+    return f"period {int(period)}" if int(code) == PERIODIC else REGIMES[int(code)]
 
 
 def _points(points, angular) -> tuple[np.ndarray, np.ndarray]:

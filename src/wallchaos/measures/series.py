@@ -25,13 +25,6 @@ __all__ = ["finite_count", "distinct_count", "band_count", "spread", "settling_r
 TWO_PI = 2.0 * math.pi
 
 
-def _diff(a, b, circular: bool):
-    d = a - b
-    if circular:
-        d = np.mod(d + math.pi, TWO_PI) - math.pi
-    return np.abs(d)
-
-
 def finite_count(values: np.ndarray) -> np.ndarray:
     """Number of (non-NaN) values along the last axis."""
     return np.count_nonzero(np.isfinite(values), axis=-1)

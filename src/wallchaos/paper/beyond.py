@@ -33,7 +33,7 @@ from wallchaos.measures.basins import basins_of_attraction, write_basins
 from wallchaos.measures.bifpoints import FEIGENBAUM_DELTA, bifurcation_points, write_bifurcation_points
 from wallchaos.measures.bifurcation import phi_grid
 from wallchaos.measures.lyapunov import lyapunov_settings
-from wallchaos.measures.periods import CHAOTIC, PERIODIC, REGIMES
+from wallchaos.measures.periods import CHAOTIC, REGIMES, regime_label
 from wallchaos.measures.regimes import regime_map, write_regime_map
 from wallchaos.paper.figures import new_figure, save_figure
 from wallchaos.plots import chaos as plots
@@ -269,10 +269,6 @@ def draw_beyond(res: BeyondResults, out: Path) -> dict[str, str]:
 # --- write the Markdown -------------------------------------------------------------------------
 
 
-def _side(code: int, period: int) -> str:
-    return f"period {period}" if code == PERIODIC else REGIMES[code]
-
-
 def _fmt_phi(phi: float) -> str:
     return f"{phi / math.pi:.4f}π"
 
@@ -352,7 +348,7 @@ def _points_md(wall: str, pts, fig_name: str) -> list[str]:
         sensor = " ".join(filter(None, [f"+{p.appeared}" if p.appeared else "",
                                         f"−{p.disappeared}" if p.disappeared else ""]))
         bc = "—" if p.border_collision is None else ("yes" if p.border_collision else "no")
-        md.append(f"| {_fmt_phi(p.phi)} | {_side(p.regime_lo, p.period_lo)} | {_side(p.regime_hi, p.period_hi)} | "
+        md.append(f"| {_fmt_phi(p.phi)} | {regime_label(p.regime_lo, p.period_lo)} | {regime_label(p.regime_hi, p.period_hi)} | "
                   f"{p.kind} | {bc} | {sensor} |")
     if len(pts.points) > SHOWN_POINTS:
         md.append(f"| … | {len(pts.points) - SHOWN_POINTS} more in bifurcation_points_{wall}.nc | | | | |")

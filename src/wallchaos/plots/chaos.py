@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from wallchaos.measures.periods import REGIMES
+from wallchaos.measures.periods import CHAOTIC, REGIMES, regime_label
 
 __all__ = ["REGIME_COLORS", "plot_bifurcation", "plot_regimes", "plot_exponents", "plot_regime_map",
            "plot_basins", "plot_attractor_clouds", "plot_lyapunov_settings", "plot_lyapunov_history",
@@ -157,9 +157,7 @@ def plot_basins(ds, ax=None, *, legend: bool = True):
 
 
 def _attractor_label(ds, i) -> str:
-    code = int(ds["attractor_regime"].values[i])
-    per = int(ds["attractor_period"].values[i])
-    name = f"period {per}" if code == 3 else REGIMES[code]
+    name = regime_label(ds["attractor_regime"].values[i], ds["attractor_period"].values[i])
     frac = float(ds["attractor_fraction"].values[i])
     return f"{i}: {name}, y≈{float(ds['attractor_y'].values[i]):.2f} ({frac:.0%})"
 
@@ -210,8 +208,8 @@ def plot_bifurcation_points(result, ax=None, *, y0_index: int = 0):
     reg = result.scan_regime[y0_index]
     per[per == 0] = np.nan
     ax.step(phi, per, where="mid", color="k", lw=0.8)
-    chaos = reg == 5
-    ax.plot(phi[chaos], np.full(chaos.sum(), 0.5), "s", ms=2, color=REGIME_COLORS[5], label="chaotic")
+    chaos = reg == CHAOTIC
+    ax.plot(phi[chaos], np.full(chaos.sum(), 0.5), "s", ms=2, color=REGIME_COLORS[CHAOTIC], label="chaotic")
     y = result.scan_y0[y0_index]
     seen = set()
     for p in result.points:
