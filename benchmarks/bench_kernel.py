@@ -1,6 +1,7 @@
-"""Throughput of the compiled RK4 kernel, against the naive reference, in one run.
+"""Throughput of the compiled RK4 kernel, against the naive reference or another build, in one run.
 
     python benchmarks/bench_kernel.py [--steps N] [--repeats K] [--json FILE]
+    python benchmarks/bench_kernel.py --baseline SRC_DIR [--steps N] [--repeats K] [--cpu C]
 
 For each wall it integrates the same set of runs (Φ = π/8 ... π, y0 = −2, the paper's
 defaults otherwise) and prints RK4 steps per second:
@@ -12,6 +13,14 @@ defaults otherwise) and prints RK4 steps per second:
 
 Compilation (or loading from numba's cache) is timed separately on a first tiny call;
 every timed figure is the median of ``--repeats`` repeats.
+
+With ``--baseline SRC_DIR`` (a ``src`` folder of another checkout, e.g. main before a
+change) it measures the 1-core rate of this checkout and of SRC_DIR in the same run: two
+worker processes, one importing each build, warm their kernels, then time the same
+batch (the 8 runs above, ``parallel=False``) alternately, A B then B A, wall by wall and
+repeat by repeat, so that a change in the machine's load hits both alike. It prints each
+wall's median rates, their ratio new/baseline and the load average before and after.
+``--cpu C`` pins both workers to CPU C.
 """
 
 from __future__ import annotations
@@ -22,22 +31,109 @@ import math
 import os
 import platform
 import statistics
+import subprocess
 import sys
 import time
 from pathlib import Path
 
-import numba
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
-import naive  # noqa: E402
-
-import wallchaos as wc  # noqa: E402
-
-# name -> wall; the finer sine shows how the cost grows with the segment count.
-WALLS = {name: wc.get_wall(name) for name in ["square", "triangle", "sawtooth", "sine", "flat"]}
-WALLS["sine-256"] = wc.walls.sine(n=256)
+HERE = Path(__file__).resolve()
+WALL_NAMES = ["square", "triangle", "sawtooth", "sine", "flat", "sine-256"]
 PHIS = math.pi * np.arange(1, 9) / 8
+
+
+def _walls():
+    """name -> wall; the finer sine shows how the cost grows with the segment count."""
+    import wallchaos as wc
+
+    walls = {name: wc.get_wall(name) for name in WALL_NAMES[:5]}
+    walls["sine-256"] = wc.walls.sine(n=256)
+    return walls
+
+
+def _serve() -> int:
+    """Worker: warm every wall's kernel, then time one batch per request line ``WALL STEPS``."""
+    import wallchaos as wc
+
+    walls = _walls()
+    for wall in walls.values():
+        wc.batch_section(wall, phi=PHIS, y0=-2.0, steps=10, parallel=False)
+    print("ready", flush=True)
+    for line in sys.stdin:
+        name, steps = line.split()
+        t = time.perf_counter()
+        wc.batch_section(walls[name], phi=PHIS, y0=-2.0, steps=int(steps), parallel=False)
+        print(time.perf_counter() - t, flush=True)
+    return 0
+
+
+class _Worker:
+    def __init__(self, src: str, cpu: int | None):
+        env = {**os.environ, "PYTHONPATH": src, "NUMBA_NUM_THREADS": "1"}
+        self.proc = subprocess.Popen([sys.executable, str(HERE), "--serve"], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, text=True, env=env, cwd="/")
+        if cpu is not None:
+            os.sched_setaffinity(self.proc.pid, {cpu})
+        if self.proc.stdout.readline().strip() != "ready":
+            raise SystemExit(f"the worker for {src} failed to start")
+
+    def time(self, name: str, steps: int) -> float:
+        self.proc.stdin.write(f"{name} {steps}\n")
+        self.proc.stdin.flush()
+        return float(self.proc.stdout.readline())
+
+    def close(self):
+        self.proc.stdin.close()
+        self.proc.wait()
+
+
+def _load() -> str:
+    return " ".join(Path("/proc/loadavg").read_text().split()[:3])
+
+
+def compare(baseline: str, steps: int, repeats: int, cpu: int | None) -> dict:
+    """Median 1-core steps per second of this build and of ``baseline``, measured alternately."""
+    new = _Worker(str(HERE.parent.parent / "src"), cpu)
+    base = _Worker(str(Path(baseline).resolve()), cpu)
+    times = {name: {"new": [], "baseline": []} for name in WALL_NAMES}
+    try:
+        for rep in range(repeats):
+            for name in WALL_NAMES:
+                order = [("new", new), ("baseline", base)]
+                for label, worker in (order if rep % 2 == 0 else order[::-1]):
+                    times[name][label].append(worker.time(name, steps))
+    finally:
+        new.close()
+        base.close()
+    runs = PHIS.size * steps
+    out = {}
+    for name, t in times.items():
+        a, b = runs / statistics.median(t["new"]), runs / statistics.median(t["baseline"])
+        out[name] = {"new": a, "baseline": b, "ratio": a / b,
+                     "spread_new": (max(t["new"]) - min(t["new"])) / statistics.median(t["new"]),
+                     "spread_baseline": (max(t["baseline"]) - min(t["baseline"])) / statistics.median(t["baseline"])}
+    return out
+
+
+def main_baseline(a) -> int:
+    print(f"machine: {_cpu_name()}, {os.cpu_count()} logical cores; load average before: {_load()}")
+    print(f"workload: 8 runs per wall (Φ = kπ/8, y0 = −2, paper defaults), {a.steps:,} steps each, 1 core; "
+          f"median of {a.repeats} alternating repeats")
+    print(f"new: {HERE.parent.parent / 'src'}   baseline: {Path(a.baseline).resolve()}")
+    res = compare(a.baseline, a.steps, a.repeats, a.cpu)
+    print(f"load average after: {_load()}")
+    print()
+    head = f"{'wall':9s} {'new':>12s} {'baseline':>12s} {'new/base':>9s} {'spread new':>11s} {'spread base':>12s}"
+    print(head)
+    print("-" * len(head))
+    for name, r in res.items():
+        print(f"{name:9s} {r['new']:12,.0f} {r['baseline']:12,.0f} {r['ratio']:8.3f}x {r['spread_new']:10.1%} "
+              f"{r['spread_baseline']:11.1%}")
+    print("(steps per second; spread = (max − min) / median of the repeats)")
+    if a.json:
+        Path(a.json).write_text(json.dumps({"steps": a.steps, "repeats": a.repeats, "results": res}, indent=2))
+    return 0
 
 
 def _median_time(fn, repeats):
@@ -60,9 +156,17 @@ def _cpu_name() -> str:
 
 
 def bench(steps: int, repeats: int, naive_steps: int) -> dict:
+    import numba
+
+    import wallchaos as wc
+
+    sys.path.insert(0, str(HERE.parent.parent / "tests"))
+    import naive
+
     threads = numba.get_num_threads()
     results = {}
-    for name, wall in WALLS.items():
+    walls = _walls()
+    for name, wall in walls.items():
         t = time.perf_counter()
         wc.batch_section(wall, phi=PHIS, y0=-2.0, steps=10, parallel=False)
         wc.batch_section(wall, phi=np.tile(PHIS, threads), y0=-2.0, steps=10, parallel=True)
@@ -91,7 +195,16 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=3, help="repeats; the median is reported")
     ap.add_argument("--naive-steps", type=int, default=150, help="steps per run for the naive reference")
     ap.add_argument("--json", help="also write the figures to this JSON file")
+    ap.add_argument("--baseline", metavar="SRC_DIR", help="compare 1-core rates with the build in SRC_DIR")
+    ap.add_argument("--cpu", type=int, default=None, help="with --baseline: pin both workers to this CPU")
+    ap.add_argument("--serve", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
+    if a.serve:
+        return _serve()
+    if a.baseline:
+        return main_baseline(a)
+
+    import numba
 
     threads = numba.get_num_threads()
     print(f"machine: {_cpu_name()}, {os.cpu_count()} logical cores, numba {numba.__version__} "
@@ -110,11 +223,12 @@ def main(argv=None) -> int:
               f"{r['all_cores']:12,.0f} {r['ratio_vs_naive']:8.0f}x {r['efficiency']:9.0%}")
     print("(steps per second)")
     sine_cost = res["square"]["one_core"] / res["sine"]["one_core"]
-    sq = WALLS["square"].n_segments
+    walls = _walls()
+    sq = walls["square"].n_segments
     print()
     for name in ("sine", "sine-256"):
         cost = res["square"]["one_core"] / res[name]["one_core"]
-        print(f"{name}: {WALLS[name].n_segments} segments per period, costs {cost:.2f}x the square wall "
+        print(f"{name}: {walls[name].n_segments} segments per period, costs {cost:.2f}x the square wall "
               f"({sq} segments) per step")
     if a.json:
         Path(a.json).write_text(json.dumps({"threads": threads, "steps": a.steps, "results": res,

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 from wallchaos import config
+from wallchaos.model.params import DEFAULTS
 
 
 def wall_segments_near(wall, x, R):
@@ -146,7 +147,8 @@ def rk4_step(wall, state, v, alpha, R, r, phi, dt):
     return new, s
 
 
-def trajectory(wall, x0, y0, theta0, steps, *, phi, v=1.0, alpha=1.0, R=4.0, r=3.0, dt=0.1):
+def trajectory(wall, x0, y0, theta0, steps, *, phi, v=DEFAULTS["v"], alpha=DEFAULTS["alpha"], R=DEFAULTS["R"],
+               r=DEFAULTS["r"], dt=DEFAULTS["dt"]):
     """Rows (t, x, y, θ unwrapped, s) for steps + 1 states."""
     state = (x0, y0, theta0)
     rows = []

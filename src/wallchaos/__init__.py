@@ -8,19 +8,14 @@ half field of view Φ, steering with ω = α(s − r) along an infinite periodic
 >>> sec = wc.section("square", phi="pi/4", t_max=3000)
 """
 
-from wallchaos import _numba_cache
-
-_numba_cache.configure()  # before any kernel is defined
-
-from wallchaos.model import walls  # noqa: E402
-from wallchaos.model.dynamics import LAWS, ControlLaw  # noqa: E402
-from wallchaos.integrate.rk4 import batch_section, simulate  # noqa: E402
-from wallchaos.model.params import ParameterError, RobotParams, format_phi, parse_phi  # noqa: E402
-from wallchaos.integrate.section import backward, forward, run_section, section  # noqa: E402
-from wallchaos.model.sensor import Reading, sense  # noqa: E402
-from wallchaos.model.walls import Wall, get_wall, load_wall  # noqa: E402
-
-from wallchaos._version import __version__  # noqa: E402
+from wallchaos._version import __version__
+from wallchaos.integrate.rk4 import batch_section, simulate
+from wallchaos.integrate.section import backward, forward, run_section, section
+from wallchaos.model import walls
+from wallchaos.model.laws import LAWS, ControlLaw
+from wallchaos.model.params import ParameterError, RobotParams, format_phi, parse_phi
+from wallchaos.model.sensor import Reading, sense
+from wallchaos.model.walls import Wall, get_wall, load_wall
 
 __all__ = [
     "walls", "Wall", "get_wall", "load_wall",

@@ -162,3 +162,9 @@ BAND_GAP = 0.02
 
 #: Rows of the per-column density histogram drawn for a bifurcation diagram.
 DENSITY_BINS = 480
+
+# --- Engine: integration runners (wallchaos.integrate) ----------------------------------
+
+#: simulate() refuses, before any work, a run whose stored states would take more than
+#: this fraction of the memory available (MemAvailable), naming every=K and section().
+SIMULATE_MEMORY_FRACTION = 0.5

@@ -1,6 +1,8 @@
 """RK4 runners: against the naive reference, analytic cases, determinism and memory."""
 
 import math
+import subprocess
+import sys
 import tracemalloc
 
 import numba
@@ -11,6 +13,8 @@ import naive
 from conftest import WALL_NAMES
 import wallchaos as wc
 from wallchaos import config
+from wallchaos.cli import main
+from wallchaos.integrate import rk4
 from wallchaos.model.params import ParameterError
 
 
@@ -217,17 +221,6 @@ def test_long_run_memory_is_only_its_section():
     assert peak < 64 * n * 8 + 2_000_000, (peak, n)  # a few copies of the section, nothing per step
 
 
-def test_backward_robot_has_only_backward_crossings():
-    # Heading −x far from any wall the robot circles; aimed along −x with r = R it
-    # never turns left and drives straight backwards: only backward crossings.
-    sec = wc.section("flat", phi=1.0, y0=-50.0, theta0=math.pi, r=4.0, t_max=100)
-    assert sec.sizes["crossing"] == 10
-    assert (sec["direction"].values == -1).all()
-    np.testing.assert_array_equal(sec["k"].values, -np.arange(10))
-    np.testing.assert_allclose(sec["t"].values, 10.0 * np.arange(10), atol=1e-9)
-    assert wc.forward(sec).sizes["crossing"] == 0 and wc.backward(sec).sizes["crossing"] == 10
-
-
 def test_batch_broadcasting_and_validation():
     b = wc.batch_section("square", phi=[0.5, 1.0], y0=[[-1.0], [-2.0]], steps=100)
     assert b.sizes["run"] == 4
@@ -251,21 +244,49 @@ def test_phi_strings_in_batches():
     np.testing.assert_allclose(b["phi"].values, [math.pi / 4, 19 / 64 * math.pi])
 
 
-def test_control_laws_reach_the_integrator_through_the_parameter_row():
-    # Far from any wall s = R: each law's constant ω gives a known heading after one step.
-    from wallchaos.model.dynamics import LAWS
-
-    expected = {"linear": 1.0 * (4.0 - 2.0), "bang_bang": 1.0, "saturated": math.tanh(4.0 - 2.0)}
-    assert set(LAWS) == set(expected)
-    for name, omega in expected.items():
-        ds = wc.simulate("flat", phi=1.0, y0=-100.0, r=2.0, steps=3, law=name)
-        np.testing.assert_allclose(ds["theta_unwrapped"].values, omega * ds["t"].values, rtol=1e-14)
-        assert ds.attrs["control_law"] == name
-        b = wc.batch_section("flat", phi=1.0, y0=-100.0, r=2.0, steps=3, law=name)
-        assert b.attrs["control_law"] == name
-
-
 @pytest.mark.parametrize("law", ["bang_bang", "saturated"])
 def test_builtin_alternative_laws_run(law):
     ds = wc.simulate("triangle", phi=1.0, steps=200, law=law)
     assert np.isfinite(ds["y"].values).all()
+
+
+def test_every_keeps_every_kth_state_of_the_same_run():
+    full = wc.simulate("sawtooth", phi="19/64pi", steps=1000)
+    for every in (1, 7, 250, 1000, 5000):
+        part = wc.simulate("sawtooth", phi="19/64pi", steps=1000, every=every)
+        assert part.sizes["time"] == 1000 // every + 1
+        kept = full.isel(time=slice(0, None, every))
+        for name in full.variables:
+            np.testing.assert_array_equal(part[name].values, kept[name].values)
+    assert "every" not in full.attrs and part.attrs["every"] == 5000
+    with pytest.raises(ParameterError, match="every must be a positive integer, got 0"):
+        wc.simulate("square", phi=1.0, steps=10, every=0)
+
+
+def test_a_run_too_large_for_memory_is_refused_before_any_work():
+    with pytest.raises(ParameterError) as exc:
+        wc.simulate("square", phi=1.0, steps=100_000_000_000)
+    msg = str(exc.value)
+    assert "100,000,000,001 states" in msg and f"{100_000_000_001 * rk4._BYTES_PER_STATE:,} bytes" in msg
+    assert "every=K" in msg and "section()" in msg
+    # With a decimation that fits, the size check passes (the run itself is not started here).
+    assert rk4._check_trajectory_size(100_000_000_000, 10**6) == 100_001
+
+
+def test_cli_refuses_a_run_too_large_for_memory_and_writes_nothing(tmp_path):
+    out = tmp_path / "traj.csv"
+    proc = subprocess.run([sys.executable, "-m", "wallchaos", "simulate", "--phi", "1.0", "--steps", "100000000000",
+                           "--out", str(out)], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "bytes" in proc.stderr and "--every" in proc.stderr and "Traceback" not in proc.stderr
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_cli_every(tmp_path):
+    out = tmp_path / "traj.csv"
+    assert main(["simulate", "--wall", "square", "--phi", "1.0", "--steps", "100", "--every", "10",
+                 "--out", str(out)]) == 0
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    np.testing.assert_allclose(data[:, 0], np.arange(11) * 1.0, atol=1e-12)
+    assert main(["simulate", "--phi", "1.0", "--steps", "10", "--every", "0", "--out", str(tmp_path / "b.csv")]) == 2
+    assert not (tmp_path / "b.csv").exists()

@@ -13,18 +13,19 @@ import wallchaos as wc
 from wallchaos import config
 from wallchaos.measures import lyapunov as L
 from wallchaos.measures.maps import logistic
-from wallchaos.integrate.rk4 import _param_rows, batch_runs
+from wallchaos.integrate.rk4 import batch_runs
+from wallchaos.model.rows import N_STATE, param_rows, state_rows
 from wallchaos.model.params import ParameterError
 
 
 def _kernel(wall, x0, y0, th0, *, phi, d0, u, n_renorm, n_skip, n_total, **robot):
     runs = batch_runs(phi=phi, x0=x0, y0=y0, theta0=th0, **robot)
-    prm = _param_rows(runs, "linear")[0]
+    prm = param_rows(runs, 0)[0]
     hist = np.zeros((n_total // n_renorm, 2))
     out = np.zeros(L.N_OUT)
     u = np.asarray(u) / np.linalg.norm(u)
-    L._benettin(x0, y0, th0, prm, tuple(wall.geometry(runs["R"][0])), wall.period, d0, u[0], u[1], u[2],
-                n_renorm, n_skip, n_total, hist, out)
+    L._benettin(state_rows(runs)[0], prm, tuple(wall.geometry(runs["R"][0])), wall.period, d0, u,
+                n_renorm, n_skip, n_total, hist, out, np.empty((L.BENETTIN_WORK, N_STATE)))
     return hist[:int(out[L.O_INTERVALS])], out, u
 
 
@@ -67,8 +68,9 @@ def test_kernel_matches_naive_twin_degenerate(name, phi, y0, th0, robot):
        y=st.floats(-5.0, -0.5), th=st.floats(-0.8, 0.8))
 def test_next_forward_crossing_matches_naive(name, phi, y, th):
     wall = wc.get_wall(name)
-    prm = _param_rows(batch_runs(phi=phi), "linear")[0]
-    got = L._next_forward_crossing(y, th, prm, tuple(wall.geometry(4.0)), wall.period, 400)
+    prm = param_rows(batch_runs(phi=phi), 0)[0]
+    got = L._next_forward_crossing(y, th, prm, tuple(wall.geometry(4.0)), wall.period, 400,
+                                   np.empty((L.MAP_WORK, N_STATE)))
     ref = naive_chaos.next_forward_crossing(wall, y, th, phi=phi, lam=wall.period, max_steps=400)
     if ref is None:
         assert not got[3] and math.isnan(got[0])

@@ -16,6 +16,8 @@ def register(sub) -> None:
                     "Integrate one trajectory with fixed-step RK4 and write t, x, y, θ (wrapped to "
                     "(−π, π]) and the reading s: CSV for .csv, netCDF (with what the sensor saw) for .nc.")
     _options(p)
+    p.add_argument("--every", type=int, default=1,
+                   help="write only every K-th state (t = 0, KΔt, 2KΔt, ...); every step is still integrated")
     p.add_argument("--out", required=True, help="output file, .csv or .nc")
     p.set_defaults(func=_simulate)
 
@@ -39,7 +41,7 @@ def _options(p) -> None:
 
 def _simulate(a) -> int:
     out = check_output(a.out)
-    ds = simulate(wall_from_args(a), **robot_kwargs(a), **start_kwargs(a), **time_kwargs(a))
+    ds = simulate(wall_from_args(a), **robot_kwargs(a), **start_kwargs(a), **time_kwargs(a), every=a.every)
     write_dataset(ds, out, TRAJECTORY_COLUMNS)
     return 0
 

@@ -5,10 +5,10 @@ plain arrays. The public functions :func:`simulate` and :func:`batch_section` va
 their keywords, build the parameter rows, run the kernels and return labelled
 :class:`xarray.Dataset` objects.
 
-Speed: the kernels that loop over steps are compiled with ``_nrt=False`` (numba's
-reference counting off). They allocate nothing, and without it every inlined sensor call
-paid about a dozen atomic reference-count updates on the wall's arrays, which cost more
-than the geometry itself (2.7x fewer steps per second on the square wall).
+The kernels read each run's state and parameters as rows of width ``N_STATE`` and
+``N_PARAM`` (:mod:`wallchaos.model.rows`), so a state or parameter added to those
+layouts is integrated here without a change. Scratch space is passed in (``work``
+arrays), so no step allocates.
 
 Determinism: every run is integrated by the same scalar code from its own parameter row,
 and time is ``n·Δt`` rather than an accumulated sum, so a run's numbers do not depend on
@@ -21,18 +21,23 @@ from __future__ import annotations
 import math
 import os
 
+import numba
 import numpy as np
 import xarray as xr
-from numba import njit, prange
+from numba import prange
 
 from wallchaos import config
-from wallchaos.model.dynamics import N_PARAM, P_COSPHI, P_DT, P_LAW, P_PHI, P_R, P_SINPHI, rhs_kernel, get_law, param_row
-from wallchaos.model.params import ParameterError, RobotParams, check_finite, check_positive, check_steps, parse_phi
-from wallchaos.integrate.section import wrap_angle
-from wallchaos.model.sensor import sensor_kernel
+from wallchaos._numba_cache import njit
+from wallchaos.integrate.crossing import NO_CROSSING, crossing, section_cell, wrap_angle, wrap_angles
+from wallchaos.model.dynamics import rhs_kernel
+from wallchaos.model.laws import get_law
+from wallchaos.model.params import (DEFAULTS, RUN_PARAMETERS, ParameterError, RobotParams, check_finite,
+                                    check_positive, check_run_values, check_set_point, check_steps, parse_phi)
+from wallchaos.model.rows import N_STATE, P_COSPHI, P_DT, P_SINPHI, S_THETA, S_X, S_Y, param_rows, state_rows
 from wallchaos.model.walls import Wall, get_wall
 
-__all__ = ["simulate", "batch_section", "resolve_steps", "run_params", "UNITS"]
+__all__ = ["simulate", "batch_section", "batch_runs", "run_section_kernel", "section_dataset", "resolve_steps",
+           "resolve_section_period", "run_params", "run_rows", "rk4_step", "UNITS", "RK4_WORK", "RUN_WORK"]
 
 UNITS = {
     "t": "time", "x": "length", "y": "length", "theta": "rad", "theta_unwrapped": "rad",
@@ -44,111 +49,133 @@ UNITS = {
 
 # --- kernels -----------------------------------------------------------------------------
 
+#: Scratch rows of :func:`rk4_step` (four slopes and the stage state), each N_STATE wide.
+RK4_WORK = 5
+#: Scratch rows of one run of the trajectory and section kernels: RK4's, then two state rows.
+RUN_WORK = RK4_WORK + 2
 
-@njit(cache=True, _nrt=False, inline="always")
-def rk4_step(x, y, th, prm, geo):
-    """One classic RK4 step; also returns the sensor report at the step's start."""
+
+# _nrt=False (numba's reference counting off) on every kernel that loops over steps: see
+# the note in wallchaos.model.dynamics; tests/test_numba_cache.py guards it.
+@njit(_nrt=False, inline="always")
+def rk4_step(s, out, prm, geo, work):
+    """One classic RK4 step from state row ``s`` into ``out``; returns the sensor report at ``s``.
+
+    ``work`` is an (RK4_WORK, N_STATE) scratch array (the slopes and the stage state), so
+    a step allocates nothing. ``out`` must not be ``s``.
+    """
     dt = prm[P_DT]
     h2 = 0.5 * dt
     h6 = dt / 6.0
-    k1x, k1y, k1t, rep = rhs_kernel(x, y, th, prm, geo)
-    k2x, k2y, k2t, _r2 = rhs_kernel(x + h2 * k1x, y + h2 * k1y, th + h2 * k1t, prm, geo)
-    k3x, k3y, k3t, _r3 = rhs_kernel(x + h2 * k2x, y + h2 * k2y, th + h2 * k2t, prm, geo)
-    k4x, k4y, k4t, _r4 = rhs_kernel(x + dt * k3x, y + dt * k3y, th + dt * k3t, prm, geo)
-    return (x + h6 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x),
-            y + h6 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y),
-            th + h6 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t),
-            rep)
+    k1 = work[0]
+    k2 = work[1]
+    k3 = work[2]
+    k4 = work[3]
+    st = work[4]
+    rep = rhs_kernel(s, prm, geo, k1)
+    for i in range(N_STATE):
+        st[i] = s[i] + h2 * k1[i]
+    rhs_kernel(st, prm, geo, k2)
+    for i in range(N_STATE):
+        st[i] = s[i] + h2 * k2[i]
+    rhs_kernel(st, prm, geo, k3)
+    for i in range(N_STATE):
+        st[i] = s[i] + dt * k3[i]
+    rhs_kernel(st, prm, geo, k4)
+    for i in range(N_STATE):
+        out[i] = s[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    return rep
 
 
-@njit(cache=True, _nrt=False)
-def _trajectory(x, y, th, n, prm, geo, out_f, out_i):
-    """Fill rows 0..n of ``out_f`` (t, x, y, θ, s, qx, qy) and ``out_i`` (segment, copy, kind)."""
+@njit(_nrt=False)
+def _trajectory(s0, n, every, prm, geo, out_f, out_i, work):
+    """Fill rows of ``out_f`` (t, x, y, θ, s, qx, qy) and ``out_i`` (segment, copy, kind).
+
+    States 0, every, 2·every, ... <= n are written, one row each; ``work`` is (RUN_WORK, N_STATE).
+    """
     dt = prm[P_DT]
+    s = work[RK4_WORK]
+    s1 = work[RK4_WORK + 1]
+    for i in range(N_STATE):
+        s[i] = s0[i]
+    row = 0
+    left = 0
     for i in range(n + 1):
+        keep = left == 0
         if i < n:
-            x1, y1, th1, rep = rk4_step(x, y, th, prm, geo)
+            rep = rk4_step(s, s1, prm, geo, work)
+        elif keep:
+            rep = rhs_kernel(s, prm, geo, work[0])
         else:
-            c = math.cos(th)
-            sn = math.sin(th)
-            rep = _sense_at(x, y, c, sn, prm, geo)
-            x1, y1, th1 = x, y, th
-        out_f[i, 0] = i * dt
-        out_f[i, 1] = x
-        out_f[i, 2] = y
-        out_f[i, 3] = th
-        out_f[i, 4] = rep[0]
-        out_f[i, 5] = rep[1]
-        out_f[i, 6] = rep[2]
-        out_i[i, 0] = rep[3]
-        out_i[i, 1] = rep[4]
-        out_i[i, 2] = rep[5]
-        x, y, th = x1, y1, th1
+            break
+        if keep:
+            out_f[row, 0] = i * dt
+            out_f[row, 1] = s[S_X]
+            out_f[row, 2] = s[S_Y]
+            out_f[row, 3] = s[S_THETA]
+            out_f[row, 4] = rep[0]
+            out_f[row, 5] = rep[1]
+            out_f[row, 6] = rep[2]
+            out_i[row, 0] = rep[3]
+            out_i[row, 1] = rep[4]
+            out_i[row, 2] = rep[5]
+            row += 1
+            left = every
+        left -= 1
+        s, s1 = s1, s
 
 
-@njit(cache=True, _nrt=False)
-def _sense_at(x, y, c, sn, prm, geo):
-    return sensor_kernel(x, y, c, sn, prm[P_COSPHI], prm[P_SINPHI], prm[P_PHI] >= math.pi, prm[P_R], geo)
-
-
-@njit(cache=True, _nrt=False)
-def _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d):
+@njit(_nrt=False)
+def _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, work):
     """Advance run j from step[j] towards stop[j], recording section crossings.
 
     Stops early when the run's buffer row is full; the state and step count are written
     back so the driver can resume it exactly. Returns the number of crossings recorded.
     """
-    x = st[j, 0]
-    y = st[j, 1]
-    th = st[j, 2]
+    w = work[j]
+    s = w[RK4_WORK]
+    s1 = w[RK4_WORK + 1]
+    for i in range(N_STATE):
+        s[i] = st[j, i]
     n = step[j]
     end = stop[j]
     cap = buf_k.shape[1]
     p = prm[j]
     dt = p[P_DT]
     cnt = 0
-    c0 = math.floor(x / lam)
+    c0 = section_cell(s[S_X], lam)
     while n < end and cnt < cap:
-        x1, y1, th1, _rep = rk4_step(x, y, th, p, geo)
-        c1 = math.floor(x1 / lam)
-        if c1 != c0:
-            if x1 > x:
-                k = c1
-                d = 1
-            else:
-                k = c0
-                d = -1
-            f = (k * lam - x) / (x1 - x)
+        rk4_step(s, s1, p, geo, w)
+        c1 = section_cell(s1[S_X], lam)
+        k, d, f = crossing(s[S_X], s1[S_X], c0, c1, lam)
+        if d != NO_CROSSING:
             t0 = n * dt
             t1 = (n + 1) * dt
             buf_k[j, cnt] = k
             buf_v[j, cnt, 0] = t0 + f * (t1 - t0)
-            buf_v[j, cnt, 1] = y + f * (y1 - y)
-            buf_v[j, cnt, 2] = wrap_angle(th + f * (th1 - th))
+            buf_v[j, cnt, 1] = s[S_Y] + f * (s1[S_Y] - s[S_Y])
+            buf_v[j, cnt, 2] = wrap_angle(s[S_THETA] + f * (s1[S_THETA] - s[S_THETA]))
             buf_d[j, cnt] = d
             cnt += 1
-        x = x1
-        y = y1
-        th = th1
+        s, s1 = s1, s
         c0 = c1
         n += 1
-    st[j, 0] = x
-    st[j, 1] = y
-    st[j, 2] = th
+    for i in range(N_STATE):
+        st[j, i] = s[i]
     step[j] = n
     return cnt
 
 
-@njit(cache=True, parallel=True)
-def _advance_parallel(st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, counts):
+@njit(parallel=True)
+def _advance_parallel(st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, counts, work):
     for j in prange(st.shape[0]):
-        counts[j] = _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d)
+        counts[j] = _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, work)
 
 
-@njit(cache=True, _nrt=False)
-def _advance_serial(st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, counts):
+@njit(_nrt=False)
+def _advance_serial(st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, counts, work):
     for j in range(st.shape[0]):
-        counts[j] = _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d)
+        counts[j] = _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, work)
 
 
 # --- parameter handling ------------------------------------------------------------------
@@ -169,7 +196,8 @@ def resolve_steps(dt: float, steps=None, t_max=None) -> int:
     return check_steps("steps (t_max/dt)", max(n, 1))
 
 
-def run_params(*, phi, v=1.0, alpha=1.0, R=4.0, r=3.0, dt=0.1) -> RobotParams:
+def run_params(*, phi, v=DEFAULTS["v"], alpha=DEFAULTS["alpha"], R=DEFAULTS["R"], r=DEFAULTS["r"],
+               dt=DEFAULTS["dt"]) -> RobotParams:
     return RobotParams(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
 
 
@@ -189,11 +217,45 @@ def _label(ds: xr.Dataset) -> xr.Dataset:
 
 # --- public runners ----------------------------------------------------------------------
 
+#: Bytes simulate() holds per stored state: the kernel's rows (7 floats, 3 ints) and the
+#: Dataset's own arrays built from them (wrapped θ, the int8 kind, xarray's copies).
+_BYTES_PER_STATE = 10 * 8 + 4 * 8 + 1
 
-def simulate(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, theta0: float = 0.0,
-             v: float = 1.0, alpha: float = 1.0, R: float = 4.0, r: float = 3.0, dt: float = 0.1,
-             steps: int | None = None, t_max: float | None = None, law="linear") -> xr.Dataset:
-    """Integrate one trajectory and return every state.
+
+def _available_memory() -> int:
+    """Bytes of memory the system can give now (MemAvailable), or its total as a fallback."""
+    try:
+        for line in open("/proc/meminfo"):
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return 1 << 34
+
+
+def _check_trajectory_size(n: int, every: int) -> int:
+    """Stored states of a run of n steps; refused before any work when they cannot fit in memory."""
+    rows = n // every + 1
+    need = rows * _BYTES_PER_STATE
+    limit = int(config.SIMULATE_MEMORY_FRACTION * _available_memory())
+    if need > limit:
+        k = -(-need // max(limit, 1)) * every
+        raise ParameterError(
+            f"simulate would store {rows:,} states, about {need:,} bytes, more than "
+            f"{config.SIMULATE_MEMORY_FRACTION:.0%} of the {_available_memory():,} bytes of memory available: "
+            f"keep every K-th state with every=K (--every K; K >= {k:,} fits), or compute only the "
+            "Poincaré section with section() (wallchaos section), which stores only the crossings")
+    return rows
+
+
+def simulate(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFAULTS["y0"],
+             theta0: float = DEFAULTS["theta0"], v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"],
+             R: float = DEFAULTS["R"], r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"],
+             steps: int | None = None, t_max: float | None = None, law="linear", every: int = 1) -> xr.Dataset:
+    """Integrate one trajectory and return its states (all, or every ``every``-th).
 
     Parameters
     ----------
@@ -211,11 +273,15 @@ def simulate(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, theta0: f
         Integration time instead of ``steps`` (``ceil(t_max/dt)`` steps).
     law : str or ControlLaw, default "linear"
         The control law (``"linear"``: ω = α(s − r)).
+    every : int, default 1
+        Keep the states n = 0, every, 2·every, ... ≤ steps only (the integration itself
+        is unchanged: every RK4 step is taken). A run whose stored states would not fit
+        in memory is refused before any work, naming the size and this option.
 
     Returns
     -------
     xarray.Dataset
-        On dimension ``time`` (steps + 1 states, t = nΔt): ``x``, ``y``, ``theta``
+        On dimension ``time`` (steps // every + 1 states, t = nΔt): ``x``, ``y``, ``theta``
         (wrapped to (−π, π]), ``theta_unwrapped``, ``s`` (the reading), and what the
         sensor saw: ``sensed_x``, ``sensed_y``, ``segment``, ``copy``, ``kind`` (see
         :mod:`wallchaos.model.sensor`). Parameters are in the attributes.
@@ -223,17 +289,21 @@ def simulate(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, theta0: f
     wall = get_wall(wall)
     p = run_params(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
     n = resolve_steps(p.dt, steps, t_max)
+    every = check_steps("every", every)
     x0, y0, theta0 = (check_finite(k, val) for k, val in (("x0", x0), ("y0", y0), ("theta0", theta0)))
     law = get_law(law)
-    out_f = np.empty((n + 1, 7))
-    out_i = np.empty((n + 1, 3), np.int64)
-    _trajectory(x0, y0, theta0, n, param_row(p, law), tuple(wall.geometry(p.R)), out_f, out_i)
+    rows = _check_trajectory_size(n, every)
+    out_f = np.empty((rows, 7))
+    out_i = np.empty((rows, 3), np.int64)
+    start = np.array([x0, y0, theta0])
+    _trajectory(start, n, every, run_rows(p, law), tuple(wall.geometry(p.R)), out_f, out_i,
+                np.empty((RUN_WORK, N_STATE)))
     th = out_f[:, 3]
     ds = xr.Dataset(
         {
             "x": ("time", out_f[:, 1]),
             "y": ("time", out_f[:, 2]),
-            "theta": ("time", _wrap_array(th)),
+            "theta": ("time", wrap_angles(th)),
             "theta_unwrapped": ("time", th),
             "s": ("time", out_f[:, 4]),
             "sensed_x": ("time", out_f[:, 5]),
@@ -243,35 +313,25 @@ def simulate(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, theta0: f
             "kind": ("time", out_i[:, 2].astype(np.int8)),
         },
         coords={"t": ("time", out_f[:, 0])},
-        attrs=_attrs(wall, law, {**p.as_dict(), "x0": x0, "y0": y0, "theta0": theta0, "steps": n}),
+        attrs=_attrs(wall, law, {**p.as_dict(), "x0": x0, "y0": y0, "theta0": theta0, "steps": n,
+                                 **({"every": every} if every != 1 else {})}),
     )
     ds["kind"].attrs["flag_values"] = [0, 1, 2, 3, 4]
     ds["kind"].attrs["flag_meanings"] = "none interior vertex edge_left edge_right"
     return _label(ds)
 
 
-def _wrap_array(th: np.ndarray) -> np.ndarray:
-    w = np.mod(th, 2 * np.pi)
-    return np.where(w > np.pi, w - 2 * np.pi, w)
+def run_rows(p: RobotParams, law) -> np.ndarray:
+    """The parameter row of one validated run (Φ's cos and sin by ``math``, as simulate always has)."""
+    row = param_rows({k: np.array([getattr(p, k)]) for k in ("phi", "v", "alpha", "R", "r", "dt")},
+                     get_law(law).number)[0]
+    # numpy's vectorised cos/sin may differ from libm's in the last bit; one run keeps libm's.
+    row[P_COSPHI], row[P_SINPHI] = math.cos(p.phi), math.sin(p.phi)
+    return row
 
 
-_RUN_FIELDS = ("phi", "x0", "y0", "theta0", "v", "alpha", "R", "r", "dt")
-
-
-def _check_array(name, arr, lo=None, hi=None, lo_open=True, hi_open=False, shown=None):
-    bad = ~np.isfinite(arr)
-    if lo is not None:
-        bad |= (arr <= lo) if lo_open else (arr < lo)
-    if hi is not None:
-        bad |= (arr >= hi) if hi_open else (arr > hi)
-    if bad.any():
-        value = arr[bad].flat[0]
-        if not np.isfinite(value):
-            raise ParameterError(f"{name} must be a finite number, got {value!r}")
-        raise ParameterError(f"{name} must be {shown}, got {float(value)!r}")
-
-
-def batch_runs(*, phi, x0=0.0, y0=-2.0, theta0=0.0, v=1.0, alpha=1.0, R=4.0, r=3.0, dt=0.1,
+def batch_runs(*, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], theta0=DEFAULTS["theta0"], v=DEFAULTS["v"],
+               alpha=DEFAULTS["alpha"], R=DEFAULTS["R"], r=DEFAULTS["r"], dt=DEFAULTS["dt"],
                outer: bool = False) -> dict[str, np.ndarray]:
     """Validated, flattened per-run parameter arrays (broadcast, or outer product when ``outer``)."""
     raw = dict(phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt)
@@ -285,40 +345,23 @@ def batch_runs(*, phi, x0=0.0, y0=-2.0, theta0=0.0, v=1.0, alpha=1.0, R=4.0, r=3
         except (TypeError, ValueError):
             raise ParameterError(f"{k} must be numbers, got {val!r}") from None
     if outer:
-        vecs = [np.atleast_1d(arrays[k]).ravel() for k in _RUN_FIELDS]
+        vecs = [np.atleast_1d(arrays[k]).ravel() for k in RUN_PARAMETERS]
         grids = np.meshgrid(*vecs, indexing="ij")
-        flat = {k: g.ravel() for k, g in zip(_RUN_FIELDS, grids)}
+        flat = {k: g.ravel() for k, g in zip(RUN_PARAMETERS, grids)}
     else:
         try:
-            b = np.broadcast_arrays(*(arrays[k] for k in _RUN_FIELDS))
+            b = np.broadcast_arrays(*(arrays[k] for k in RUN_PARAMETERS))
         except ValueError:
-            shapes = {k: arrays[k].shape for k in _RUN_FIELDS}
+            shapes = {k: arrays[k].shape for k in RUN_PARAMETERS}
             raise ParameterError(f"batch parameters do not broadcast together: {shapes}") from None
-        flat = {k: np.ascontiguousarray(a).ravel() for k, a in zip(_RUN_FIELDS, b)}
+        flat = {k: np.ascontiguousarray(a).ravel() for k, a in zip(RUN_PARAMETERS, b)}
     if flat["phi"].size == 0:
         raise ParameterError("the batch is empty: every parameter needs at least one value")
-    _check_array("phi", flat["phi"], 0.0, math.pi, shown="in (0, pi]")
-    for k in ("v", "alpha", "R", "dt"):
-        _check_array(k, flat[k], 0.0, shown="> 0")
-    for k in ("x0", "y0", "theta0"):
-        _check_array(k, flat[k])
-    _check_array("r", flat["r"], 0.0, None, lo_open=False, shown="in [0, R]")
-    over = flat["r"] > flat["R"]
-    if over.any():
-        i = int(np.flatnonzero(over)[0])
-        raise ParameterError(f"r must be in [0, R] = [0, {flat['R'][i]:g}], got {flat['r'][i]!r}")
+    for k in RUN_PARAMETERS:
+        if k != "r":
+            check_run_values(k, flat[k])
+    check_set_point(flat["r"], flat["R"])  # r's range depends on R
     return flat
-
-
-def _param_rows(runs: dict[str, np.ndarray], law) -> np.ndarray:
-    n = runs["phi"].size
-    prm = np.empty((n, N_PARAM))
-    prm[:, 0], prm[:, 1], prm[:, 2], prm[:, 3] = runs["v"], runs["alpha"], runs["R"], runs["r"]
-    prm[:, P_PHI], prm[:, P_DT] = runs["phi"], runs["dt"]
-    prm[:, P_COSPHI] = np.cos(runs["phi"])
-    prm[:, P_SINPHI] = np.sin(runs["phi"])
-    prm[:, P_LAW] = get_law(law).number
-    return prm
 
 
 def resolve_section_period(wall: Wall, period) -> float:
@@ -340,9 +383,10 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
     memory holds only the section points and progress can be reported between calls.
     Returns ``(k, values, direction, counts, final_state)`` where ``values`` has columns
     t, y, θ and the section points of run j are the ``counts[j]`` rows starting at
-    ``counts[:j].sum()``. ``geometry_R`` (default the runs' largest R) is the sensor range
-    the wall's spatial hash is built for; a sweep passes its grid's largest R so that
-    every chunk of it uses the same hash.
+    ``counts[:j].sum()``; ``final_state`` has one state row (x, y, θ, ...) per run.
+    ``geometry_R`` (default the runs' largest R) is the sensor range the wall's spatial
+    hash is built for; a sweep passes its grid's largest R so that every chunk of it uses
+    the same hash.
     """
     n_runs = steps.size
     law = get_law(law)
@@ -352,8 +396,8 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
     elif not geometry_R >= r_max:
         raise ParameterError(f"geometry_R must be >= every run's R ({r_max!r}), got {geometry_R!r}")
     geo = tuple(wall.geometry(float(geometry_R)))
-    prm = _param_rows(runs, law)
-    state = np.column_stack([runs["x0"], runs["y0"], runs["theta0"]]).astype(np.float64)
+    prm = param_rows(runs, law.number)
+    state = state_rows(runs)
     done = np.zeros(n_runs, np.int64)
     # Each run's expected forward crossings, a little headroom, and the memory budget.
     expect = np.ceil(steps * runs["v"] * runs["dt"] / lam).astype(np.int64) + 8
@@ -361,7 +405,7 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
     group = max(1, min(n_runs, config.BUFFER_POINTS // cap))
     kernel = _advance_parallel if parallel else _advance_serial
     per_run = [[] for _ in range(n_runs)]
-    threads = _threads() if parallel else 1
+    threads = numba.get_num_threads() if parallel else 1
     for g0 in range(0, n_runs, group):
         idx = np.arange(g0, min(n_runs, g0 + group))
         st = state[idx].copy()
@@ -372,12 +416,13 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
         buf_v = np.empty((idx.size, cap, 3))
         buf_d = np.empty((idx.size, cap), np.int8)
         counts = np.empty(idx.size, np.int64)
+        work = np.empty((idx.size, RUN_WORK, N_STATE))
         # Steps per call: enough to amortise the call, few enough to report progress often.
         chunk = max(1000, config.STEPS_PER_CALL * threads // idx.size)
         while (stp < tot).any():
             stop = np.minimum(tot, stp + chunk)
             before = stp.copy()
-            kernel(st, stp, stop, p, geo, lam, buf_k, buf_v, buf_d, counts)
+            kernel(st, stp, stop, p, geo, lam, buf_k, buf_v, buf_d, counts, work)
             for jj in np.flatnonzero(counts):
                 c = counts[jj]
                 per_run[idx[jj]].append((buf_k[jj, :c].copy(), buf_v[jj, :c].copy(), buf_d[jj, :c].copy()))
@@ -395,14 +440,9 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
     return k, vals, dirs, counts, state
 
 
-def _threads() -> int:
-    import numba
-
-    return numba.get_num_threads()
-
-
-def batch_section(wall="square", *, phi, x0=0.0, y0=-2.0, theta0=0.0, v=1.0, alpha=1.0, R=4.0,
-                  r=3.0, dt=0.1, steps=None, t_max=None, law="linear", outer: bool = False,
+def batch_section(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], theta0=DEFAULTS["theta0"],
+                  v=DEFAULTS["v"], alpha=DEFAULTS["alpha"], R=DEFAULTS["R"], r=DEFAULTS["r"], dt=DEFAULTS["dt"],
+                  steps=None, t_max=None, law="linear", outer: bool = False,
                   section_period: float | None = None, parallel: bool = True,
                   progress: bool = False) -> xr.Dataset:
     """Poincaré sections of many runs at once, on all cores, without storing trajectories.
@@ -460,14 +500,14 @@ def batch_section(wall="square", *, phi, x0=0.0, y0=-2.0, theta0=0.0, v=1.0, alp
 def section_dataset(wall, law, runs, n_steps, lam, k, vals, dirs, counts, final) -> xr.Dataset:
     first = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
     run_of = np.repeat(np.arange(counts.size), counts)
-    data = {key: ("run", runs[key]) for key in _RUN_FIELDS}
+    data = {key: ("run", runs[key]) for key in RUN_PARAMETERS}
     data.update(
         steps=("run", n_steps),
         first=("run", first),
         count=("run", counts),
-        x_final=("run", final[:, 0]),
-        y_final=("run", final[:, 1]),
-        theta_final=("run", _wrap_array(final[:, 2])),
+        x_final=("run", final[:, S_X]),
+        y_final=("run", final[:, S_Y]),
+        theta_final=("run", wrap_angles(final[:, S_THETA])),
         run_index=("crossing", run_of),
         k=("crossing", k),
         t=("crossing", vals[:, 0]),

@@ -1,40 +1,26 @@
 """The Poincaré section x = kλ (MODEL.md), and helpers to read it.
 
-The crossings themselves are found inside the compiled batch kernel
-(``integrate._advance_one``), step by step, so no trajectory is ever stored; this module
-holds the pieces of the definition that kernel uses and the public :func:`section`.
-
-A crossing happens between steps n and n+1 when ``floor(x_n/λ) != floor(x_{n+1}/λ)``;
-it is forward (+1) when x increases, with ``k = floor(x_{n+1}/λ)``, and backward (−1)
-otherwise, with ``k = floor(x_n/λ)``. t, y and the unwrapped θ are interpolated linearly
-in ``f = (kλ − x_n)/(x_{n+1} − x_n)``, then θ is wrapped to (−π, π].
+The crossings themselves are found inside the compiled batch kernel, step by step, so
+no trajectory is ever stored; the rule it applies (MODEL.md's) is
+:func:`wallchaos.integrate.crossing.crossing`, the one definition every kernel uses.
+This module holds the public :func:`section` and the helpers that read its result.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import xarray as xr
-from numba import njit
+
+from wallchaos.integrate.crossing import BACKWARD, FORWARD
+from wallchaos.integrate.rk4 import batch_section
+from wallchaos.model.params import DEFAULTS, RUN_PARAMETERS
 
 __all__ = ["section", "forward", "backward", "run_section", "FORWARD", "BACKWARD"]
 
-FORWARD = 1
-BACKWARD = -1
 
-
-@njit(cache=True, _nrt=False)
-def wrap_angle(theta):
-    """θ wrapped to (−π, π] (Python's float %, which numba and numpy reproduce exactly)."""
-    w = theta % (2.0 * math.pi)
-    if w > math.pi:
-        w -= 2.0 * math.pi
-    return w
-
-
-def section(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, theta0: float = 0.0,
-            v: float = 1.0, alpha: float = 1.0, R: float = 4.0, r: float = 3.0, dt: float = 0.1,
+def section(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFAULTS["y0"],
+            theta0: float = DEFAULTS["theta0"], v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"],
+            R: float = DEFAULTS["R"], r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"],
             steps: int | None = None, t_max: float | None = None, law="linear",
             section_period: float | None = None, progress: bool = False) -> xr.Dataset:
     """The Poincaré section of one run: every crossing of x = kλ, forward and backward.
@@ -50,8 +36,6 @@ def section(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, theta0: fl
         (wrapped to (−π, π]), ``direction`` (+1 forward, −1 backward); the final state and
         all parameters in the attributes.
     """
-    from wallchaos.integrate.rk4 import batch_section
-
     ds = batch_section(wall, phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt,
                        steps=steps, t_max=t_max, law=law, section_period=section_period,
                        parallel=False, progress=progress)
@@ -63,8 +47,7 @@ def run_section(batch: xr.Dataset, i: int) -> xr.Dataset:
     first, count = int(batch["first"][i]), int(batch["count"][i])
     out = batch[["k", "t", "y", "theta", "direction"]].isel(crossing=slice(first, first + count))
     attrs = dict(batch.attrs)
-    for name in ("phi", "x0", "y0", "theta0", "v", "alpha", "R", "r", "dt", "steps",
-                 "x_final", "y_final", "theta_final"):
+    for name in RUN_PARAMETERS + ("steps", "x_final", "y_final", "theta_final"):
         val = batch[name].values[i]
         attrs[name] = val.item() if hasattr(val, "item") else val
     out.attrs = attrs

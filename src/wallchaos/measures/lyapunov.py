@@ -45,12 +45,16 @@ from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
-from numba import njit, prange
+from numba import prange
 
 from wallchaos import config
-from wallchaos.model.dynamics import P_DT, rhs_kernel, get_law
-from wallchaos.integrate.rk4 import _param_rows, rk4_step, batch_runs, resolve_section_period, resolve_steps, run_params
+from wallchaos._numba_cache import njit
+from wallchaos.integrate.crossing import BACKWARD, FORWARD, crossing, section_cell
+from wallchaos.integrate.rk4 import RK4_WORK, batch_runs, resolve_section_period, resolve_steps, rk4_step, run_params
+from wallchaos.model.dynamics import rhs_kernel
+from wallchaos.model.laws import get_law
 from wallchaos.model.params import ParameterError, check_finite, check_positive, check_range, check_steps, parse_phi
+from wallchaos.model.rows import N_STATE, P_DT, S_THETA, S_X, S_Y, param_rows, state_rows
 from wallchaos.model.walls import get_wall
 
 __all__ = ["lyapunov_exponent", "batch_lyapunov", "lyapunov_settings", "LyapunovResult", "SectionMap", "section_map",
@@ -68,36 +72,57 @@ N_OUT = 6
 
 # --- kernels -----------------------------------------------------------------------------
 
+#: Scratch rows of :func:`_benettin`: RK4's, then the reference, the two copies (each
+#: with its next state), a separation and the flow vector.
+_W_REF = RK4_WORK
+_W_FLOW = RK4_WORK + 7
+BENETTIN_WORK = RK4_WORK + 8
+#: Scratch rows of :func:`_next_forward_crossing`: RK4's and two state rows.
+MAP_WORK = RK4_WORK + 2
 
-@njit(cache=True, _nrt=False, inline="always")
-def _renormalise(x, y, th, dx, dy, dt_, d0, ux, uy, ut):
-    """log(d/d0) of a separation and the copy pulled back to distance d0 along it.
 
-    A vanished (or non-finite) separation re-seeds the copy along u and counts once in
-    the last value returned; its logarithm counts as 0.
+@njit(_nrt=False, inline="always")
+def _renormalise(ref, copy, sep, d0, u):
+    """log(d/d0) of the separation ``sep`` and the copy pulled back to ref + d0·sep/d.
+
+    A vanished (or non-finite) separation re-seeds the copy at ref + d0·u and counts once
+    in the second value returned; its logarithm counts as 0.
     """
-    d = math.sqrt(dx * dx + dy * dy + dt_ * dt_)
+    d2 = 0.0
+    for i in range(N_STATE):
+        d2 += sep[i] * sep[i]
+    d = math.sqrt(d2)
     if d > 0.0 and d < math.inf:
         f = d0 / d
-        return math.log(d / d0), x + dx * f, y + dy * f, th + dt_ * f, 0
-    return 0.0, x + d0 * ux, y + d0 * uy, th + d0 * ut, 1
+        for i in range(N_STATE):
+            copy[i] = ref[i] + sep[i] * f
+        return math.log(d / d0), 0
+    for i in range(N_STATE):
+        copy[i] = ref[i] + d0 * u[i]
+    return 0.0, 1
 
 
-@njit(cache=True, _nrt=False)
-def _benettin(x, y, th, prm, geo, lam, d0, ux, uy, ut, n_renorm, n_skip, n_total, hist, out):
+@njit(_nrt=False)
+def _benettin(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, out, w):
     """Two-trajectory Lyapunov sums for one run, written to ``out`` (see O_*).
 
-    The reference starts at (x, y, θ), each copy at reference + d0·u. ``n_total // n_renorm``
+    The reference starts at state row ``s0``, each copy at s0 + d0·u. ``n_total // n_renorm``
     intervals of ``n_renorm`` RK4 steps are integrated; an interval is measured when it
     starts at or after step ``n_skip``. ``hist``, when it has rows, receives each measured
-    interval's two logarithms (full, transverse), in order.
+    interval's two logarithms (full, transverse), in order. ``w`` is (BENETTIN_WORK, N_STATE).
     """
-    xa = x + d0 * ux
-    ya = y + d0 * uy
-    ta = th + d0 * ut
-    xb = xa
-    yb = ya
-    tb = ta
+    ref = w[_W_REF]
+    ref1 = w[_W_REF + 1]
+    a = w[_W_REF + 2]
+    a1 = w[_W_REF + 3]
+    b = w[_W_REF + 4]
+    b1 = w[_W_REF + 5]
+    sep = w[_W_REF + 6]
+    fl = w[_W_FLOW]
+    for i in range(N_STATE):
+        ref[i] = s0[i]
+        a[i] = s0[i] + d0 * u[i]
+        b[i] = a[i]
     s_full = 0.0
     s_tr = 0.0
     n_meas = 0
@@ -105,32 +130,41 @@ def _benettin(x, y, th, prm, geo, lam, d0, ux, uy, ut, n_renorm, n_skip, n_total
     n_b = 0
     n_col = 0
     n_int = n_total // n_renorm
-    c0 = math.floor(x / lam)
+    c0 = section_cell(ref[S_X], lam)
     for m in range(n_int):
         measured = m * n_renorm >= n_skip
         for _ in range(n_renorm):
-            x1, y1, th1, _r = rk4_step(x, y, th, prm, geo)
-            xa, ya, ta, _r = rk4_step(xa, ya, ta, prm, geo)
-            xb, yb, tb, _r = rk4_step(xb, yb, tb, prm, geo)
-            c1 = math.floor(x1 / lam)
-            if c1 != c0 and measured:
-                if x1 > x:
+            rk4_step(ref, ref1, prm, geo, w)
+            rk4_step(a, a1, prm, geo, w)
+            rk4_step(b, b1, prm, geo, w)
+            c1 = section_cell(ref1[S_X], lam)
+            _k, d, _f = crossing(ref[S_X], ref1[S_X], c0, c1, lam)
+            if measured:
+                if d == FORWARD:
                     n_f += 1
-                else:
+                elif d == BACKWARD:
                     n_b += 1
-            x = x1
-            y = y1
-            th = th1
+            ref, ref1 = ref1, ref
+            a, a1 = a1, a
+            b, b1 = b1, b
             c0 = c1
-        la, xa, ya, ta, col = _renormalise(x, y, th, xa - x, ya - y, ta - th, d0, ux, uy, ut)
+        for i in range(N_STATE):
+            sep[i] = a[i] - ref[i]
+        la, col = _renormalise(ref, a, sep, d0, u)
         n_col += col
         # Transverse copy: remove the separation's component along the flow vector at the reference.
-        fx, fy, ft, _r = rhs_kernel(x, y, th, prm, geo)
-        dx = xb - x
-        dy = yb - y
-        dt_ = tb - th
-        c = (dx * fx + dy * fy + dt_ * ft) / (fx * fx + fy * fy + ft * ft)
-        lb, xb, yb, tb, col = _renormalise(x, y, th, dx - c * fx, dy - c * fy, dt_ - c * ft, d0, ux, uy, ut)
+        rhs_kernel(ref, prm, geo, fl)
+        for i in range(N_STATE):
+            sep[i] = b[i] - ref[i]
+        num = sep[0] * fl[0]
+        den = fl[0] * fl[0]
+        for i in range(1, N_STATE):
+            num += sep[i] * fl[i]
+            den += fl[i] * fl[i]
+        c = num / den
+        for i in range(N_STATE):
+            sep[i] = sep[i] - c * fl[i]
+        lb, col = _renormalise(ref, b, sep, d0, u)
         n_col += col
         if measured:
             if n_meas < hist.shape[0]:
@@ -147,33 +181,37 @@ def _benettin(x, y, th, prm, geo, lam, d0, ux, uy, ut, n_renorm, n_skip, n_total
     out[O_COLLAPSE] = n_col
 
 
-@njit(cache=True, parallel=True)
+@njit(parallel=True)
 def _benettin_batch(state, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, out):
     hist = np.empty((0, 2))
     for j in prange(state.shape[0]):
-        _benettin(state[j, 0], state[j, 1], state[j, 2], prm[j], geo, lam, d0, u[0], u[1], u[2],
-                  n_renorm[j], n_skip[j], n_total[j], hist, out[j])
+        w = np.empty((BENETTIN_WORK, N_STATE))  # one per run, not per step
+        _benettin(state[j], prm[j], geo, lam, d0, u, n_renorm[j], n_skip[j], n_total[j], hist, out[j], w)
 
 
-@njit(cache=True, _nrt=False)
-def _next_forward_crossing(y, th, prm, geo, lam, max_steps):
+@njit(_nrt=False)
+def _next_forward_crossing(y, th, prm, geo, lam, max_steps, w):
     """From (0, y, θ), RK4 until the first forward crossing of any line x = kλ.
 
     Returns ``(y, θ, t, ok)`` at the crossing, interpolated as MODEL.md's section (θ not
     wrapped: it continues the start's θ); ``ok`` is False when none came in ``max_steps``.
+    ``w`` is (MAP_WORK, N_STATE).
     """
     dt = prm[P_DT]
-    x = 0.0
-    c0 = 0.0
+    s = w[RK4_WORK]
+    s1 = w[RK4_WORK + 1]
+    for i in range(N_STATE):
+        s[i] = 0.0
+    s[S_Y] = y
+    s[S_THETA] = th
+    c0 = section_cell(s[S_X], lam)
     for n in range(max_steps):
-        x1, y1, th1, _r = rk4_step(x, y, th, prm, geo)
-        c1 = math.floor(x1 / lam)
-        if c1 != c0 and x1 > x:
-            f = (c1 * lam - x) / (x1 - x)
-            return y + f * (y1 - y), th + f * (th1 - th), (n + f) * dt, True
-        x = x1
-        y = y1
-        th = th1
+        rk4_step(s, s1, prm, geo, w)
+        c1 = section_cell(s1[S_X], lam)
+        _k, d, f = crossing(s[S_X], s1[S_X], c0, c1, lam)
+        if d == FORWARD:
+            return s[S_Y] + f * (s1[S_Y] - s[S_Y]), s[S_THETA] + f * (s1[S_THETA] - s[S_THETA]), (n + f) * dt, True
+        s, s1 = s1, s
         c0 = c1
     return math.nan, math.nan, max_steps * dt, False
 
@@ -239,10 +277,13 @@ def method_steps(dt: float, steps: int, *, renorm=config.LYAP_RENORM, transient=
 
 
 def _direction(direction) -> np.ndarray:
+    """The first perturbation, normalised, as a state row (zero in any state beyond x, y, θ)."""
     u = np.asarray(config.LYAP_DIRECTION if direction is None else direction, dtype=np.float64)
     if u.shape != (3,) or not np.isfinite(u).all() or not np.linalg.norm(u) > 0:
         raise ParameterError(f"direction must be three finite numbers, not all zero, got {direction!r}")
-    return u / np.linalg.norm(u)
+    row = np.zeros(N_STATE)
+    row[[S_X, S_Y, S_THETA]] = u / np.linalg.norm(u)
+    return row
 
 
 def _check_d0(d0) -> float:
@@ -279,9 +320,9 @@ def run_benettin(wall, runs: dict, steps: np.ndarray, *, law="linear", section_p
     n_skip = np.empty(steps.size, np.int64)
     for j in range(steps.size):
         n_renorm[j], n_skip[j] = method_steps(float(dts[j]), int(steps[j]), renorm=renorm, transient=transient)
-    prm = _param_rows(runs, law)
+    prm = param_rows(runs, get_law(law).number)
     geo = tuple(wall.geometry(float(runs["R"].max())))
-    state = np.ascontiguousarray(np.column_stack([runs["x0"], runs["y0"], runs["theta0"]]), dtype=np.float64)
+    state = state_rows(runs)
     out = np.zeros((steps.size, N_OUT))
     _benettin_batch(state, prm, geo, lam, d0, u, n_renorm, n_skip, steps, out)
     res = _exponents(out, n_renorm, dts)
@@ -338,12 +379,12 @@ def lyapunov_exponent(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, 
     n_renorm, n_skip = method_steps(p.dt, n, renorm=renorm, transient=transient)
     lam = resolve_section_period(wall, section_period)
     runs = batch_runs(phi=p.phi, x0=x0, y0=y0, theta0=theta0, v=p.v, alpha=p.alpha, R=p.R, r=p.r, dt=p.dt)
-    prm = _param_rows(runs, get_law(law))[0]
+    prm = param_rows(runs, get_law(law).number)[0]
     n_meas = n // n_renorm - (-(-n_skip // n_renorm))
     hist = np.zeros((n_meas if history else 0, 2))
     out = np.zeros(N_OUT)
-    _benettin(x0, y0, theta0, prm, tuple(wall.geometry(p.R)), lam, d0, u[0], u[1], u[2], n_renorm, n_skip, n,
-              hist, out)
+    _benettin(state_rows(runs)[0], prm, tuple(wall.geometry(p.R)), lam, d0, u, n_renorm, n_skip, n, hist, out,
+              np.empty((BENETTIN_WORK, N_STATE)))
     ex = _exponents(out[None, :], np.array([n_renorm]), np.array([p.dt]))
     return LyapunovResult(
         flow=float(ex["flow"][0]), transverse=float(ex["transverse"][0]), map=float(ex["map"][0]),
@@ -434,7 +475,8 @@ class SectionMap:
 
     def __call__(self, point):
         y, th = (float(q) for q in point)
-        y1, th1, t, ok = _next_forward_crossing(y, th, self.prm, self.geo, self.period, self.max_steps)
+        y1, th1, t, ok = _next_forward_crossing(y, th, self.prm, self.geo, self.period, self.max_steps,
+                                                np.empty((MAP_WORK, N_STATE)))
         return np.array([y1, th1]), t
 
 
@@ -450,7 +492,7 @@ def section_map(wall="square", *, phi, v: float = 1.0, alpha: float = 1.0, R: fl
         raise ParameterError(f"wall '{wall.name}' is not periodic: the section map needs a periodic wall")
     p = run_params(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
     runs = batch_runs(phi=p.phi, v=p.v, alpha=p.alpha, R=p.R, r=p.r, dt=p.dt)
-    return SectionMap(_param_rows(runs, get_law(law))[0], tuple(wall.geometry(p.R)), float(wall.period),
+    return SectionMap(param_rows(runs, get_law(law).number)[0], tuple(wall.geometry(p.R)), float(wall.period),
                       check_steps("max_steps", max_steps))
 
 

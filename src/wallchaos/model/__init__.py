@@ -4,7 +4,7 @@ Nothing here imports any other part of the package (only :mod:`wallchaos.config`
 """
 
 from wallchaos.model import walls
-from wallchaos.model.dynamics import LAWS, ControlLaw, get_law
+from wallchaos.model.laws import LAWS, ControlLaw, get_law
 from wallchaos.model.params import ParameterError, RobotParams, format_phi, parse_phi
 from wallchaos.model.sensor import Reading, sense
 from wallchaos.model.walls import Wall, get_wall, load_wall

@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
 __all__ = [
     "DEFAULTS",
+    "WALL_DEFAULTS",
     "T_MAX",
     "TRANSIENT",
     "PAPER_Y0",
@@ -25,12 +26,20 @@ __all__ = [
     "check_positive",
     "check_finite",
     "check_steps",
+    "check_range",
+    "check_run_values",
+    "check_set_point",
+    "RUN_PARAMETERS",
+    "RANGES",
 ]
 
 
 #: MODEL.md's defaults of the robot's parameters and of a run's initial state; the one place
 #: they are written (every signature and the sweep spec take them from here).
 DEFAULTS = {"v": 1.0, "alpha": 1.0, "R": 4.0, "r": 3.0, "dt": 0.1, "x0": 0.0, "y0": -2.0, "theta0": 0.0}
+
+#: MODEL.md's defaults of the built-in walls: amplitude A, wavelength λ, segments of the sine wall.
+WALL_DEFAULTS = {"amplitude": 1.0, "wavelength": 10.0, "n": 64}
 
 #: Default run length T (MODEL.md's bifurcation protocol: 3000, i.e. 30,000 steps at Δt = 0.1),
 #: used wherever a run length may be left out.
@@ -41,6 +50,25 @@ TRANSIENT = 0.3
 
 #: The paper's nine initial heights y0 = −1.0, −1.5, …, −5.0 (MODEL.md's bifurcation protocol).
 PAPER_Y0 = tuple(-1.0 - 0.5 * i for i in range(9))
+
+
+#: The run parameters of every entry point, in MODEL.md's order (robot, start, step).
+RUN_PARAMETERS = ("phi", "x0", "y0", "theta0", "v", "alpha", "R", "r", "dt")
+
+#: MODEL.md's range of each run parameter: (lower bound, lower bound open, upper bound, as
+#: written in messages). x0, y0, θ0 may be any finite number; r is also bounded by R (see
+#: :func:`check_set_point`).
+RANGES = {
+    "phi": (0.0, True, math.pi, "in (0, pi]"),
+    "v": (0.0, True, math.inf, "> 0"),
+    "alpha": (0.0, True, math.inf, "> 0"),
+    "R": (0.0, True, math.inf, "> 0"),
+    "r": (0.0, False, math.inf, "in [0, R]"),
+    "dt": (0.0, True, math.inf, "> 0"),
+    "x0": (-math.inf, False, math.inf, "a finite number"),
+    "y0": (-math.inf, False, math.inf, "a finite number"),
+    "theta0": (-math.inf, False, math.inf, "a finite number"),
+}
 
 
 class ParameterError(ValueError):
@@ -103,6 +131,42 @@ def check_steps(name: str, value) -> int:
     if n < 1:
         raise ParameterError(f"{name} must be a positive integer, got {_fmt(value)}")
     return n
+
+
+def _number_text(value) -> str:
+    v = value.item() if isinstance(value, (np.generic, np.ndarray)) else value
+    return _fmt(float(v)) if isinstance(v, (float, int)) and not isinstance(v, bool) else _fmt(v)
+
+
+def check_run_values(name: str, values) -> np.ndarray:
+    """Every value of run parameter ``name`` (a number or an array) in MODEL.md's range.
+
+    The one check of the run parameters: :class:`RobotParams`, the batch runners and the
+    sweep specs all call it, so a bad value is refused with the same message everywhere
+    (``"v must be > 0, got -1.0"``, naming the first bad value). Returns the values as a
+    float64 array.
+    """
+    lo, lo_open, hi, shown = RANGES[name]
+    arr = np.asarray(values, dtype=np.float64)
+    finite = np.isfinite(arr)
+    if not finite.all():
+        raise ParameterError(f"{name} must be a finite number, got {_number_text(arr[~finite].flat[0])}")
+    bad = ((arr <= lo) if lo_open else (arr < lo)) | (arr > hi)
+    if bad.any():
+        raise ParameterError(f"{name} must be {shown}, got {_number_text(arr[bad].flat[0])}")
+    return arr
+
+
+def check_set_point(r, R, *, R_from: str | None = None) -> None:
+    """r finite and 0 <= r <= R for every pair of (broadcast) values; ``R_from`` says where R was set."""
+    rr, RR = np.broadcast_arrays(np.asarray(r, dtype=np.float64), np.asarray(R, dtype=np.float64))
+    if not np.isfinite(rr).all():
+        raise ParameterError(f"r must be a finite number, got {_number_text(rr[~np.isfinite(rr)].flat[0])}")
+    bad = (rr < 0.0) | (rr > RR)
+    if bad.any():
+        i = np.flatnonzero(bad.ravel())[0]
+        where = f" (R from {R_from})" if R_from else ""
+        raise ParameterError(f"r must be in [0, R] = [0, {float(RR.flat[i]):g}], got {_number_text(rr.flat[i])}{where}")
 
 
 _PHI_RE = re.compile(
@@ -180,28 +244,18 @@ class RobotParams:
     """
 
     phi: float
-    v: float = 1.0
-    alpha: float = 1.0
-    R: float = 4.0
-    r: float = 3.0
-    dt: float = 0.1
+    v: float = DEFAULTS["v"]
+    alpha: float = DEFAULTS["alpha"]
+    R: float = DEFAULTS["R"]
+    r: float = DEFAULTS["r"]
+    dt: float = DEFAULTS["dt"]
 
     def __post_init__(self):
-        phi = parse_phi(self.phi)
-        object.__setattr__(
-            self, "phi",
-            check_range("phi", phi, 0.0, math.pi, lo_open=True, hi_open=False, shown="(0, pi]"),
-        )
-        for name in ("v", "alpha", "R", "dt"):
-            object.__setattr__(self, name, check_positive(name, getattr(self, name)))
-        r = check_finite("r", self.r)
-        if not 0.0 <= r <= self.R:
-            raise ParameterError(f"r must be in [0, R] = [0, {self.R:g}], got {_fmt(self.r)}")
-        object.__setattr__(self, "r", r)
+        object.__setattr__(self, "phi", parse_phi(self.phi))
+        for name in ("phi", "v", "alpha", "R", "r", "dt"):
+            x = check_finite(name, getattr(self, name))
+            object.__setattr__(self, name, x if name == "r" else float(check_run_values(name, x)))
+        check_set_point(self.r, self.R)  # r's range depends on R
 
     def as_dict(self) -> dict:
         return asdict(self)
-
-    @classmethod
-    def names(cls) -> tuple[str, ...]:
-        return tuple(f.name for f in fields(cls))

@@ -17,11 +17,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from wallchaos._numba_cache import njit
 
 from wallchaos import config
-from wallchaos.model.params import ParameterError, RobotParams, check_finite
-from wallchaos.model.walls import Wall, get_wall
+from wallchaos.model.params import DEFAULTS, ParameterError, RobotParams, check_finite
+from wallchaos.model.walls import get_wall
 
 __all__ = ["sense", "Reading", "NONE", "INTERIOR", "VERTEX", "EDGE_LEFT", "EDGE_RIGHT", "KIND_NAMES"]
 
@@ -43,7 +43,7 @@ _CONE = config.CONE_SLACK
 _ANG = config.ANGLE_SLACK
 
 
-@njit(cache=True, _nrt=False)
+@njit(_nrt=False)
 def _edge_hit(px, py, ex, ey, ax, ay, dx, dy, length, R):
     """Where the ray p + t e (t >= 0, |e| = 1) meets segment a + u d.
 
@@ -104,7 +104,7 @@ def _edge_hit(px, py, ex, ey, ax, ay, dx, dy, length, R):
     return math.sqrt(vx * vx + vy * vy), qx, qy, True
 
 
-@njit(cache=True, _nrt=False)
+@njit(_nrt=False)
 def _box_hidden(x0, x1, y0, y1, lx, ly, rx, ry, wide, eps):
     """True when the box (relative to p) lies wholly outside the sector's cone.
 
@@ -123,7 +123,7 @@ def _box_hidden(x0, x1, y0, y1, lx, ly, rx, ry, wide, eps):
     return max_cr < -eps and min_cl > eps and min_cr < -eps and max_cl > eps
 
 
-@njit(cache=True, _nrt=False)
+@njit(_nrt=False)
 def sensor_kernel(px, py, hx, hy, cphi, sphi, full, R, geo):
     """Sensor reading at p = (px, py) heading h = (hx, hy); Φ given by its cos and sin.
 
@@ -255,7 +255,7 @@ def sensor_kernel(px, py, hx, hy, cphi, sphi, full, R, geo):
     return best, bqx, bqy, bseg, bcopy, bkind
 
 
-@njit(cache=True, _nrt=False)
+@njit(_nrt=False)
 def _sense_many(px, py, theta, phi, R, geo, out_s, out_q, out_seg, out_copy, out_kind):
     """Readings at many poses (one Φ and R), for the public :func:`sense` and the tests."""
     cphi = math.cos(phi)
@@ -289,7 +289,7 @@ class Reading:
     kind: np.ndarray
 
 
-def sense(wall, x, y, theta, *, phi, R: float = 4.0, return_details: bool = False):
+def sense(wall, x, y, theta, *, phi, R: float = DEFAULTS["R"], return_details: bool = False):
     """The sensor reading at pose(s) ``(x, y, θ)``.
 
     Parameters

@@ -27,7 +27,7 @@ from typing import NamedTuple
 import numpy as np
 
 from wallchaos import config
-from wallchaos.model.params import ParameterError, check_positive, check_steps
+from wallchaos.model.params import WALL_DEFAULTS, ParameterError, check_positive, check_steps
 
 __all__ = [
     "Wall",
@@ -160,9 +160,6 @@ class Wall:
     def n_segments(self) -> int:
         return len(self.segments[0])
 
-    def bounds_y(self) -> tuple[float, float]:
-        return float(self.vertices[:, 1].min()), float(self.vertices[:, 1].max())
-
     def points(self, x_min: float | None = None, x_max: float | None = None) -> np.ndarray:
         """The wall's vertices as one chain covering ``[x_min, x_max]`` (for drawing).
 
@@ -188,10 +185,6 @@ class Wall:
         for key, value in self.params.items():
             d[f"wall_{key}"] = value
         return d
-
-    def to_json(self) -> str:
-        return json.dumps({"name": self.name, "kind": self.kind, "params": self.params,
-                           "points": self.vertices.tolist()})
 
     # --- compiled geometry --------------------------------------------------------------
 
@@ -222,28 +215,29 @@ def _shape(amplitude, wavelength):
     return check_positive("amplitude", amplitude), check_positive("wavelength", wavelength)
 
 
-def square(amplitude: float = 1.0, wavelength: float = 10.0) -> Wall:
+def square(amplitude: float = WALL_DEFAULTS["amplitude"], wavelength: float = WALL_DEFAULTS["wavelength"]) -> Wall:
     """Square wave: high (y = A) on the first half period, vertical pieces included."""
     A, lam = _shape(amplitude, wavelength)
     pts = [(0, -A), (0, A), (lam / 2, A), (lam / 2, -A), (lam, -A)]
     return Wall(pts, "periodic", "square", {"amplitude": A})
 
 
-def triangle(amplitude: float = 1.0, wavelength: float = 10.0) -> Wall:
+def triangle(amplitude: float = WALL_DEFAULTS["amplitude"], wavelength: float = WALL_DEFAULTS["wavelength"]) -> Wall:
     """Triangle wave rising through 0 at x = 0."""
     A, lam = _shape(amplitude, wavelength)
     pts = [(0, 0), (lam / 4, A), (3 * lam / 4, -A), (lam, 0)]
     return Wall(pts, "periodic", "triangle", {"amplitude": A})
 
 
-def sawtooth(amplitude: float = 1.0, wavelength: float = 10.0) -> Wall:
+def sawtooth(amplitude: float = WALL_DEFAULTS["amplitude"], wavelength: float = WALL_DEFAULTS["wavelength"]) -> Wall:
     """Rising ramp from −A to A with a vertical drop at each multiple of λ."""
     A, lam = _shape(amplitude, wavelength)
     pts = [(0, -A), (lam, A), (lam, -A)]
     return Wall(pts, "periodic", "sawtooth", {"amplitude": A})
 
 
-def sine(amplitude: float = 1.0, wavelength: float = 10.0, n: int = 64) -> Wall:
+def sine(amplitude: float = WALL_DEFAULTS["amplitude"], wavelength: float = WALL_DEFAULTS["wavelength"],
+         n: int = WALL_DEFAULTS["n"]) -> Wall:
     """y = A sin(2πx/λ) sampled at n + 1 evenly spaced x: n segments per period."""
     A, lam = _shape(amplitude, wavelength)
     n = check_steps("n", n)
@@ -253,7 +247,7 @@ def sine(amplitude: float = 1.0, wavelength: float = 10.0, n: int = 64) -> Wall:
     return Wall(np.column_stack([x, y]), "periodic", "sine", {"amplitude": A, "n": n})
 
 
-def flat(wavelength: float = 10.0) -> Wall:
+def flat(wavelength: float = WALL_DEFAULTS["wavelength"]) -> Wall:
     """The line y = 0 (one segment per period)."""
     lam = check_positive("wavelength", wavelength)
     return Wall([(0, 0), (lam, 0)], "periodic", "flat", {})
@@ -337,7 +331,8 @@ def _read_csv_points(p: Path, text: str) -> list[tuple[float, float]]:
     return pts
 
 
-def get_wall(wall, *, amplitude: float = 1.0, wavelength: float = 10.0, n: int = 64,
+def get_wall(wall, *, amplitude: float = WALL_DEFAULTS["amplitude"], wavelength: float = WALL_DEFAULTS["wavelength"],
+             n: int = WALL_DEFAULTS["n"],
              kind: str | None = None) -> Wall:
     """A :class:`Wall` from a Wall, a built-in name, or a path to a CSV/JSON file."""
     if isinstance(wall, Wall):
@@ -359,11 +354,6 @@ def get_wall(wall, *, amplitude: float = 1.0, wavelength: float = 10.0, n: int =
 
 
 # --- spatial hash ------------------------------------------------------------------------
-
-
-def _box_gap(a_lo, a_hi, b_lo, b_hi):
-    """Gap between intervals (0 when they overlap), elementwise."""
-    return np.maximum(0.0, np.maximum(b_lo - a_hi, a_lo - b_hi))
 
 
 def _build_tree(seg: np.ndarray):

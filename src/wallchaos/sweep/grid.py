@@ -26,9 +26,10 @@ from typing import Callable
 import numpy as np
 import xarray as xr
 
-from wallchaos.model.dynamics import get_law
-from wallchaos.integrate.rk4 import _RUN_FIELDS, _wrap_array, batch_runs, resolve_section_period, run_section_kernel
-from wallchaos.model.params import ParameterError, parse_phi
+from wallchaos.integrate.crossing import wrap_angles
+from wallchaos.integrate.rk4 import batch_runs, resolve_section_period, run_section_kernel
+from wallchaos.model.laws import get_law
+from wallchaos.model.params import RUN_PARAMETERS, ParameterError, parse_phi
 from wallchaos.model.walls import get_wall
 
 __all__ = ["run_grid", "register_record", "RECORDS", "Record", "grid_runs", "section_record"]
@@ -123,7 +124,7 @@ def section_record(ctx: RunContext) -> dict:
 
 def final_record(ctx: RunContext) -> dict:
     return {"x_final": ((), ctx.final[:, 0]), "y_final": ((), ctx.final[:, 1]),
-            "theta_final": ((), _wrap_array(ctx.final[:, 2]))}
+            "theta_final": ((), wrap_angles(ctx.final[:, 2]))}
 
 
 register_record("section", section_record, "section values after the transient, both directions")
@@ -263,7 +264,7 @@ def grid_dataset(wall, law, dims, coords, runs, out, attrs) -> xr.Dataset:
     for name, (extra, arr) in out.items():
         data[name] = (dims + tuple(extra), arr.reshape(shape + arr.shape[1:]))
     ds = xr.Dataset(data, coords={d: coords[d] for d in dims})
-    fixed = {k: float(runs[k][0]) for k in _RUN_FIELDS if k not in dims}
+    fixed = {k: float(runs[k][0]) for k in RUN_PARAMETERS if k not in dims}
     ds.attrs.update({"model": "wallchaos (MODEL.md)", "control_law": get_law(law).name, **wall.describe(),
                      **fixed, **attrs})
     return ds

@@ -42,8 +42,9 @@ from pathlib import Path
 
 import numpy as np
 
-from wallchaos.model.dynamics import LAWS
-from wallchaos.model.params import ParameterError, check_finite, check_range, check_steps, parse_phi
+from wallchaos.model.laws import get_law
+from wallchaos.model.params import (ParameterError, check_finite, check_range, check_run_values, check_set_point,
+                                    check_steps, parse_phi)
 from wallchaos.model.walls import BUILTIN_WALLS, KINDS, Wall, load_wall
 from wallchaos.sweep.grid import DEFAULTS, RECORDS
 
@@ -304,8 +305,12 @@ class SweepSpec:
 
         if self.max_points is not None:
             object.__setattr__(self, "max_points", _integer("max_points", self.max_points, minimum=0))
-        if not isinstance(self.law, str) or self.law not in LAWS:
-            _fail("law", f"unknown control law {self.law!r}: use one of {', '.join(LAWS)}")
+        if not isinstance(self.law, str):
+            _fail("law", f"must be a control law's name, got {self.law!r}")
+        try:
+            get_law(self.law)
+        except ParameterError as exc:
+            _fail("law", str(exc))
         if self.section_period is not None:
             object.__setattr__(self, "section_period", _positive("section_period", self.section_period))
         else:
@@ -376,27 +381,26 @@ def _positive(key: str, value) -> float:
 
 
 def _check_ranges(axes: dict, fixed: dict) -> None:
-    """MODEL.md's ranges, each refused under the key that set the value."""
+    """MODEL.md's ranges (model.params' one check), each refused under the key that set the value."""
     def values(name):
         if name in axes:
             return f"axes.{name}", axes[name]
         return (f"fixed.{name}" if name in fixed else f"the default {name}"), \
             np.atleast_1d(np.float64(fixed.get(name, DEFAULTS[name])))
 
-    for name, lo, lo_open, shown in (("phi", 0.0, True, "in (0, pi]"), ("v", 0.0, True, "> 0"),
-                                     ("alpha", 0.0, True, "> 0"), ("R", 0.0, True, "> 0"),
-                                     ("dt", 0.0, True, "> 0"), ("r", 0.0, False, "in [0, R]")):
+    for name in ("phi", "v", "alpha", "R", "dt"):
         key, arr = values(name)
-        bad = (arr <= lo) if lo_open else (arr < lo)
-        if name == "phi":
-            bad |= arr > math.pi
-        if bad.any():
-            _fail(key, f"{name} must be {shown}, got {float(arr[bad][0])!r}")
+        try:
+            check_run_values(name, arr)
+        except ParameterError as exc:
+            _fail(key, str(exc))
     r_key, r = values("r")
     R_key, R = values("R")
-    if r.max() > R.min():
-        _fail(r_key, f"r must be in [0, R]: r = {float(r.max())!r} exceeds R = {float(R.min())!r} ({R_key}) "
-                     "for some runs of the grid")
+    try:
+        # The grid is an outer product: every r meets every R.
+        check_set_point(r[:, None], R[None, :], R_from=None if R_key.startswith("the default") else R_key)
+    except ParameterError as exc:
+        _fail(r_key, str(exc))
 
 
 # --- TOML ----------------------------------------------------------------------------------
