@@ -62,9 +62,9 @@ def _serve() -> int:
     print("ready", flush=True)
     for line in sys.stdin:
         name, steps = line.split()
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         wc.batch_section(walls[name], phi=PHIS, y0=-2.0, steps=int(steps), parallel=False)
-        print(time.perf_counter() - t, flush=True)
+        print(time.perf_counter() - t, time.process_time() - c, flush=True)
     return 0
 
 
@@ -78,10 +78,12 @@ class _Worker:
         if self.proc.stdout.readline().strip() != "ready":
             raise SystemExit(f"the worker for {src} failed to start")
 
-    def time(self, name: str, steps: int) -> float:
+    def time(self, name: str, steps: int) -> tuple[float, float]:
+        """(wall-clock, CPU) seconds of one timed batch."""
         self.proc.stdin.write(f"{name} {steps}\n")
         self.proc.stdin.flush()
-        return float(self.proc.stdout.readline())
+        wall, cpu = self.proc.stdout.readline().split()
+        return float(wall), float(cpu)
 
     def close(self):
         self.proc.stdin.close()
@@ -92,14 +94,20 @@ def _load() -> str:
     return " ".join(Path("/proc/loadavg").read_text().split()[:3])
 
 
-def compare(baseline: str, steps: int, repeats: int, cpu: int | None) -> dict:
-    """Median 1-core steps per second of this build and of ``baseline``, measured alternately."""
+def compare(baseline: str, steps: int, repeats: int, cpu: int | None, names=WALL_NAMES) -> dict:
+    """Median 1-core steps per second of this build and of ``baseline``, measured alternately.
+
+    Rates are steps per second of the worker's CPU time (``time.process_time``): on a
+    shared machine the wall clock also counts the time other processes held the core,
+    which can swing a repeat by tens of percent; the CPU time does not. The wall-clock
+    rates are reported beside them.
+    """
     new = _Worker(str(HERE.parent.parent / "src"), cpu)
     base = _Worker(str(Path(baseline).resolve()), cpu)
-    times = {name: {"new": [], "baseline": []} for name in WALL_NAMES}
+    times = {name: {"new": [], "baseline": []} for name in names}
     try:
         for rep in range(repeats):
-            for name in WALL_NAMES:
+            for name in names:
                 order = [("new", new), ("baseline", base)]
                 for label, worker in (order if rep % 2 == 0 else order[::-1]):
                     times[name][label].append(worker.time(name, steps))
@@ -109,10 +117,17 @@ def compare(baseline: str, steps: int, repeats: int, cpu: int | None) -> dict:
     runs = PHIS.size * steps
     out = {}
     for name, t in times.items():
-        a, b = runs / statistics.median(t["new"]), runs / statistics.median(t["baseline"])
-        out[name] = {"new": a, "baseline": b, "ratio": a / b,
-                     "spread_new": (max(t["new"]) - min(t["new"])) / statistics.median(t["new"]),
-                     "spread_baseline": (max(t["baseline"]) - min(t["baseline"])) / statistics.median(t["baseline"])}
+        r = {}
+        for label in ("new", "baseline"):
+            cpu = [c for _w, c in t[label]]
+            r[label] = runs / statistics.median(cpu)
+            r[f"{label}_wall"] = runs / statistics.median([w for w, _c in t[label]])
+            r[f"spread_{label}"] = (max(cpu) - min(cpu)) / statistics.median(cpu)
+            r[f"{label}_best"] = runs / min(cpu)
+        r["ratio"] = r["new"] / r["baseline"]
+        r["ratio_best"] = r["new_best"] / r["baseline_best"]
+        r["ratio_wall"] = r["new_wall"] / r["baseline_wall"]
+        out[name] = r
     return out
 
 
@@ -121,16 +136,18 @@ def main_baseline(a) -> int:
     print(f"workload: 8 runs per wall (Φ = kπ/8, y0 = −2, paper defaults), {a.steps:,} steps each, 1 core; "
           f"median of {a.repeats} alternating repeats")
     print(f"new: {HERE.parent.parent / 'src'}   baseline: {Path(a.baseline).resolve()}")
-    res = compare(a.baseline, a.steps, a.repeats, a.cpu)
+    res = compare(a.baseline, a.steps, a.repeats, a.cpu, a.walls or WALL_NAMES)
     print(f"load average after: {_load()}")
     print()
-    head = f"{'wall':9s} {'new':>12s} {'baseline':>12s} {'new/base':>9s} {'spread new':>11s} {'spread base':>12s}"
+    head = (f"{'wall':9s} {'new':>12s} {'baseline':>12s} {'new/base':>9s} {'spread new':>11s} {'spread base':>12s}"
+            f" {'best new/base':>14s} {'wall-clock new/base':>20s}")
     print(head)
     print("-" * len(head))
     for name, r in res.items():
         print(f"{name:9s} {r['new']:12,.0f} {r['baseline']:12,.0f} {r['ratio']:8.3f}x {r['spread_new']:10.1%} "
-              f"{r['spread_baseline']:11.1%}")
-    print("(steps per second; spread = (max − min) / median of the repeats)")
+              f"{r['spread_baseline']:11.1%} {r['ratio_best']:13.3f}x {r['ratio_wall']:19.3f}x")
+    print("(steps per CPU second, median; spread = (max − min) / median of the repeats' CPU times; best: the\n"
+          " fastest repeat of each, the least disturbed by other processes; wall-clock: medians of elapsed time)")
     if a.json:
         Path(a.json).write_text(json.dumps({"steps": a.steps, "repeats": a.repeats, "results": res}, indent=2))
     return 0
@@ -197,6 +214,7 @@ def main(argv=None) -> int:
     ap.add_argument("--json", help="also write the figures to this JSON file")
     ap.add_argument("--baseline", metavar="SRC_DIR", help="compare 1-core rates with the build in SRC_DIR")
     ap.add_argument("--cpu", type=int, default=None, help="with --baseline: pin both workers to this CPU")
+    ap.add_argument("--walls", nargs="+", choices=WALL_NAMES, help="with --baseline: only these walls")
     ap.add_argument("--serve", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.serve:
