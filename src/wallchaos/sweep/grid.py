@@ -26,10 +26,11 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from wallchaos.model.dynamics import get_law
+from wallchaos.integrate.crossing import wrap_angles
 from wallchaos.integrate.rk4 import batch_runs, resolve_section_period, run_section_kernel
+from wallchaos.model.laws import get_law
 from wallchaos.model.params import DEFAULTS as MODEL_DEFAULTS
-from wallchaos.model.params import T_MAX, TRANSIENT, ParameterError, parse_phi
+from wallchaos.model.params import RUN_PARAMETERS, T_MAX, TRANSIENT, ParameterError, parse_phi
 from wallchaos.model.walls import get_wall
 # RECORDS is imported from here by wallchaos.sweep.plan.
 from wallchaos.sweep.records import RECORDS, get_record
@@ -38,7 +39,7 @@ __all__ = ["RunContext", "grid_runs", "compute_runs", "section_record", "final_r
            "transient_drop", "run_length", "default_max_points", "grid_dataset", "DEFAULTS", "RECORDS"]
 
 #: A grid's run parameters in their canonical order, with MODEL.md's defaults (``phi`` has none).
-DEFAULTS = {"phi": None, **{k: MODEL_DEFAULTS[k] for k in ("x0", "y0", "theta0", "v", "alpha", "R", "r", "dt")}}
+DEFAULTS = {"phi": None, **{k: MODEL_DEFAULTS[k] for k in RUN_PARAMETERS if k != "phi"}}
 
 
 @dataclass
@@ -83,12 +84,6 @@ def after_transient(series: np.ndarray, transient: float) -> np.ndarray:
     return series[transient_drop(len(series), transient):]
 
 
-def _wrapped(theta: np.ndarray) -> np.ndarray:
-    """Angles wrapped to (−π, π]: :func:`wallchaos.integrate.section.wrap_angle`, vectorised."""
-    w = np.mod(theta, 2 * np.pi)
-    return np.where(w > np.pi, w - 2 * np.pi, w)
-
-
 def section_record(ctx: RunContext) -> dict:
     """The ``section`` record (see the module)."""
     n = ctx.counts.size
@@ -119,7 +114,7 @@ def section_record(ctx: RunContext) -> dict:
 def final_record(ctx: RunContext) -> dict:
     """The ``final`` record: the final state of each run."""
     return {"x_final": ((), ctx.final[:, 0]), "y_final": ((), ctx.final[:, 1]),
-            "theta_final": ((), _wrapped(ctx.final[:, 2]))}
+            "theta_final": ((), wrap_angles(ctx.final[:, 2]))}
 
 
 
@@ -193,7 +188,7 @@ def grid_dataset(wall, law, dims, coords, runs, out, attrs) -> xr.Dataset:
     for name, (extra, arr) in out.items():
         data[name] = (dims + tuple(extra), arr.reshape(shape + arr.shape[1:]))
     ds = xr.Dataset(data, coords={d: coords[d] for d in dims})
-    fixed = {k: float(runs[k][0]) for k in DEFAULTS if k not in dims}
+    fixed = {k: float(runs[k][0]) for k in RUN_PARAMETERS if k not in dims}
     ds.attrs.update({"model": "wallchaos (MODEL.md)", "control_law": get_law(law).name, **wall.describe(),
                      **fixed, **attrs})
     return ds
