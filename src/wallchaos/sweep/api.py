@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import xarray as xr
 
-from wallchaos.model.dynamics import get_law
+from wallchaos.model.laws import get_law
 from wallchaos.model.params import TRANSIENT
 from wallchaos.model.walls import get_wall
 from wallchaos.sweep.engine import execute
