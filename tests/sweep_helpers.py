@@ -1,5 +1,6 @@
-"""Shared by the sweep tests: bitwise comparison, a record from outside the package, and
-a real Dask cluster of separate processes on 127.0.0.1.
+"""Shared by the sweep tests: bitwise comparison, a record from outside the package, a
+real Dask cluster of separate processes on 127.0.0.1, and an S3-compatible server (moto's
+standalone server) on 127.0.0.1 for the Zarr store on object storage.
 
 This module is importable by Dask workers started with ``PYTHONPATH`` holding tests/, which
 is how :func:`spread_record` (registered here, not in wallchaos) reaches them: by reference.
@@ -127,3 +128,83 @@ class ProcessCluster:
 
 def chunk_files(store: Path):
     return sorted((Path(store) / "chunks").glob("w*-c*.nc"))
+
+
+_FS: dict = {}
+
+
+def done_chunks(store) -> list[str]:
+    """Names of the chunks a store holds as finished: netCDF chunk files, or a Zarr
+    store's completion markers (listed afresh, never from a cache)."""
+    text = str(store)
+    if "://" not in text and not text.rstrip("/").endswith(".zarr"):
+        return [f.stem for f in chunk_files(store)]
+    import fsspec
+
+    # One client per location (making one costs a fraction of a second), listing afresh.
+    if text not in _FS:
+        _FS[text] = fsspec.url_to_fs(text, use_listings_cache=False)
+    fs, root = _FS[text]
+    fs.invalidate_cache()
+    try:
+        names = fs.ls(f"{root}/sweep_done", detail=False)
+    except FileNotFoundError:
+        return []
+    return sorted(n.rsplit("/", 1)[-1][:-len(".json")] for n in names if n.endswith(".json"))
+
+
+def free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class S3Server:
+    """moto's S3-compatible server on 127.0.0.1 and a free port, with one bucket.
+
+    ``env`` holds the ``AWS_*`` variables that point a client (s3fs, boto) at it; the
+    session fixture puts them in ``os.environ``, so that every subprocess the tests start
+    (sweeps, Dask workers) reaches the same server with the real client library.
+    """
+
+    def __init__(self, folder: Path, bucket: str = "wallchaos", timeout: float = 60.0):
+        import urllib.request
+
+        self.port = free_port()
+        self.bucket = bucket
+        self.endpoint = f"http://127.0.0.1:{self.port}"
+        self.env = {"AWS_ENDPOINT_URL": self.endpoint, "AWS_ACCESS_KEY_ID": "testing",
+                    "AWS_SECRET_ACCESS_KEY": "testing", "AWS_DEFAULT_REGION": "us-east-1"}
+        self.log = Path(folder) / "moto.log"
+        self.proc = subprocess.Popen([sys.executable, "-m", "moto.server", "-H", "127.0.0.1", "-p", str(self.port)],
+                                     stdout=subprocess.DEVNULL, stderr=open(self.log, "w"), start_new_session=True)
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                urllib.request.urlopen(self.endpoint + "/moto-api/", timeout=2).close()
+                break
+            except OSError:
+                if time.monotonic() > deadline or self.proc.poll() is not None:
+                    self.close()
+                    raise RuntimeError("the S3 server did not start: " + self.log.read_text()[-2000:])
+                time.sleep(0.1)
+
+    def filesystem(self):
+        import s3fs
+
+        return s3fs.S3FileSystem(endpoint_url=self.endpoint, key="testing", secret="testing",
+                                 use_listings_cache=False, skip_instance_cache=True)
+
+    def url(self, name: str) -> str:
+        return f"s3://{self.bucket}/{name}"
+
+    def close(self):
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(timeout=15)

@@ -1,5 +1,6 @@
 """Executors: the same bits embedded, on a real Dask cluster, with any chunking, after
-SIGKILLs of the sweep and of a Dask worker."""
+SIGKILLs of the sweep and of a Dask worker; into a netCDF-chunk folder, a local Zarr store
+and a Zarr store on an S3-compatible server."""
 
 import signal
 import subprocess
@@ -7,14 +8,17 @@ import sys
 import textwrap
 import threading
 import time
+import uuid
+from pathlib import Path
 
 import numpy as np
 import pytest
-from sweep_helpers import TESTS, ProcessCluster, _env, assert_bitwise, chunk_files
+from sweep_helpers import TESTS, ProcessCluster, _env, assert_bitwise, chunk_files, done_chunks
 
 from wallchaos.cli import main
 from wallchaos.model.params import ParameterError
 from wallchaos.sweep import open_store, run_grid, run_sweep
+from wallchaos.sweep.location import store_class
 from wallchaos.sweep.store import Store
 from wallchaos.model.walls import triangle
 
@@ -30,7 +34,8 @@ def reference():
 
 
 @pytest.fixture(scope="module")
-def cluster(tmp_path_factory):
+def cluster(tmp_path_factory, s3):
+    # After the S3 server: the workers inherit the AWS_* variables that point s3fs at it.
     c = ProcessCluster(tmp_path_factory.mktemp("dask"), n_workers=2)
     yield c
     c.close()
@@ -59,6 +64,23 @@ def test_dask_cluster_of_processes_matches_embedded(cluster, reference, tmp_path
     log = Store.open(store).sessions()[-1]
     assert log["computed"] == 5 and "2 workers" in log["executor"]
     assert cluster.client.status == "running"   # a Client passed in is left open
+
+
+def test_dask_workers_write_straight_to_object_storage(cluster, reference, s3):
+    loc = s3.url(f"{uuid.uuid4().hex[:12]}/dask.zarr")
+    ds = run_grid("sawtooth", scheduler=cluster.client, store=loc, chunk_runs=4, **KW)   # blocks (1, 3)
+    assert_bitwise(reference, ds)
+    assert_bitwise(reference, open_store(loc))
+    log = store_class(loc).open(loc).sessions()[-1]
+    assert log["computed"] == len(done_chunks(loc)) == 7 and "2 workers" in log["executor"]
+
+
+def test_a_memory_store_the_workers_cannot_see_is_refused(cluster, tmp_path):
+    # memory:// is each process's own: the workers do not find the store the client made.
+    # (Dask hands the worker's ParameterError back as a plain Exception holding it.)
+    with pytest.raises(Exception, match="the store must be a location the workers share"):
+        run_grid("sawtooth", scheduler=cluster.client, store=f"memory://{uuid.uuid4().hex}.zarr", chunk_runs=7,
+                 **KW)
 
 
 def test_relative_store_path_reaches_the_workers(cluster, reference, tmp_path, monkeypatch):
@@ -125,18 +147,32 @@ def _sweep_spec(tmp_path, chunk_runs):
     return spec
 
 
-def test_sigkill_of_the_sweep_at_random_points_then_resume(tmp_path):
-    spec = _sweep_spec(tmp_path, chunk_runs=2)     # 48 runs, 24 chunks
+@pytest.fixture(params=["netcdf", "zarr", "s3"])
+def location(request, tmp_path):
+    """A new store: a netCDF-chunk folder, a local Zarr store, a Zarr store on S3."""
+    if request.param == "s3":
+        return request.getfixturevalue("s3").url(f"{uuid.uuid4().hex[:12]}/fault.zarr")
+    return str(tmp_path / ("s.zarr" if request.param == "zarr" else "s"))
+
+
+def _clean(store) -> bool:
+    """No temporary or moved-aside files (a netCDF-chunk folder's; a Zarr store has none)."""
+    folder = Path(store) / "chunks"
+    return "://" in str(store) or not (list(folder.glob(".*.part")) or list(folder.glob("*.corrupt")))
+
+
+def test_sigkill_of_the_sweep_at_random_points_then_resume(tmp_path, location):
+    spec = _sweep_spec(tmp_path, chunk_runs=2)     # 48 runs, 24 chunks (block chunks of 2 y0 values)
     reference = run_sweep(spec, progress=False)
-    store = tmp_path / "s"
+    store = location
     cmd = [sys.executable, "-m", "wallchaos", "sweep", str(spec), "--out", str(store), "--no-progress"]
     rng = np.random.default_rng(5)
     kills = 0
     for target in (0, 4, 10, 17):
         proc = subprocess.Popen(cmd, env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
         deadline = time.monotonic() + 120
-        while len(chunk_files(store)) < target and proc.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.005)
+        while len(done_chunks(store)) < target and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.005 if "://" not in store else 0.05)
         time.sleep(rng.uniform(0.0, 0.6 if target == 0 else 0.08))
         if proc.poll() is None:
             proc.send_signal(signal.SIGKILL)
@@ -144,31 +180,30 @@ def test_sigkill_of_the_sweep_at_random_points_then_resume(tmp_path):
         proc.wait(timeout=60)
         proc.stderr.close()
     assert kills >= 3
-    before = len(chunk_files(store))
+    before = len(done_chunks(store))
     done = subprocess.run(cmd, env=_env(), capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert "already done" in done.stderr and "24 chunks" in done.stderr
-    last = Store.open(store).sessions()[-1]
+    last = store_class(store).open(store).sessions()[-1]
     assert last["skipped"] == before >= 10 and last["computed"] == 24 - before
-    assert not list((store / "chunks").glob(".*.part")) and not list((store / "chunks").glob("*.corrupt"))
-    assert len(chunk_files(store)) == 24
+    assert _clean(store) and len(done_chunks(store)) == 24
     assert_bitwise(reference, open_store(store))
 
 
-def test_killing_a_dask_worker_mid_sweep(tmp_path):
-    spec = _sweep_spec(tmp_path, chunk_runs=3)     # 16 chunks
+def test_killing_a_dask_worker_mid_sweep(tmp_path, location):
+    spec = _sweep_spec(tmp_path, chunk_runs=3)     # 16 chunks (of 3 runs; 8 x 2 blocks of 3 y0 in Zarr)
     reference = run_sweep(spec, progress=False)
     c = ProcessCluster(tmp_path / "dask", n_workers=2)
     try:
-        store = tmp_path / "s"
+        store = location
         box = {}
         t = threading.Thread(target=lambda: box.setdefault("ds", run_sweep(spec, store, scheduler=c.address,
                                                                             progress=False)))
         t.start()
         deadline = time.monotonic() + 120
-        while len(chunk_files(store)) < 3 and time.monotonic() < deadline:
-            time.sleep(0.01)
-        at_kill = len(chunk_files(store))
+        while len(done_chunks(store)) < 3 and time.monotonic() < deadline:
+            time.sleep(0.01 if "://" not in store else 0.05)
+        at_kill = len(done_chunks(store))
         victim = next(a for a, w in c.client.scheduler_info()["workers"].items() if w["name"] == "w0")
         busy = c.client.processing()[victim]
         c.workers[0].send_signal(signal.SIGKILL)
@@ -180,5 +215,5 @@ def test_killing_a_dask_worker_mid_sweep(tmp_path):
     assert 3 <= at_kill < 16 and busy   # it died holding a chunk
     assert_bitwise(reference, box["ds"])
     assert_bitwise(reference, open_store(store))
-    assert not list((store / "chunks").glob(".*.part"))
-    assert Store.open(store).sessions()[-1]["computed"] == 16
+    assert _clean(store)
+    assert store_class(store).open(store).sessions()[-1]["computed"] == 16

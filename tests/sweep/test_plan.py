@@ -75,3 +75,27 @@ def test_spatial_hash_range_is_checked_and_does_not_change_results():
         assert x.tobytes() == y.tobytes()   # a wider hash lists more, and culling removes it exactly
     with pytest.raises(ParameterError, match="geometry_R must be >= every run's R"):
         run_section_kernel(wall, runs, steps, "linear", 10.0, geometry_R=3.0)
+
+
+@pytest.mark.parametrize("shape, chunk_runs, block", [
+    ((7, 3), 1, (1, 1)), ((7, 3), 2, (1, 2)), ((7, 3), 3, (1, 3)), ((7, 3), 7, (2, 3)), ((7, 3), 99, (7, 3)),
+    ((4, 3, 5), 16, (1, 3, 5)), ((4, 3, 5), 14, (1, 2, 5)), ((4, 3, 5), 45, (3, 3, 5)),
+])
+def test_block_chunks_are_contiguous_blocks_of_the_grid(shape, chunk_runs, block):
+    from wallchaos.sweep.plan import block_shape
+
+    assert block_shape(shape, chunk_runs) == block
+    axes = {name: np.linspace(0.5, 1.5, n) for name, n in zip(("phi", "y0", "r"), shape)}
+    plan = make_plan(SweepSpec(walls=(sawtooth(), square()), labels=("a", "b"), axes=axes, steps=10))
+    chunks = plan.block_chunks(chunk_runs)
+    for w in (0, 1):
+        mine = [c for c in chunks if c.wall == w]
+        assert [c.index for c in mine] == list(range(len(mine)))
+        assert mine[0].start == 0 and mine[-1].stop == math.prod(shape)
+        assert all(a.stop == b.start for a, b in zip(mine, mine[1:]))        # contiguous, in order
+        index = np.arange(math.prod(shape)).reshape(shape)
+        for c in mine:                                                      # each one a block
+            where = np.argwhere((index >= c.start) & (index < c.stop))
+            lo, hi = where.min(axis=0), where.max(axis=0) + 1
+            assert np.prod(hi - lo) == c.stop - c.start <= max(1, chunk_runs)
+            assert all(h - l <= b for l, h, b in zip(lo, hi, block))

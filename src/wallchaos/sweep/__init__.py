@@ -6,7 +6,8 @@ share the same chunking, storage and executors:
 
 - ``spec``: a sweep described in TOML (:func:`load_spec`, :class:`SweepSpec`), validated whole;
 - ``plan``: the runs, the chunks and the grid-wide values that keep results chunk-independent;
-- ``store``: the resumable chunked store (:func:`open_store`);
+- ``store``, ``zarr_store``: the resumable chunked stores, a folder of netCDF chunk files or a
+  Zarr v3 store at any fsspec location; ``location`` picks one (:func:`open_store`);
 - ``engine``: the embedded and Dask executors, progress and the summary (:func:`run_sweep`);
 - ``grid``: :func:`run_grid` and the records (:func:`register_record`).
 """
@@ -14,7 +15,7 @@ share the same chunking, storage and executors:
 from wallchaos.sweep.grid import RECORDS, Record, RunContext, register_record, run_grid
 from wallchaos.sweep.engine import SweepSummary, run_sweep
 from wallchaos.sweep.spec import SweepSpec, load_spec
-from wallchaos.sweep.store import open_store
+from wallchaos.sweep.location import open_store
 
 __all__ = ["run_grid", "run_sweep", "open_store", "load_spec", "SweepSpec", "SweepSummary",
            "register_record", "RECORDS", "Record", "RunContext"]

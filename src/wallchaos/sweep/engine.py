@@ -30,6 +30,7 @@ import datetime
 import math
 import sys
 import time
+import uuid
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -39,7 +40,7 @@ from wallchaos.model.params import ParameterError
 from wallchaos.sweep.grid import compute_runs
 from wallchaos.sweep.plan import Chunk, Plan, assemble, auto_chunk_runs, canonical_array, make_plan
 from wallchaos.sweep.spec import SweepSpec, load_spec
-from wallchaos.sweep.store import Store, open_store, write_chunk
+from wallchaos.sweep.location import open_store, store_class
 
 __all__ = ["run_sweep", "execute", "run_chunk", "ChunkTask", "ChunkResult", "SweepSummary"]
 
@@ -63,7 +64,7 @@ class ChunkTask:
     section_period: float
     geometry_R: float
     spec_hash: str
-    store: str | None = None
+    store: object = None   # the store's writer (NetcdfWriter, ZarrWriter), or None: results returned
 
     @property
     def n_steps(self) -> int:
@@ -98,12 +99,12 @@ def run_chunk(task: ChunkTask, parallel: bool = False, progress=None) -> ChunkRe
         out[name] = (tuple(extra), canonical_array(arr))
     digest = None
     if task.store is not None:
-        digest = write_chunk(task.store, task.chunk, out, spec_hash=task.spec_hash, label=task.label)
+        digest = task.store.write(task.chunk, out, spec_hash=task.spec_hash, label=task.label)
         out = None
     return ChunkResult(task.chunk, task.n_steps, time.perf_counter() - t0, out, digest)
 
 
-def _task(plan: Plan, chunk: Chunk, store: str | None) -> ChunkTask:
+def _task(plan: Plan, chunk: Chunk, store) -> ChunkTask:
     wp = plan.walls[chunk.wall]
     sl = slice(chunk.start, chunk.stop)
     return ChunkTask(chunk, wp.label, wp.wall, {k: np.ascontiguousarray(v[sl]) for k, v in wp.runs.items()},
@@ -241,8 +242,11 @@ class DaskExecutor:
         from distributed import as_completed
 
         futures = {}
+        # A key of its own for each session: a task of an earlier session (failed, or
+        # writing to another store) is never taken for this one's.
+        session = uuid.uuid4().hex[:8]
         for t in tasks:
-            key = f"wallchaos-chunk-{t.spec_hash[:16]}-{t.chunk.name}-{'s' if t.store else 'm'}"
+            key = f"wallchaos-chunk-{t.spec_hash[:16]}-{t.chunk.name}-{session}"
             futures[self.client.submit(run_chunk, t, key=key, retries=2, pure=False)] = t
         try:
             for fut in as_completed(list(futures)):
@@ -302,8 +306,9 @@ def execute(spec: SweepSpec, *, store=None, scheduler=None, workers=None, progre
         # Every refusal (a store of another spec, a folder that is not a store ...) comes
         # before any cluster starts; a new store is created once the chunk size is known,
         # and no cluster starts at all for a store that is already complete.
+        cls = None if store is None else store_class(store)
         if store is not None:
-            st = Store.existing(store, spec, chunk_runs=spec.chunk_runs)
+            st = cls.existing(store, spec, chunk_runs=spec.chunk_runs)
         if st is not None:
             chunk_runs = st.chunk_runs
         elif spec.chunk_runs is not None:
@@ -316,8 +321,8 @@ def execute(spec: SweepSpec, *, store=None, scheduler=None, workers=None, progre
             executor = _executor(scheduler, workers)
             chunk_runs = auto_chunk_runs(plan, executor.workers, executor.threads)
         if store is not None and st is None:
-            st = Store.create(store, spec, plan, chunk_runs=chunk_runs)
-        chunks = plan.chunks(chunk_runs)
+            st = cls.create(store, spec, plan, chunk_runs=chunk_runs, layout=_layout(plan) if cls.needs_layout else None)
+        chunks = plan.chunks(chunk_runs) if st is None else st.chunks(plan)
         corrupt = []
         done_names = set()
         if st is not None:
@@ -338,15 +343,17 @@ def execute(spec: SweepSpec, *, store=None, scheduler=None, workers=None, progre
                        desc=f"sweep {'+'.join(plan.spec.labels)}")
         try:
             if todo:
-                executor.map((_task(plan, c, None if st is None else str(st.path)) for c in todo), done, bar)
+                executor.map((_task(plan, c, None if st is None else st.writer()) for c in todo), done, bar)
         finally:
             bar.close()
         if st is not None:
-            lost = [c.name for c in todo if not st.chunk_path(c).exists()]
+            written = st.written(todo)
+            lost = [c.name for c in todo if c.name not in written]
             if lost:
                 raise ParameterError(
-                    f"{len(lost)} chunks the workers reported written are not in {str(st.path)!r} as this process "
-                    f"sees it (e.g. {lost[0]}): with Dask, the store must be on a file system the workers share")
+                    f"{len(lost)} chunks the workers reported written are not in {st.location!r} as this process "
+                    f"sees it (e.g. {lost[0]}): with Dask, the store must be a location the workers share (a "
+                    "shared file system, or object storage)")
         report = SweepSummary(runs=plan.total_runs, chunks=len(chunks), computed=len(todo),
                               skipped=len(chunks) - len(todo), corrupt=len(corrupt), steps=steps_todo,
                               seconds=time.perf_counter() - t0, setup_seconds=ready,
@@ -361,8 +368,14 @@ def execute(spec: SweepSpec, *, store=None, scheduler=None, workers=None, progre
     if summary:
         print(report.line(), file=sys.stderr)
     if st is not None:
-        return open_store(st.path)
+        return open_store(st.location)
     return assemble(plan, outputs)
+
+
+def _layout(plan: Plan) -> dict:
+    """The record variables of one run (the first): names, extra dimensions, shapes and
+    dtypes, which a Zarr store's arrays need before any chunk is computed."""
+    return run_chunk(_task(plan, Chunk(0, 0, 0, 1), None)).out
 
 
 def run_sweep(spec, store=None, *, scheduler=None, workers: int | None = None, chunk_runs: int | None = None,
@@ -374,8 +387,10 @@ def run_sweep(spec, store=None, *, scheduler=None, workers: int | None = None, c
     spec : str, Path, dict or SweepSpec
         The sweep (docs/sweeps.md); validated whole before anything starts.
     store : str or Path, optional
-        A folder for the resumable chunked store; run again with the same spec, it
-        computes only the chunks not yet there. Default: results in memory only.
+        The resumable chunked store: a ``.zarr`` path or an fsspec URL (``s3://...``) for a
+        Zarr store, any other path for a folder of netCDF chunk files (docs/sweeps.md). Run
+        again with the same spec, it computes only the chunks not yet there. Default:
+        results in memory only.
     scheduler : str or distributed.Client, optional
         An existing Dask cluster to run the chunks on.
     workers : int, optional
@@ -390,7 +405,8 @@ def run_sweep(spec, store=None, *, scheduler=None, workers: int | None = None, c
     Returns
     -------
     xarray.Dataset
-        The grid, laid out as :func:`run_grid`'s result (``wall`` first with several walls).
+        The grid, laid out as :func:`run_grid`'s result (``wall`` first with several walls);
+        from a Zarr store, lazy (see :func:`~wallchaos.sweep.open_store`).
     """
     spec = load_spec(spec, chunk_runs=chunk_runs)
     return execute(spec, store=store, scheduler=scheduler, workers=workers, progress=progress, summary=summary)

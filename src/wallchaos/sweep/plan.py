@@ -31,7 +31,8 @@ from wallchaos.model.params import ParameterError
 from wallchaos.sweep.grid import RECORDS, default_max_points, grid_dataset, grid_runs
 from wallchaos.sweep.spec import SweepSpec
 
-__all__ = ["Plan", "WallPlan", "Chunk", "make_plan", "auto_chunk_runs", "assemble", "canonical_array"]
+__all__ = ["Plan", "WallPlan", "Chunk", "make_plan", "auto_chunk_runs", "assemble", "grid_frame", "block_shape",
+           "canonical_array"]
 
 
 def canonical_array(arr) -> np.ndarray:
@@ -39,7 +40,7 @@ def canonical_array(arr) -> np.ndarray:
     narrowest numpy string type that holds it (a netCDF file keeps strings without their
     width, and two chunks' texts may differ in length)."""
     arr = np.asarray(arr)
-    if arr.dtype.kind in "OUS":
+    if arr.dtype.kind in "OUST":   # T: numpy 2's StringDType, as zarr reads text back
         arr = np.array(arr.tolist(), dtype=str).reshape(arr.shape)
     return np.ascontiguousarray(arr)
 
@@ -102,6 +103,25 @@ class Plan:
         return [Chunk(w.index, c, s, min(n, s + chunk_runs))
                 for w in self.walls for c, s in enumerate(range(0, n, chunk_runs))]
 
+    @property
+    def shape(self) -> tuple:
+        """The grid's shape over the axes (one wall's)."""
+        return tuple(len(self.coords[d]) for d in self.dims)
+
+    def block_chunks(self, chunk_runs: int) -> list[Chunk]:
+        """Chunks that are rectangular blocks of the grid, of :func:`block_shape` (at most
+        ``chunk_runs`` runs each), in C order: each is still a contiguous slice of a wall's runs
+        (the last block along the cut axis may be shorter), so a Zarr array chunk holds one."""
+        block = block_shape(self.shape, chunk_runs)
+        # The axis the block cuts (the last one it does not span); the whole grid: the first.
+        cut = max([j for j, (b, n) in enumerate(zip(block, self.shape)) if b < n], default=0)
+        tail = math.prod(self.shape[cut + 1:])
+        rows = math.prod(self.shape[:cut])        # one index of every axis before the cut one
+        along, step = self.shape[cut], block[cut]
+        slices = [((row * along + s) * tail, (row * along + min(s + step, along)) * tail)
+                  for row in range(rows) for s in range(0, along, step)]
+        return [Chunk(w.index, c, start, stop) for w in self.walls for c, (start, stop) in enumerate(slices)]
+
     def chunk_steps(self, chunk: Chunk) -> int:
         return int(self.walls[chunk.wall].steps[chunk.start:chunk.stop].sum())
 
@@ -143,18 +163,43 @@ def auto_chunk_runs(plan: Plan, workers: int = 1, threads: int = 1) -> int:
     return int(max(1, min(size, plan.n_runs)))
 
 
+def block_shape(shape: tuple, chunk_runs: int) -> tuple:
+    """The largest block ``(1, ..., 1, m, n_j+1, ..., n_last)`` of a C-ordered grid of
+    ``shape`` holding at most ``chunk_runs`` runs (at least one): whole trailing axes, a run of
+    ``m`` indices of one axis, single indices of those before it. Such a block is a contiguous
+    slice of the flat runs, so chunks of runs and chunks of the labelled grid coincide."""
+    shape = tuple(int(n) for n in shape)
+    tail = 1
+    for j in range(len(shape) - 1, -1, -1):
+        if tail * shape[j] > chunk_runs:
+            return (1,) * j + (max(1, chunk_runs // tail),) + shape[j + 1:]
+        tail *= shape[j]
+    return shape
+
+
 def assemble(plan: Plan, outputs: list[list[tuple[int, dict]]]) -> xr.Dataset:
     """The grid Dataset from each wall's chunk outputs ``[(start, {name: (extra, array)})]``.
 
     The layout is :func:`run_grid`'s: dimensions are the axes in order (``wall`` first
     when the spec has several walls), plus the records' own (``point``).
     """
-    per_wall = []
-    for wp, chunks in zip(plan.walls, outputs):
-        full = _concatenate(plan, wp, chunks)
-        attrs = dict(steps=int(plan.n_steps), transient=plan.spec.transient, max_points=int(plan.max_points),
-                     section_period=wp.section_period, records=",".join(plan.spec.records))
-        per_wall.append(grid_dataset(wp.wall, plan.spec.law, plan.dims, plan.coords, wp.runs, full, attrs))
+    return _combine(plan, [_wall_dataset(plan, wp, _concatenate(plan, wp, chunks))
+                           for wp, chunks in zip(plan.walls, outputs)])
+
+
+def grid_frame(plan: Plan) -> xr.Dataset:
+    """The grid Dataset without its record variables: the coordinates and attributes
+    :func:`assemble` gives the results (what a store writes before any chunk)."""
+    return _combine(plan, [_wall_dataset(plan, wp, {}) for wp in plan.walls])
+
+
+def _wall_dataset(plan: Plan, wp: WallPlan, full: dict) -> xr.Dataset:
+    attrs = dict(steps=int(plan.n_steps), transient=plan.spec.transient, max_points=int(plan.max_points),
+                 section_period=wp.section_period, records=",".join(plan.spec.records))
+    return grid_dataset(wp.wall, plan.spec.law, plan.dims, plan.coords, wp.runs, full, attrs)
+
+
+def _combine(plan: Plan, per_wall: list) -> xr.Dataset:
     if len(per_wall) == 1:
         return per_wall[0]
     ds = xr.concat(per_wall, dim="wall", combine_attrs="drop_conflicts", coords="minimal", compat="equals",

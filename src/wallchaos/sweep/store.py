@@ -1,4 +1,7 @@
-"""The sweep store: one compressed netCDF file per chunk, and a manifest.
+"""The netCDF-chunk sweep store: one compressed netCDF file per chunk, and a manifest.
+
+(The Zarr store is :mod:`wallchaos.sweep.zarr_store`; :mod:`wallchaos.sweep.location`
+picks one by the location.)
 
 Layout of a store folder::
 
@@ -31,6 +34,7 @@ import datetime
 import hashlib
 import json
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -43,7 +47,7 @@ from wallchaos.model.params import ParameterError
 from wallchaos.sweep.plan import assemble, canonical_array, make_plan
 from wallchaos.sweep.spec import SweepSpec, first_difference
 
-__all__ = ["Store", "open_store", "write_chunk", "read_chunk", "CorruptChunk", "data_digest", "STORE_FORMAT"]
+__all__ = ["Store", "ManifestStore", "open_netcdf_store", "write_chunk", "check_same_sweep", "new_manifest", "spec_of", "read_chunk", "CorruptChunk", "data_digest", "STORE_FORMAT"]
 
 STORE_FORMAT = "wallchaos-store/1"
 MANIFEST = "manifest.json"
@@ -181,13 +185,65 @@ def read_chunk(path, chunk, spec_hash: str) -> dict:
     return out
 
 
-class Store:
-    """An open store folder (see the module docstring): :meth:`existing`, :meth:`create`, :meth:`open`."""
+def check_same_sweep(where: str, manifest: dict, spec: SweepSpec, chunk_runs: int | None) -> None:
+    """Refuse to resume the store at ``where`` (whose manifest is ``manifest``) with ``spec``
+    when it holds another sweep (naming the first key where the specs differ) or when an
+    explicit ``chunk_runs`` is not the store's (its finished chunks could not be reused)."""
+    if manifest["spec_hash"] != spec.hash:
+        key = first_difference(manifest.get("spec", {}), spec.canonical()) or "its spec"
+        raise ParameterError(
+            f"store {where!r} holds a different sweep (they differ in {key}; spec hash "
+            f"{manifest['spec_hash'][:12]} there, {spec.hash[:12]} here): refusing to mix their results. "
+            "Use another --out folder, or delete the store to start over")
+    if chunk_runs is not None and chunk_runs != int(manifest["chunk_runs"]):
+        raise ParameterError(
+            f"store {where!r} is cut into chunks of {manifest['chunk_runs']} runs, so chunk_runs = "
+            f"{chunk_runs} cannot resume it: omit chunk_runs or give {manifest['chunk_runs']}")
 
-    def __init__(self, path: Path, manifest: dict):
-        # Absolute: Dask workers write chunks here from their own working folders.
-        self.path = Path(path).absolute()
-        self.manifest = manifest
+
+def new_manifest(fmt: str, spec: SweepSpec, plan, chunk_runs: int, chunks: int) -> dict:
+    """What a new store records about its sweep: the spec, its hash, the chunk layout."""
+    return {
+        "format": fmt,
+        "spec_hash": spec.hash,
+        "spec": spec.canonical(),
+        "description": spec.description,
+        "imports": list(spec.imports),
+        "chunk_runs": int(chunk_runs),
+        "walls": list(spec.labels),
+        "dims": list(plan.dims),
+        "shape": [len(plan.coords[d]) for d in plan.dims],
+        "runs_per_wall": plan.n_runs,
+        "chunks": int(chunks),
+        "wallchaos_version": __version__,
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    }
+
+
+def spec_of(where: str, manifest: dict) -> SweepSpec:
+    """The spec a store's manifest holds (refused, saying so, when it cannot be read)."""
+    try:
+        return SweepSpec.from_canonical(manifest["spec"], chunk_runs=manifest["chunk_runs"],
+                                        description=manifest.get("description", ""),
+                                        imports=manifest.get("imports", ()))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ParameterError(f"store {where!r}: its manifest's spec cannot be read: {exc}") from None
+
+
+@dataclass(frozen=True)
+class NetcdfWriter:
+    """What a chunk task needs to write its chunk into a netCDF-chunk store (picklable)."""
+
+    path: str
+
+    def write(self, chunk, out: dict, *, spec_hash: str, label: str) -> str:
+        return write_chunk(self.path, chunk, out, spec_hash=spec_hash, label=label)
+
+
+class ManifestStore:
+    """What every store's manifest tells: its chunk size and its spec's hash."""
+
+    manifest: dict
 
     @property
     def chunk_runs(self) -> int:
@@ -196,6 +252,32 @@ class Store:
     @property
     def spec_hash(self) -> str:
         return self.manifest["spec_hash"]
+
+
+class Store(ManifestStore):
+    """An open store folder (see the module docstring): :meth:`existing`, :meth:`create`, :meth:`open`."""
+
+    needs_layout = False   # each chunk file describes its own variables
+
+    def __init__(self, path: Path, manifest: dict):
+        # Absolute: Dask workers write chunks here from their own working folders.
+        self.path = Path(path).absolute()
+        self.manifest = manifest
+
+    @property
+    def location(self) -> str:
+        return str(self.path)
+
+    def chunks(self, plan) -> list:
+        """The plan's chunks as this store cuts them: flat slices of ``chunk_runs`` runs."""
+        return plan.chunks(self.chunk_runs)
+
+    def writer(self) -> NetcdfWriter:
+        return NetcdfWriter(str(self.path))
+
+    def written(self, chunks) -> set:
+        """Names of those chunks whose file exists (as this process sees the folder)."""
+        return {c.name for c in chunks if self.chunk_path(c).exists()}
 
     def chunk_path(self, chunk) -> Path:
         return self.path / CHUNKS / f"{chunk.name}.nc"
@@ -229,16 +311,7 @@ class Store:
             raise ParameterError(f"store {str(p)!r} is a file, not a folder")
         if (p / MANIFEST).exists():
             store = cls.open(p)
-            if store.spec_hash != spec.hash:
-                where = first_difference(store.manifest.get("spec", {}), spec.canonical()) or "its spec"
-                raise ParameterError(
-                    f"store {str(p)!r} holds a different sweep (they differ in {where}; spec hash "
-                    f"{store.spec_hash[:12]} there, {spec.hash[:12]} here): refusing to mix their results. "
-                    "Use another --out folder, or delete the store to start over")
-            if chunk_runs is not None and chunk_runs != store.chunk_runs:
-                raise ParameterError(
-                    f"store {str(p)!r} is cut into chunks of {store.chunk_runs} runs, so chunk_runs = "
-                    f"{chunk_runs} cannot resume it: omit chunk_runs or give {store.chunk_runs}")
+            check_same_sweep(str(p), store.manifest, spec, chunk_runs)
             (p / CHUNKS).mkdir(exist_ok=True)
             return store
         if p.exists() and any(p.iterdir()):
@@ -252,25 +325,13 @@ class Store:
         return None
 
     @classmethod
-    def create(cls, path, spec: SweepSpec, plan, *, chunk_runs: int) -> "Store":
-        """A new store for ``spec`` cut into chunks of ``chunk_runs`` runs (after :meth:`existing`)."""
+    def create(cls, path, spec: SweepSpec, plan, *, chunk_runs: int, layout=None) -> "Store":
+        """A new store for ``spec`` cut into chunks of ``chunk_runs`` runs (after :meth:`existing`).
+
+        ``layout`` (the record variables, which a Zarr store needs beforehand) is not used:
+        each chunk file describes its own variables."""
         p = Path(path)
-        size = int(chunk_runs)
-        manifest = {
-            "format": STORE_FORMAT,
-            "spec_hash": spec.hash,
-            "spec": spec.canonical(),
-            "description": spec.description,
-            "imports": list(spec.imports),
-            "chunk_runs": size,
-            "walls": list(spec.labels),
-            "dims": list(plan.dims),
-            "shape": [len(plan.coords[d]) for d in plan.dims],
-            "runs_per_wall": plan.n_runs,
-            "chunks": len(plan.chunks(size)),
-            "wallchaos_version": __version__,
-            "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        }
+        manifest = new_manifest(STORE_FORMAT, spec, plan, chunk_runs, len(plan.chunks(int(chunk_runs))))
         p.mkdir(exist_ok=True)
         # The manifest first: a store killed right after has it and no chunks, and resumes.
         with atomic_path(p / MANIFEST) as tmp:
@@ -326,27 +387,16 @@ class Store:
         return [json.loads(line) for line in f.read_text().splitlines() if line.strip()]
 
 
-def open_store(path) -> xr.Dataset:
-    """The results in a finished store, as one Dataset laid out like :func:`run_grid`'s.
-
-    Parameters
-    ----------
-    path : str or Path
-        The store folder (``wallchaos sweep ... --out PATH``, ``run_sweep(spec, PATH)``
-        or ``run_grid(..., store=PATH)``).
+def open_netcdf_store(path) -> xr.Dataset:
+    """The results in a finished netCDF-chunk store, read into memory, laid out like
+    :func:`run_grid`'s (see :func:`wallchaos.sweep.open_store`).
 
     Every chunk is read and checked; an incomplete store, or one with a damaged chunk, is
     refused with a message that says how to finish or repair it (run the same sweep
-    command again). Modules listed in the spec's ``imports`` are imported.
+    command again).
     """
     store = Store.open(path)
-    m = store.manifest
-    try:
-        spec = SweepSpec.from_canonical(m["spec"], chunk_runs=m["chunk_runs"], description=m.get("description", ""),
-                                        imports=m.get("imports", ()))
-    except (KeyError, TypeError, ValueError) as exc:
-        raise ParameterError(f"store {str(path)!r}: its manifest's spec cannot be read: {exc}") from None
-    plan = make_plan(spec)
+    plan = make_plan(spec_of(str(path), store.manifest))
     outputs = [[] for _ in plan.walls]
     missing, bad = [], []
     for c in plan.chunks(store.chunk_runs):
@@ -362,7 +412,11 @@ def open_store(path) -> xr.Dataset:
     if bad:
         raise ParameterError(f"store {str(path)!r}: {len(bad)} damaged chunk file(s), e.g. {bad[0]}; "
                              "run the sweep again to recompute them")
-    if missing:
-        raise ParameterError(f"store {str(path)!r} is incomplete: {len(missing)} of {total} chunks are missing "
-                             f"(e.g. {missing[0]}); run the same sweep command again to finish it")
+    refuse_incomplete(str(path), missing, total)
     return assemble(plan, outputs)
+
+
+def refuse_incomplete(where: str, missing: list, total: int) -> None:
+    if missing:
+        raise ParameterError(f"store {where!r} is incomplete: {len(missing)} of {total} chunks are missing "
+                             f"(e.g. {missing[0]}); run the same sweep command again to finish it")
