@@ -7,6 +7,7 @@ import re
 import tracemalloc
 
 import dask.array
+import dask.config
 import fsspec
 import numpy as np
 import pytest
@@ -184,18 +185,18 @@ def _traced(fn):
 
 
 def test_reading_one_variable_of_a_store_larger_than_memory(tmp_path, monkeypatch):
-    # 64 runs padded to 40 000 section points: the six section variables alone are
-    # 6 x 20 MB in memory (a few kB on disk: NaN compresses to nothing). With a budget of a
+    # 128 runs padded to 40 000 section points: the six section variables alone are
+    # 6 x 41 MB in memory (a few hundred kB on disk: NaN compresses to nothing). With a budget of a
     # fifth of the store, one variable is reduced over the whole grid, reading its chunks
     # (and only those) one at a time; read whole, it costs itself and dask's pieces, never
     # the store.
     loc = tmp_path / "big.zarr"
-    run_grid("square", store=loc, axes={"phi": np.linspace(0.2, 3.0, 64)}, steps=200, max_points=40_000,
+    run_grid("square", store=loc, axes={"phi": np.linspace(0.2, 3.0, 128)}, steps=200, max_points=40_000,
              chunk_runs=8)
     ds = open_store(loc)
     total = sum(v.nbytes for v in ds.variables.values())
     budget = total // 5
-    assert total > 120e6 and ds["y"].nbytes == 64 * 40_000 * 8 == 20_480_000
+    assert total > 245e6 and ds["y"].nbytes == 128 * 40_000 * 8 == 40_960_000
     read = []
     get = zarr.storage.LocalStore.get
 
@@ -204,12 +205,15 @@ def test_reading_one_variable_of_a_store_larger_than_memory(tmp_path, monkeypatc
         return await get(self, key, *a, **k)
 
     monkeypatch.setattr(zarr.storage.LocalStore, "get", spy)
+    # One chunk at a time, whatever the machine's cores (dask's threads would read as
+    # many chunks at once as there are cores).
+    monkeypatch.setitem(dask.config.config, "scheduler", "synchronous")
     counts, peak = _traced(lambda: ds["y"].notnull().sum("point").values)
     assert peak < budget, (peak, budget)
     data_keys = [k for k in read if "/c/" in k]
-    assert sorted(data_keys) == [f"y/c/{i}/0" for i in range(8)]      # its 8 chunks, each once
+    assert sorted(data_keys) == sorted(f"y/c/{i}/0" for i in range(16))   # its 16 chunks, each once
     read.clear()
     y, peak = _traced(lambda: ds["y"].values)
     assert peak < 2.2 * ds["y"].nbytes < total / 2, (peak, total)
-    assert sorted(k for k in read if "/c/" in k) == [f"y/c/{i}/0" for i in range(8)]
+    assert sorted(k for k in read if "/c/" in k) == sorted(f"y/c/{i}/0" for i in range(16))
     assert (counts == (~np.isnan(y)).sum(axis=1)).all() and counts.max() < 100
