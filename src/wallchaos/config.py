@@ -162,3 +162,28 @@ BAND_GAP = 0.02
 
 #: Rows of the per-column density histogram drawn for a bifurcation diagram.
 DENSITY_BINS = 480
+
+# --- The explorer in the browser (wallchaos.explore) -------------------------------------
+
+#: Run length of the explorer's current run (section, cobweb, exponent, regime): the paper's T.
+EXPLORE_T_MAX = 3000.0
+
+#: RK4 steps of the current run's trajectory sent to the page for the animation and the path
+#: (the first ones, from the initial state): 300 time units at Δt = 0.1.
+EXPLORE_PATH_STEPS = 3000
+
+#: Run length of every run of the explorer's bifurcation diagram. Shorter than the paper's
+#: 3000 so that a 512 × 9 diagram is drawn within 10 s on 2 cores (about 6 s measured); the
+#: 30 % transient leaves about 40 section points per run on a wall of period 10.
+EXPLORE_DIAGRAM_T_MAX = 600.0
+
+#: Φ columns of a full-resolution diagram, and the Φ columns computed per streamed chunk
+#: (9 runs each: small enough that the first chunk arrives well within 1 s).
+EXPLORE_PHI_COUNT = 512
+EXPLORE_CHUNK_COLUMNS = 16
+
+#: Limits on the work of one request (named in the message that refuses more).
+EXPLORE_MAX_RUN_STEPS = 300_000
+EXPLORE_MAX_PHI_COUNT = 512
+EXPLORE_MAX_DIAGRAM_STEPS = 30_000
+EXPLORE_MAX_WALL_POINTS = 2_000

@@ -18,11 +18,13 @@ SUBCOMMANDS = (
     "wallchaos.cli.sweep",
     "wallchaos.cli.chaos",
     "wallchaos.cli.figures",
+    "wallchaos.cli.explore",
 )
 
 
 # Optional dependencies and the extra that installs each (pyproject.toml).
-_EXTRAS = {"matplotlib": "plot", "PIL": "plot", "markdown": "plot", "dask": "dask", "distributed": "dask"}
+_EXTRAS = {"matplotlib": "plot", "PIL": "plot", "markdown": "plot", "dask": "dask", "distributed": "dask",
+          "tornado": "explore"}
 
 
 def build_parser() -> argparse.ArgumentParser:
