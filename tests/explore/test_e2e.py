@@ -39,6 +39,7 @@ def wait_js(driver, expr, timeout=60.0, what=None):
 
 
 def open_app(driver, url, **query):
+    driver.get_log("browser")  # drained: each test checks only what its own page logged
     driver.get(url + ("?" + urllib.parse.urlencode(query) if query else ""))
     wait_js(driver, "window.wcState && window.wcState.run", what="the first run")
 
@@ -60,7 +61,17 @@ def shown(driver, element_id):
     return driver.find_element("id", element_id).text
 
 
-def no_console_errors(driver):
+def exponent_shown_is_the_apis(driver, wall, phi):
+    lam = lyapunov_exponent(wall, phi=phi)
+    assert shown(driver, "m-lyap-transverse") == f"{lam.transverse:.5f}"
+    assert shown(driver, "m-lyap-flow") == f"{lam.flow:.5f}"
+    return lam
+
+
+def screenshot_without_errors(driver, path):
+    """Save a screenshot (its path printed, to look at) and check the page logged no error."""
+    driver.save_screenshot(str(path))
+    print(f"[explore e2e] screenshot {path}")
     errors = [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
     assert not errors, errors
 
@@ -73,24 +84,18 @@ def test_open_the_app_first_picture_and_diagram(page, explorer, tmp_path):
     print(f"\n[explore e2e] first picture {t['firstPicture']:.0f} ms after the page opened; "
           f"512 x 9 diagram: first columns {t['diagramFirstColumns']:.0f} ms, complete {t['diagramDone'] / 1000:.2f} s "
           f"(wall clock in the test {time.perf_counter() - t0:.1f} s)")
-    lam = lyapunov_exponent("square", phi=math.pi / 4)
-    assert shown(page, "m-lyap-transverse") == f"{lam.transverse:.5f}"
-    assert shown(page, "m-lyap-flow") == f"{lam.flow:.5f}"
+    exponent_shown_is_the_apis(page, "square", math.pi / 4)
     sec = wc.section("square", phi=math.pi / 4, t_max=3000)
     assert page.execute_script("return window.wcState.run.section.y") == sec["y"].values.tolist()
     assert page.execute_script("return window.wcState.diagram.columns.length") == 512
-    path = tmp_path / "explorer-open.png"
-    page.save_screenshot(str(path))
-    print(f"[explore e2e] screenshot {path}")
-    no_console_errors(page)
+    screenshot_without_errors(page, tmp_path / "explorer-open.png")
 
 
 def test_change_phi_and_the_url_reopens_the_view(page, explorer):
     open_app(page, explorer.url, phi_count=32, diagram_t_max=200)
     typed(page, "phi", "19/64pi")
     wait_js(page, f"Math.abs(window.wcState.run.params.phi - {19 * math.pi / 64!r}) < 1e-15", what="Φ = 19/64π")
-    lam = lyapunov_exponent("square", phi="19/64pi")
-    assert shown(page, "m-lyap-transverse") == f"{lam.transverse:.5f}"
+    exponent_shown_is_the_apis(page, "square", "19/64pi")
     assert "19/64π" in shown(page, "m-run")
     url = page.current_url
     assert "phi=19%2F64pi" in url
@@ -135,14 +140,10 @@ def test_zoom_the_diagram_then_click_a_column(page, explorer, tmp_path):
             what="the clicked Φ to load")
     phi = float(page.find_element("id", "f-phi").get_attribute("value"))
     assert phi in phis and lo < phi < hi
-    lam = lyapunov_exponent("sawtooth", phi=phi)
-    assert shown(page, "m-lyap-transverse") == f"{lam.transverse:.5f}"
+    exponent_shown_is_the_apis(page, "sawtooth", phi)
     regime = page.execute_script("return window.wcState.run.regime.name")
     assert shown(page, "m-regime").startswith(regime)
-    path = tmp_path / "explorer-zoomed.png"
-    page.save_screenshot(str(path))
-    print(f"[explore e2e] screenshot {path}")
-    no_console_errors(page)
+    screenshot_without_errors(page, tmp_path / "explorer-zoomed.png")
 
 
 def test_a_bad_value_shows_its_message_beside_the_field(page, explorer):
@@ -156,6 +157,10 @@ def test_a_bad_value_shows_its_message_beside_the_field(page, explorer):
     assert "at most 512" in shown(page, "err-phi_count") and "limit" in shown(page, "err-phi_count")
     typed(page, "v", "1")
     wait_js(page, "document.getElementById('err-v').textContent === ''", what="the message to clear")
+    # The refusals are the page's only errors: 400 answers of the run and the diagram.
+    for e in page.get_log("browser"):
+        if e["level"] == "SEVERE":
+            assert "/api/" in e["message"] and "400 (Bad Request)" in e["message"], e
 
 
 def test_download_a_result_and_save_figures(page, explorer):
@@ -177,3 +182,25 @@ def test_download_a_result_and_save_figures(page, explorer):
     svg = files["wallchaos-section.svg"].read_text()
     assert svg.startswith("<svg") and "forward" in svg
     assert files["wallchaos-diagram.png"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_screenshot_of_a_chaotic_view(page, explorer, tmp_path):
+    """The docs' screenshot: the sawtooth at Φ = 59/64π (chaotic) over the cascade 0.75π–0.95π.
+
+    Saved under the test's tmp folder, and to $WALLCHAOS_EXPLORER_SCREENSHOT when set:
+    ``WALLCHAOS_EXPLORER_SCREENSHOT=docs/images/explorer.png pytest -s tests/explore/test_e2e.py -k screenshot``.
+    """
+    import os
+    import shutil
+
+    open_app(page, explorer.url, wall="sawtooth", phi="59/64pi", phi_min="0.75pi", phi_max="0.95pi")
+    diagram_done(page)
+    page.execute_script("window.wcState.playing = false; window.wcState.frame = 2400;")
+    time.sleep(0.3)
+    assert shown(page, "m-regime").startswith("chaotic")
+    assert exponent_shown_is_the_apis(page, "sawtooth", "59/64pi").transverse > 0
+    path = tmp_path / "explorer.png"
+    print()
+    screenshot_without_errors(page, path)
+    if os.environ.get("WALLCHAOS_EXPLORER_SCREENSHOT"):
+        shutil.copyfile(path, os.environ["WALLCHAOS_EXPLORER_SCREENSHOT"])

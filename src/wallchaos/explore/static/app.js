@@ -172,7 +172,8 @@
       const tr = S.run.trajectory, i = Math.min(S.frame, tr.x.length - 1), prm = S.run.params, lam = S.run.wall.period;
       const x = tr.x[i], y = tr.y[i], th = tr.theta[i];
       const wy = S.run.wall.vertices.map((v) => v[1]);
-      const ylo = Math.min(Math.min(...wy) - prm.R, y - 1.5), yhi = Math.max(Math.max(...wy) + 1, y + 1.5);
+      // Tall enough for the whole sensor sector below the robot (the wall is above it).
+      const ylo = Math.min(Math.min(...wy) - prm.R, y - prm.R - 0.2), yhi = Math.max(Math.max(...wy) + 1, y + 1.5);
       const ax = new Axes(p, [x - 1.5 * lam, x + 1.5 * lam], [ylo, yhi], { equal: true, xlabel: "x", ylabel: "y" });
       S.robotAxes = ax;
       ax.frame();
