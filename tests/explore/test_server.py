@@ -137,3 +137,12 @@ def test_downloads_and_nothing_left_on_disk(explorer):
     assert list(explorer.server.tmp.iterdir()) == []
     status, _, _ = explorer.get("api/download/nothing.csv")
     assert status == 404
+
+
+def test_a_pasted_wall_runs_like_the_same_built_in_wall(explorer):
+    points = "\n".join(f"{x!r},{y!r}" for x, y in wc.walls.square().vertices.tolist())
+    status, custom = explorer.json("api/run", wall="custom", points=points, phi="3/8pi", t_max="600")
+    status_b, builtin = explorer.json("api/run", wall="square", phi="3/8pi", t_max="600")
+    assert status == status_b == 200
+    assert custom["section"]["y"] == builtin["section"]["y"] and custom["wall"]["name"] == "custom"
+    assert custom["lyapunov"] == builtin["lyapunov"]

@@ -95,7 +95,10 @@ class _Run(_Base):
         job = self.state.jobs.start(client, "run")
         try:
             t = time.perf_counter()
-            payload = await self.compute(run_payload, spec)
+            try:
+                payload = await self.compute(run_payload, spec)
+            except ParameterError as exc:  # a combination only the model itself refuses
+                return self.refuse(exc)
             if job.cancelled:
                 self.set_status(409)
                 return self.write({"errors": {"request": "superseded by a newer run of this client"}})
@@ -140,6 +143,8 @@ class _Diagram(_Base):
             else:
                 self.state.jobs.keep_diagram(client, canonical(query), (spec, done_cols))
                 await self._send({"type": "done", "done": len(done_cols), "seconds": time.perf_counter() - t0})
+        except ParameterError as exc:
+            await self._send({"type": "error", "errors": {"request": str(exc)}})
         except StreamClosedError:
             job.cancel()
         finally:
@@ -174,6 +179,8 @@ class _Download(_Base):
         job = self.state.jobs.start(client, "download")
         try:
             data = await self.compute(self._write, make, columns, suffix)
+        except ParameterError as exc:
+            return self.refuse(exc)
         finally:
             self.state.jobs.finish(job)
         self.set_header("Content-Type", "text/csv" if suffix == "csv" else "application/x-netcdf")

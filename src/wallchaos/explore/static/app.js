@@ -365,6 +365,10 @@
         status("diagram complete" + diagramNote());
       } else if (msg.type === "cancelled") {
         D.state = "cancelled";
+      } else if (msg.type === "error") {
+        D.state = "idle";
+        S.diagramErrors = msg.errors;
+        showErrors();
       }
       progress();
       draw("diagram");
