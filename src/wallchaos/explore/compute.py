@@ -9,6 +9,7 @@ its one compute thread and turns what they return into JSON or files.
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import xarray as xr
@@ -192,8 +193,6 @@ def _measures(spec: RunSpec) -> dict:
 
 def warm_up() -> float:
     """Compile (or load from numba's cache) every kernel the explorer calls; returns seconds."""
-    import time
-
     t = time.perf_counter()
     run_payload(parse_run({"t_max": "100"}))
     spec = parse_diagram({"phi_count": "2", "diagram_t_max": "20"})
