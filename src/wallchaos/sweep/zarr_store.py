@@ -29,6 +29,7 @@ of the store (``sweep_log/``: one JSON object per session) are outside the Zarr 
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import time
@@ -154,23 +155,19 @@ def _list(zs, prefix: str) -> list[str]:
     return _sync(gather())
 
 
+@contextlib.contextmanager
 def _quiet():
     # zarr warns that consolidated metadata are not (yet) in the v3 spec, and about the
     # store's own keys outside the hierarchy: both are known and intended here.
-    w = warnings.catch_warnings()
-    w.__enter__()
-    warnings.filterwarnings("ignore", message=".*[Cc]onsolidated metadata.*")
-    warnings.filterwarnings("ignore", message=".*not recognized as a component of a Zarr hierarchy.*")
-    return w
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*[Cc]onsolidated metadata.*")
+        warnings.filterwarnings("ignore", message=".*not recognized as a component of a Zarr hierarchy.*")
+        yield
 
 
 def _group(zs, mode: str):
-    zarr = _zarr()
-    w = _quiet()
-    try:
-        return zarr.open_group(store=zs, mode=mode, zarr_format=3, use_consolidated=True)
-    finally:
-        w.__exit__(None, None, None)
+    with _quiet():
+        return _zarr().open_group(store=zs, mode=mode, zarr_format=3, use_consolidated=True)
 
 
 def _region(shape: tuple, block: tuple, chunk, walls: bool) -> tuple:
@@ -238,6 +235,28 @@ def _writer_arrays(w: ZarrWriter):
     return _OPEN[key]
 
 
+def _write_skeleton(zarr, zs, layout: dict, frame, lead_shape, lead_chunk, lead_dims, attrs: dict) -> None:
+    """A new store's metadata and coordinates; the manifest (in ``attrs``) last."""
+    codecs = dict(compressors=zarr.codecs.ZstdCodec(level=1, checksum=True))
+    # The format attribute first, the manifest last: a store killed in between has no
+    # manifest and is made again (see ZarrStore.existing).
+    g = zarr.open_group(store=zs, mode="w", zarr_format=3, attributes={"sweep_format": ZARR_FORMAT})
+    for name, (extra, one) in layout.items():
+        one = canonical_array(one)
+        extra_shape = one.shape[1:]
+        g.create_array(name, shape=lead_shape + extra_shape, dtype=str if one.dtype.kind == "U" else one.dtype,
+                       chunks=lead_chunk + tuple(max(1, n) for n in extra_shape),
+                       fill_value=_FILL.get(one.dtype.kind, 0), dimension_names=lead_dims + tuple(extra),
+                       attributes=_attrs(name), **codecs)
+    for name, coord in frame.coords.items():
+        values = canonical_array(coord.values)
+        a = g.create_array(name, shape=values.shape, dtype=str if values.dtype.kind == "U" else values.dtype,
+                           chunks=values.shape, dimension_names=coord.dims, attributes=_attrs(name), **codecs)
+        a[...] = values
+    g.attrs.update(attrs)
+    zarr.consolidate_metadata(zs)
+
+
 class ZarrStore(ManifestStore):
     """An open Zarr sweep store (see the module docstring): :meth:`existing`, :meth:`create`, :meth:`open`."""
 
@@ -270,10 +289,14 @@ class ZarrStore(ManifestStore):
             raise ParameterError(f"store {loc!r} cannot be read: {type(exc).__name__}: {exc}") from None
         if meta is None:
             raise ParameterError(f"{loc!r} is not a sweep store (it has no zarr.json)")
-        attrs = json.loads(meta).get("attributes", {})
-        if attrs.get("sweep_format") != ZARR_FORMAT or "sweep_manifest" not in attrs:
+        try:
+            attrs = json.loads(meta).get("attributes", {})
+            manifest = json.loads(attrs["sweep_manifest"]) if attrs.get("sweep_format") == ZARR_FORMAT else None
+        except (ValueError, KeyError, TypeError, AttributeError):
+            manifest = None
+        if not isinstance(manifest, dict) or "spec_hash" not in manifest:
             raise ParameterError(f"store {loc!r} is a Zarr group but not a finished {ZARR_FORMAT} store")
-        return cls(loc, json.loads(attrs["sweep_manifest"]), storage_options)
+        return cls(loc, manifest, storage_options)
 
     @classmethod
     def existing(cls, location, spec: SweepSpec, *, chunk_runs: int | None) -> "ZarrStore | None":
@@ -323,36 +346,16 @@ class ZarrStore(ManifestStore):
         lead_dims = (("wall",) if walls else ()) + tuple(plan.dims)
         lead_shape = ((len(plan.walls),) if walls else ()) + plan.shape
         lead_chunk = ((1,) if walls else ()) + block
-        codecs = dict(compressors=zarr.codecs.ZstdCodec(level=1, checksum=True))
         zs = _zstore(loc)
-        w = _quiet()
         try:
-            # The format attribute first, the manifest last: a store killed in between has
-            # no manifest and is made again (see existing).
-            g = zarr.open_group(store=zs, mode="w", zarr_format=3, attributes={"sweep_format": ZARR_FORMAT})
-            for name, (extra, one) in layout.items():
-                one = canonical_array(one)
-                dtype = str if one.dtype.kind == "U" else one.dtype
-                extra_shape = one.shape[1:]
-                g.create_array(name, shape=lead_shape + extra_shape, dtype=dtype,
-                               chunks=lead_chunk + tuple(max(1, n) for n in extra_shape),
-                               fill_value=_FILL.get(one.dtype.kind, 0), dimension_names=lead_dims + tuple(extra),
-                               attributes=_attrs(name), **codecs)
-            for name, coord in frame.coords.items():
-                values = canonical_array(coord.values)
-                a = g.create_array(name, shape=values.shape, dtype=str if values.dtype.kind == "U" else values.dtype,
-                                   chunks=values.shape, dimension_names=coord.dims, attributes=_attrs(name),
-                                   **codecs)
-                a[...] = values
-            g.attrs.update({**frame.attrs, "sweep_manifest": json.dumps(manifest), "sweep_spec_hash": spec.hash,
-                            "sweep_chunk_shape": list(block)})
-            zarr.consolidate_metadata(zs)
+            with _quiet():
+                _write_skeleton(zarr, zs, layout, frame, lead_shape, lead_chunk, lead_dims,
+                                {**frame.attrs, "sweep_manifest": json.dumps(manifest), "sweep_spec_hash": spec.hash,
+                                 "sweep_chunk_shape": list(block)})
         except ParameterError:
             raise
         except Exception as exc:
             raise ParameterError(f"store {loc!r} cannot be created: {type(exc).__name__}: {exc}") from None
-        finally:
-            w.__exit__(None, None, None)
         return cls(loc, manifest)
 
     def remove_partials(self) -> int:
@@ -433,11 +436,8 @@ def open_zarr_store(location, storage_options=None) -> xr.Dataset:
     chunks = store.chunks(plan)
     marked = store.written(chunks)
     refuse_incomplete(store.location, [c.name for c in chunks if c.name not in marked], len(chunks))
-    w = _quiet()
-    try:
+    with _quiet():
         ds = xr.open_zarr(store._zs, consolidated=True, zarr_format=3)
-    finally:
-        w.__exit__(None, None, None)
     ds = ds[list(m["variables"])]
     for name in STORE_ATTRS:
         ds.attrs.pop(name, None)
