@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 import wallchaos as wc
-from wallchaos.measures import PAPER_Y0, lyapunov_exponent
+from wallchaos.measures import lyapunov_exponent
+from wallchaos.model.params import PAPER_Y0
 
 pytestmark = pytest.mark.slow
 

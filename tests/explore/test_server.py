@@ -12,6 +12,7 @@ import xarray as xr
 
 import wallchaos as wc
 from wallchaos import config
+from wallchaos.model.params import PAPER_Y0
 from wallchaos.explore.server import STATIC
 
 
@@ -73,13 +74,13 @@ def test_diagram_streams_every_column_with_progress(explorer):
                          phi_count="40", diagram_t_max="200") as resp:
         assert resp.headers["Content-Type"].startswith("application/x-ndjson")
         msgs = _lines(resp)
-    assert msgs[0]["type"] == "start" and len(msgs[0]["phi"]) == 40 and msgs[0]["y0"] == list(wc.measures.PAPER_Y0)
+    assert msgs[0]["type"] == "start" and len(msgs[0]["phi"]) == 40 and msgs[0]["y0"] == list(PAPER_Y0)
     cols = [c for m in msgs if m["type"] == "columns" for c in m["columns"]]
     done = [m["done"] for m in msgs if m["type"] == "columns"]
     assert done == sorted(done) and done[-1] == 40 and msgs[-1]["type"] == "done"
     assert sorted(c["i"] for c in cols) == list(range(40))
     col = next(c for c in cols if c["i"] == 17)
-    b = wc.batch_section("sawtooth", phi=[msgs[0]["phi"][17]], y0=list(wc.measures.PAPER_Y0), outer=True, t_max=200)
+    b = wc.batch_section("sawtooth", phi=[msgs[0]["phi"][17]], y0=list(PAPER_Y0), outer=True, t_max=200)
     for j in range(9):
         fwd = wc.forward(wc.run_section(b, j))["y"].values
         if col["direction"][j] == 1:
@@ -133,7 +134,7 @@ def test_downloads_and_nothing_left_on_disk(explorer):
         _lines(resp)
     status, body, _ = explorer.get("api/download/diagram.nc", **q, phi="0.5")  # Φ of the run does not matter
     ds = xr.open_dataset(io.BytesIO(body), engine="h5netcdf")
-    assert ds.sizes["point"] > 0 and set(np.unique(ds["y0"].values)) <= set(wc.measures.PAPER_Y0)
+    assert ds.sizes["point"] > 0 and set(np.unique(ds["y0"].values)) <= set(PAPER_Y0)
     assert list(explorer.server.tmp.iterdir()) == []
     status, _, _ = explorer.get("api/download/nothing.csv")
     assert status == 404

@@ -16,7 +16,8 @@ from dataclasses import dataclass
 
 from wallchaos import config
 from wallchaos.integrate.rk4 import resolve_steps
-from wallchaos.measures.bifurcation import PAPER_Y0, VALUES, phi_grid
+from wallchaos.measures.bifurcation import VALUES, phi_grid
+from wallchaos.model.params import PAPER_Y0
 from wallchaos.model.params import DEFAULTS, ParameterError, RobotParams, check_finite, check_steps, format_phi
 from wallchaos.model.walls import BUILTIN_WALLS, Wall, get_wall, periodic
 
