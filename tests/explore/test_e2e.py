@@ -151,7 +151,7 @@ def test_a_bad_value_shows_its_message_beside_the_field(page, explorer):
     open_app(page, explorer.url, phi_count=16, diagram_t_max=100)
     typed(page, "v", "-1")
     wait_js(page, "document.getElementById('err-v').textContent !== ''", what="the message beside v")
-    assert shown(page, "err-v") == "v must be > 0, got '-1'"
+    assert shown(page, "err-v") == "v must be > 0, got -1.0"
     assert "invalid" in page.find_element("id", "f-v").get_attribute("class")
     typed(page, "phi_count", "1000")
     wait_js(page, "document.getElementById('err-phi_count').textContent !== ''", what="the limit's message")

@@ -53,7 +53,7 @@ def test_bad_parameters_are_refused_by_field(explorer):
     assert status == 400
     errors = got["errors"]
     assert set(errors) == {"r", "dt", "points"}  # 19/64 (no π) is a valid number of radians
-    assert errors["dt"] == "dt must be > 0, got '0'"
+    assert errors["dt"] == "dt must be > 0, got 0.0"
     status, got = explorer.json("api/run", phi="pi/0")
     assert status == 400 and got["errors"]["phi"] == "phi has a zero denominator: 'pi/0'"
     status, got = explorer.json("api/run", client="bad id!")
