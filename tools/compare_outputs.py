@@ -4,7 +4,9 @@
 
 Exits 1 and names the first differences when any file, variable, shape, dtype or bit differs
 (NaNs compare equal when their positions match). Coordinates are compared too; attributes
-are not (they name versions and timings).
+are not (they name versions and timings). An index coordinate present on one side only
+(a dimension's labels that a newer version adds, such as ``crossing`` = 0..n-1) is
+listed but not counted as a difference; every data variable is still compared bitwise.
 """
 
 from __future__ import annotations
@@ -37,12 +39,18 @@ def main(before: str, after: str) -> int:
     problems = [f"only in {before}: {n}" for n in sorted(b_files - a_files)]
     problems += [f"only in {after}: {n}" for n in sorted(a_files - b_files)]
     n_vars = 0
+    added = []
     for name in sorted(b_files & a_files):
         with xr.open_dataset(Path(before) / name) as db, xr.open_dataset(Path(after) / name) as da:
             names = sorted(set(db.variables) | set(da.variables))
             for v in names:
                 if v not in db.variables or v not in da.variables:
-                    problems.append(f"{name}: variable {v} missing on one side")
+                    side = db if v in db.variables else da
+                    if v in side.indexes and v in side.coords:
+                        added.append(f"{name}: index coordinate {v} only in "
+                                     f"{before if side is db else after} (ignored)")
+                    else:
+                        problems.append(f"{name}: variable {v} missing on one side")
                     continue
                 n_vars += 1
                 if not same(db[v].values, da[v].values):
@@ -50,6 +58,8 @@ def main(before: str, after: str) -> int:
     print(f"compared {len(b_files & a_files)} files, {n_vars} variables: {len(problems)} differences")
     for p in problems[:50]:
         print("  " + p)
+    for p in added:
+        print("  note: " + p)
     return 1 if problems else 0
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from wallchaos.labels import label
 from wallchaos.model.params import ParameterError
 
 __all__ = ["atomic_path", "check_output", "write_dataset", "write_csv", "TABLE_SUFFIXES"]
@@ -86,7 +87,8 @@ def write_dataset(ds: xr.Dataset, path, columns=None) -> Path:
     """Write ``ds`` to ``path``: netCDF for ``.nc``, CSV of ``columns`` for ``.csv``."""
     p = Path(path)
     if p.suffix.lower() == ".nc":
-        clean = ds.copy()
+        # Every file says what its numbers are: units, long names, the version (wallchaos.labels).
+        clean = label(ds.copy())
         for name in clean.variables:
             # netCDF attributes cannot hold None or booleans.
             clean[name].attrs = {k: (int(v) if isinstance(v, bool) else v)
@@ -104,11 +106,16 @@ def table_dataset(columns: dict, dim: str, attrs: dict | None = None) -> xr.Data
     return xr.Dataset({k: (dim, np.asarray(v)) for k, v in columns.items()}, attrs=dict(attrs or {}))
 
 
-def write_table(columns: dict, path, *, dim: str = "row", attrs: dict | None = None) -> None:
-    """Write columns (numbers or strings) to ``.csv`` (floats exactly, as shortest round-trip text) or ``.nc``."""
+def write_table(columns: dict, path, *, dim: str = "row", attrs: dict | None = None,
+                labels: dict | None = None) -> None:
+    """Write columns (numbers or strings) to ``.csv`` (floats exactly, as shortest round-trip text) or ``.nc``.
+
+    ``labels`` maps a column to its ``(units, long_name)`` where the package's table
+    (:data:`wallchaos.labels.VARIABLES`) means something else by its name.
+    """
     p = check_output(path)
     if p.suffix.lower() == ".nc":
-        write_dataset(table_dataset(columns, dim, attrs), p)
+        write_dataset(label(table_dataset(columns, dim, attrs), **(labels or {})), p)
         return
     names = list(columns)
     cols = [np.asarray(columns[k]) for k in names]

@@ -33,7 +33,7 @@ def test_simulate_netcdf_has_units_and_parameters(tmp_path):
                  "--R", "5", "--r", "2.5", "--alpha", "0.5", "--v", "2", "--dt", "0.05", "--y0", "-3",
                  "--out", str(out)]) == 0
     ds = xr.open_dataset(out)
-    assert ds.sizes["time"] == 101
+    assert ds.sizes["t"] == 101
     assert ds.attrs["phi"] == pytest.approx(math.pi / 4) and ds.attrs["R"] == 5 and ds.attrs["wall_n"] == 32
     assert ds["theta"].attrs["units"] == "rad"
     ds.close()

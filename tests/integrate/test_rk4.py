@@ -127,12 +127,30 @@ def test_simulate_records_parameters_and_units():
     ds = wc.simulate("sine", phi="19/64pi", y0=-2.0, steps=10)
     assert ds.attrs["phi"] == pytest.approx(19 / 64 * math.pi)
     assert ds.attrs["wall"] == "sine" and ds.attrs["wall_n"] == 64 and ds.attrs["steps"] == 10
-    assert ds["theta"].attrs["units"] == "rad" and ds.sizes["time"] == 11
+    assert ds["theta"].attrs["units"] == "rad" and ds.sizes["t"] == 11
     assert ds["t"].values[-1] == pytest.approx(1.0)
 
 
+def test_neither_steps_nor_t_max_means_t_max_T_MAX():
+    from wallchaos.integrate.rk4 import resolve_steps
+    from wallchaos.model.params import T_MAX
+
+    assert resolve_steps(0.1) == resolve_steps(0.1, t_max=T_MAX) == 30000
+    assert resolve_steps(0.25) == 12000
+    traj = wc.simulate("square", phi=1, dt=0.5)
+    assert traj.attrs["steps"] == 6000 and traj["t"].values[-1] == T_MAX
+    # each run of a batch gets T_MAX in its own steps, as with t_max
+    batch = wc.batch_section("square", phi=1.0, dt=[0.5, 1.0])
+    assert batch["steps"].values.tolist() == [6000, 3000]
+    assert wc.section("square", phi=1, dt=0.5).attrs["steps"] == 6000
+    from wallchaos.sweep.api import run_grid
+
+    grid = run_grid("square", axes={"phi": [1.0]}, fixed={"dt": 0.5})
+    assert grid.attrs["steps"] == 6000
+
+
 def test_t_max_and_steps():
-    assert wc.simulate("square", phi=1, t_max=3000, dt=0.1).sizes["time"] == 30001
+    assert wc.simulate("square", phi=1, t_max=3000, dt=0.1).sizes["t"] == 30001
     with pytest.raises(ParameterError, match="either steps or t_max"):
         wc.simulate("square", phi=1, t_max=3, steps=3)
     with pytest.raises(ParameterError, match="steps must be a positive integer"):
@@ -254,8 +272,8 @@ def test_every_keeps_every_kth_state_of_the_same_run():
     full = wc.simulate("sawtooth", phi="19/64pi", steps=1000)
     for every in (1, 7, 250, 1000, 5000):
         part = wc.simulate("sawtooth", phi="19/64pi", steps=1000, every=every)
-        assert part.sizes["time"] == 1000 // every + 1
-        kept = full.isel(time=slice(0, None, every))
+        assert part.sizes["t"] == 1000 // every + 1
+        kept = full.isel(t=slice(0, None, every))
         for name in full.variables:
             np.testing.assert_array_equal(part[name].values, kept[name].values)
     assert "every" not in full.attrs and part.attrs["every"] == 5000

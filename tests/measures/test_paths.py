@@ -31,7 +31,7 @@ def test_late_measures_on_the_flat_wall_equilibrium():
 def test_r_sweep_and_its_extremes():
     ds = r_sweep("sawtooth", phi=math.pi / 64, r=[4.0, 2.0, 0.0], t_max=100, transient=0.3)
     np.testing.assert_array_equal(ds["r"].values, [4.0, 2.0, 0.0])
-    assert ds["x"].dims == ("r", "time")
+    assert ds["x"].dims == ("r", "t")
     assert ds["turn_max"].values[0] <= 0 and ds["turn_min"].values[2] >= 0  # r = R never left, r = 0 never right
     with pytest.raises(ParameterError, match=r"r must be in \[0, R\]"):
         r_sweep("sawtooth", phi=1.0, r=[5.0], steps=10)
@@ -48,7 +48,7 @@ def test_poincare_data():
 
 def test_attractor_paths():
     ds = attractor_paths("square", phi="49/64pi", y0=[-2.0, -4.0], t_max=100, stride=2)
-    assert ds["x_mod"].dims == ("phi", "y0", "time") and ds.sizes["time"] == 351
+    assert ds["x_mod"].dims == ("phi", "y0", "t") and ds.sizes["t"] == 351
     assert (ds["x_mod"].values >= 0).all() and (ds["x_mod"].values < 10).all()
     assert ds["t"].values[0] == pytest.approx(30.0)
     with pytest.raises(ParameterError, match="not periodic"):

@@ -17,7 +17,7 @@ ROOT = Path(wallchaos.__file__).resolve().parent
 
 #: Lowest first. A module may import from its own layer and the layers below it.
 LAYERS = [
-    ("wallchaos.config", "wallchaos._version", "wallchaos._numba_cache"),
+    ("wallchaos.config", "wallchaos._version", "wallchaos._numba_cache", "wallchaos.labels"),
     ("wallchaos.model",),
     ("wallchaos.io",),
     ("wallchaos.integrate",),

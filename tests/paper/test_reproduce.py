@@ -103,7 +103,7 @@ def test_other_data_files_hold_what_their_figures_draw(out):
     np.testing.assert_allclose(poin["phi"].values, [49 * math.pi / 64, 15 * math.pi / 16])
     assert poin["y"].dims == ("phi", "y0", "point") and poin.sizes["y0"] == 9
     att = _open(out / "fig12_attractors_3d_square.nc")
-    assert att["x_mod"].dims == ("phi", "y0", "time") and att["phi"].values[0] == pytest.approx(49 * math.pi / 64)
+    assert att["x_mod"].dims == ("phi", "y0", "t") and att["phi"].values[0] == pytest.approx(49 * math.pi / 64)
     ext = _open(out / "fig13_r_extremes.nc")
     np.testing.assert_allclose(ext["r"].values, [4.0, 0.0])
     planes = _open(out / "fig11_phase_planes_sawtooth.nc")

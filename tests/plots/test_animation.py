@@ -38,7 +38,7 @@ def run():
 def test_gif_has_one_frame_per_drawn_state_at_the_asked_rate(run, tmp_path):
     out = A.write_animation(run, tmp_path / "a.gif", fps=10, stride=10, dpi=30, width=3, height=2)
     with Image.open(out) as im:
-        assert im.n_frames == len(A.frame_indices(run.sizes["time"], 10)) == 5
+        assert im.n_frames == len(A.frame_indices(run.sizes["t"], 10)) == 5
         assert im.info["duration"] == 100 and im.size == (90, 60)
         frames = []
         for k in range(im.n_frames):

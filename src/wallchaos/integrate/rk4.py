@@ -27,25 +27,18 @@ import xarray as xr
 from numba import prange
 
 from wallchaos import config
+from wallchaos.labels import label
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import NO_CROSSING, crossing, section_cell, wrap_angle, wrap_angles
 from wallchaos.model.dynamics import rhs_kernel
 from wallchaos.model.laws import get_law
-from wallchaos.model.params import (DEFAULTS, RUN_PARAMETERS, ParameterError, RobotParams, check_finite,
+from wallchaos.model.params import (DEFAULTS, RUN_PARAMETERS, T_MAX, ParameterError, RobotParams, check_finite,
                                     check_positive, check_run_values, check_set_point, check_steps, parse_phi)
 from wallchaos.model.rows import N_STATE, P_COSPHI, P_DT, P_SINPHI, S_THETA, S_X, S_Y, param_rows, state_rows
 from wallchaos.model.walls import Wall, get_wall
 
 __all__ = ["simulate", "batch_section", "batch_runs", "run_section_kernel", "section_dataset", "resolve_steps",
-           "resolve_section_period", "run_params", "run_rows", "rk4_step", "UNITS", "RK4_WORK", "RUN_WORK"]
-
-UNITS = {
-    "t": "time", "x": "length", "y": "length", "theta": "rad", "theta_unwrapped": "rad",
-    "s": "length", "sensed_x": "length", "sensed_y": "length",
-    "phi": "rad", "v": "length/time", "alpha": "rad/(time*length)", "R": "length", "r": "length",
-    "dt": "time", "x0": "length", "y0": "length", "theta0": "rad",
-}
-
+           "resolve_section_period", "run_params", "run_rows", "rk4_step", "RK4_WORK", "RUN_WORK"]
 
 # --- kernels -----------------------------------------------------------------------------
 
@@ -182,11 +175,11 @@ def _advance_serial(st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, counts, 
 
 
 def resolve_steps(dt: float, steps=None, t_max=None) -> int:
-    """Step count from exactly one of ``steps`` and ``t_max`` (t_max/Δt rounded up)."""
+    """Step count from at most one of ``steps`` and ``t_max`` (t_max/Δt rounded up; neither: T_MAX)."""
     if steps is not None and t_max is not None:
         raise ParameterError("give either steps or t_max, not both")
     if steps is None and t_max is None:
-        return 1000
+        t_max = T_MAX
     if steps is not None:
         return check_steps("steps", steps)
     t_max = check_positive("t_max", t_max)
@@ -206,13 +199,6 @@ def _attrs(wall: Wall, law, extra: dict) -> dict:
     a.update(wall.describe())
     a.update({k: v for k, v in extra.items() if v is not None})
     return a
-
-
-def _label(ds: xr.Dataset) -> xr.Dataset:
-    for name, var in ds.variables.items():
-        if name in UNITS:
-            var.attrs.setdefault("units", UNITS[name])
-    return ds
 
 
 # --- public runners ----------------------------------------------------------------------
@@ -268,7 +254,7 @@ def simulate(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFA
     v, alpha, R, r, dt : float, default 1, 1, 4, 3, 0.1
         Speed, turn gain, sensor range, set-point distance (0 ≤ r ≤ R), RK4 step.
     steps : int, optional
-        Number of RK4 steps (default 1000 when ``t_max`` is not given either).
+        Number of RK4 steps (neither ``steps`` nor ``t_max``: ``t_max = T_MAX``, 3000).
     t_max : float, optional
         Integration time instead of ``steps`` (``ceil(t_max/dt)`` steps).
     law : str or ControlLaw, default "linear"
@@ -281,10 +267,14 @@ def simulate(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFA
     Returns
     -------
     xarray.Dataset
-        On dimension ``time`` (steps // every + 1 states, t = nΔt): ``x``, ``y``, ``theta``
+        On dimension ``t``, an index coordinate in time units holding the stored times
+        t = nΔt (steps // every + 1 states, so ``sel(t=...)``, ``interp(t=...)`` and
+        ``traj.x.plot()`` work in time): ``x``, ``y``, ``theta``
         (wrapped to (−π, π]), ``theta_unwrapped``, ``s`` (the reading), and what the
         sensor saw: ``sensed_x``, ``sensed_y``, ``segment``, ``copy``, ``kind`` (see
-        :mod:`wallchaos.model.sensor`). Parameters are in the attributes.
+        :mod:`wallchaos.model.sensor`); every variable has ``units`` and ``long_name``.
+        Parameters are in the attributes, each with ``<name>_units``
+        (:func:`wallchaos.labels.label`).
     """
     wall = get_wall(wall)
     p = run_params(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
@@ -301,24 +291,24 @@ def simulate(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFA
     th = out_f[:, 3]
     ds = xr.Dataset(
         {
-            "x": ("time", out_f[:, 1]),
-            "y": ("time", out_f[:, 2]),
-            "theta": ("time", wrap_angles(th)),
-            "theta_unwrapped": ("time", th),
-            "s": ("time", out_f[:, 4]),
-            "sensed_x": ("time", out_f[:, 5]),
-            "sensed_y": ("time", out_f[:, 6]),
-            "segment": ("time", out_i[:, 0]),
-            "copy": ("time", out_i[:, 1]),
-            "kind": ("time", out_i[:, 2].astype(np.int8)),
+            "x": ("t", out_f[:, 1]),
+            "y": ("t", out_f[:, 2]),
+            "theta": ("t", wrap_angles(th)),
+            "theta_unwrapped": ("t", th),
+            "s": ("t", out_f[:, 4]),
+            "sensed_x": ("t", out_f[:, 5]),
+            "sensed_y": ("t", out_f[:, 6]),
+            "segment": ("t", out_i[:, 0]),
+            "copy": ("t", out_i[:, 1]),
+            "kind": ("t", out_i[:, 2].astype(np.int8)),
         },
-        coords={"t": ("time", out_f[:, 0])},
+        coords={"t": ("t", out_f[:, 0])},
         attrs=_attrs(wall, law, {**p.as_dict(), "x0": x0, "y0": y0, "theta0": theta0, "steps": n,
                                  **({"every": every} if every != 1 else {})}),
     )
     ds["kind"].attrs["flag_values"] = [0, 1, 2, 3, 4]
     ds["kind"].attrs["flag_meanings"] = "none interior vertex edge_left edge_right"
-    return _label(ds)
+    return label(ds)
 
 
 def run_rows(p: RobotParams, law) -> np.ndarray:
@@ -469,18 +459,16 @@ def batch_section(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], t
         crossings start in the ``crossing`` dimension, and how many), and its final state
         ``x_final``, ``y_final``, ``theta_final``. Dimension ``crossing``: ``run``, ``k``,
         ``t``, ``y``, ``theta`` (wrapped) and ``direction`` (+1 forward, −1 backward),
-        grouped by run in order.
+        grouped by run in order. Both dimensions have index coordinates ``run`` and
+        ``crossing`` (0, 1, ...); every variable has ``units`` and ``long_name``.
     """
     wall = get_wall(wall)
     runs = batch_runs(phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt, outer=outer)
     dts = runs["dt"]
-    if steps is not None or t_max is not None:
-        if t_max is not None and steps is None:
-            n_steps = np.array([resolve_steps(d, None, t_max) for d in dts], np.int64)
-        else:
-            n_steps = np.full(dts.size, resolve_steps(dts[0], steps, t_max), np.int64)
+    if steps is None:  # a time (t_max, or T_MAX when neither is given): each run's own dt sets its steps
+        n_steps = np.array([resolve_steps(d, None, t_max) for d in dts], np.int64)
     else:
-        n_steps = np.full(dts.size, resolve_steps(dts[0]), np.int64)
+        n_steps = np.full(dts.size, resolve_steps(dts[0], steps, t_max), np.int64)
     lam = resolve_section_period(wall, section_period)
     law = get_law(law)
     bar = None
@@ -515,7 +503,9 @@ def section_dataset(wall, law, runs, n_steps, lam, k, vals, dirs, counts, final)
         theta=("crossing", vals[:, 2]),
         direction=("crossing", dirs),
     )
-    ds = xr.Dataset(data, attrs=_attrs(wall, law, {"section_period": lam}))
+    ds = xr.Dataset(data, coords={"run": np.arange(counts.size), "crossing": np.arange(run_of.size)},
+                    attrs=_attrs(wall, law, {"section_period": lam}))
     ds["direction"].attrs["flag_values"] = [-1, 1]
     ds["direction"].attrs["flag_meanings"] = "backward forward"
-    return _label(ds)
+    return label(ds, t=("time", "time of the section crossing"), y=("length", "y at the section crossing"),
+                 theta=("rad", "heading at the section crossing, wrapped to (-pi, pi]"))

@@ -13,6 +13,7 @@ import xarray as xr
 
 from wallchaos.integrate.crossing import BACKWARD, FORWARD
 from wallchaos.integrate.rk4 import batch_section
+from wallchaos.labels import label
 from wallchaos.model.params import DEFAULTS, RUN_PARAMETERS
 
 __all__ = ["section", "forward", "backward", "run_section", "FORWARD", "BACKWARD"]
@@ -32,9 +33,10 @@ def section(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFAU
     Returns
     -------
     xarray.Dataset
-        On dimension ``crossing``: ``k`` (the line x = kλ), ``t``, ``y``, ``theta``
-        (wrapped to (−π, π]), ``direction`` (+1 forward, −1 backward); the final state and
-        all parameters in the attributes.
+        On dimension ``crossing`` (an index coordinate 0, 1, ..., n−1): ``k`` (the line
+        x = kλ), ``t``, ``y``, ``theta`` (wrapped to (−π, π]), ``direction`` (+1 forward,
+        −1 backward), each with ``units`` and ``long_name``; the final state and all
+        parameters (each with ``<name>_units``) in the attributes.
     """
     ds = batch_section(wall, phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt,
                        steps=steps, t_max=t_max, law=law, section_period=section_period,
@@ -46,12 +48,14 @@ def run_section(batch: xr.Dataset, i: int) -> xr.Dataset:
     """Run ``i`` of a :func:`~wallchaos.integrate.rk4.batch_section` result, as a section Dataset."""
     first, count = int(batch["first"][i]), int(batch["count"][i])
     out = batch[["k", "t", "y", "theta", "direction"]].isel(crossing=slice(first, first + count))
+    out = out.drop_vars("run", errors="ignore").assign_coords(crossing=np.arange(count))
+    out["crossing"].attrs.update(batch["crossing"].attrs)
     attrs = dict(batch.attrs)
     for name in RUN_PARAMETERS + ("steps", "x_final", "y_final", "theta_final"):
         val = batch[name].values[i]
         attrs[name] = val.item() if hasattr(val, "item") else val
     out.attrs = attrs
-    return out
+    return label(out)
 
 
 def forward(sec: xr.Dataset) -> xr.Dataset:

@@ -18,6 +18,7 @@ import xarray as xr
 
 from wallchaos import config
 from wallchaos.io import check_output, write_dataset
+from wallchaos.labels import label
 from wallchaos.model.params import DEFAULTS, TRANSIENT, T_MAX, ParameterError, check_positive, parse_phi
 from wallchaos.sweep import run_grid
 from wallchaos.model.walls import get_wall
@@ -110,7 +111,7 @@ def basins_of_attraction(wall="square", *, phi, y0=None, theta0=None, v: float =
     out["regime"].attrs.update(flag_values=list(REGIMES),
                                flag_meanings=" ".join(n.replace(" ", "_") for n in REGIMES.values()))
     out["attractor"].attrs["description"] = "attractor label (-1: left the wall)"
-    return out
+    return label(out)
 
 
 def write_basins(ds: xr.Dataset, path) -> None:

@@ -39,6 +39,7 @@ import xarray as xr
 
 from wallchaos import config
 from wallchaos.integrate.rk4 import simulate
+from wallchaos.labels import label
 from wallchaos.model.params import (DEFAULTS, TRANSIENT, T_MAX, ParameterError, check_positive, check_range,
                                     check_steps, parse_phi)
 from wallchaos.model.sensor import KIND_NAMES
@@ -137,7 +138,7 @@ def orbit_symbols(wall, *, phi, y0=DEFAULTS["y0"], theta0=DEFAULTS["theta0"], pe
     steps, t_max = run_length(steps, t_max)
     traj = simulate(wall, phi=phi, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt, steps=steps,
                     t_max=t_max, law=law)
-    n = traj.sizes["time"]
+    n = traj.sizes["t"]
     start = transient_drop(n, transient)
     x = traj["x"].values[start:]
     kind = traj["kind"].values[start:].astype(np.int64)
@@ -251,8 +252,9 @@ class BifurcationPoints:
         return out
 
     def scan_dataset(self) -> xr.Dataset:
-        return xr.Dataset({"regime": (("y0", "phi"), self.scan_regime), "period": (("y0", "phi"), self.scan_period)},
-                          coords={"y0": self.scan_y0, "phi": self.scan_phi})
+        return label(xr.Dataset({"regime": (("y0", "phi"), self.scan_regime),
+                                 "period": (("y0", "phi"), self.scan_period)},
+                                coords={"y0": self.scan_y0, "phi": self.scan_phi}))
 
 
 def _periodic(code: int) -> bool:
@@ -398,4 +400,6 @@ def bifurcation_points(wall="square", *, phi, y0=DEFAULTS["y0"], theta0: float =
 
 def write_bifurcation_points(result: BifurcationPoints, path) -> None:
     """The points as a table: CSV (text columns) or netCDF (with the settings as attributes)."""
-    write_table(result.table(), path, dim="point", attrs={"wall": result.wall, **result.settings})
+    write_table(result.table(), path, dim="point", attrs={"wall": result.wall, **result.settings},
+                labels={"kind": ("1", "kind of change"), "phi": ("rad", "Phi of the change"),
+                        "point": ("1", "bifurcation point number")})

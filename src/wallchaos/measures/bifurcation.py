@@ -19,6 +19,7 @@ import numpy as np
 import xarray as xr
 
 from wallchaos import config
+from wallchaos.labels import VARIABLES, label
 from wallchaos.model.params import (DEFAULTS, PAPER_Y0, T_MAX, TRANSIENT, ParameterError, check_finite, check_range,
                                     check_steps, parse_phi)
 from wallchaos.model.walls import get_wall
@@ -240,13 +241,22 @@ def measure_columns(ds: xr.Dataset) -> xr.Dataset:
     out["n_periodic"] = ("phi", (out["period"].values > 0).sum(axis=1))
     out["motion"].attrs.update(flag_values=[MOTION_BACKWARD, MOTION_NONE, MOTION_FORWARD, MOTION_MIXED],
                                flag_meanings="backward_only no_crossing forward_only mixed")
-    out["drift"].attrs["units"] = "length/time"
-    out["late_drift"].attrs["units"] = "length/time"
     out.attrs.update(distinct_tol=config.DISTINCT_TOL, max_period=config.MAX_PERIOD,
                      attractor_abs=config.ATTRACTOR_ABS, attractor_rel=config.ATTRACTOR_REL,
                      band_gap=config.BAND_GAP,
                      primary=main)
-    return out
+    return label(out, **_value_labels(out))
+
+
+def _value_labels(ds: xr.Dataset) -> dict:
+    """Units of the measures that are in the diagram's value's own units (y: length, θ: rad)."""
+    value = ds.attrs.get("value", "y")
+    units = VARIABLES[value][0]
+    return {"spread_run": (units, f"spread of the run's {value} values"),
+            "spread": (units, f"spread of the column's {value} values"),
+            "jump_run": (units, f"jump of the run's {value} values"),
+            "jump": (units, f"jump of the column's {value} values"),
+            "bin_edge": (units, f"histogram bin edge of {value}")}
 
 
 def density(ds: xr.Dataset, bins: int = config.DENSITY_BINS) -> xr.Dataset:
@@ -285,4 +295,4 @@ def density(ds: xr.Dataset, bins: int = config.DENSITY_BINS) -> xr.Dataset:
         phi_edge=("phi_edge", phi_edges),
     )
     out["density"].attrs["normalisation"] = "count per bin / the column's largest count"
-    return out
+    return label(out, **_value_labels(out))

@@ -14,6 +14,7 @@ import xarray as xr
 
 from wallchaos.model.params import DEFAULTS, ParameterError, check_finite, check_range
 from wallchaos.integrate.section import BACKWARD, FORWARD, section
+from wallchaos.labels import VARIABLES, label
 from wallchaos.measures.bifurcation import DIRECTIONS, VALUES
 from wallchaos.sweep.grid import run_length, transient_drop
 
@@ -100,7 +101,12 @@ def cobweb_from_section(sec: xr.Dataset, *, value: str = "y", log_shift=None, tr
         attrs={**sec.attrs, "value": value, "log_shift": shift,
                "direction": direction, "transient": transient, "n_forward": n_fwd, "n_backward": n_bwd},
     )
-    return ds
+    raw_units = VARIABLES[value][0]
+    # u is the value itself, or the log of (value + c): a pure number.
+    u_units, u_name = (raw_units, value) if log_shift is None else ("1", f"log({value} + {shift:g})")
+    return label(ds, u=(u_units, f"u = {u_name}"), raw=(raw_units, f"{value} at the section crossing"),
+                 u_prev=(u_units, f"u_n = {u_name}"), u_next=(u_units, f"u_(n+1) = {u_name}"),
+                 stair_x=(u_units, "staircase vertex u_n"), stair_y=(u_units, "staircase vertex u_(n+1)"))
 
 
 def cobweb(wall="sawtooth", *, phi, value: str = "y", log_shift=None, x0: float = DEFAULTS["x0"],

@@ -51,6 +51,7 @@ from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import BACKWARD, FORWARD, crossing, section_cell
 from wallchaos.integrate.rk4 import RK4_WORK, batch_runs, resolve_section_period, resolve_steps, rk4_step, run_params
+from wallchaos.labels import label
 from wallchaos.model.dynamics import rhs_kernel
 from wallchaos.model.laws import get_law
 from wallchaos.model.params import (DEFAULTS, TRANSIENT, T_MAX, ParameterError, check_finite, check_positive,
@@ -423,10 +424,7 @@ def batch_lyapunov(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], 
                 crossings_backward=("run", res["crossings_backward"]), collapsed=("run", res["collapsed"]))
     ds = xr.Dataset(data, attrs={"method": "two-trajectory (Benettin) with renormalisation", "d0": _check_d0(d0),
                                  "renorm": float(renorm), "transient": float(transient), **wall.describe()})
-    for name, units in (("lyapunov", "1/time"), ("lyapunov_transverse", "1/time"), ("lyapunov_map", "1/crossing"),
-                        ("time", "time")):
-        ds[name].attrs["units"] = units
-    return ds
+    return label(ds)
 
 
 def lyapunov_settings(wall="square", *, phi, d0=(1e-10, 1e-9, 1e-8, 1e-7, 1e-6), renorm=(0.1, 0.5, 1.0, 2.0, 5.0),
@@ -450,7 +448,7 @@ def lyapunov_settings(wall="square", *, phi, d0=(1e-10, 1e-9, 1e-8, 1e-7, 1e-6),
                     attrs={"phi": parse_phi(phi), **get_wall(wall).describe()})
     for k, v in out.items():
         ds.attrs[f"{k}_spread"] = float(np.nanmax(v) - np.nanmin(v))
-    return ds
+    return label(ds)
 
 
 # --- the section map ---------------------------------------------------------------------

@@ -13,6 +13,7 @@ import numpy as np
 import xarray as xr
 
 from wallchaos.integrate.rk4 import simulate
+from wallchaos.labels import label
 from wallchaos.model.params import (DEFAULTS, PAPER_Y0, TRANSIENT, T_MAX, ParameterError, check_positive, check_range,
                                     check_steps, parse_phi)
 from wallchaos.integrate.section import section
@@ -65,7 +66,7 @@ def trajectory(wall="sawtooth", *, phi, x0: float = DEFAULTS["x0"], y0: float = 
     Returns
     -------
     xarray.Dataset
-        :func:`wallchaos.simulate`'s variables (dimension ``time``) plus ``x_mod``
+        :func:`wallchaos.simulate`'s variables (dimension and coordinate ``t``) plus ``x_mod``
         (x mod λ), ``settled``, the run's Poincaré section (``sec_k``, ``sec_t``,
         ``sec_y``, ``sec_theta``, ``sec_direction`` on ``crossing``) and the wall's
         vertices (``wall_x``, ``wall_y`` over the path's x range; ``wall_period_x``,
@@ -78,18 +79,18 @@ def trajectory(wall="sawtooth", *, phi, x0: float = DEFAULTS["x0"], y0: float = 
               t_max=t_max, law=law)
     ds = simulate(wall, **kw)
     t = ds["t"].values
-    ds["x_mod"] = ("time", _x_mod(wall, ds["x"].values))
-    ds["x_mod"].attrs["units"] = "length"
-    ds["settled"] = ("time", (t >= transient * t[-1]).astype(np.int8))
+    ds["x_mod"] = ("t", _x_mod(wall, ds["x"].values))
+    ds["settled"] = ("t", (t >= transient * t[-1]).astype(np.int8))
     if wall.periodic:
         sec = section(wall, **kw)
         for name in ("k", "t", "y", "theta", "direction"):
             ds[f"sec_{name}"] = ("crossing", sec[name].values)
+        ds = ds.assign_coords(crossing=sec["crossing"].values)
     x = ds["x"].values
     ds = ds.assign(_wall_arrays(wall, float(x.min()) - R, float(x.max()) + R))
     ds = ds.assign(_late_measures(ds, transient, r))
     ds.attrs.update(transient=transient, t_max=float(t[-1]))
-    return ds
+    return label(ds)
 
 
 def _late_measures(ds: xr.Dataset, transient: float, r: float) -> dict:
@@ -136,7 +137,7 @@ def r_sweep(wall="sawtooth", *, phi, r=PAPER_R_VALUES, x0: float = DEFAULTS["x0"
     Returns
     -------
     xarray.Dataset
-        Dimensions ``r`` and ``time``: ``x``, ``y``, ``x_mod``, ``theta``,
+        Dimensions ``r`` and ``t`` (coordinate in time units): ``x``, ``y``, ``x_mod``, ``theta``,
         ``theta_unwrapped``, ``s``; per r the measures of :func:`trajectory` after the
         transient (``late_x_speed``, ``late_turn_rate``, ``late_heading_change``,
         ``late_extent``, ``late_mean_s``, ``late_near_r``, ``turn_max``, ``turn_min``);
@@ -155,7 +156,7 @@ def r_sweep(wall="sawtooth", *, phi, r=PAPER_R_VALUES, x0: float = DEFAULTS["x0"
     stacked = stacked.assign(_wall_arrays(wall, float(x.min()) - R, float(x.max()) + R))
     stacked.attrs = {k: val for k, val in runs[0].attrs.items() if k != "r"}
     stacked.attrs["r_values"] = rs.tolist()
-    return stacked
+    return label(stacked)
 
 
 def _phis(phi) -> np.ndarray:
@@ -187,7 +188,7 @@ def attractor_paths(wall="square", *, phi, y0=PAPER_Y0, x0: float = DEFAULTS["x0
     Returns
     -------
     xarray.Dataset
-        Dimensions ``phi``, ``y0``, ``time``: ``x_mod``, ``y``, ``theta``; per run the
+        Dimensions ``phi``, ``y0``, ``t`` (coordinate in time units): ``x_mod``, ``y``, ``theta``; per run the
         forward section values ``section_y`` (dimension ``point``) and ``group``
         (attractor label, see :func:`wallchaos.measures.attractors.attractor_groups`); per
         Φ ``n_groups``.
@@ -226,19 +227,18 @@ def attractor_paths(wall="square", *, phi, y0=PAPER_Y0, x0: float = DEFAULTS["x0
 
     ds = xr.Dataset(
         {
-            "x_mod": (("phi", "y0", "time"), stack(1)),
-            "y": (("phi", "y0", "time"), stack(2)),
-            "theta": (("phi", "y0", "time"), stack(3)),
+            "x_mod": (("phi", "y0", "t"), stack(1)),
+            "y": (("phi", "y0", "t"), stack(2)),
+            "theta": (("phi", "y0", "t"), stack(3)),
             "section_y": (("phi", "y0", "point"), padded),
             "group": (("phi", "y0"), groups),
             "n_groups": ("phi", groups.max(axis=1) + 1),
         },
-        coords={"phi": phis, "y0": y0s, "t": ("time", paths[0][0][:n])},
+        coords={"phi": phis, "y0": y0s, "t": paths[0][0][:n]},
         attrs={**{k: val for k, val in attrs.items() if k not in ("phi", "y0", "steps")},
                "t_max": float(t_max), "transient": transient, "stride": stride},
     )
-    ds["theta"].attrs["units"] = "rad"
-    return ds
+    return label(ds)
 
 
 def poincare(wall="square", *, phi, y0=PAPER_Y0, x0: float = DEFAULTS["x0"], theta0: float = DEFAULTS["theta0"],
@@ -271,7 +271,7 @@ def poincare(wall="square", *, phi, y0=PAPER_Y0, x0: float = DEFAULTS["x0"], the
     ds["group"] = (("phi", "y0"), groups)
     ds["n_groups"] = ("phi", groups.max(axis=1) + 1)
     ds.attrs.update(t_max=float(t_max))
-    return ds
+    return label(ds)
 
 
 def wall_profiles(names=PAPER_WALLS, *, periods: float = 2.0, amplitude: float = 1.0,
@@ -309,6 +309,7 @@ def wall_profiles(names=PAPER_WALLS, *, periods: float = 2.0, amplitude: float =
     for i, c in enumerate(chains):
         xs[i, :len(c)] = c[:, 0]
         ys[i, :len(c)] = c[:, 1]
-    return xr.Dataset({"x": (("wall", "vertex"), xs), "y": (("wall", "vertex"), ys)},
-                      coords={"wall": names},
-                      attrs={"amplitude": amplitude, "wavelength": wavelength, "periods": periods})
+    return label(xr.Dataset({"x": (("wall", "vertex"), xs), "y": (("wall", "vertex"), ys)},
+                            coords={"wall": names},
+                            attrs={"amplitude": amplitude, "wavelength": wavelength, "periods": periods}),
+                 x=("length", "wall vertex x"), y=("length", "wall vertex y"))

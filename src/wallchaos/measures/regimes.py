@@ -26,6 +26,7 @@ import xarray as xr
 
 from wallchaos import config
 from wallchaos.io import check_output, write_dataset
+from wallchaos.labels import label
 from wallchaos.model.params import DEFAULTS, PAPER_Y0, TRANSIENT, T_MAX, ParameterError, check_positive, check_steps
 from wallchaos.sweep import run_grid
 from wallchaos.sweep.grid import after_transient, run_length
@@ -96,7 +97,7 @@ def _label(ds: xr.Dataset, period_tol, max_period) -> xr.Dataset:
             ds[name].attrs["units"] = units
     ds.attrs.update(period_tol=float(period_tol), max_period=int(max_period), lyapunov_d0=config.LYAP_D0,
                     lyapunov_renorm=config.LYAP_RENORM)
-    return ds
+    return label(ds)
 
 
 def reclassify(ds: xr.Dataset, *, period_tol: float = config.PERIOD_TOL,

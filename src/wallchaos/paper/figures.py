@@ -122,7 +122,7 @@ def _backward_path(ds, last=400, **_):
     a.set_title("(a) path, x mod λ", loc="left", fontsize=10)
     plots.plot_trajectory(ds, ax=b, kind="t_x")
     b.set_title("(b) x against t", loc="left", fontsize=10)
-    tail = ds.isel(time=slice(-int(last) - 1, None))
+    tail = ds.isel(t=slice(-int(last) - 1, None))
     plots.plot_trajectory(tail, ax=c, kind="xy", mod=False, fit_path=True)
     c.set_aspect("equal", adjustable="box")
     span = float(tail["t"].values[-1] - tail["t"].values[0])

@@ -72,10 +72,10 @@ def write_animation(data, path, *, fps: float = 20.0, stride: int = 5, trail: in
     fps = check_positive("fps", fps)
     stride = check_steps("stride", stride)
     dpi = check_steps("dpi", dpi)
-    idx = frame_indices(data.sizes["time"], stride)
+    idx = frame_indices(data.sizes["t"], stride)
     if idx.size > MAX_FRAMES:
         raise ParameterError(f"the animation would have {idx.size} frames, more than {MAX_FRAMES}: raise --stride "
-                             f"(to at least {int(np.ceil(data.sizes['time'] / MAX_FRAMES))}) or shorten the run")
+                             f"(to at least {int(np.ceil(data.sizes['t'] / MAX_FRAMES))}) or shorten the run")
     fig = Figure(figsize=(width, height), dpi=dpi, layout="constrained")
     canvas = FigureCanvasAgg(fig)
     ax = fig.add_subplot()

@@ -394,7 +394,7 @@ def plot_attractors_3d(data, ax=None, color_by: str = "group"):
     else:
         colours = [seq(j / max(len(y0s) - 1, 1)) for j in range(len(y0s))]
         labels = {j: (f"y0 = {y0:g}", colours[j]) for j, y0 in enumerate(y0s)}
-    shape = data["x_mod"].shape                                     # (y0, time)
+    shape = data["x_mod"].shape                                     # (y0, t)
     which = np.broadcast_to(np.arange(shape[0])[:, None], shape).ravel()
     # One scatter in a fixed shuffled order: where attractors overlap, both colours show.
     order = np.random.default_rng(0).permutation(which.size)
@@ -426,7 +426,7 @@ def plot_robot_frame(data, i: int, ax=None, trail: int = 400, window: float | No
     """
     from matplotlib.patches import Wedge
 
-    n = data.sizes["time"]
+    n = data.sizes["t"]
     if not 0 <= i < n:
         raise ParameterError(f"frame i must be in [0, {n - 1}], got {i}")
     ax = _axes(ax)

@@ -35,7 +35,7 @@ def run_grid(wall="square", *, axes: dict, fixed: dict | None = None, steps=None
         Values of the other parameters (MODEL.md's defaults otherwise; ``phi`` must be an
         axis or fixed).
     steps, t_max : int or float
-        Run length (one for the whole grid; 1000 steps when neither is given).
+        Run length (one for the whole grid; neither given: t_max = T_MAX, 3000).
     records : tuple of str, default ("section", "final")
         What to keep of each run (see :data:`RECORDS`).
     transient : float, default 0.3

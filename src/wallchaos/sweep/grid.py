@@ -28,6 +28,7 @@ import xarray as xr
 
 from wallchaos.integrate.crossing import wrap_angles
 from wallchaos.integrate.rk4 import batch_runs, resolve_section_period, run_section_kernel
+from wallchaos.labels import SECTION_RECORD, label
 from wallchaos.model.laws import get_law
 from wallchaos.model.params import DEFAULTS as MODEL_DEFAULTS
 from wallchaos.model.params import RUN_PARAMETERS, T_MAX, TRANSIENT, ParameterError, parse_phi
@@ -191,4 +192,4 @@ def grid_dataset(wall, law, dims, coords, runs, out, attrs) -> xr.Dataset:
     fixed = {k: float(runs[k][0]) for k in RUN_PARAMETERS if k not in dims}
     ds.attrs.update({"model": "wallchaos (MODEL.md)", "control_law": get_law(law).name, **wall.describe(),
                      **fixed, **attrs})
-    return ds
+    return label(ds, **SECTION_RECORD)

@@ -191,7 +191,7 @@ class SweepSpec:
         (x0 = 0, y0 = −2, θ0 = 0, v = 1, α = 1, R = 4, r = 3, Δt = 0.1). Φ must be an axis
         or fixed.
     steps, t_max : int or float, optional
-        Run length, RK4 steps or time (at most one; 1000 steps when neither is given).
+        Run length, RK4 steps or time (at most one; t_max = T_MAX, 3000, when neither is given).
     transient : float, default 0.3
         Fraction of each run's section values discarded, in [0, 1).
     records : tuple of str, default ("section", "final")

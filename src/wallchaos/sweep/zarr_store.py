@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from wallchaos.integrate.rk4 import UNITS
+from wallchaos.labels import SECTION_RECORD, VARIABLES
 from wallchaos.model.params import ParameterError
 from wallchaos.sweep.plan import block_shape, canonical_array, grid_frame, make_plan
 from wallchaos.sweep.spec import SweepSpec
@@ -55,34 +55,10 @@ LOGS = "sweep_log"
 #: The group attributes that describe the store rather than the results.
 STORE_ATTRS = ("sweep_format", "sweep_manifest", "sweep_spec_hash", "sweep_chunk_shape")
 
-_P = {"phi": "sensor angle Phi", "x0": "initial x", "y0": "initial y", "theta0": "initial heading",
-      "v": "speed", "alpha": "control gain", "R": "sensor range", "r": "set distance to the wall",
-      "dt": "RK4 time step"}
-#: ``(units, long_name)`` of the variables the package's records and grids write. A
-#: variable not listed (a record of another module) gets ``units = "unknown"``.
-VARIABLE_ATTRS = {
-    **{k: (UNITS[k], name) for k, name in _P.items()},
-    "wall": ("1", "wall"),
-    "y": ("length", "y at forward section crossings"),
-    "theta": ("rad", "heading at forward section crossings"),
-    "t": ("time", "time of forward section crossings"),
-    "y_back": ("length", "y at backward section crossings"),
-    "theta_back": ("rad", "heading at backward section crossings"),
-    "t_back": ("time", "time of backward section crossings"),
-    "n_forward": ("1", "forward section crossings in the whole run"),
-    "n_backward": ("1", "backward section crossings in the whole run"),
-    "x_final": ("length", "final x"),
-    "y_final": ("length", "final y"),
-    "theta_final": ("rad", "final heading, wrapped to (-pi, pi]"),
-    "regime": ("1", "regime code"),
-    "period": ("1", "period on the section (0: none found)"),
-    "zero_one": ("1", "K of the 0-1 test for chaos"),
-    "progress": ("1", "section lines advanced over the post-transient crossings"),
-    "lyapunov": ("1/time", "largest Lyapunov exponent of the flow"),
-    "lyapunov_transverse": ("1/time", "largest transverse Lyapunov exponent"),
-    "lyapunov_map": ("1/crossing", "largest Lyapunov exponent of the section map"),
-    "late_drift": ("length/time", "mean x velocity after the transient time"),
-}
+#: ``(units, long_name)`` of the variables the package's records and grids write (the
+#: package's one table, :data:`wallchaos.labels.VARIABLES`). A variable not listed (a
+#: record of another module) gets ``units = "unknown"``.
+VARIABLE_ATTRS = {**VARIABLES, **SECTION_RECORD}
 
 _FILL = {"f": np.nan, "c": np.nan, "i": 0, "u": 0, "b": False, "U": ""}
 
