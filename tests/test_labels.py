@@ -211,3 +211,19 @@ def test_sweep_stores_are_labelled_when_opened(tmp_path, suffix):
         assert unlabelled(ds) == [] and ds.attrs["wallchaos_version"] == wc.__version__
     assert opened["y"].attrs["long_name"] == "y at forward section crossings"
     assert opened.attrs["R_units"] == "length" and "phi_units" not in opened.attrs  # phi is an axis here
+
+
+def test_files_the_cli_writes_are_labelled(tmp_path):
+    from wallchaos.cli import main
+
+    runs = {
+        "lyapunov.nc": ["lyapunov", "--phi", "pi/4", "--t-max", "100", "--renorm", "2", "--section-map-count", "20",
+                        "--figure", str(tmp_path / "l.svg")],
+        "section.nc": ["section", "--phi", "0.9", "--steps", "500"],
+        "regimes.nc": ["regimes", "--phi-count", "4", "--y0", "-2", "--t-max", "100", "--no-lyapunov"],
+    }
+    for name, argv in runs.items():
+        assert main(argv + ["--out", str(tmp_path / name)]) == 0, name
+        with xr.open_dataset(tmp_path / name) as ds:
+            assert unlabelled(ds) == [], (name, unlabelled(ds))
+            assert ds.attrs["wallchaos_version"] == wc.__version__

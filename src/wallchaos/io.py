@@ -93,7 +93,7 @@ def write_dataset(ds: xr.Dataset, path, columns=None) -> Path:
             # netCDF attributes cannot hold None or booleans.
             clean[name].attrs = {k: (int(v) if isinstance(v, bool) else v)
                                  for k, v in clean[name].attrs.items() if v is not None}
-        clean.attrs = {k: (int(v) if isinstance(v, bool) else v) for k, v in ds.attrs.items() if v is not None}
+        clean.attrs = {k: (int(v) if isinstance(v, bool) else v) for k, v in clean.attrs.items() if v is not None}
         with atomic_path(p) as tmp:
             clean.to_netcdf(tmp, engine="h5netcdf")
         return p

@@ -163,6 +163,9 @@ VARIABLES = {
     "renorm": ("time", "renormalisation interval"),
     "section_map": ("1/crossing", "largest Lyapunov exponent of the section map (iterated)"),
     "section_map_per_time": ("1/time", "section map exponent per unit time"),
+    "transient": ("1", "fraction of the run discarded as transient"),
+    "log_growth": ("1", "log growth of the separation over each renormalisation interval"),
+    "estimate": ("1", "which exponent"),
 }
 
 #: What ``y``, ``theta`` and ``t`` mean in a sweep's section record (section points, not states).

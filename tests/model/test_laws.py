@@ -8,7 +8,7 @@ import wallchaos as wc
 from wallchaos.measures import lyapunov as L
 from wallchaos.model.laws import BANG_BANG, LAWS, LINEAR, SATURATED, ControlLaw, get_law, omega_kernel
 from wallchaos.model.params import ParameterError
-from wallchaos.sweep.grid import run_grid
+from wallchaos.sweep.api import run_grid
 
 ALPHA = 3.0
 
