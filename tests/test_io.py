@@ -10,6 +10,7 @@ import xarray as xr
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import wallchaos
 from wallchaos import io
 from wallchaos.model.params import ParameterError
 
@@ -109,5 +110,17 @@ def test_netcdf_attributes_drop_none_and_store_booleans_as_ints(tmp_path):
     ds = xr.Dataset({"a": ("row", np.arange(2.0), {"flag": True, "gone": None})}, attrs={"ok": False, "x": None})
     io.write_dataset(ds, tmp_path / "a.nc")
     with xr.open_dataset(tmp_path / "a.nc") as back:
-        assert back.attrs == {"ok": 0} and back["a"].attrs == {"flag": 1}
+        assert back.attrs == {"ok": 0, "wallchaos_version": wallchaos.__version__}
+        assert back["a"].attrs == {"flag": 1}
         np.testing.assert_array_equal(back["a"].values, [0.0, 1.0])
+    # the original is not changed by the labels the file gets
+    assert ds.attrs == {"ok": False, "x": None} and ds["a"].attrs == {"flag": True, "gone": None}
+
+
+def test_written_files_get_the_packages_labels(tmp_path):
+    ds = xr.Dataset({"y": ("crossing", [1.0]), "lyapunov": ("crossing", [0.1])}, attrs={"phi": 0.5})
+    io.write_dataset(ds, tmp_path / "b.nc")
+    with xr.open_dataset(tmp_path / "b.nc") as back:
+        assert back["y"].attrs == {"units": "length", "long_name": "y position"}
+        assert back["lyapunov"].attrs["units"] == "1/time" and back.attrs["phi_units"] == "rad"
+    assert "units" not in ds["y"].attrs and "phi_units" not in ds.attrs
