@@ -123,7 +123,7 @@ def test_downloads_and_nothing_left_on_disk(explorer):
     assert (table[:, 2] == sec["y"].values).all()
     status, body, _ = explorer.get("api/download/trajectory.nc", phi="pi/3", t_max="50")
     ds = xr.open_dataset(io.BytesIO(body), engine="h5netcdf")
-    assert ds.sizes["time"] == 501 and ds["x"].attrs["units"] == "length"
+    assert ds.sizes["t"] == 501 and ds["x"].attrs["units"] == "length"
     status, body, _ = explorer.get("api/download/measures.csv", phi="pi/3", t_max="500")
     assert status == 200 and body.startswith(b"phi,") and b"lyapunov_transverse" in body
     # The diagram: only once this client's diagram of this view is complete.
