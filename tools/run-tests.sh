@@ -5,14 +5,13 @@
 # Idempotent: apt-get runs only for what is missing, and only where it can (apt-get
 # present and running as root); elsewhere the tests that need a missing program skip and
 # say so. chromium + chromium-driver: the explorer's end-to-end tests (headless, driven by
-# Selenium); mosquitto: the MQTT broker of the tests that talk to one.
+# Selenium).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 missing=()
 command -v chromium >/dev/null 2>&1 || missing+=(chromium)
 command -v chromedriver >/dev/null 2>&1 || missing+=(chromium-driver)
-command -v mosquitto >/dev/null 2>&1 || [ -x /usr/sbin/mosquitto ] || missing+=(mosquitto)
 if [ ${#missing[@]} -gt 0 ]; then
     if command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
         echo "run-tests: installing ${missing[*]}" >&2
