@@ -162,3 +162,14 @@ BAND_GAP = 0.02
 
 #: Rows of the per-column density histogram drawn for a bifurcation diagram.
 DENSITY_BINS = 480
+
+# --- Event-located integration (wallchaos.integrate.events) ------------------------------
+
+#: Sub-steps allowed in one grid step before the rest of the step is taken whole (and
+#: counted as unlocated): a guard against a switch that the sensor's slack keeps
+#: re-detecting, never reached on the built-in walls.
+EVENT_MAX_PIECES = 64
+
+#: Iterations of the root finder (Illinois with a bisection whenever a step fails to halve
+#: the bracket): enough to shrink any bracket to ulps.
+EVENT_ROOT_ITER = 200

@@ -28,6 +28,7 @@ from numba import njit, prange
 from wallchaos import config
 from wallchaos.model.dynamics import N_PARAM, P_COSPHI, P_DT, P_LAW, P_PHI, P_R, P_SINPHI, rhs_kernel, get_law, param_row
 from wallchaos.model.params import ParameterError, RobotParams, check_finite, check_positive, check_steps, parse_phi
+from wallchaos.integrate.events import N_COUNTS, N_MOTION_F, N_MOTION_I, SMOOTH_LAWS, advance_events, trajectory_events
 from wallchaos.integrate.section import wrap_angle
 from wallchaos.model.sensor import sensor_kernel
 from wallchaos.model.walls import Wall, get_wall
@@ -173,8 +174,22 @@ def run_params(*, phi, v=1.0, alpha=1.0, R=4.0, r=3.0, dt=0.1) -> RobotParams:
     return RobotParams(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
 
 
-def _attrs(wall: Wall, law, extra: dict) -> dict:
-    a = {"model": "wallchaos (MODEL.md)", "control_law": get_law(law).name, "integrator": "RK4 fixed step"}
+METHODS = {"rk4": "RK4 fixed step", "events": "RK4, switches and section crossings located"}
+
+
+def check_method(method, law="linear") -> str:
+    """``method`` validated: "rk4" (MODEL.md's fixed step) or "events" (event-located)."""
+    if method not in METHODS:
+        raise ParameterError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    if method == "events" and get_law(law).name not in SMOOTH_LAWS:
+        raise ParameterError(f"method 'events' needs a law smooth in s ({', '.join(SMOOTH_LAWS)}), got "
+                             f"{get_law(law).name!r}: its switches on s = r need Filippov sliding")
+    return method
+
+
+def _attrs(wall: Wall, law, extra: dict, method: str = "rk4") -> dict:
+    a = {"model": "wallchaos (MODEL.md)", "control_law": get_law(law).name, "integrator": METHODS[method],
+         "method": method}
     a.update(wall.describe())
     a.update({k: v for k, v in extra.items() if v is not None})
     return a
@@ -192,7 +207,8 @@ def _label(ds: xr.Dataset) -> xr.Dataset:
 
 def simulate(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, theta0: float = 0.0,
              v: float = 1.0, alpha: float = 1.0, R: float = 4.0, r: float = 3.0, dt: float = 0.1,
-             steps: int | None = None, t_max: float | None = None, law="linear") -> xr.Dataset:
+             steps: int | None = None, t_max: float | None = None, law="linear",
+             method: str = "rk4") -> xr.Dataset:
     """Integrate one trajectory and return every state.
 
     Parameters
@@ -211,6 +227,9 @@ def simulate(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, theta0: f
         Integration time instead of ``steps`` (``ceil(t_max/dt)`` steps).
     law : str or ControlLaw, default "linear"
         The control law (``"linear"``: ω = α(s − r)).
+    method : {"rk4", "events"}, default "rk4"
+        MODEL.md's fixed-step RK4, or the event-located RK4 of
+        :mod:`wallchaos.integrate.events` (same grid; switches of the seen feature located).
 
     Returns
     -------
@@ -225,9 +244,16 @@ def simulate(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, theta0: f
     n = resolve_steps(p.dt, steps, t_max)
     x0, y0, theta0 = (check_finite(k, val) for k, val in (("x0", x0), ("y0", y0), ("theta0", theta0)))
     law = get_law(law)
+    method = check_method(method, law)
     out_f = np.empty((n + 1, 7))
     out_i = np.empty((n + 1, 3), np.int64)
-    _trajectory(x0, y0, theta0, n, param_row(p, law), tuple(wall.geometry(p.R)), out_f, out_i)
+    extra = {}
+    if method == "events":
+        cnt = np.zeros(N_COUNTS, np.int64)
+        trajectory_events(x0, y0, theta0, n, param_row(p, law), tuple(wall.geometry(p.R)), out_f, out_i, cnt)
+        extra.update(switches=int(cnt[0]), unlocated_switches=int(cnt[1]), sliding_segments=int(cnt[2]))
+    else:
+        _trajectory(x0, y0, theta0, n, param_row(p, law), tuple(wall.geometry(p.R)), out_f, out_i)
     th = out_f[:, 3]
     ds = xr.Dataset(
         {
@@ -243,10 +269,10 @@ def simulate(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, theta0: f
             "kind": ("time", out_i[:, 2].astype(np.int8)),
         },
         coords={"t": ("time", out_f[:, 0])},
-        attrs=_attrs(wall, law, {**p.as_dict(), "x0": x0, "y0": y0, "theta0": theta0, "steps": n}),
+        attrs=_attrs(wall, law, {**p.as_dict(), "x0": x0, "y0": y0, "theta0": theta0, "steps": n, **extra}, method),
     )
-    ds["kind"].attrs["flag_values"] = [0, 1, 2, 3, 4]
-    ds["kind"].attrs["flag_meanings"] = "none interior vertex edge_left edge_right"
+    ds["kind"].attrs["flag_values"] = [0, 1, 2, 3, 4, 5]
+    ds["kind"].attrs["flag_meanings"] = "none interior vertex edge_left edge_right sliding"
     return _label(ds)
 
 
@@ -332,7 +358,8 @@ def resolve_section_period(wall: Wall, period) -> float:
 
 
 def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarray, law, lam: float,
-                       *, parallel: bool = True, progress=None, geometry_R: float | None = None):
+                       *, parallel: bool = True, progress=None, geometry_R: float | None = None,
+                       method: str = "rk4", switches: np.ndarray | None = None):
     """Drive the compiled section kernel over validated runs; returns per-run section arrays.
 
     The runs are fed to the kernel in groups whose section buffers fit
@@ -342,10 +369,13 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
     t, y, θ and the section points of run j are the ``counts[j]`` rows starting at
     ``counts[:j].sum()``. ``geometry_R`` (default the runs' largest R) is the sensor range
     the wall's spatial hash is built for; a sweep passes its grid's largest R so that
-    every chunk of it uses the same hash.
+    every chunk of it uses the same hash. With ``method="events"`` each run's located and
+    unlocated switches and its sliding segments are added to the rows of ``switches``
+    (shape (runs, 3)) when given.
     """
     n_runs = steps.size
     law = get_law(law)
+    method = check_method(method, law)
     r_max = float(runs["R"].max())
     if geometry_R is None:
         geometry_R = r_max
@@ -360,6 +390,10 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
     cap = int(min(max(expect.max(), 16), config.SECTION_BUFFER))
     group = max(1, min(n_runs, config.BUFFER_POINTS // cap))
     kernel = _advance_parallel if parallel else _advance_serial
+    if method == "events":
+        ev_kernel = advance_events(parallel)
+        if switches is None:
+            switches = np.zeros((n_runs, N_COUNTS), np.int64)
     per_run = [[] for _ in range(n_runs)]
     threads = _threads() if parallel else 1
     for g0 in range(0, n_runs, group):
@@ -372,12 +406,19 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
         buf_v = np.empty((idx.size, cap, 3))
         buf_d = np.empty((idx.size, cap), np.int8)
         counts = np.empty(idx.size, np.int64)
+        if method == "events":
+            mot_i = np.full((idx.size, N_MOTION_I), -1, np.int64)
+            mot_f = np.zeros((idx.size, N_MOTION_F))
+            sw = np.zeros((idx.size, N_COUNTS), np.int64)
         # Steps per call: enough to amortise the call, few enough to report progress often.
         chunk = max(1000, config.STEPS_PER_CALL * threads // idx.size)
         while (stp < tot).any():
             stop = np.minimum(tot, stp + chunk)
             before = stp.copy()
-            kernel(st, stp, stop, p, geo, lam, buf_k, buf_v, buf_d, counts)
+            if method == "events":
+                ev_kernel(st, stp, stop, p, geo, lam, buf_k, buf_v, buf_d, counts, mot_i, mot_f, sw)
+            else:
+                kernel(st, stp, stop, p, geo, lam, buf_k, buf_v, buf_d, counts)
             for jj in np.flatnonzero(counts):
                 c = counts[jj]
                 per_run[idx[jj]].append((buf_k[jj, :c].copy(), buf_v[jj, :c].copy(), buf_d[jj, :c].copy()))
@@ -385,6 +426,8 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
                 progress.update(int((stp - before).sum()))
         state[idx] = st
         done[idx] = stp
+        if method == "events":
+            switches[idx] += sw
     counts = np.array([sum(len(c[0]) for c in chunks) for chunks in per_run], np.int64)
     if counts.sum():
         k = np.concatenate([c[0] for chunks in per_run for c in chunks])
@@ -404,7 +447,7 @@ def _threads() -> int:
 def batch_section(wall="square", *, phi, x0=0.0, y0=-2.0, theta0=0.0, v=1.0, alpha=1.0, R=4.0,
                   r=3.0, dt=0.1, steps=None, t_max=None, law="linear", outer: bool = False,
                   section_period: float | None = None, parallel: bool = True,
-                  progress: bool = False) -> xr.Dataset:
+                  progress: bool = False, method: str = "rk4") -> xr.Dataset:
     """Poincaré sections of many runs at once, on all cores, without storing trajectories.
 
     Every parameter may be a scalar or an array; arrays are broadcast together (numpy
@@ -421,6 +464,11 @@ def batch_section(wall="square", *, phi, x0=0.0, y0=-2.0, theta0=0.0, v=1.0, alp
         Spread the runs over all numba threads (results are identical either way).
     progress : bool, default False
         Show a progress bar of RK4 steps.
+    method : {"rk4", "events"}, default "rk4"
+        Fixed-step RK4 with crossings interpolated linearly (MODEL.md), or the event-located
+        method (:mod:`wallchaos.integrate.events`), whose crossings are located on the
+        step's own RK4 map; it adds ``switches``, ``unlocated_switches`` and ``sliding_segments``
+        per run.
 
     Returns
     -------
@@ -443,6 +491,8 @@ def batch_section(wall="square", *, phi, x0=0.0, y0=-2.0, theta0=0.0, v=1.0, alp
         n_steps = np.full(dts.size, resolve_steps(dts[0]), np.int64)
     lam = resolve_section_period(wall, section_period)
     law = get_law(law)
+    method = check_method(method, law)
+    switches = np.zeros((dts.size, N_COUNTS), np.int64) if method == "events" else None
     bar = None
     if progress:
         from tqdm.auto import tqdm
@@ -450,14 +500,16 @@ def batch_section(wall="square", *, phi, x0=0.0, y0=-2.0, theta0=0.0, v=1.0, alp
         bar = tqdm(total=int(n_steps.sum()), unit="step", unit_scale=True, desc=f"{wall.name} batch")
     try:
         k, vals, dirs, counts, final = run_section_kernel(wall, runs, n_steps, law, lam, parallel=parallel,
-                                                          progress=bar)
+                                                          progress=bar, method=method, switches=switches)
     finally:
         if bar is not None:
             bar.close()
-    return section_dataset(wall, law, runs, n_steps, lam, k, vals, dirs, counts, final)
+    return section_dataset(wall, law, runs, n_steps, lam, k, vals, dirs, counts, final,
+                           method=method, switches=switches)
 
 
-def section_dataset(wall, law, runs, n_steps, lam, k, vals, dirs, counts, final) -> xr.Dataset:
+def section_dataset(wall, law, runs, n_steps, lam, k, vals, dirs, counts, final, *, method="rk4",
+                    switches=None) -> xr.Dataset:
     first = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
     run_of = np.repeat(np.arange(counts.size), counts)
     data = {key: ("run", runs[key]) for key in _RUN_FIELDS}
@@ -475,7 +527,10 @@ def section_dataset(wall, law, runs, n_steps, lam, k, vals, dirs, counts, final)
         theta=("crossing", vals[:, 2]),
         direction=("crossing", dirs),
     )
-    ds = xr.Dataset(data, attrs=_attrs(wall, law, {"section_period": lam}))
+    if switches is not None:
+        data.update(switches=("run", switches[:, 0]), unlocated_switches=("run", switches[:, 1]),
+                    sliding_segments=("run", switches[:, 2]))
+    ds = xr.Dataset(data, attrs=_attrs(wall, law, {"section_period": lam}, method))
     ds["direction"].attrs["flag_values"] = [-1, 1]
     ds["direction"].attrs["flag_meanings"] = "backward forward"
     return _label(ds)

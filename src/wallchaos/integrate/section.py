@@ -36,12 +36,14 @@ def wrap_angle(theta):
 def section(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, theta0: float = 0.0,
             v: float = 1.0, alpha: float = 1.0, R: float = 4.0, r: float = 3.0, dt: float = 0.1,
             steps: int | None = None, t_max: float | None = None, law="linear",
-            section_period: float | None = None, progress: bool = False) -> xr.Dataset:
+            section_period: float | None = None, progress: bool = False, method: str = "rk4") -> xr.Dataset:
     """The Poincaré section of one run: every crossing of x = kλ, forward and backward.
 
     Takes the keywords of :func:`wallchaos.simulate` (and ``section_period``, the line
     spacing λ, default the wall's period). The trajectory is not stored, so a run of
-    10^8 steps needs memory only for its crossings.
+    10^8 steps needs memory only for its crossings. ``method`` is "rk4" (MODEL.md) or
+    "events" (:mod:`wallchaos.integrate.events`; the count of located switches is in the
+    attributes).
 
     Returns
     -------
@@ -54,7 +56,7 @@ def section(wall="square", *, phi, x0: float = 0.0, y0: float = -2.0, theta0: fl
 
     ds = batch_section(wall, phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt,
                        steps=steps, t_max=t_max, law=law, section_period=section_period,
-                       parallel=False, progress=progress)
+                       parallel=False, progress=progress, method=method)
     return run_section(ds, 0)
 
 
@@ -64,7 +66,9 @@ def run_section(batch: xr.Dataset, i: int) -> xr.Dataset:
     out = batch[["k", "t", "y", "theta", "direction"]].isel(crossing=slice(first, first + count))
     attrs = dict(batch.attrs)
     for name in ("phi", "x0", "y0", "theta0", "v", "alpha", "R", "r", "dt", "steps",
-                 "x_final", "y_final", "theta_final"):
+                 "x_final", "y_final", "theta_final", "switches", "unlocated_switches", "sliding_segments"):
+        if name not in batch:
+            continue
         val = batch[name].values[i]
         attrs[name] = val.item() if hasattr(val, "item") else val
     out.attrs = attrs

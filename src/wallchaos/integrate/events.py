@@ -1,0 +1,637 @@
+"""Event-located RK4: the same ODE, integrated so that every RK4 stage sees one smooth piece.
+
+The fixed-step method (``rk4.rk4_step``) evaluates the exact sensor at four stages; where
+the seen feature changes inside a step the reading jumps between stages and the step is
+only first order. This method keeps the grid t = nΔt but splits a step at every switch:
+
+1. From the current state, with the current feature F held (its smooth continuation,
+   :func:`wallchaos.model.switching.held_reading`), take an RK4 sub-step of the remaining
+   length and ask the exact sensor what it sees at stages 2, 3, 4 and at the end (four
+   sensor calls, as in a fixed step; the end's is the next sub-step's start).
+2. If every one sees F, the sub-step is accepted. Otherwise G, the feature seen at the
+   end (or the first stage that differs), names the change, and its switching function
+   g(τ) = ``switching(F, G, z_F(τ))``, where z_F(τ) is the RK4 sub-step of length τ with F
+   held, is bracketed on [0, remaining] and its root located by the Illinois method to a
+   few ulps of τ. The state steps exactly onto it (on the side where G is seen) and the
+   step continues from there with the feature the sensor sees.
+3. A section line x = kλ crossed inside an accepted sub-step is located the same way, on
+   the root of x_F(τ) − kλ, so y and θ at the crossing carry the method's full order.
+
+Every piece is integrated by the same smooth map, so the method is fourth order where the
+fixed-step one is first; its located switches are counted per run. Guards against the
+sensor's own slack (a point exactly on an edge ray counts as inside it): a change whose
+switching function is already <= 0 at the start only relabels the feature; at most
+``config.EVENT_MAX_PIECES`` sub-steps per grid step, after which the rest of the step is
+taken as one piece and counted as unlocated. The laws must be smooth in s (``linear``,
+``saturated``): ``bang_bang`` switches on s = r as well, which needs Filippov sliding.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from wallchaos import config
+from wallchaos.integrate.section import wrap_angle
+from wallchaos.model.dynamics import P_COSPHI, P_DT, P_PHI, P_R, P_SINPHI, rhs_kernel
+from wallchaos.model.sensor import EDGE_RIGHT, VERTEX, sensor_kernel
+from wallchaos.model.switching import (SLIDE, bearing_rate, feature_point, held_reading, held_rhs, law_omega, margin,
+                                       same_feature, switching)
+
+__all__ = ["event_step", "sense_feature", "trajectory_events", "advance_events", "SMOOTH_LAWS"]
+
+#: The control laws this method integrates to full order.
+SMOOTH_LAWS = ("linear", "saturated")
+
+_MAX_PIECES = config.EVENT_MAX_PIECES
+_ROOT_ITER = config.EVENT_ROOT_ITER
+_EPS = 2.220446049250313e-16
+#: A reading that changes by more than this (relative to R) at a switch has jumped.
+_JUMP = 1e-9
+#: The heading turn (rad) that puts a sliding vertex just inside or outside the sector, to
+#: ask the sensor what each side sees; far above rounding, far below any feature's size.
+_SIDE_TURN = 1e-10
+#: A crossing this close (relative to the segment's length) to a segment end is at it.
+_AT_END = 1e-7
+#: Sub-steps that make no progress before a corner is stepped over (see event_step), and
+#: the length of that step, relative to Δt.
+_STALL = 3
+_ESCAPE = 1e-9
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _sense(x, y, th, prm, geo):
+    return sensor_kernel(x, y, math.cos(th), math.sin(th), prm[P_COSPHI], prm[P_SINPHI],
+                         prm[P_PHI] >= math.pi, prm[P_R], geo)
+
+
+@njit(cache=True, _nrt=False)
+def sense_feature(x, y, th, prm, geo):
+    """The feature (kind, segment, copy, qx, qy) the exact sensor sees at (x, y, θ)."""
+    rep = _sense(x, y, th, prm, geo)
+    return rep[5], rep[3], rep[4], rep[1], rep[2]
+
+
+@njit(cache=True, _nrt=False)
+def _sub(x, y, th, tau, k, i, m, qx, qy, prm, geo):
+    """One RK4 sub-step of length τ with the feature held: the smooth map z_F(τ)."""
+    h2 = 0.5 * tau
+    a1, b1, c1 = held_rhs(k, i, m, qx, qy, x, y, th, prm, geo)
+    a2, b2, c2 = held_rhs(k, i, m, qx, qy, x + h2 * a1, y + h2 * b1, th + h2 * c1, prm, geo)
+    a3, b3, c3 = held_rhs(k, i, m, qx, qy, x + h2 * a2, y + h2 * b2, th + h2 * c2, prm, geo)
+    a4, b4, c4 = held_rhs(k, i, m, qx, qy, x + tau * a3, y + tau * b3, th + tau * c3, prm, geo)
+    h6 = tau / 6.0
+    return (x + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+            y + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4),
+            th + h6 * (c1 + 2.0 * c2 + 2.0 * c3 + c4))
+
+
+@njit(cache=True, _nrt=False)
+def _trial(x, y, th, tau, k, i, m, qx, qy, prm, geo):
+    """z_F(τ), and whether the exact sensor sees F at stages 2–4 and the end.
+
+    Returns ``(x1, y1, th1, ok, G)`` with G (five numbers) the feature seen at the end when
+    it differs, else the first stage's that differs, else F.
+    """
+    h2 = 0.5 * tau
+    gk, gi, gm, gqx, gqy = k, i, m, qx, qy
+    ok = True
+    a1, b1, c1 = held_rhs(k, i, m, qx, qy, x, y, th, prm, geo)
+    px, py, pt = x + h2 * a1, y + h2 * b1, th + h2 * c1
+    rep = _sense(px, py, pt, prm, geo)
+    if not same_feature(k, i, m, qx, qy, rep):
+        ok = False
+        gk, gi, gm, gqx, gqy = rep[5], rep[3], rep[4], rep[1], rep[2]
+    a2, b2, c2 = held_rhs(k, i, m, qx, qy, px, py, pt, prm, geo)
+    px, py, pt = x + h2 * a2, y + h2 * b2, th + h2 * c2
+    rep = _sense(px, py, pt, prm, geo)
+    if ok and not same_feature(k, i, m, qx, qy, rep):
+        ok = False
+        gk, gi, gm, gqx, gqy = rep[5], rep[3], rep[4], rep[1], rep[2]
+    a3, b3, c3 = held_rhs(k, i, m, qx, qy, px, py, pt, prm, geo)
+    px, py, pt = x + tau * a3, y + tau * b3, th + tau * c3
+    rep = _sense(px, py, pt, prm, geo)
+    if ok and not same_feature(k, i, m, qx, qy, rep):
+        ok = False
+        gk, gi, gm, gqx, gqy = rep[5], rep[3], rep[4], rep[1], rep[2]
+    a4, b4, c4 = held_rhs(k, i, m, qx, qy, px, py, pt, prm, geo)
+    h6 = tau / 6.0
+    x1 = x + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+    y1 = y + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+    t1 = th + h6 * (c1 + 2.0 * c2 + 2.0 * c3 + c4)
+    rep = _sense(x1, y1, t1, prm, geo)
+    if not same_feature(k, i, m, qx, qy, rep):
+        ok = False
+        gk, gi, gm, gqx, gqy = rep[5], rep[3], rep[4], rep[1], rep[2]
+    return x1, y1, t1, ok, gk, gi, gm, gqx, gqy
+
+
+@njit(cache=True, _nrt=False)
+def _piece_fn(mode, target, tau, x, y, th, mk, mi, mm, mqx, mqy, ak, ai, am, aqx, aqy, bk, bi, bm, bqx, bqy,
+              prm, geo):
+    """The function whose root is located along z_M(τ) (M held): > 0 before the event, <= 0 after.
+
+    mode 0: ``switching(A, B)``; mode ±1: (kλ − x)·direction, the section line
+    ``target`` = kλ; mode 2: the sliding exit, positive while the bearing rate of M's vertex
+    lies strictly between ω on its near side and ω of the far feature B (``target`` = the
+    sign of their difference); mode 3: the far-side feature B nearer than M's vertex;
+    mode 4: ``switching(A, B)`` on the far side of the sliding surface (``target`` = σ);
+    mode 5: the side of B's segment line the robot is on (``target`` = its sign before).
+    """
+    x1, y1, t1 = _sub(x, y, th, tau, mk, mi, mm, mqx, mqy, prm, geo)
+    if mode == 0:
+        return switching(ak, ai, am, aqx, aqy, bk, bi, bm, bqx, bqy, x1, y1, t1, prm, geo)
+    if mode == 2:
+        br = bearing_rate(mqx, mqy, x1, y1, t1, prm)
+        wn = law_omega(math.hypot(mqx - x1, mqy - y1), prm)
+        wf = law_omega(held_reading(bk, bi, bm, bqx, bqy, x1, y1, t1, prm, geo), prm)
+        return min((br - wn) * target, (wf - br) * target)
+    if mode == 5:
+        return _line_side(bi, bm, x1, y1, geo) * target
+    if mode == 4:
+        tf = _side_heading(x1, y1, mqx, mqy, target, -1, prm)
+        return switching(ak, ai, am, aqx, aqy, bk, bi, bm, bqx, bqy, x1, y1, tf, prm, geo)
+    if mode == 3:
+        cb = held_reading(bk, bi, bm, bqx, bqy, x1, y1, t1, prm, geo)
+        return max(cb - math.hypot(mqx - x1, mqy - y1), -margin(bk, bi, bm, bqx, bqy, x1, y1, t1, prm, geo))
+    return (target - x1) * mode
+
+
+@njit(cache=True, _nrt=False)
+def _locate(mode, target, lo, flo, hi, fhi, x, y, th, mk, mi, mm, mqx, mqy, ak, ai, am, aqx, aqy,
+            bk, bi, bm, bqx, bqy, prm, geo):
+    """Illinois (modified regula falsi) on [lo, hi], f(lo) > 0 >= f(hi); returns the new hi.
+
+    A step that fails to halve the bracket is followed by a bisection, so the worst case
+    is bisection's; the bracket ends a few ulps of τ wide, and hi stays on the side where
+    the event has happened (f < 0 whenever any such point was evaluated).
+    """
+    tol = 4.0 * _EPS * hi
+    side = 0
+    width = hi - lo
+    for it in range(_ROOT_ITER):
+        if hi - lo <= tol:
+            break
+        if it % 3 == 2 and hi - lo > 0.5 * width:
+            c = 0.5 * (lo + hi)
+        else:
+            c = hi - fhi * (hi - lo) / (fhi - flo)
+            if not (c > lo and c < hi):
+                c = 0.5 * (lo + hi)
+        if it % 3 == 2:
+            width = hi - lo
+        fc = _piece_fn(mode, target, c, x, y, th, mk, mi, mm, mqx, mqy, ak, ai, am, aqx, aqy,
+                       bk, bi, bm, bqx, bqy, prm, geo)
+        if fc >= 0.0:
+            lo = c
+            flo = fc
+            if side == -1:
+                fhi *= 0.5
+            side = -1
+        else:
+            hi = c
+            fhi = fc
+            if side == 1:
+                flo *= 0.5
+            side = 1
+    return hi
+
+
+@njit(cache=True, _nrt=False)
+def _crossing(x, y, th, x1, tau, k, i, m, qx, qy, prm, geo, lam):
+    """Section crossing inside an accepted piece: (k, direction, τ at it, y, θ); direction 0: none."""
+    c0 = math.floor(x / lam)
+    c1 = math.floor(x1 / lam)
+    if c0 == c1:
+        return 0.0, 0, 0.0, 0.0, 0.0
+    if x1 > x:
+        kk = c1
+        d = 1
+    else:
+        kk = c0
+        d = -1
+    target = kk * lam
+    f0 = (target - x) * d
+    f1 = (target - x1) * d
+    if f0 > 0.0 and f1 <= 0.0:
+        tc = _locate(d, target, 0.0, f0, tau, f1, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy,
+                     k, i, m, qx, qy, prm, geo)
+    else:
+        tc = 0.0  # x starts exactly on the line
+    _xc, yc, tcr = _sub(x, y, th, tc, k, i, m, qx, qy, prm, geo)
+    return kk, d, tc, yc, tcr
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _side_heading(x, y, qx, qy, sigma, side, prm):
+    """The heading that puts q at angle σ(Φ − side·δ) from it: just inside the sector
+    (side = +1, the near side of the sliding surface) or just outside (−1, the far side).
+    Taken from q's bearing rather than from θ, so that it means the same at every RK4
+    stage point, which lies off the surface by O(τ²)."""
+    return math.atan2(qy - y, qx - x) - sigma * (prm[P_PHI] - side * _SIDE_TURN)
+
+
+@njit(cache=True, _nrt=False)
+def _side_feature(x, y, qx, qy, sigma, side, prm, geo):
+    """The feature seen on one side of the sliding surface (see :func:`_side_heading`)."""
+    return sense_feature(x, y, _side_heading(x, y, qx, qy, sigma, side, prm), prm, geo)
+
+
+@njit(cache=True, _nrt=False)
+def _line_side(i, m, x, y, geo):
+    """cross(d, p − a) / |d| for segment i of copy m: the signed distance of p from its line."""
+    seg = geo[0]
+    ax = seg[i, 0] + m * geo[7][6]
+    return (seg[i, 4] * (y - seg[i, 1]) - seg[i, 5] * (x - ax)) / seg[i, 11]
+
+
+@njit(cache=True, _nrt=False)
+def _segment_end(i, m, px, py, geo):
+    """The end of segment i (copy m) that (px, py) lies on, to ``_AT_END`` of its length."""
+    seg = geo[0]
+    shift = m * geo[7][6]
+    tol = _AT_END * seg[i, 11]
+    for e in range(2):
+        ex = seg[i, 2 * e] + shift
+        ey = seg[i, 2 * e + 1]
+        if abs(px - ex) <= tol and abs(py - ey) <= tol:
+            return ex, ey, True
+    return px, py, False
+
+
+@njit(cache=True, _nrt=False)
+def _slide_test(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo):
+    """At a switch F → G, is the motion an attracting Filippov sliding on "vertex on an edge ray"?
+
+    The reading jumps there only where the nearer of the two features is a point q on an
+    edge ray (a vertex, or an edge crossing at a segment's end). With a = bearing of q
+    minus θ and β̇ its bearing rate, the near side (q seen, ω_n = ω(|q − p|)) and the far
+    side (q hidden: the feature seen with the heading turned off q, ω_f) both push a
+    towards the ray exactly when β̇ lies strictly between ω_n and ω_f (on the left ray
+    ω_n < β̇ < ω_f, on the right one ω_f < β̇ < ω_n). Returns ``(sign, σ, qx, qy, far)``:
+    sign 0 when the motion crosses (or the reading does not jump), else sign(ω_f − ω_n);
+    σ = +1 for the left ray, −1 for the right one.
+    """
+    cf = held_reading(k, i, m, qx, qy, x, y, th, prm, geo)
+    cg = held_reading(gk, gi, gm, gqx, gqy, x, y, th, prm, geo)
+    if cf < cg:
+        nk, ni, nm, nqx, nqy = k, i, m, qx, qy
+    else:
+        nk, ni, nm, nqx, nqy = gk, gi, gm, gqx, gqy
+    if nk < VERTEX or nk > EDGE_RIGHT or prm[P_PHI] >= math.pi:
+        return 0, 0, 0.0, 0.0, 0, 0, 0, 0.0, 0.0
+    px, py = feature_point(nk, ni, nm, nqx, nqy, x, y, th, prm, geo)
+    if nk != VERTEX:
+        # An edge crossing jumps only where it is at a segment end: q is that vertex.
+        px, py, at_end = _segment_end(ni, nm, px, py, geo)
+        if not at_end:
+            return 0, 0, 0.0, 0.0, 0, 0, 0, 0.0, 0.0
+    left = math.cos(th) * (py - y) - math.sin(th) * (px - x) > 0.0
+    sigma = 1 if left else -1
+    fk, fi, fm, fqx, fqy = _side_feature(x, y, px, py, sigma, -1, prm, geo)
+    dq = math.hypot(px - x, py - y)
+    cfar = held_reading(fk, fi, fm, fqx, fqy, x, y, th, prm, geo)
+    if not (cfar - dq > _JUMP * prm[P_R]):
+        return 0, sigma, px, py, fk, fi, fm, fqx, fqy
+    br = bearing_rate(px, py, x, y, th, prm)
+    wn = law_omega(dq, prm)
+    wf = law_omega(cfar, prm)
+    slides = (wn < br < wf) if left else (wf < br < wn)
+    sg = 0
+    if slides:
+        sg = 1 if wf > wn else -1
+    return sg, sigma, px, py, fk, fi, fm, fqx, fqy
+
+
+@njit(cache=True, _nrt=False)
+def _trial_slide(x, y, th, tau, qx, qy, sigma, fk, fi, fm, fqx, fqy, prm, geo):
+    """A sliding sub-step, and whether the far side's feature stays F_far at its stages and
+    end (sensed with the heading turned off q); returns ``(x1, y1, th1, ok, H)``, H the
+    first other feature seen there."""
+    h2 = 0.5 * tau
+    ok = True
+    hk, hi_, hm, hqx, hqy = fk, fi, fm, fqx, fqy
+    px, py, pt = x, y, th
+    sx = 0.0
+    sy = 0.0
+    st = 0.0
+    for stage in range(5):
+        if stage > 0:
+            ek, ei, em, eqx, eqy = _side_feature(px, py, qx, qy, sigma, -1, prm, geo)
+            if ok and not same_feature(fk, fi, fm, fqx, fqy, (0.0, eqx, eqy, ei, em, ek)):
+                ok = False
+                hk, hi_, hm, hqx, hqy = ek, ei, em, eqx, eqy
+        if stage == 4:
+            break
+        a, b, c = held_rhs(SLIDE, 0, 0, qx, qy, px, py, pt, prm, geo)
+        w = 1.0 if (stage == 0 or stage == 3) else 2.0
+        sx += w * a
+        sy += w * b
+        st += w * c
+        if stage == 3:
+            h6 = tau / 6.0
+            px, py, pt = x + h6 * sx, y + h6 * sy, th + h6 * st
+        else:
+            f = tau if stage == 2 else h2
+            px, py, pt = x + f * a, y + f * b, th + f * c
+    return px, py, pt, ok, hk, hi_, hm, hqx, hqy
+
+
+@njit(cache=True, _nrt=False)
+def _plain(x, y, th, tau, prm, geo):
+    """An RK4 sub-step with the exact sensor at every stage (the fixed-step method's)."""
+    h2 = 0.5 * tau
+    a1, b1, c1, _r = rhs_kernel(x, y, th, prm, geo)
+    a2, b2, c2, _r = rhs_kernel(x + h2 * a1, y + h2 * b1, th + h2 * c1, prm, geo)
+    a3, b3, c3, _r = rhs_kernel(x + h2 * a2, y + h2 * b2, th + h2 * c2, prm, geo)
+    a4, b4, c4, _r = rhs_kernel(x + tau * a3, y + tau * b3, th + tau * c3, prm, geo)
+    h6 = tau / 6.0
+    return (x + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+            y + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4),
+            th + h6 * (c1 + 2.0 * c2 + 2.0 * c3 + c4))
+
+
+@njit(cache=True, _nrt=False)
+def _after(x, y, th, tau, rem, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo):
+    """The feature seen just after a switch located at τ: the sensor's at z_F(τ), or, where
+    its slack still shows F there, a hair further along z_F (else G)."""
+    for nudge in (0.0, 1e-12, 1e-9, 1e-6):
+        t = min(tau + nudge * rem, rem)
+        x1, y1, t1 = _sub(x, y, th, t, k, i, m, qx, qy, prm, geo)
+        nk, ni, nm, nqx, nqy = sense_feature(x1, y1, t1, prm, geo)
+        if not same_feature(k, i, m, qx, qy, (0.0, nqx, nqy, ni, nm, nk)):
+            return nk, ni, nm, nqx, nqy
+    return gk, gi, gm, gqx, gqy
+
+
+@njit(cache=True, _nrt=False)
+def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, lam, t0, buf_k, buf_v, buf_d, j, cnt):
+    """Advance one grid step Δt.
+
+    The motion is (k, i, m, qx, qy): the feature seen, or ``SLIDE`` with i = σ and q the
+    vertex on the ray; while sliding ``sg`` is ±1 (0 otherwise) and (fk, fi, fm, fqx, fqy)
+    is the far side's feature. When ``lam > 0`` section crossings are written to row j
+    of the buffers from index ``cnt`` (times from ``t0``, the step's start). Returns
+    ``(x, y, θ, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, cnt, located, unlocated, slides)``.
+    """
+    h = prm[P_DT]
+    done = 0.0
+    located = 0
+    unlocated = 0
+    slides = 0
+    pieces = 0
+    stall = 0
+    cap = buf_k.shape[1]
+    while done < h:
+        rem = h - done
+        pieces += 1
+        tau = rem
+        if stall >= _STALL:
+            # A corner the switching functions cannot resolve (the robot on the line of a
+            # segment through the vertex it slides on: an edge crossing's continuation is
+            # singular there) keeps relabelling without moving. Step past it with the
+            # exact sensor over a sub-step so short that its first-order error is below
+            # rounding, and count it.
+            tau = min(rem, _ESCAPE * h)
+            x1, y1, t1 = _plain(x, y, th, tau, prm, geo)
+            nxt = sense_feature(x1, y1, t1, prm, geo)
+            sg = 0
+            unlocated += 1
+            stall = 0
+        elif sg != 0:
+            # --- sliding on "vertex q on an edge ray" -------------------------------------
+            x1, y1, t1, ok, hk, hi_, hm, hqx, hqy = _trial_slide(x, y, th, rem, qx, qy, i, fk, fi, fm, fqx, fqy,
+                                                                 prm, geo)
+            event = 0  # 1: the slide ends (λ leaves [0, 1]), 3: a nearer feature, 4: the far side changes
+            e0 = _piece_fn(2, sg, 0.0, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy, fk, fi, fm, fqx, fqy, prm, geo)
+            e1 = _piece_fn(2, sg, rem, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy, fk, fi, fm, fqx, fqy, prm, geo)
+            if e0 <= 0.0 or pieces > _MAX_PIECES:
+                tau = 0.0
+                event = 1
+            elif e1 <= 0.0:
+                tau = _locate(2, sg, 0.0, e0, rem, e1, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy,
+                              fk, fi, fm, fqx, fqy, prm, geo)
+                event = 1
+            if not ok and (event == 0 or tau > 0.0):
+                near = held_reading(hk, hi_, hm, hqx, hqy, x1, y1, t1, prm, geo) < math.hypot(qx - x1, qy - y1)
+                mode = 3 if near else 4
+                arg = float(i)
+                if hk != 0 and hk != VERTEX:
+                    _ex, _ey, through_q = _segment_end(hi_, hm, qx, qy, geo)
+                    if through_q:
+                        # H's segment ends at q: the far side starts seeing it when the robot
+                        # crosses its line (where its edge crossing's continuation is singular).
+                        mode = 5
+                        near = False
+                        arg = 1.0 if _line_side(hi_, hm, x, y, geo) > 0.0 else -1.0
+                g0 = _piece_fn(mode, arg, 0.0, x, y, th, k, i, m, qx, qy, fk, fi, fm, fqx, fqy,
+                               hk, hi_, hm, hqx, hqy, prm, geo)
+                g1 = _piece_fn(mode, arg, tau, x, y, th, k, i, m, qx, qy, fk, fi, fm, fqx, fqy,
+                               hk, hi_, hm, hqx, hqy, prm, geo)
+                if g0 <= 0.0:
+                    tau = 0.0
+                    event = 3 if near else 4
+                elif g1 < 0.0:
+                    tau = _locate(mode, arg, 0.0, g0, tau, g1, x, y, th, k, i, m, qx, qy, fk, fi, fm, fqx, fqy,
+                                  hk, hi_, hm, hqx, hqy, prm, geo)
+                    event = 3 if near else 4
+                # else: H's function touches zero without crossing it: nothing switches.
+            if tau < rem:
+                x1, y1, t1 = _sub(x, y, th, tau, k, i, m, qx, qy, prm, geo)
+            nxt = (k, i, m, qx, qy)
+            if event == 1:
+                # Leave to the side whose own field points away from the ray: the near
+                # side when σ(β̇ − ω_n) < 0 (σ = +1 on the left ray, −1 on the right one).
+                br = bearing_rate(qx, qy, x1, y1, t1, prm)
+                wn = law_omega(math.hypot(qx - x1, qy - y1), prm)
+                # The far side's feature is the one the slide tracked (sensing it afresh can
+                # land on a degenerate corner: the exit is often where an edge ray is parallel
+                # to a segment through q).
+                if i * (br - wn) < 0.0:
+                    nxt = _side_feature(x1, y1, qx, qy, i, 1, prm, geo)
+                else:
+                    nxt = (fk, fi, fm, fqx, fqy)
+                sg = 0
+                located += 1
+            elif event == 3:
+                nxt = (hk, hi_, hm, hqx, hqy)
+                sg = 0
+                located += 1
+            elif event == 4:
+                fk, fi, fm, fqx, fqy = hk, hi_, hm, hqx, hqy
+                located += 1
+        else:
+            x1, y1, t1, ok, gk, gi, gm, gqx, gqy = _trial(x, y, th, rem, k, i, m, qx, qy, prm, geo)
+            # The feature after the piece: unchanged when accepted as is.
+            nxt = (k, i, m, qx, qy)
+            if not ok:
+                if pieces > _MAX_PIECES:
+                    unlocated += 1
+                    nxt = sense_feature(x1, y1, t1, prm, geo)
+                else:
+                    g0 = switching(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo)
+                    lo = 0.0
+                    flo = g0
+                    hi = rem
+                    fhi = switching(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x1, y1, t1, prm, geo)
+                    if g0 > 0.0 and fhi > 0.0:
+                        # The stages saw G but the end is still before it: look inside.
+                        for q in range(1, 4):
+                            tq = rem * q / 4.0
+                            fq = _piece_fn(0, 0.0, tq, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy,
+                                           gk, gi, gm, gqx, gqy, prm, geo)
+                            if fq < 0.0:
+                                hi = tq
+                                fhi = fq
+                                break
+                            lo = tq
+                            flo = fq
+                    if g0 > 0.0 and fhi >= 0.0:
+                        # No sign change: only a stage point (off the solution) saw G, or a
+                        # switch there and back within the piece, or one the switching function
+                        # does not describe. Take the piece whole; count it when the end differs.
+                        nxt = sense_feature(x1, y1, t1, prm, geo)
+                        if not same_feature(k, i, m, qx, qy, (0.0, nxt[3], nxt[4], nxt[1], nxt[2], nxt[0])):
+                            unlocated += 1
+                    else:
+                        if g0 <= 0.0:
+                            tau = 0.0  # the change is already here (the sensor's slack)
+                            x1, y1, t1 = x, y, th
+                        else:
+                            tau = _locate(0, 0.0, lo, flo, hi, fhi, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy,
+                                          gk, gi, gm, gqx, gqy, prm, geo)
+                            x1, y1, t1 = _sub(x, y, th, tau, k, i, m, qx, qy, prm, geo)
+                            located += 1
+                        s_, side, sqx, sqy, b1, b2, b3, b4, b5 = _slide_test(
+                            k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x1, y1, t1, prm, geo)
+                        if s_ != 0:
+                            sg = s_
+                            fk, fi, fm, fqx, fqy = b1, b2, b3, b4, b5
+                            nxt = (SLIDE, side, 0, sqx, sqy)
+                            slides += 1
+                        elif tau == 0.0:
+                            nxt = (gk, gi, gm, gqx, gqy)
+                        else:
+                            nxt = _after(x, y, th, tau, rem, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo)
+        if lam > 0.0 and cnt < cap and tau > 0.0:
+            kk, d, tc, yc, tcr = _crossing(x, y, th, x1, tau, k, i, m, qx, qy, prm, geo, lam)
+            if d != 0:
+                buf_k[j, cnt] = int(kk)
+                buf_v[j, cnt, 0] = t0 + done + tc
+                buf_v[j, cnt, 1] = yc
+                buf_v[j, cnt, 2] = wrap_angle(tcr)
+                buf_d[j, cnt] = d
+                cnt += 1
+        x, y, th = x1, y1, t1
+        k, i, m, qx, qy = nxt
+        stall = stall + 1 if tau <= _EPS * h else 0
+        done = h if tau >= rem else done + tau
+    return x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, cnt, located, unlocated, slides
+
+
+#: Columns of the per-run motion kept between driver calls (integers, then floats).
+N_MOTION_I = 7
+N_MOTION_F = 4
+#: Columns of the per-run counts: located switches, unlocated ones, sliding segments.
+N_COUNTS = 3
+
+
+@njit(cache=True)
+def trajectory_events(x, y, th, n, prm, geo, out_f, out_i, counts):
+    """Fill rows 0..n of ``out_f`` (t, x, y, θ, s, qx, qy) and ``out_i`` (segment, copy, kind)
+    at the grid times nΔt, as ``rk4._trajectory`` does, with event-located steps; adds the
+    located and unlocated switches and the sliding segments to ``counts``. The sensor is
+    reported at each grid state; ``out_i[:, 2]`` is ``SLIDE`` where the robot is sliding."""
+    dt = prm[P_DT]
+    k, i, m, qx, qy = sense_feature(x, y, th, prm, geo)
+    sg = 0
+    fk, fi, fm, fqx, fqy = k, i, m, qx, qy
+    buf_k = np.empty((1, 0), np.int64)
+    buf_v = np.empty((1, 0, 3))
+    buf_d = np.empty((1, 0), np.int8)
+    for s in range(n + 1):
+        rep = _sense(x, y, th, prm, geo)
+        out_f[s, 0] = s * dt
+        out_f[s, 1] = x
+        out_f[s, 2] = y
+        out_f[s, 3] = th
+        out_f[s, 4] = rep[0]
+        out_f[s, 5] = rep[1]
+        out_f[s, 6] = rep[2]
+        out_i[s, 0] = rep[3]
+        out_i[s, 1] = rep[4]
+        out_i[s, 2] = SLIDE if sg != 0 else rep[5]
+        if s < n:
+            (x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy,
+             _c, a, b, c) = event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy,
+                                       prm, geo, 0.0, 0.0, buf_k, buf_v, buf_d, 0, 0)
+            counts[0] += a
+            counts[1] += b
+            counts[2] += c
+
+
+@njit(cache=True, _nrt=False)
+def _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, mot_i, mot_f, sw):
+    """``rk4._advance_one`` with event-located steps; run j's motion persists in
+    ``mot_i``/``mot_f`` (``mot_i[j, 0] < 0``: not started) and its counts in ``sw``."""
+    x = st[j, 0]
+    y = st[j, 1]
+    th = st[j, 2]
+    n = step[j]
+    end = stop[j]
+    cap = buf_k.shape[1]
+    p = prm[j]
+    dt = p[P_DT]
+    if mot_i[j, 0] < 0:
+        k, i, m, qx, qy = sense_feature(x, y, th, p, geo)
+        sg = 0
+        fk, fi, fm, fqx, fqy = k, i, m, qx, qy
+    else:
+        k, i, m, sg, fk, fi, fm = (mot_i[j, 0], mot_i[j, 1], mot_i[j, 2], mot_i[j, 3], mot_i[j, 4],
+                                   mot_i[j, 5], mot_i[j, 6])
+        qx, qy, fqx, fqy = mot_f[j, 0], mot_f[j, 1], mot_f[j, 2], mot_f[j, 3]
+    cnt = 0
+    # A step crosses at most one line forward and one back: leave room for both.
+    while n < end and cnt + 2 <= cap:
+        (x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy,
+         cnt, a, b, c) = event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy,
+                                    p, geo, lam, n * dt, buf_k, buf_v, buf_d, j, cnt)
+        sw[j, 0] += a
+        sw[j, 1] += b
+        sw[j, 2] += c
+        n += 1
+    st[j, 0] = x
+    st[j, 1] = y
+    st[j, 2] = th
+    step[j] = n
+    mot_i[j, 0] = k
+    mot_i[j, 1] = i
+    mot_i[j, 2] = m
+    mot_i[j, 3] = sg
+    mot_i[j, 4] = fk
+    mot_i[j, 5] = fi
+    mot_i[j, 6] = fm
+    mot_f[j, 0] = qx
+    mot_f[j, 1] = qy
+    mot_f[j, 2] = fqx
+    mot_f[j, 3] = fqy
+    return cnt
+
+
+@njit(cache=True, parallel=True)
+def _advance_parallel(st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, counts, mot_i, mot_f, sw):
+    for j in prange(st.shape[0]):
+        counts[j] = _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, mot_i, mot_f, sw)
+
+
+@njit(cache=True, _nrt=False)
+def _advance_serial(st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, counts, mot_i, mot_f, sw):
+    for j in range(st.shape[0]):
+        counts[j] = _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, mot_i, mot_f, sw)
+
+
+def advance_events(parallel: bool):
+    """The batch kernel (parallel or serial) for ``rk4.run_section_kernel``'s driver."""
+    return _advance_parallel if parallel else _advance_serial

@@ -1,0 +1,174 @@
+"""Switching functions: each seen feature as a smooth piece, and where one piece ends.
+
+The sensor reading is piecewise smooth: between two changes of the seen *feature* (the
+closest point inside one segment, one vertex, the crossing of one segment with one edge
+ray, or nothing in range) it is a smooth function of the state. This module gives, for a
+feature held fixed:
+
+- :func:`held_reading`, its smooth continuation (distance to the segment's line, to the
+  vertex, along the edge ray to the segment's line, or R), defined beyond where the
+  feature is the one seen, so that an RK4 stage that overshoots a switch still sees one
+  smooth piece;
+- :func:`margin`, positive while the feature is a valid sensor candidate (the closest
+  point inside the segment and inside the sector; the vertex inside the sector; the ray
+  crossing inside the segment, ahead of the robot, with the segment's closest point
+  hidden) and zero where it stops being one, every term a length;
+- :func:`switching`, the switching function of a change F0 → F1,
+  ``min(margin(F0), max(c1 − c0, −margin(F1)))``: positive while F0 is valid and F1 is
+  not a nearer valid candidate, continuous, and zero exactly at the switch. A change by
+  visibility (a point leaving the sector, a foot reaching a segment end) is found by the
+  margins, a change by competition (a nearer segment, a vertex) by the difference of the
+  two candidate distances, a change of range by ``R − c0``.
+
+A feature is five numbers ``(kind, segment, copy, qx, qy)`` as :func:`sensor_kernel`
+reports them; a vertex is identified by its point (two segments share it), the others by
+kind, segment and copy (:func:`same_feature`).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from wallchaos.model.dynamics import P_LAW, P_PHI, P_R, P_V, _omega
+from wallchaos.model.sensor import EDGE_LEFT, INTERIOR, NONE, VERTEX
+
+__all__ = ["held_reading", "margin", "switching", "held_rhs", "same_feature", "law_omega", "bearing_rate",
+           "feature_point", "SLIDE"]
+
+#: A held "feature" that is a sliding motion (Filippov) along the surface "vertex q on an
+#: edge ray": θ turns with the vertex's bearing, so q stays on the ray (see :func:`bearing_rate`).
+SLIDE = 5
+
+#: Two vertex points closer than this (relative to 1 + |q|) are the same vertex: the
+#: sensor builds an end point as a + d or as the next copy's start, rounding differently.
+_VERTEX_SAME = 1e-9
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _segment(i, m, geo):
+    """Start point, direction, squared length and length of segment i of period copy m."""
+    seg = geo[0]
+    shift = m * geo[7][6]
+    return seg[i, 0] + shift, seg[i, 1], seg[i, 4], seg[i, 5], seg[i, 6], seg[i, 11]
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _edge(kind, th, prm):
+    a = th + prm[P_PHI] if kind == EDGE_LEFT else th - prm[P_PHI]
+    return math.cos(a), math.sin(a)
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _inside(vx, vy, th, prm):
+    """|v| sin(Φ − angle(v, h)): the sensor's own sector test, without its slack."""
+    hx = math.cos(th)
+    hy = math.sin(th)
+    phi = prm[P_PHI]
+    return (vx * hx + vy * hy) * math.sin(phi) - abs(vx * hy - vy * hx) * math.cos(phi)
+
+
+@njit(cache=True, _nrt=False)
+def held_reading(kind, i, m, qx, qy, x, y, th, prm, geo):
+    """The reading at (x, y, θ) if the feature stayed the one seen (its smooth continuation)."""
+    if kind == NONE:
+        return prm[P_R]
+    if kind == VERTEX or kind == SLIDE:
+        return math.hypot(qx - x, qy - y)
+    ax, ay, dx, dy, _len2, length = _segment(i, m, geo)
+    if kind == INTERIOR:
+        return abs((x - ax) * dy - (y - ay) * dx) / length
+    ex, ey = _edge(kind, th, prm)
+    wx = ax - x
+    wy = ay - y
+    return (wx * dy - wy * dx) / (ex * dy - ey * dx)
+
+
+@njit(cache=True, _nrt=False)
+def margin(kind, i, m, qx, qy, x, y, th, prm, geo):
+    """Positive while the feature is a valid candidate of the sensor, zero where it stops."""
+    if kind == NONE:
+        return math.inf
+    full = prm[P_PHI] >= math.pi
+    if kind == VERTEX:
+        return math.inf if full else _inside(qx - x, qy - y, th, prm)
+    ax, ay, dx, dy, len2, length = _segment(i, m, geo)
+    u = ((x - ax) * dx + (y - ay) * dy) / len2
+    if kind == INTERIOR:
+        mg = min(u, 1.0 - u) * length
+        if not full:
+            mg = min(mg, _inside(ax + u * dx - x, ay + u * dy - y, th, prm))
+        return mg
+    ex, ey = _edge(kind, th, prm)
+    wx = ax - x
+    wy = ay - y
+    den = ex * dy - ey * dx
+    t = (wx * dy - wy * dx) / den
+    ur = (wx * ey - wy * ex) / den
+    uc = min(max(u, 0.0), 1.0)
+    hidden = -_inside(ax + uc * dx - x, ay + uc * dy - y, th, prm)
+    return min(min(ur, 1.0 - ur) * length, t, hidden)
+
+
+@njit(cache=True, _nrt=False)
+def switching(k0, i0, m0, qx0, qy0, k1, i1, m1, qx1, qy1, x, y, th, prm, geo):
+    """Switching function of the change F0 → F1 at (x, y, θ): > 0 before it, <= 0 after."""
+    c0 = held_reading(k0, i0, m0, qx0, qy0, x, y, th, prm, geo)
+    c1 = held_reading(k1, i1, m1, qx1, qy1, x, y, th, prm, geo)
+    return min(margin(k0, i0, m0, qx0, qy0, x, y, th, prm, geo),
+               max(c1 - c0, -margin(k1, i1, m1, qx1, qy1, x, y, th, prm, geo)))
+
+
+@njit(cache=True, _nrt=False)
+def held_rhs(kind, i, m, qx, qy, x, y, th, prm, geo):
+    """(dx/dt, dy/dt, dθ/dt) with the reading of the held feature."""
+    v = prm[P_V]
+    if kind == SLIDE:
+        return v * math.cos(th), v * math.sin(th), bearing_rate(qx, qy, x, y, th, prm)
+    s = held_reading(kind, i, m, qx, qy, x, y, th, prm, geo)
+    return v * math.cos(th), v * math.sin(th), _omega(int(prm[P_LAW]), s, prm)
+
+
+@njit(cache=True, _nrt=False)
+def law_omega(s, prm):
+    """ω of the run's control law at reading s."""
+    return _omega(int(prm[P_LAW]), s, prm)
+
+
+@njit(cache=True, _nrt=False)
+def bearing_rate(qx, qy, x, y, th, prm):
+    """d/dt of the bearing of the point q seen from the robot: the turn rate that keeps q
+    at a fixed angle from the heading, hence on an edge ray (the Filippov sliding motion)."""
+    wx = qx - x
+    wy = qy - y
+    return prm[P_V] * (wy * math.cos(th) - wx * math.sin(th)) / (wx * wx + wy * wy)
+
+
+@njit(cache=True, _nrt=False)
+def feature_point(kind, i, m, qx, qy, x, y, th, prm, geo):
+    """The point the held feature sees at (x, y, θ) (NaN for nothing in range)."""
+    if kind == VERTEX or kind == SLIDE:
+        return qx, qy
+    if kind == NONE:
+        return math.nan, math.nan
+    ax, ay, dx, dy, len2, _length = _segment(i, m, geo)
+    if kind == INTERIOR:
+        u = ((x - ax) * dx + (y - ay) * dy) / len2
+        return ax + u * dx, ay + u * dy
+    t = held_reading(kind, i, m, qx, qy, x, y, th, prm, geo)
+    ex, ey = _edge(kind, th, prm)
+    return x + t * ex, y + t * ey
+
+
+@njit(cache=True, _nrt=False)
+def same_feature(kind, i, m, qx, qy, rep):
+    """Is the sensor report ``rep`` (as sensor_kernel returns it) the feature (kind, i, m, q)?"""
+    if rep[5] != kind:
+        return False
+    if kind == NONE:
+        return True
+    if kind == VERTEX:
+        tol = _VERTEX_SAME * (1.0 + abs(qx) + abs(qy))
+        return abs(rep[1] - qx) <= tol and abs(rep[2] - qy) <= tol
+    return rep[3] == i and rep[4] == m
