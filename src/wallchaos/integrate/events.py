@@ -36,11 +36,11 @@ from numba import njit, prange
 from wallchaos import config
 from wallchaos.integrate.section import wrap_angle
 from wallchaos.model.dynamics import P_COSPHI, P_DT, P_PHI, P_R, P_SINPHI, rhs_kernel
-from wallchaos.model.sensor import EDGE_RIGHT, VERTEX, sensor_kernel
-from wallchaos.model.switching import (SLIDE, bearing_rate, feature_point, held_reading, held_rhs, law_omega, margin,
+from wallchaos.model.sensor import EDGE_RIGHT, INTERIOR, VERTEX, sensor_kernel
+from wallchaos.model.switching import (SLIDE, adjacent_segment, bearing_rate, feature_point, held_reading, held_rhs, law_omega, margin,
                                        same_feature, switching)
 
-__all__ = ["event_step", "sense_feature", "trajectory_events", "advance_events", "SMOOTH_LAWS"]
+__all__ = ["event_step", "sense_feature", "locate_switch", "trajectory_events", "advance_events", "SMOOTH_LAWS"]
 
 #: The control laws this method integrates to full order.
 SMOOTH_LAWS = ("linear", "saturated")
@@ -58,23 +58,26 @@ _AT_END = 1e-7
 #: Sub-steps that make no progress before a corner is stepped over (see event_step), and
 #: the length of that step, relative to Δt.
 _STALL = 3
+#: Probes of the sensor before a located switch (pairs: at τ/2 and at τ(1 − gap)).
+_PROBES = 3
+_PROBE_GAP = 1e-7
 _ESCAPE = 1e-9
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _sense(x, y, th, prm, geo):
     return sensor_kernel(x, y, math.cos(th), math.sin(th), prm[P_COSPHI], prm[P_SINPHI],
                          prm[P_PHI] >= math.pi, prm[P_R], geo)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def sense_feature(x, y, th, prm, geo):
     """The feature (kind, segment, copy, qx, qy) the exact sensor sees at (x, y, θ)."""
     rep = _sense(x, y, th, prm, geo)
     return rep[5], rep[3], rep[4], rep[1], rep[2]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _sub(x, y, th, tau, k, i, m, qx, qy, prm, geo):
     """One RK4 sub-step of length τ with the feature held: the smooth map z_F(τ)."""
     h2 = 0.5 * tau
@@ -88,12 +91,13 @@ def _sub(x, y, th, tau, k, i, m, qx, qy, prm, geo):
             th + h6 * (c1 + 2.0 * c2 + 2.0 * c3 + c4))
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _trial(x, y, th, tau, k, i, m, qx, qy, prm, geo):
     """z_F(τ), and whether the exact sensor sees F at stages 2–4 and the end.
 
-    Returns ``(x1, y1, th1, ok, G)`` with G (five numbers) the feature seen at the end when
-    it differs, else the first stage's that differs, else F.
+    Returns ``(x1, y1, th1, ok, G, S)``: G (five numbers) the feature seen at the end when
+    it differs, else the first stage's that differs, else F; S the first stage's that
+    differs (else G).
     """
     h2 = 0.5 * tau
     gk, gi, gm, gqx, gqy = k, i, m, qx, qy
@@ -121,14 +125,17 @@ def _trial(x, y, th, tau, k, i, m, qx, qy, prm, geo):
     x1 = x + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
     y1 = y + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
     t1 = th + h6 * (c1 + 2.0 * c2 + 2.0 * c3 + c4)
+    sk, si, sm, sqx, sqy = gk, gi, gm, gqx, gqy
     rep = _sense(x1, y1, t1, prm, geo)
     if not same_feature(k, i, m, qx, qy, rep):
         ok = False
         gk, gi, gm, gqx, gqy = rep[5], rep[3], rep[4], rep[1], rep[2]
-    return x1, y1, t1, ok, gk, gi, gm, gqx, gqy
+        if same_feature(k, i, m, qx, qy, (0.0, sqx, sqy, si, sm, sk)):
+            sk, si, sm, sqx, sqy = gk, gi, gm, gqx, gqy
+    return x1, y1, t1, ok, gk, gi, gm, gqx, gqy, sk, si, sm, sqx, sqy
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _piece_fn(mode, target, tau, x, y, th, mk, mi, mm, mqx, mqy, ak, ai, am, aqx, aqy, bk, bi, bm, bqx, bqy,
               prm, geo):
     """The function whose root is located along z_M(τ) (M held): > 0 before the event, <= 0 after.
@@ -159,7 +166,7 @@ def _piece_fn(mode, target, tau, x, y, th, mk, mi, mm, mqx, mqy, ak, ai, am, aqx
     return (target - x1) * mode
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _locate(mode, target, lo, flo, hi, fhi, x, y, th, mk, mi, mm, mqx, mqy, ak, ai, am, aqx, aqy,
             bk, bi, bm, bqx, bqy, prm, geo):
     """Illinois (modified regula falsi) on [lo, hi], f(lo) > 0 >= f(hi); returns the new hi.
@@ -199,7 +206,7 @@ def _locate(mode, target, lo, flo, hi, fhi, x, y, th, mk, mi, mm, mqx, mqy, ak, 
     return hi
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _crossing(x, y, th, x1, tau, k, i, m, qx, qy, prm, geo, lam):
     """Section crossing inside an accepted piece: (k, direction, τ at it, y, θ); direction 0: none."""
     c0 = math.floor(x / lam)
@@ -224,7 +231,7 @@ def _crossing(x, y, th, x1, tau, k, i, m, qx, qy, prm, geo, lam):
     return kk, d, tc, yc, tcr
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _side_heading(x, y, qx, qy, sigma, side, prm):
     """The heading that puts q at angle σ(Φ − side·δ) from it: just inside the sector
     (side = +1, the near side of the sliding surface) or just outside (−1, the far side).
@@ -233,13 +240,13 @@ def _side_heading(x, y, qx, qy, sigma, side, prm):
     return math.atan2(qy - y, qx - x) - sigma * (prm[P_PHI] - side * _SIDE_TURN)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _side_feature(x, y, qx, qy, sigma, side, prm, geo):
     """The feature seen on one side of the sliding surface (see :func:`_side_heading`)."""
     return sense_feature(x, y, _side_heading(x, y, qx, qy, sigma, side, prm), prm, geo)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _line_side(i, m, x, y, geo):
     """cross(d, p − a) / |d| for segment i of copy m: the signed distance of p from its line."""
     seg = geo[0]
@@ -247,7 +254,7 @@ def _line_side(i, m, x, y, geo):
     return (seg[i, 4] * (y - seg[i, 1]) - seg[i, 5] * (x - ax)) / seg[i, 11]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _segment_end(i, m, px, py, geo):
     """The end of segment i (copy m) that (px, py) lies on, to ``_AT_END`` of its length."""
     seg = geo[0]
@@ -261,7 +268,7 @@ def _segment_end(i, m, px, py, geo):
     return px, py, False
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _slide_test(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo):
     """At a switch F → G, is the motion an attracting Filippov sliding on "vertex on an edge ray"?
 
@@ -305,7 +312,7 @@ def _slide_test(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo):
     return sg, sigma, px, py, fk, fi, fm, fqx, fqy
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _trial_slide(x, y, th, tau, qx, qy, sigma, fk, fi, fm, fqx, fqy, prm, geo):
     """A sliding sub-step, and whether the far side's feature stays F_far at its stages and
     end (sensed with the heading turned off q); returns ``(x1, y1, th1, ok, H)``, H the
@@ -339,7 +346,101 @@ def _trial_slide(x, y, th, tau, qx, qy, sigma, fk, fi, fm, fqx, fqy, prm, geo):
     return px, py, pt, ok, hk, hi_, hm, hqx, hqy
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _bracket(x, y, th, rem, x1, y1, t1, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo):
+    """Where along z_F(τ), 0 <= τ <= rem, the change F → G happens: ``(g(0), τ)``.
+
+    (x1, y1, t1) is z_F(rem). τ is located to a few ulps when g changes sign on [0, rem]
+    (looking at rem/4, rem/2, 3rem/4 too when the end is still before it), and −1 when it
+    does not; when g(0) <= 0 the change is already at the start and τ is 0.
+    """
+    g0 = switching(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo)
+    if g0 <= 0.0:
+        return g0, 0.0
+    lo = 0.0
+    flo = g0
+    hi = rem
+    fhi = switching(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x1, y1, t1, prm, geo)
+    if fhi > 0.0:
+        # The stages saw G but the end is still before it: look inside.
+        for q in range(1, 4):
+            tq = rem * q / 4.0
+            fq = _piece_fn(0, 0.0, tq, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo)
+            if fq < 0.0:
+                hi = tq
+                fhi = fq
+                break
+            lo = tq
+            flo = fq
+    if fhi >= 0.0:
+        return g0, -1.0
+    return g0, _locate(0, 0.0, lo, flo, hi, fhi, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy,
+                       gk, gi, gm, gqx, gqy, prm, geo)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _first_switch(x, y, th, rem, x1, y1, t1, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, sk, si, sm, sqx, sqy,
+                  prm, geo):
+    """The earliest of the changes to G (seen at the end) and S (seen at a stage), located:
+    ``(τ, feature)`` as :func:`_bracket` (τ = 0: at the start; −1: none bracketed).
+
+    The closest point leaving a vertex onto either of its segments is tried too.
+    """
+    g0, tau = _bracket(x, y, th, rem, x1, y1, t1, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo)
+    fk, fi, fm, fqx, fqy = gk, gi, gm, gqx, gqy
+    if g0 > 0.0 and not same_feature(gk, gi, gm, gqx, gqy, (0.0, sqx, sqy, si, sm, sk)):
+        g0s, taus = _bracket(x, y, th, rem, x1, y1, t1, k, i, m, qx, qy, sk, si, sm, sqx, sqy, prm, geo)
+        if g0s <= 0.0 or (taus >= 0.0 and (tau < 0.0 or taus < tau)):
+            tau = 0.0 if g0s <= 0.0 else taus
+            fk, fi, fm, fqx, fqy = sk, si, sm, sqx, sqy
+    if k == VERTEX and g0 > 0.0:
+        # The closest point leaving a vertex onto one of its two segments is a tangential (C¹)
+        # switch that stages rarely see: try both segments' interiors.
+        j2, m2, has2 = adjacent_segment(i, m, qx, qy, geo)
+        for side in range(2 if has2 else 1):
+            jj = i if side == 0 else j2
+            mm = m if side == 0 else m2
+            g0v, tauv = _bracket(x, y, th, rem, x1, y1, t1, k, i, m, qx, qy, INTERIOR, jj, mm, 0.0, 0.0,
+                                 prm, geo)
+            if g0v > 0.0 and tauv > 0.0 and (tau < 0.0 or tauv < tau):
+                tau = tauv
+                fk, fi, fm, fqx, fqy = INTERIOR, jj, mm, 0.0, 0.0
+    # A change that no stage saw can still come first: ask the sensor at τ/2 and just
+    # before τ, and locate any change seen there on [0, that point] (a few times over).
+    for probe in range(2 * _PROBES):
+        if tau <= 0.0:
+            break
+        tp = 0.5 * tau if probe % 2 == 0 else tau * (1.0 - _PROBE_GAP)
+        xm, ym, tm = _sub(x, y, th, tp, k, i, m, qx, qy, prm, geo)
+        hk, hi_, hm, hqx, hqy = sense_feature(xm, ym, tm, prm, geo)
+        if not same_feature(k, i, m, qx, qy, (0.0, hqx, hqy, hi_, hm, hk)):
+            g0h, tauh = _bracket(x, y, th, tp, xm, ym, tm, k, i, m, qx, qy, hk, hi_, hm, hqx, hqy, prm, geo)
+            if g0h <= 0.0 or tauh >= 0.0:
+                tau = 0.0 if g0h <= 0.0 else tauh
+                fk, fi, fm, fqx, fqy = hk, hi_, hm, hqx, hqy
+    if tau < 0.0 and g0 <= 0.0:
+        tau = 0.0
+    return tau, fk, fi, fm, fqx, fqy
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def locate_switch(x, y, th, tau_max, prm, geo):
+    """The first switch of the seen feature within τ_max from (x, y, θ), as the method finds it.
+
+    Returns ``(τ, F, G)``: τ the located instant (−1 when no switch is seen, or none
+    bracketed), F the feature seen at the start and G the one the stages saw (ten numbers).
+    """
+    k, i, m, qx, qy = sense_feature(x, y, th, prm, geo)
+    x1, y1, t1, ok, gk, gi, gm, gqx, gqy, sk, si, sm, sqx, sqy = _trial(x, y, th, tau_max, k, i, m, qx, qy,
+                                                                         prm, geo)
+    tau = -1.0
+    if not ok:
+        tau, gk, gi, gm, gqx, gqy = _first_switch(x, y, th, tau_max, x1, y1, t1, k, i, m, qx, qy,
+                                                  gk, gi, gm, gqx, gqy, sk, si, sm, sqx, sqy, prm, geo)
+    return tau, k, i, m, qx, qy, gk, gi, gm, gqx, gqy
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _plain(x, y, th, tau, prm, geo):
     """An RK4 sub-step with the exact sensor at every stage (the fixed-step method's)."""
     h2 = 0.5 * tau
@@ -353,7 +454,7 @@ def _plain(x, y, th, tau, prm, geo):
             th + h6 * (c1 + 2.0 * c2 + 2.0 * c3 + c4))
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _after(x, y, th, tau, rem, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo):
     """The feature seen just after a switch located at τ: the sensor's at z_F(τ), or, where
     its slack still shows F there, a hair further along z_F (else G)."""
@@ -366,7 +467,7 @@ def _after(x, y, th, tau, rem, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo):
     return gk, gi, gm, gqx, gqy
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, lam, t0, buf_k, buf_v, buf_d, j, cnt):
     """Advance one grid step Δt.
 
@@ -463,7 +564,8 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                 fk, fi, fm, fqx, fqy = hk, hi_, hm, hqx, hqy
                 located += 1
         else:
-            x1, y1, t1, ok, gk, gi, gm, gqx, gqy = _trial(x, y, th, rem, k, i, m, qx, qy, prm, geo)
+            x1, y1, t1, ok, gk, gi, gm, gqx, gqy, sk, si, sm, sqx, sqy = _trial(x, y, th, rem, k, i, m, qx, qy,
+                                                                                 prm, geo)
             # The feature after the piece: unchanged when accepted as is.
             nxt = (k, i, m, qx, qy)
             if not ok:
@@ -471,37 +573,21 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                     unlocated += 1
                     nxt = sense_feature(x1, y1, t1, prm, geo)
                 else:
-                    g0 = switching(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo)
-                    lo = 0.0
-                    flo = g0
-                    hi = rem
-                    fhi = switching(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x1, y1, t1, prm, geo)
-                    if g0 > 0.0 and fhi > 0.0:
-                        # The stages saw G but the end is still before it: look inside.
-                        for q in range(1, 4):
-                            tq = rem * q / 4.0
-                            fq = _piece_fn(0, 0.0, tq, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy,
-                                           gk, gi, gm, gqx, gqy, prm, geo)
-                            if fq < 0.0:
-                                hi = tq
-                                fhi = fq
-                                break
-                            lo = tq
-                            flo = fq
-                    if g0 > 0.0 and fhi >= 0.0:
+                    tau, gk, gi, gm, gqx, gqy = _first_switch(x, y, th, rem, x1, y1, t1, k, i, m, qx, qy,
+                                                              gk, gi, gm, gqx, gqy, sk, si, sm, sqx, sqy, prm, geo)
+                    if tau < 0.0:
                         # No sign change: only a stage point (off the solution) saw G, or a
                         # switch there and back within the piece, or one the switching function
                         # does not describe. Take the piece whole; count it when the end differs.
+                        tau = rem
                         nxt = sense_feature(x1, y1, t1, prm, geo)
                         if not same_feature(k, i, m, qx, qy, (0.0, nxt[3], nxt[4], nxt[1], nxt[2], nxt[0])):
                             unlocated += 1
                     else:
-                        if g0 <= 0.0:
-                            tau = 0.0  # the change is already here (the sensor's slack)
+                        if tau == 0.0:
+                            # the change is already here (the sensor's slack)
                             x1, y1, t1 = x, y, th
                         else:
-                            tau = _locate(0, 0.0, lo, flo, hi, fhi, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy,
-                                          gk, gi, gm, gqx, gqy, prm, geo)
                             x1, y1, t1 = _sub(x, y, th, tau, k, i, m, qx, qy, prm, geo)
                             located += 1
                         s_, side, sqx, sqy, b1, b2, b3, b4, b5 = _slide_test(
@@ -538,7 +624,7 @@ N_MOTION_F = 4
 N_COUNTS = 3
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def trajectory_events(x, y, th, n, prm, geo, out_f, out_i, counts):
     """Fill rows 0..n of ``out_f`` (t, x, y, θ, s, qx, qy) and ``out_i`` (segment, copy, kind)
     at the grid times nΔt, as ``rk4._trajectory`` does, with event-located steps; adds the
@@ -572,7 +658,7 @@ def trajectory_events(x, y, th, n, prm, geo, out_f, out_i, counts):
             counts[2] += c
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, mot_i, mot_f, sw):
     """``rk4._advance_one`` with event-located steps; run j's motion persists in
     ``mot_i``/``mot_f`` (``mot_i[j, 0] < 0``: not started) and its counts in ``sw``."""
@@ -620,13 +706,13 @@ def _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, mot_i, m
     return cnt
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy", parallel=True)
 def _advance_parallel(st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, counts, mot_i, mot_f, sw):
     for j in prange(st.shape[0]):
         counts[j] = _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, mot_i, mot_f, sw)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _advance_serial(st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, counts, mot_i, mot_f, sw):
     for j in range(st.shape[0]):
         counts[j] = _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, mot_i, mot_f, sw)

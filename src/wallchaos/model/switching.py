@@ -34,7 +34,7 @@ from numba import njit
 from wallchaos.model.dynamics import P_LAW, P_PHI, P_R, P_V, _omega
 from wallchaos.model.sensor import EDGE_LEFT, INTERIOR, NONE, VERTEX
 
-__all__ = ["held_reading", "margin", "switching", "held_rhs", "same_feature", "law_omega", "bearing_rate",
+__all__ = ["adjacent_segment", "held_reading", "margin", "switching", "held_rhs", "same_feature", "law_omega", "bearing_rate",
            "feature_point", "SLIDE"]
 
 #: A held "feature" that is a sliding motion (Filippov) along the surface "vertex q on an
@@ -46,7 +46,7 @@ SLIDE = 5
 _VERTEX_SAME = 1e-9
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _segment(i, m, geo):
     """Start point, direction, squared length and length of segment i of period copy m."""
     seg = geo[0]
@@ -54,13 +54,13 @@ def _segment(i, m, geo):
     return seg[i, 0] + shift, seg[i, 1], seg[i, 4], seg[i, 5], seg[i, 6], seg[i, 11]
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _edge(kind, th, prm):
     a = th + prm[P_PHI] if kind == EDGE_LEFT else th - prm[P_PHI]
     return math.cos(a), math.sin(a)
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _inside(vx, vy, th, prm):
     """|v| sin(Φ − angle(v, h)): the sensor's own sector test, without its slack."""
     hx = math.cos(th)
@@ -69,7 +69,7 @@ def _inside(vx, vy, th, prm):
     return (vx * hx + vy * hy) * math.sin(phi) - abs(vx * hy - vy * hx) * math.cos(phi)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def held_reading(kind, i, m, qx, qy, x, y, th, prm, geo):
     """The reading at (x, y, θ) if the feature stayed the one seen (its smooth continuation)."""
     if kind == NONE:
@@ -82,10 +82,13 @@ def held_reading(kind, i, m, qx, qy, x, y, th, prm, geo):
     ex, ey = _edge(kind, th, prm)
     wx = ax - x
     wy = ay - y
-    return (wx * dy - wy * dx) / (ex * dy - ey * dx)
+    den = ex * dy - ey * dx
+    if den == 0.0:
+        return math.inf  # the ray parallel to the segment's line: no crossing to continue
+    return (wx * dy - wy * dx) / den
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def margin(kind, i, m, qx, qy, x, y, th, prm, geo):
     """Positive while the feature is a valid candidate of the sensor, zero where it stops."""
     if kind == NONE:
@@ -104,6 +107,8 @@ def margin(kind, i, m, qx, qy, x, y, th, prm, geo):
     wx = ax - x
     wy = ay - y
     den = ex * dy - ey * dx
+    if den == 0.0:
+        return -math.inf
     t = (wx * dy - wy * dx) / den
     ur = (wx * ey - wy * ex) / den
     uc = min(max(u, 0.0), 1.0)
@@ -111,7 +116,7 @@ def margin(kind, i, m, qx, qy, x, y, th, prm, geo):
     return min(min(ur, 1.0 - ur) * length, t, hidden)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def switching(k0, i0, m0, qx0, qy0, k1, i1, m1, qx1, qy1, x, y, th, prm, geo):
     """Switching function of the change F0 → F1 at (x, y, θ): > 0 before it, <= 0 after."""
     c0 = held_reading(k0, i0, m0, qx0, qy0, x, y, th, prm, geo)
@@ -120,7 +125,7 @@ def switching(k0, i0, m0, qx0, qy0, k1, i1, m1, qx1, qy1, x, y, th, prm, geo):
                max(c1 - c0, -margin(k1, i1, m1, qx1, qy1, x, y, th, prm, geo)))
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def held_rhs(kind, i, m, qx, qy, x, y, th, prm, geo):
     """(dx/dt, dy/dt, dθ/dt) with the reading of the held feature."""
     v = prm[P_V]
@@ -130,22 +135,25 @@ def held_rhs(kind, i, m, qx, qy, x, y, th, prm, geo):
     return v * math.cos(th), v * math.sin(th), _omega(int(prm[P_LAW]), s, prm)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def law_omega(s, prm):
     """ω of the run's control law at reading s."""
     return _omega(int(prm[P_LAW]), s, prm)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def bearing_rate(qx, qy, x, y, th, prm):
     """d/dt of the bearing of the point q seen from the robot: the turn rate that keeps q
     at a fixed angle from the heading, hence on an edge ray (the Filippov sliding motion)."""
     wx = qx - x
     wy = qy - y
-    return prm[P_V] * (wy * math.cos(th) - wx * math.sin(th)) / (wx * wx + wy * wy)
+    r2 = wx * wx + wy * wy
+    if r2 == 0.0:
+        return 0.0
+    return prm[P_V] * (wy * math.cos(th) - wx * math.sin(th)) / r2
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def feature_point(kind, i, m, qx, qy, x, y, th, prm, geo):
     """The point the held feature sees at (x, y, θ) (NaN for nothing in range)."""
     if kind == VERTEX or kind == SLIDE:
@@ -161,7 +169,7 @@ def feature_point(kind, i, m, qx, qy, x, y, th, prm, geo):
     return x + t * ex, y + t * ey
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def same_feature(kind, i, m, qx, qy, rep):
     """Is the sensor report ``rep`` (as sensor_kernel returns it) the feature (kind, i, m, q)?"""
     if rep[5] != kind:
@@ -172,3 +180,27 @@ def same_feature(kind, i, m, qx, qy, rep):
         tol = _VERTEX_SAME * (1.0 + abs(qx) + abs(qy))
         return abs(rep[1] - qx) <= tol and abs(rep[2] - qy) <= tol
     return rep[3] == i and rep[4] == m
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def adjacent_segment(i, m, qx, qy, geo):
+    """The other segment (index, copy) that has the vertex q of segment i (copy m) as an end,
+    and whether there is one (the next or previous segment, across period copies)."""
+    seg = geo[0]
+    n = seg.shape[0]
+    periodic = geo[7][7] > 0.0
+    tol = _VERTEX_SAME * (1.0 + abs(qx) + abs(qy))
+    for step in (1, -1):
+        j = i + step
+        mj = m
+        if j == n:
+            j = 0
+            mj = m + 1 if periodic else m
+        elif j < 0:
+            j = n - 1
+            mj = m - 1 if periodic else m
+        ax, ay, dx, dy, _l2, _l = _segment(j, mj, geo)
+        for ex, ey in ((ax, ay), (ax + dx, ay + dy)):
+            if j != i and abs(ex - qx) <= tol and abs(ey - qy) <= tol:
+                return j, mj, True
+    return i, m, False

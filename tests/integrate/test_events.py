@@ -1,0 +1,163 @@
+"""The event-located method: located switches against a naive bisection, convergence orders,
+exact section crossings, and the method recorded in every result."""
+
+import math
+
+import numpy as np
+import pytest
+
+import naive_events
+import wallchaos as wc
+from wallchaos.integrate.events import locate_switch
+from wallchaos.model.dynamics import param_row
+from wallchaos.model.params import ParameterError, RobotParams
+
+T_ORDER = 100.0
+
+
+def _final_errors(wall, phi, method, dts, *, y0=-2.0):
+    """Largest state error on the t = 0.1·n grid over T = 100 against the method's own run at Δt/64."""
+    ref = wc.simulate(wall, phi=phi, y0=y0, dt=dts[0] / 64, t_max=T_ORDER, method=method)
+    every = 64
+    r = np.column_stack([ref[c].values[::every] for c in ("x", "y", "theta_unwrapped")])
+    out = []
+    for dt in dts:
+        ds = wc.simulate(wall, phi=phi, y0=y0, dt=dt, t_max=T_ORDER, method=method)
+        st = round(dts[0] / dt)
+        a = np.column_stack([ds[c].values[::st] for c in ("x", "y", "theta_unwrapped")])
+        out.append(float(np.abs(a - r).max()))
+    return np.array(out), ref.attrs
+
+
+# Non-chaotic runs with a switch every few steps (located switches at Δt/64 over T = 100):
+# sawtooth 19π/64 (19), square π/4 (46, 9 sliding segments), triangle 0.3π (39), triangle
+# 3π/16 (66, 7 sliding segments, 27 corners stepped over). Square 19π/64 is not here: at
+# Δt = 0.05 it meets corners it steps over and reaches order 4.2 only from Δt = 0.025.
+ORDER_CASES = [("sawtooth", "19/64pi"), ("square", "1/4pi"), ("triangle", "0.3pi"), ("triangle", "3/16pi")]
+
+
+@pytest.mark.parametrize("wall, phi", ORDER_CASES)
+def test_events_fourth_order_where_fixed_step_is_not(wall, phi):
+    dts = (0.05, 0.025, 0.0125)
+    err, attrs = _final_errors(wall, phi, "events", dts)
+    orders = np.log2(err[:-1] / err[1:])
+    assert attrs["switches"] >= 15
+    assert (orders >= 3.5).all(), (err, orders)
+    err_rk4, _ = _final_errors(wall, phi, "rk4", dts)
+    # The fixed step is about first order here (shown, and far from fourth).
+    assert np.log2(err_rk4[0] / err_rk4[-1]) / 2 < 3.0, err_rk4
+
+
+@pytest.mark.parametrize("wall, y0", [("flat", -2.0), ("flat", -60.0)])
+def test_both_fourth_order_without_jumps(wall, y0):
+    dts = (0.1, 0.05, 0.025)
+    for method in ("rk4", "events"):
+        err, _ = _final_errors(wall, "0.25pi", method, dts, y0=y0)
+        assert (np.log2(err[:-1] / err[1:]) >= 3.7).all(), (method, err)
+
+
+def test_circle_matches_the_analytic_solution():
+    """Nothing in range: ω = α(R − r) = 1, the robot drives the unit circle; both methods agree
+    with it to fourth order and with each other bit for bit."""
+    errs = {}
+    for method in ("rk4", "events"):
+        e = []
+        for dt in (0.1, 0.05):
+            ds = wc.simulate("flat", phi="0.25pi", y0=-60.0, dt=dt, t_max=20.0, method=method)
+            t = ds["t"].values
+            e.append(max(np.abs(ds["x"].values - np.sin(t)).max(), np.abs(ds["y"].values - (-60 + 1 - np.cos(t))).max()))
+        errs[method] = e
+        assert math.log2(e[0] / e[1]) > 3.8
+    assert errs["rk4"] == errs["events"]
+
+
+def _cases(n, seed):
+    rng = np.random.default_rng(seed)
+    walls = ["square", "triangle", "sawtooth", "sine"]
+    for j in range(n):
+        yield walls[j % 4], rng.uniform(0.05, 0.95) * math.pi, rng.uniform(-3.5, -1.2), rng.uniform(0, 200)
+
+
+def test_located_switches_match_a_naive_bisection_on_the_state():
+    """Along runs on every wall, each switch the method locates agrees to 1e-12 in time
+    with a plain-Python bisection that asks the naive sensor at z_F(τ) what it sees.
+
+    Except at tangential switches (the closest point passing from a segment onto its end
+    vertex, or the next segment): there the two candidates' distances agree to second order,
+    the reading is C¹, and which one the sensor names is decided by rounding for ~1e-7 in
+    time (those are checked to 1e-6; their precision does not matter for the order)."""
+    checked = tangential = 0
+    for wall_name, phi, y0, t_skip in _cases(24, 11):
+        wall = wc.get_wall(wall_name)
+        p = RobotParams(phi=phi, dt=0.1)
+        prm, geo = param_row(p), tuple(wall.geometry(p.R))
+        ds = wc.simulate(wall, phi=phi, y0=y0, t_max=t_skip + 30.0)
+        start = int(t_skip / 0.1)
+        for n in range(start, start + 300):
+            state = (float(ds["x"][n]), float(ds["y"][n]), float(ds["theta_unwrapped"][n]))
+            tau, *features = locate_switch(*state, 0.1, prm, geo)
+            if tau <= 0.0:
+                continue
+            ref = naive_events.locate_by_bisection(wall, state, 0.1, phi=phi)
+            if ref is None:
+                continue  # a switch there and back within the step: nothing to compare
+            if naive_events.tangential(wall, state, ref, phi=phi):
+                tangential += 1
+                assert abs(tau - ref) <= 1e-6
+                continue
+            assert abs(tau - ref) <= 1e-12, (wall_name, phi, n, tau, ref, features)
+            checked += 1
+            if checked % 8 == 0:
+                break
+    assert checked >= 60 and tangential < checked
+
+
+def test_event_section_of_a_periodic_orbit_repeats():
+    """Sawtooth at Φ = 19π/64 (the paper's "chaotic channel"), Δt = 0.0125: the flow's orbit is a
+    fixed point of the section map. With events its 1000 forward crossings repeat to 1e-9;
+    the fixed step's jitter by more than 1e-7."""
+    spread = {}
+    for method in ("events", "rk4"):
+        sec = wc.section("sawtooth", phi="19/64pi", dt=0.0125, t_max=11_500.0, method=method)
+        y = sec["y"].values[sec["direction"].values == 1]
+        y = y[-1000:]
+        assert y.size == 1000
+        spread[method] = float(np.ptp(y))
+    assert spread["events"] <= 1e-9, spread
+    assert spread["rk4"] >= 1e-7, spread
+
+
+def test_results_name_their_method_and_count_switches():
+    ds = wc.simulate("square", phi="1/4pi", t_max=50.0, method="events")
+    assert ds.attrs["method"] == "events" and ds.attrs["switches"] > 0
+    assert {"unlocated_switches", "sliding_segments"} <= set(ds.attrs)
+    assert wc.simulate("square", phi="1/4pi", steps=10).attrs["method"] == "rk4"
+    sec = wc.section("square", phi="1/4pi", t_max=200.0, method="events")
+    assert sec.attrs["method"] == "events" and sec.attrs["switches"] > 0
+    b = wc.batch_section("square", phi=[0.7, 0.8, 0.9], t_max=200.0, method="events")
+    assert b.attrs["method"] == "events" and (b["switches"].values > 0).all()
+
+
+def test_batch_equals_single_runs_and_serial_equals_parallel():
+    phis = np.array([0.5, 0.8, 1.1, 2.0])
+    b = wc.batch_section("triangle", phi=phis, y0=-2.5, t_max=400.0, method="events")
+    s = wc.batch_section("triangle", phi=phis, y0=-2.5, t_max=400.0, method="events", parallel=False)
+    for name in ("y", "theta", "t", "switches", "x_final"):
+        np.testing.assert_array_equal(b[name].values, s[name].values)
+    one = wc.section("triangle", phi=phis[2], y0=-2.5, t_max=400.0, method="events")
+    first, count = int(b["first"][2]), int(b["count"][2])
+    np.testing.assert_array_equal(one["y"].values, b["y"].values[first:first + count])
+
+
+def test_events_agree_with_rk4_where_nothing_switches():
+    a = wc.simulate("flat", phi="0.25pi", y0=-60.0, steps=500)
+    b = wc.simulate("flat", phi="0.25pi", y0=-60.0, steps=500, method="events")
+    np.testing.assert_array_equal(a["x"].values, b["x"].values)
+
+
+@pytest.mark.parametrize("kw, word", [({"method": "euler"}, "method"), ({"method": "events", "law": "bang_bang"}, "law")])
+def test_bad_method_is_a_parameter_error(kw, word):
+    with pytest.raises(ParameterError, match=word if word == "method" else "bang_bang"):
+        wc.simulate("square", phi=1.0, steps=5, **kw)
+    with pytest.raises(ParameterError):
+        wc.batch_section("square", phi=1.0, steps=5, **kw)
