@@ -171,38 +171,46 @@ def _locate(mode, target, lo, flo, hi, fhi, x, y, th, mk, mi, mm, mqx, mqy, ak, 
             bk, bi, bm, bqx, bqy, prm, geo):
     """Illinois (modified regula falsi) on [lo, hi], f(lo) > 0 >= f(hi); returns the new hi.
 
-    A step that fails to halve the bracket is followed by a bisection, so the worst case
-    is bisection's; the bracket ends a few ulps of τ wide, and hi stays on the side where
+    Three updates of the same end in a row are followed by a bisection (Illinois' halving
+    recovers too slowly where the two ends' values differ by orders), so the worst case is
+    a few times bisection's; the bracket ends a few ulps of τ wide, and hi stays on the side where
     the event has happened (f < 0 whenever any such point was evaluated).
     """
-    tol = 4.0 * _EPS * hi
+    tol = 4.0 * _EPS * hi  # relative to the whole bracket: a root near τ = 0 needs no finer time
     side = 0
-    width = hi - lo
+    streak = 0
     for it in range(_ROOT_ITER):
         if hi - lo <= tol:
             break
-        if it % 3 == 2 and hi - lo > 0.5 * width:
+        if streak >= 3:
             c = 0.5 * (lo + hi)
         else:
             c = hi - fhi * (hi - lo) / (fhi - flo)
             if not (c > lo and c < hi):
                 c = 0.5 * (lo + hi)
-        if it % 3 == 2:
-            width = hi - lo
         fc = _piece_fn(mode, target, c, x, y, th, mk, mi, mm, mqx, mqy, ak, ai, am, aqx, aqy,
                        bk, bi, bm, bqx, bqy, prm, geo)
+        if fc == 0.0:
+            # The root itself: the first point past it is the answer when the function has
+            # turned there (regula falsi would stall on a zero end).
+            c2 = min(c + tol, hi)
+            f2 = _piece_fn(mode, target, c2, x, y, th, mk, mi, mm, mqx, mqy, ak, ai, am, aqx, aqy,
+                           bk, bi, bm, bqx, bqy, prm, geo)
+            if f2 < 0.0:
+                return c2
+        new_side = -1 if fc >= 0.0 else 1
+        streak = streak + 1 if new_side == side else 0
         if fc >= 0.0:
             lo = c
             flo = fc
             if side == -1:
                 fhi *= 0.5
-            side = -1
         else:
             hi = c
             fhi = fc
             if side == 1:
                 flo *= 0.5
-            side = 1
+        side = new_side
     return hi
 
 
