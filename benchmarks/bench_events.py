@@ -18,7 +18,7 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
-import time
+import timeit
 
 import numpy as np
 
@@ -31,12 +31,7 @@ ACCURACY_CASES = (("sawtooth", "19/64pi"), ("square", "1/4pi"), ("triangle", "0.
 
 
 def _median_time(fn, repeats):
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
+    return statistics.median(timeit.repeat(fn, number=1, repeat=repeats))
 
 
 def cost(t_max: float, repeats: int) -> None:

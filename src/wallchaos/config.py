@@ -173,3 +173,26 @@ EVENT_MAX_PIECES = 64
 #: Iterations of the root finder (Illinois with a bisection whenever a step fails to halve
 #: the bracket): enough to shrink any bracket to ulps.
 EVENT_ROOT_ITER = 200
+
+#: A reading that changes by more than this (relative to R) at a switch has jumped (a
+#: candidate for Filippov sliding).
+EVENT_JUMP = 1e-9
+
+#: The heading turn (rad) that puts a sliding vertex just inside or outside the sector, to
+#: ask the sensor what each side of the sliding surface sees: far above rounding, far
+#: below any feature's size.
+EVENT_SIDE_TURN = 1e-10
+
+#: A ray crossing this close to a segment end (relative to the segment's length) is at it.
+EVENT_AT_END = 1e-7
+
+#: Sub-steps in a row that make no progress before a corner is stepped over with the
+#: exact sensor, and the length of that step (relative to Δt): its first-order error is
+#: below rounding.
+EVENT_STALL = 3
+EVENT_ESCAPE = 1e-9
+
+#: Pairs of sensor probes (at τ/2 and at τ(1 − gap)) before a located switch, for a change
+#: that no RK4 stage saw.
+EVENT_PROBES = 3
+EVENT_PROBE_GAP = 1e-7

@@ -40,28 +40,21 @@ from wallchaos.model.sensor import EDGE_RIGHT, INTERIOR, VERTEX, sensor_kernel
 from wallchaos.model.switching import (SLIDE, adjacent_segment, bearing_rate, feature_point, held_reading, held_rhs, law_omega, margin,
                                        same_feature, switching)
 
-__all__ = ["event_step", "sense_feature", "locate_switch", "trajectory_events", "advance_events", "SMOOTH_LAWS"]
+__all__ = ["event_step", "sense_feature", "locate_switch", "record_state", "trajectory_events", "advance_events", "SMOOTH_LAWS"]
 
 #: The control laws this method integrates to full order.
 SMOOTH_LAWS = ("linear", "saturated")
 
 _MAX_PIECES = config.EVENT_MAX_PIECES
 _ROOT_ITER = config.EVENT_ROOT_ITER
+_JUMP = config.EVENT_JUMP
+_SIDE_TURN = config.EVENT_SIDE_TURN
+_AT_END = config.EVENT_AT_END
+_STALL = config.EVENT_STALL
+_ESCAPE = config.EVENT_ESCAPE
+_PROBES = config.EVENT_PROBES
+_PROBE_GAP = config.EVENT_PROBE_GAP
 _EPS = 2.220446049250313e-16
-#: A reading that changes by more than this (relative to R) at a switch has jumped.
-_JUMP = 1e-9
-#: The heading turn (rad) that puts a sliding vertex just inside or outside the sector, to
-#: ask the sensor what each side sees; far above rounding, far below any feature's size.
-_SIDE_TURN = 1e-10
-#: A crossing this close (relative to the segment's length) to a segment end is at it.
-_AT_END = 1e-7
-#: Sub-steps that make no progress before a corner is stepped over (see event_step), and
-#: the length of that step, relative to Δt.
-_STALL = 3
-#: Probes of the sensor before a located switch (pairs: at τ/2 and at τ(1 − gap)).
-_PROBES = 3
-_PROBE_GAP = 1e-7
-_ESCAPE = 1e-9
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -99,32 +92,30 @@ def _trial(x, y, th, tau, k, i, m, qx, qy, prm, geo):
     it differs, else the first stage's that differs, else F; S the first stage's that
     differs (else G).
     """
-    h2 = 0.5 * tau
     gk, gi, gm, gqx, gqy = k, i, m, qx, qy
     ok = True
-    a1, b1, c1 = held_rhs(k, i, m, qx, qy, x, y, th, prm, geo)
-    px, py, pt = x + h2 * a1, y + h2 * b1, th + h2 * c1
-    rep = _sense(px, py, pt, prm, geo)
-    if not same_feature(k, i, m, qx, qy, rep):
-        ok = False
-        gk, gi, gm, gqx, gqy = rep[5], rep[3], rep[4], rep[1], rep[2]
-    a2, b2, c2 = held_rhs(k, i, m, qx, qy, px, py, pt, prm, geo)
-    px, py, pt = x + h2 * a2, y + h2 * b2, th + h2 * c2
-    rep = _sense(px, py, pt, prm, geo)
-    if ok and not same_feature(k, i, m, qx, qy, rep):
-        ok = False
-        gk, gi, gm, gqx, gqy = rep[5], rep[3], rep[4], rep[1], rep[2]
-    a3, b3, c3 = held_rhs(k, i, m, qx, qy, px, py, pt, prm, geo)
-    px, py, pt = x + tau * a3, y + tau * b3, th + tau * c3
-    rep = _sense(px, py, pt, prm, geo)
-    if ok and not same_feature(k, i, m, qx, qy, rep):
-        ok = False
-        gk, gi, gm, gqx, gqy = rep[5], rep[3], rep[4], rep[1], rep[2]
-    a4, b4, c4 = held_rhs(k, i, m, qx, qy, px, py, pt, prm, geo)
+    px, py, pt = x, y, th
+    sx = 0.0
+    sy = 0.0
+    st = 0.0
+    for stage in range(4):
+        a, b, c = held_rhs(k, i, m, qx, qy, px, py, pt, prm, geo)
+        w = 1.0 if (stage == 0 or stage == 3) else 2.0
+        sx += w * a
+        sy += w * b
+        st += w * c
+        if stage == 3:
+            break
+        f = tau if stage == 2 else 0.5 * tau
+        px, py, pt = x + f * a, y + f * b, th + f * c
+        rep = _sense(px, py, pt, prm, geo)
+        if ok and not same_feature(k, i, m, qx, qy, rep):
+            ok = False
+            gk, gi, gm, gqx, gqy = rep[5], rep[3], rep[4], rep[1], rep[2]
     h6 = tau / 6.0
-    x1 = x + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-    y1 = y + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-    t1 = th + h6 * (c1 + 2.0 * c2 + 2.0 * c3 + c4)
+    x1 = x + h6 * sx
+    y1 = y + h6 * sy
+    t1 = th + h6 * st
     sk, si, sm, sqx, sqy = gk, gi, gm, gqx, gqy
     rep = _sense(x1, y1, t1, prm, geo)
     if not same_feature(k, i, m, qx, qy, rep):
@@ -625,6 +616,21 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
     return x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, cnt, located, unlocated, slides
 
 
+@njit(cache=True, error_model="numpy", _nrt=False)
+def record_state(out_f, out_i, row, t, x, y, th, rep):
+    """Row ``row`` of a trajectory: (t, x, y, θ, s, qx, qy) and (segment, copy, kind)."""
+    out_f[row, 0] = t
+    out_f[row, 1] = x
+    out_f[row, 2] = y
+    out_f[row, 3] = th
+    out_f[row, 4] = rep[0]
+    out_f[row, 5] = rep[1]
+    out_f[row, 6] = rep[2]
+    out_i[row, 0] = rep[3]
+    out_i[row, 1] = rep[4]
+    out_i[row, 2] = rep[5]
+
+
 #: Columns of the per-run motion kept between driver calls (integers, then floats).
 N_MOTION_I = 7
 N_MOTION_F = 4
@@ -646,17 +652,9 @@ def trajectory_events(x, y, th, n, prm, geo, out_f, out_i, counts):
     buf_v = np.empty((1, 0, 3))
     buf_d = np.empty((1, 0), np.int8)
     for s in range(n + 1):
-        rep = _sense(x, y, th, prm, geo)
-        out_f[s, 0] = s * dt
-        out_f[s, 1] = x
-        out_f[s, 2] = y
-        out_f[s, 3] = th
-        out_f[s, 4] = rep[0]
-        out_f[s, 5] = rep[1]
-        out_f[s, 6] = rep[2]
-        out_i[s, 0] = rep[3]
-        out_i[s, 1] = rep[4]
-        out_i[s, 2] = SLIDE if sg != 0 else rep[5]
+        record_state(out_f, out_i, s, s * dt, x, y, th, _sense(x, y, th, prm, geo))
+        if sg != 0:
+            out_i[s, 2] = SLIDE
         if s < n:
             (x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy,
              _c, a, b, c) = event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy,
@@ -670,13 +668,9 @@ def trajectory_events(x, y, th, n, prm, geo, out_f, out_i, counts):
 def _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, mot_i, mot_f, sw):
     """``rk4._advance_one`` with event-located steps; run j's motion persists in
     ``mot_i``/``mot_f`` (``mot_i[j, 0] < 0``: not started) and its counts in ``sw``."""
-    x = st[j, 0]
-    y = st[j, 1]
-    th = st[j, 2]
-    n = step[j]
-    end = stop[j]
+    x, y, th = st[j, 0], st[j, 1], st[j, 2]
+    n, end, p = step[j], stop[j], prm[j]
     cap = buf_k.shape[1]
-    p = prm[j]
     dt = p[P_DT]
     if mot_i[j, 0] < 0:
         k, i, m, qx, qy = sense_feature(x, y, th, p, geo)
@@ -696,9 +690,7 @@ def _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, mot_i, m
         sw[j, 1] += b
         sw[j, 2] += c
         n += 1
-    st[j, 0] = x
-    st[j, 1] = y
-    st[j, 2] = th
+    st[j, 0], st[j, 1], st[j, 2] = x, y, th
     step[j] = n
     mot_i[j, 0] = k
     mot_i[j, 1] = i

@@ -28,7 +28,8 @@ from numba import njit, prange
 from wallchaos import config
 from wallchaos.model.dynamics import N_PARAM, P_COSPHI, P_DT, P_LAW, P_PHI, P_R, P_SINPHI, rhs_kernel, get_law, param_row
 from wallchaos.model.params import ParameterError, RobotParams, check_finite, check_positive, check_steps, parse_phi
-from wallchaos.integrate.events import N_COUNTS, N_MOTION_F, N_MOTION_I, SMOOTH_LAWS, advance_events, trajectory_events
+from wallchaos.integrate.events import (N_COUNTS, N_MOTION_F, N_MOTION_I, SMOOTH_LAWS, advance_events, record_state,
+                                        trajectory_events)
 from wallchaos.integrate.section import wrap_angle
 from wallchaos.model.sensor import sensor_kernel
 from wallchaos.model.walls import Wall, get_wall
@@ -74,16 +75,7 @@ def _trajectory(x, y, th, n, prm, geo, out_f, out_i):
             sn = math.sin(th)
             rep = _sense_at(x, y, c, sn, prm, geo)
             x1, y1, th1 = x, y, th
-        out_f[i, 0] = i * dt
-        out_f[i, 1] = x
-        out_f[i, 2] = y
-        out_f[i, 3] = th
-        out_f[i, 4] = rep[0]
-        out_f[i, 5] = rep[1]
-        out_f[i, 6] = rep[2]
-        out_i[i, 0] = rep[3]
-        out_i[i, 1] = rep[4]
-        out_i[i, 2] = rep[5]
+        record_state(out_f, out_i, i, i * dt, x, y, th, rep)
         x, y, th = x1, y1, th1
 
 
