@@ -29,6 +29,8 @@ from numba import prange
 from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import NO_CROSSING, crossing, section_cell, wrap_angle, wrap_angles
+from wallchaos.integrate.events import (N_COUNTS, N_MOTION_F, N_MOTION_I, SMOOTH_LAWS, advance_events,
+                                        record_state, trajectory_events)
 from wallchaos.model.dynamics import rhs_kernel
 from wallchaos.model.laws import get_law
 from wallchaos.model.params import (DEFAULTS, RUN_PARAMETERS, ParameterError, RobotParams, check_finite,
@@ -37,7 +39,8 @@ from wallchaos.model.rows import N_STATE, P_COSPHI, P_DT, P_SINPHI, S_THETA, S_X
 from wallchaos.model.walls import Wall, get_wall
 
 __all__ = ["simulate", "batch_section", "batch_runs", "run_section_kernel", "section_dataset", "resolve_steps",
-           "resolve_section_period", "run_params", "run_rows", "rk4_step", "UNITS", "RK4_WORK", "RUN_WORK"]
+           "resolve_section_period", "run_params", "run_rows", "rk4_step", "check_method", "UNITS", "RK4_WORK",
+           "RUN_WORK", "METHODS"]
 
 UNITS = {
     "t": "time", "x": "length", "y": "length", "theta": "rad", "theta_unwrapped": "rad",
@@ -109,16 +112,7 @@ def _trajectory(s0, n, every, prm, geo, out_f, out_i, work):
         else:
             break
         if keep:
-            out_f[row, 0] = i * dt
-            out_f[row, 1] = s[S_X]
-            out_f[row, 2] = s[S_Y]
-            out_f[row, 3] = s[S_THETA]
-            out_f[row, 4] = rep[0]
-            out_f[row, 5] = rep[1]
-            out_f[row, 6] = rep[2]
-            out_i[row, 0] = rep[3]
-            out_i[row, 1] = rep[4]
-            out_i[row, 2] = rep[5]
+            record_state(out_f, out_i, row, i * dt, s[S_X], s[S_Y], s[S_THETA], rep)
             row += 1
             left = every
         left -= 1
@@ -201,8 +195,23 @@ def run_params(*, phi, v=DEFAULTS["v"], alpha=DEFAULTS["alpha"], R=DEFAULTS["R"]
     return RobotParams(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
 
 
-def _attrs(wall: Wall, law, extra: dict) -> dict:
-    a = {"model": "wallchaos (MODEL.md)", "control_law": get_law(law).name, "integrator": "RK4 fixed step"}
+#: The integration methods: MODEL.md's fixed step, and the event-located one (docs/flow.md).
+METHODS = {"rk4": "RK4 fixed step", "events": "RK4, switches and section crossings located"}
+
+
+def check_method(method, law="linear") -> str:
+    """``method`` validated: "rk4" (MODEL.md's fixed step) or "events" (event-located)."""
+    if method not in METHODS:
+        raise ParameterError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    if method == "events" and get_law(law).name not in SMOOTH_LAWS:
+        raise ParameterError(f"method 'events' needs a law smooth in s ({', '.join(SMOOTH_LAWS)}), got "
+                             f"{get_law(law).name!r}: its switches on s = r need Filippov sliding")
+    return method
+
+
+def _attrs(wall: Wall, law, extra: dict, method: str = "rk4") -> dict:
+    a = {"model": "wallchaos (MODEL.md)", "control_law": get_law(law).name, "integrator": METHODS[method],
+         "method": method}
     a.update(wall.describe())
     a.update({k: v for k, v in extra.items() if v is not None})
     return a
@@ -236,11 +245,22 @@ def _available_memory() -> int:
         return 1 << 34
 
 
-def _check_trajectory_size(n: int, every: int) -> int:
-    """Stored states of a run of n steps; refused before any work when they cannot fit in memory."""
+def _check_trajectory_size(n: int, every: int, method: str = "rk4") -> int:
+    """Stored states of a run of n steps; refused before any work when they cannot fit in memory.
+
+    ``method="events"`` computes all n + 1 states and keeps every ``every``-th afterwards,
+    so it is all n + 1 rows that must fit.
+    """
     rows = n // every + 1
-    need = rows * _BYTES_PER_STATE
+    held = n + 1 if method == "events" else rows
+    need = held * _BYTES_PER_STATE
     limit = int(config.SIMULATE_MEMORY_FRACTION * _available_memory())
+    if need > limit and method == "events":
+        raise ParameterError(
+            f"simulate(method='events') computes all {held:,} states before keeping every {every}-th, about "
+            f"{need:,} bytes, more than {config.SIMULATE_MEMORY_FRACTION:.0%} of the {_available_memory():,} "
+            "bytes of memory available: use fewer steps, or compute only the Poincaré section with "
+            "section(method='events') (wallchaos section --method events)")
     if need > limit:
         k = -(-need // max(limit, 1)) * every
         raise ParameterError(
@@ -254,7 +274,8 @@ def _check_trajectory_size(n: int, every: int) -> int:
 def simulate(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFAULTS["y0"],
              theta0: float = DEFAULTS["theta0"], v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"],
              R: float = DEFAULTS["R"], r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"],
-             steps: int | None = None, t_max: float | None = None, law="linear", every: int = 1) -> xr.Dataset:
+             steps: int | None = None, t_max: float | None = None, law="linear", every: int = 1,
+             method: str = "rk4") -> xr.Dataset:
     """Integrate one trajectory and return its states (all, or every ``every``-th).
 
     Parameters
@@ -277,6 +298,12 @@ def simulate(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFA
         Keep the states n = 0, every, 2·every, ... ≤ steps only (the integration itself
         is unchanged: every RK4 step is taken). A run whose stored states would not fit
         in memory is refused before any work, naming the size and this option.
+    method : {"rk4", "events"}, default "rk4"
+        MODEL.md's fixed-step RK4, or the event-located RK4 of
+        :mod:`wallchaos.integrate.events` (same grid; switches of the seen feature
+        located; a law smooth in s only). With ``every`` > 1, "events" computes all
+        steps + 1 states and keeps every ``every``-th afterwards, so the memory check
+        counts all of them.
 
     Returns
     -------
@@ -292,12 +319,23 @@ def simulate(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFA
     every = check_steps("every", every)
     x0, y0, theta0 = (check_finite(k, val) for k, val in (("x0", x0), ("y0", y0), ("theta0", theta0)))
     law = get_law(law)
-    rows = _check_trajectory_size(n, every)
-    out_f = np.empty((rows, 7))
-    out_i = np.empty((rows, 3), np.int64)
-    start = np.array([x0, y0, theta0])
-    _trajectory(start, n, every, run_rows(p, law), tuple(wall.geometry(p.R)), out_f, out_i,
-                np.empty((RUN_WORK, N_STATE)))
+    method = check_method(method, law)
+    rows = _check_trajectory_size(n, every, method)
+    prm = run_rows(p, law)
+    geo = tuple(wall.geometry(p.R))
+    extra = {}
+    if method == "events":
+        # The event kernel writes every grid state; keeping every K-th is a slice.
+        out_f = np.empty((n + 1, 7))
+        out_i = np.empty((n + 1, 3), np.int64)
+        cnt = np.zeros(N_COUNTS, np.int64)
+        trajectory_events(x0, y0, theta0, n, prm, geo, out_f, out_i, cnt)
+        out_f, out_i = out_f[::every], out_i[::every]
+        extra.update(switches=int(cnt[0]), unlocated_switches=int(cnt[1]), sliding_segments=int(cnt[2]))
+    else:
+        out_f = np.empty((rows, 7))
+        out_i = np.empty((rows, 3), np.int64)
+        _trajectory(np.array([x0, y0, theta0]), n, every, prm, geo, out_f, out_i, np.empty((RUN_WORK, N_STATE)))
     th = out_f[:, 3]
     ds = xr.Dataset(
         {
@@ -314,10 +352,10 @@ def simulate(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFA
         },
         coords={"t": ("time", out_f[:, 0])},
         attrs=_attrs(wall, law, {**p.as_dict(), "x0": x0, "y0": y0, "theta0": theta0, "steps": n,
-                                 **({"every": every} if every != 1 else {})}),
+                                 **({"every": every} if every != 1 else {}), **extra}, method),
     )
-    ds["kind"].attrs["flag_values"] = [0, 1, 2, 3, 4]
-    ds["kind"].attrs["flag_meanings"] = "none interior vertex edge_left edge_right"
+    ds["kind"].attrs["flag_values"] = [0, 1, 2, 3, 4, 5]
+    ds["kind"].attrs["flag_meanings"] = "none interior vertex edge_left edge_right sliding"
     return _label(ds)
 
 
@@ -375,7 +413,8 @@ def resolve_section_period(wall: Wall, period) -> float:
 
 
 def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarray, law, lam: float,
-                       *, parallel: bool = True, progress=None, geometry_R: float | None = None):
+                       *, parallel: bool = True, progress=None, geometry_R: float | None = None,
+                       method: str = "rk4", switches: np.ndarray | None = None):
     """Drive the compiled section kernel over validated runs; returns per-run section arrays.
 
     The runs are fed to the kernel in groups whose section buffers fit
@@ -386,10 +425,12 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
     ``counts[:j].sum()``; ``final_state`` has one state row (x, y, θ, ...) per run.
     ``geometry_R`` (default the runs' largest R) is the sensor range the wall's spatial
     hash is built for; a sweep passes its grid's largest R so that every chunk of it uses
-    the same hash.
+    the same hash. With ``method="events"`` each run's located and unlocated switches and
+    its sliding segments are added to the rows of ``switches`` (shape (runs, 3)) when given.
     """
     n_runs = steps.size
     law = get_law(law)
+    method = check_method(method, law)
     r_max = float(runs["R"].max())
     if geometry_R is None:
         geometry_R = r_max
@@ -404,6 +445,10 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
     cap = int(min(max(expect.max(), 16), config.SECTION_BUFFER))
     group = max(1, min(n_runs, config.BUFFER_POINTS // cap))
     kernel = _advance_parallel if parallel else _advance_serial
+    if method == "events":
+        ev_kernel = advance_events(parallel)
+        if switches is None:
+            switches = np.zeros((n_runs, N_COUNTS), np.int64)
     per_run = [[] for _ in range(n_runs)]
     threads = numba.get_num_threads() if parallel else 1
     for g0 in range(0, n_runs, group):
@@ -417,12 +462,19 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
         buf_d = np.empty((idx.size, cap), np.int8)
         counts = np.empty(idx.size, np.int64)
         work = np.empty((idx.size, RUN_WORK, N_STATE))
+        if method == "events":
+            mot_i = np.full((idx.size, N_MOTION_I), -1, np.int64)
+            mot_f = np.zeros((idx.size, N_MOTION_F))
+            sw = np.zeros((idx.size, N_COUNTS), np.int64)
         # Steps per call: enough to amortise the call, few enough to report progress often.
         chunk = max(1000, config.STEPS_PER_CALL * threads // idx.size)
         while (stp < tot).any():
             stop = np.minimum(tot, stp + chunk)
             before = stp.copy()
-            kernel(st, stp, stop, p, geo, lam, buf_k, buf_v, buf_d, counts, work)
+            if method == "events":
+                ev_kernel(st, stp, stop, p, geo, lam, buf_k, buf_v, buf_d, counts, mot_i, mot_f, sw)
+            else:
+                kernel(st, stp, stop, p, geo, lam, buf_k, buf_v, buf_d, counts, work)
             for jj in np.flatnonzero(counts):
                 c = counts[jj]
                 per_run[idx[jj]].append((buf_k[jj, :c].copy(), buf_v[jj, :c].copy(), buf_d[jj, :c].copy()))
@@ -430,6 +482,8 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
                 progress.update(int((stp - before).sum()))
         state[idx] = st
         done[idx] = stp
+        if method == "events":
+            switches[idx] += sw
     counts = np.array([sum(len(c[0]) for c in chunks) for chunks in per_run], np.int64)
     if counts.sum():
         k = np.concatenate([c[0] for chunks in per_run for c in chunks])
@@ -444,7 +498,7 @@ def batch_section(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], t
                   v=DEFAULTS["v"], alpha=DEFAULTS["alpha"], R=DEFAULTS["R"], r=DEFAULTS["r"], dt=DEFAULTS["dt"],
                   steps=None, t_max=None, law="linear", outer: bool = False,
                   section_period: float | None = None, parallel: bool = True,
-                  progress: bool = False) -> xr.Dataset:
+                  progress: bool = False, method: str = "rk4") -> xr.Dataset:
     """Poincaré sections of many runs at once, on all cores, without storing trajectories.
 
     Every parameter may be a scalar or an array; arrays are broadcast together (numpy
@@ -461,6 +515,11 @@ def batch_section(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], t
         Spread the runs over all numba threads (results are identical either way).
     progress : bool, default False
         Show a progress bar of RK4 steps.
+    method : {"rk4", "events"}, default "rk4"
+        Fixed-step RK4 with crossings interpolated linearly (MODEL.md), or the event-located
+        method (:mod:`wallchaos.integrate.events`), whose crossings are located on the
+        step's own RK4 map; it adds ``switches``, ``unlocated_switches`` and
+        ``sliding_segments`` per run.
 
     Returns
     -------
@@ -483,6 +542,8 @@ def batch_section(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], t
         n_steps = np.full(dts.size, resolve_steps(dts[0]), np.int64)
     lam = resolve_section_period(wall, section_period)
     law = get_law(law)
+    method = check_method(method, law)
+    switches = np.zeros((dts.size, N_COUNTS), np.int64) if method == "events" else None
     bar = None
     if progress:
         from tqdm.auto import tqdm
@@ -490,14 +551,16 @@ def batch_section(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], t
         bar = tqdm(total=int(n_steps.sum()), unit="step", unit_scale=True, desc=f"{wall.name} batch")
     try:
         k, vals, dirs, counts, final = run_section_kernel(wall, runs, n_steps, law, lam, parallel=parallel,
-                                                          progress=bar)
+                                                          progress=bar, method=method, switches=switches)
     finally:
         if bar is not None:
             bar.close()
-    return section_dataset(wall, law, runs, n_steps, lam, k, vals, dirs, counts, final)
+    return section_dataset(wall, law, runs, n_steps, lam, k, vals, dirs, counts, final,
+                           method=method, switches=switches)
 
 
-def section_dataset(wall, law, runs, n_steps, lam, k, vals, dirs, counts, final) -> xr.Dataset:
+def section_dataset(wall, law, runs, n_steps, lam, k, vals, dirs, counts, final, *, method="rk4",
+                    switches=None) -> xr.Dataset:
     first = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
     run_of = np.repeat(np.arange(counts.size), counts)
     data = {key: ("run", runs[key]) for key in RUN_PARAMETERS}
@@ -515,7 +578,10 @@ def section_dataset(wall, law, runs, n_steps, lam, k, vals, dirs, counts, final)
         theta=("crossing", vals[:, 2]),
         direction=("crossing", dirs),
     )
-    ds = xr.Dataset(data, attrs=_attrs(wall, law, {"section_period": lam}))
+    if switches is not None:
+        data.update(switches=("run", switches[:, 0]), unlocated_switches=("run", switches[:, 1]),
+                    sliding_segments=("run", switches[:, 2]))
+    ds = xr.Dataset(data, attrs=_attrs(wall, law, {"section_period": lam}, method))
     ds["direction"].attrs["flag_values"] = [-1, 1]
     ds["direction"].attrs["flag_meanings"] = "backward forward"
     return _label(ds)

@@ -22,12 +22,14 @@ def section(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFAU
             theta0: float = DEFAULTS["theta0"], v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"],
             R: float = DEFAULTS["R"], r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"],
             steps: int | None = None, t_max: float | None = None, law="linear",
-            section_period: float | None = None, progress: bool = False) -> xr.Dataset:
+            section_period: float | None = None, progress: bool = False, method: str = "rk4") -> xr.Dataset:
     """The Poincaré section of one run: every crossing of x = kλ, forward and backward.
 
     Takes the keywords of :func:`wallchaos.simulate` (and ``section_period``, the line
     spacing λ, default the wall's period). The trajectory is not stored, so a run of
-    10^8 steps needs memory only for its crossings.
+    10^8 steps needs memory only for its crossings. ``method`` is "rk4" (MODEL.md) or
+    "events" (:mod:`wallchaos.integrate.events`; the count of located switches is in the
+    attributes).
 
     Returns
     -------
@@ -38,7 +40,7 @@ def section(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFAU
     """
     ds = batch_section(wall, phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt,
                        steps=steps, t_max=t_max, law=law, section_period=section_period,
-                       parallel=False, progress=progress)
+                       parallel=False, progress=progress, method=method)
     return run_section(ds, 0)
 
 
@@ -47,7 +49,10 @@ def run_section(batch: xr.Dataset, i: int) -> xr.Dataset:
     first, count = int(batch["first"][i]), int(batch["count"][i])
     out = batch[["k", "t", "y", "theta", "direction"]].isel(crossing=slice(first, first + count))
     attrs = dict(batch.attrs)
-    for name in RUN_PARAMETERS + ("steps", "x_final", "y_final", "theta_final"):
+    for name in RUN_PARAMETERS + ("steps", "x_final", "y_final", "theta_final", "switches", "unlocated_switches",
+                                  "sliding_segments"):
+        if name not in batch:
+            continue
         val = batch[name].values[i]
         attrs[name] = val.item() if hasattr(val, "item") else val
     out.attrs = attrs
