@@ -41,7 +41,8 @@ from wallchaos.model.sensor import EDGE_RIGHT, INTERIOR, VERTEX, sensor_kernel
 from wallchaos.model.switching import (SLIDE, adjacent_segment, bearing_rate, feature_point, held_reading, held_rhs, law_omega, margin,
                                        same_feature, switching)
 
-__all__ = ["event_step", "sense_feature", "locate_switch", "record_state", "trajectory_events", "advance_events", "SMOOTH_LAWS"]
+__all__ = ["event_step", "sense_feature", "locate_switch", "record_state", "trajectory_events", "advance_events",
+           "no_section_buffers", "SMOOTH_LAWS"]
 
 #: The control laws this method integrates to full order.
 SMOOTH_LAWS = ("linear", "saturated")
@@ -644,23 +645,27 @@ N_MOTION_F = 4
 N_COUNTS = 3
 
 
-@njit(error_model="numpy")
-def trajectory_events(x, y, th, n, prm, geo, out_f, out_i, counts):
-    """Fill rows 0..n of ``out_f`` (t, x, y, θ, s, qx, qy) and ``out_i`` (segment, copy, kind)
-    at the grid times nΔt, as ``rk4._trajectory`` does, with event-located steps; adds the
-    located and unlocated switches and the sliding segments to ``counts``. The sensor is
-    reported at each grid state; ``out_i[:, 2]`` is ``SLIDE`` where the robot is sliding."""
+def no_section_buffers():
+    """Empty section buffers (one row of capacity 0), for event steps that record no crossing.
+
+    Allocated by the caller so that the step loops can run without numba's reference
+    counting (``_nrt=False``), which cannot allocate.
+    """
+    return np.empty((1, 0), np.int64), np.empty((1, 0, 3)), np.empty((1, 0), np.int8)
+
+
+@njit(error_model="numpy", _nrt=False)
+def _trajectory_events(x, y, th, n, every, prm, geo, out_f, out_i, counts, buf_k, buf_v, buf_d):
     dt = prm[P_DT]
     k, i, m, qx, qy = sense_feature(x, y, th, prm, geo)
     sg = 0
     fk, fi, fm, fqx, fqy = k, i, m, qx, qy
-    buf_k = np.empty((1, 0), np.int64)
-    buf_v = np.empty((1, 0, 3))
-    buf_d = np.empty((1, 0), np.int8)
     for s in range(n + 1):
-        record_state(out_f, out_i, s, s * dt, x, y, th, _sense(x, y, th, prm, geo))
-        if sg != 0:
-            out_i[s, 2] = SLIDE
+        if s % every == 0:
+            row = s // every
+            record_state(out_f, out_i, row, s * dt, x, y, th, _sense(x, y, th, prm, geo))
+            if sg != 0:
+                out_i[row, 2] = SLIDE
         if s < n:
             (x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy,
              _c, a, b, c) = event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy,
@@ -668,6 +673,15 @@ def trajectory_events(x, y, th, n, prm, geo, out_f, out_i, counts):
             counts[0] += a
             counts[1] += b
             counts[2] += c
+
+
+def trajectory_events(x, y, th, n, every, prm, geo, out_f, out_i, counts):
+    """Fill rows of ``out_f`` (t, x, y, θ, s, qx, qy) and ``out_i`` (segment, copy, kind) at
+    the grid times 0, every·Δt, 2·every·Δt, ... <= nΔt, as ``rk4._trajectory`` does, with
+    event-located steps (every step is taken); adds the located and unlocated switches and
+    the sliding segments to ``counts``. The sensor is reported at each stored grid state;
+    ``out_i[:, 2]`` is ``SLIDE`` where the robot is sliding."""
+    _trajectory_events(x, y, th, n, every, prm, geo, out_f, out_i, counts, *no_section_buffers())
 
 
 @njit(error_model="numpy", _nrt=False)

@@ -245,22 +245,11 @@ def _available_memory() -> int:
         return 1 << 34
 
 
-def _check_trajectory_size(n: int, every: int, method: str = "rk4") -> int:
-    """Stored states of a run of n steps; refused before any work when they cannot fit in memory.
-
-    ``method="events"`` computes all n + 1 states and keeps every ``every``-th afterwards,
-    so it is all n + 1 rows that must fit.
-    """
+def _check_trajectory_size(n: int, every: int) -> int:
+    """Stored states of a run of n steps; refused before any work when they cannot fit in memory."""
     rows = n // every + 1
-    held = n + 1 if method == "events" else rows
-    need = held * _BYTES_PER_STATE
+    need = rows * _BYTES_PER_STATE
     limit = int(config.SIMULATE_MEMORY_FRACTION * _available_memory())
-    if need > limit and method == "events":
-        raise ParameterError(
-            f"simulate(method='events') computes all {held:,} states before keeping every {every}-th, about "
-            f"{need:,} bytes, more than {config.SIMULATE_MEMORY_FRACTION:.0%} of the {_available_memory():,} "
-            "bytes of memory available: use fewer steps, or compute only the Poincaré section with "
-            "section(method='events') (wallchaos section --method events)")
     if need > limit:
         k = -(-need // max(limit, 1)) * every
         raise ParameterError(
@@ -301,9 +290,7 @@ def simulate(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFA
     method : {"rk4", "events"}, default "rk4"
         MODEL.md's fixed-step RK4, or the event-located RK4 of
         :mod:`wallchaos.integrate.events` (same grid; switches of the seen feature
-        located; a law smooth in s only). With ``every`` > 1, "events" computes all
-        steps + 1 states and keeps every ``every``-th afterwards, so the memory check
-        counts all of them.
+        located; a law smooth in s only). Both methods store only the kept states.
 
     Returns
     -------
@@ -320,21 +307,17 @@ def simulate(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFA
     x0, y0, theta0 = (check_finite(k, val) for k, val in (("x0", x0), ("y0", y0), ("theta0", theta0)))
     law = get_law(law)
     method = check_method(method, law)
-    rows = _check_trajectory_size(n, every, method)
+    rows = _check_trajectory_size(n, every)
     prm = run_rows(p, law)
     geo = tuple(wall.geometry(p.R))
+    out_f = np.empty((rows, 7))
+    out_i = np.empty((rows, 3), np.int64)
     extra = {}
     if method == "events":
-        # The event kernel writes every grid state; keeping every K-th is a slice.
-        out_f = np.empty((n + 1, 7))
-        out_i = np.empty((n + 1, 3), np.int64)
         cnt = np.zeros(N_COUNTS, np.int64)
-        trajectory_events(x0, y0, theta0, n, prm, geo, out_f, out_i, cnt)
-        out_f, out_i = out_f[::every], out_i[::every]
+        trajectory_events(x0, y0, theta0, n, every, prm, geo, out_f, out_i, cnt)
         extra.update(switches=int(cnt[0]), unlocated_switches=int(cnt[1]), sliding_segments=int(cnt[2]))
     else:
-        out_f = np.empty((rows, 7))
-        out_i = np.empty((rows, 3), np.int64)
         _trajectory(np.array([x0, y0, theta0]), n, every, prm, geo, out_f, out_i, np.empty((RUN_WORK, N_STATE)))
     th = out_f[:, 3]
     ds = xr.Dataset(

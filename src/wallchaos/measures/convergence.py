@@ -28,7 +28,7 @@ import xarray as xr
 from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import FORWARD
-from wallchaos.integrate.events import event_step, sense_feature
+from wallchaos.integrate.events import event_step, no_section_buffers, sense_feature
 from wallchaos.integrate.rk4 import batch_runs, batch_section, resolve_steps, run_rows
 from wallchaos.measures.lyapunov import _perturbation, _renormalise, method_steps, run_benettin
 from wallchaos.model.params import DEFAULTS, TRANSIENT, T_MAX, ParameterError, RobotParams
@@ -69,20 +69,16 @@ def section_residual(y, theta, *, period_tol: float, max_period: int = config.MA
     return 0, best
 
 
-@njit
-def _transverse_events(x, y, th, prm, geo, d0, u, n_renorm, n_skip, n_total):
+@njit(_nrt=False)
+def _transverse_events(x, y, th, prm, geo, d0, u, n_renorm, n_skip, n_total, ref, copy, sep, bk, bv, bd):
     """Σ log(d/d0) of the transverse separation, and the intervals measured, with event steps.
 
     The two-trajectory method of ``lyapunov._benettin`` (transverse copy only), each
     trajectory advanced by :func:`event_step` with its own held motion; a copy moved by
-    the renormalisation senses its feature afresh. ``u`` is the perturbation as a state row.
+    the renormalisation senses its feature afresh. ``u`` is the perturbation as a state row;
+    ``ref``, ``copy``, ``sep`` are state-row scratch (``sep`` zero) and ``bk, bv, bd`` empty
+    section buffers, passed in so that the loop runs without reference counting.
     """
-    bk = np.empty((1, 0), np.int64)
-    bv = np.empty((1, 0, 3))
-    bd = np.empty((1, 0), np.int8)
-    ref = np.empty(N_STATE)
-    copy = np.empty(N_STATE)
-    sep = np.zeros(N_STATE)
     xb = x + d0 * u[S_X]
     yb = y + d0 * u[S_Y]
     tb = th + d0 * u[S_THETA]
@@ -121,7 +117,8 @@ def _lambda_t_events(wall, phi, y0, dt, steps, transient) -> float:
     geo = tuple(wall.geometry(p.R))
     n_renorm, n_skip = method_steps(dt, steps, transient=transient)
     total, n_meas = _transverse_events(0.0, y0, 0.0, prm, geo, config.LYAP_D0, _perturbation(None),
-                                       n_renorm, n_skip, steps)
+                                       n_renorm, n_skip, steps, np.empty(N_STATE), np.empty(N_STATE),
+                                       np.zeros(N_STATE), *no_section_buffers())
     return total / (n_meas * n_renorm * dt) if n_meas else math.nan
 
 
