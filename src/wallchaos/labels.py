@@ -56,6 +56,10 @@ VARIABLES = {
     "steps": ("1", "RK4 steps"),
     "first": ("1", "first crossing of the run"),
     "count": ("1", "crossings of the run"),
+    # the event-located method (integrate.events)
+    "switches": ("1", "switches of the seen feature located in the run"),
+    "unlocated_switches": ("1", "switches stepped over unlocated (singular corners)"),
+    "sliding_segments": ("1", "sliding segments followed (a vertex held on an edge ray)"),
     "x_final": ("length", "final x"),
     "y_final": ("length", "final y"),
     "theta_final": ("rad", "final heading, wrapped to (-pi, pi]"),
