@@ -166,7 +166,7 @@ def test_bad_method_is_a_parameter_error(kw, word):
 def test_events_every_keeps_the_same_states_as_all_of_them():
     full = wc.simulate("square", phi="1/4pi", steps=301, method="events")
     kept = wc.simulate("square", phi="1/4pi", steps=301, method="events", every=7)
-    assert kept.sizes["time"] == 301 // 7 + 1
+    assert kept.sizes["t"] == 301 // 7 + 1
     for name in ("t", "x", "y", "theta_unwrapped", "s", "segment", "kind"):
         np.testing.assert_array_equal(kept[name].values, full[name].values[::7])
     assert kept.attrs["switches"] == full.attrs["switches"] and kept.attrs["every"] == 7
