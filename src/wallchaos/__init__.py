@@ -19,6 +19,7 @@ from wallchaos.model.params import ParameterError, RobotParams, format_phi, pars
 from wallchaos.integrate.section import backward, forward, run_section, section  # noqa: E402
 from wallchaos.model.sensor import Reading, sense  # noqa: E402
 from wallchaos.model.walls import Wall, get_wall, load_wall  # noqa: E402
+from wallchaos.swarm import swarm  # noqa: E402
 
 from wallchaos._version import __version__  # noqa: E402
 
@@ -28,4 +29,5 @@ __all__ = [
     "sense", "Reading",
     "ControlLaw", "LAWS",
     "simulate", "section", "batch_section", "run_section", "forward", "backward",
+    "swarm",
 ]

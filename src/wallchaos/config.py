@@ -162,3 +162,37 @@ BAND_GAP = 0.02
 
 #: Rows of the per-column density histogram drawn for a bifurcation diagram.
 DENSITY_BINS = 480
+
+# --- Swarms (wallchaos.swarm, wallchaos.model.discs) -------------------------------------
+
+#: A robot's body radius ρ when none is given (MODEL.md, "A swarm").
+SWARM_RADIUS = 0.25
+
+#: Random placement puts robots in the band from SWARM_BAND[0] to SWARM_BAND[1] below the
+#: wall's lowest point (a robot starting there sees the wall or nothing, as one robot does).
+SWARM_BAND = (3.0, 0.5)
+
+#: The cell list is built once per step for a search radius R + ρ + 2·v·Δt; this relative
+#: margin on it absorbs the rounding of positions into cells (it only adds candidates).
+SWARM_SKIN_REL = 1e-6
+
+#: A robot j is skipped without evaluating its disc when its distance lower bound exceeds
+#: the best reading so far by this relative margin (rounding of the exact candidates is
+#: ~1e-16, so skipping never changes the answer, whatever order robots are visited in).
+SWARM_CULL_SLACK = 1e-9
+
+#: Soft repulsion velocities are summed in fixed point with this many units per length/time
+#: (2^40: resolution 9.1e-13), because integer sums do not depend on the order of the
+#: neighbours, and so neither does the result (permutations, thread counts, cell lists).
+SWARM_REPULSION_SCALE = 2.0 ** 40
+
+#: Recorded values per variable held in memory before a chunk is written out (streaming).
+SWARM_RECORD_VALUES = 1_000_000
+
+#: Section crossings buffered per robot between two flushes.
+SWARM_CROSS_CAP = 32
+
+#: The cell list's cells are the search radius divided by this (m) on a side, and a
+#: robot's search visits m cells either way: finer cells visit less area beyond the
+#: radius ((2m + 1)/(2m) of it in x instead of 3/2) for more, emptier cells.
+SWARM_CELL_SPLIT = 2

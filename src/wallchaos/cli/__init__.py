@@ -18,6 +18,7 @@ SUBCOMMANDS = (
     "wallchaos.cli.sweep",
     "wallchaos.cli.chaos",
     "wallchaos.cli.figures",
+    "wallchaos.cli.swarm",
 )
 
 

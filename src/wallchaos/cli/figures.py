@@ -131,6 +131,9 @@ def register(sub) -> None:
     p.add_argument("--dpi", type=int, default=80, help="resolution")
     p.add_argument("--out", required=True, help="animation file: .gif or .mp4")
     p.add_argument("--data", default=None, help="where the run's data goes (.nc; default: beside the animation)")
+    p.add_argument("--swarm", default=None, metavar="FILE.nc",
+                   help="animate a swarm result (from wallchaos swarm) instead of one run; --phi is then not needed")
+    next(act for act in p._actions if act.dest == "phi").required = False  # checked in _animate instead
     p.set_defaults(func=_animate)
 
     p = add_command(sub, "reproduce", "reproduce every figure of the paper, with data and a report",
@@ -219,6 +222,12 @@ def _walls(a) -> int:
 
 
 def _animate(a) -> int:
+    if a.swarm:
+        from wallchaos.cli.swarm import animate_swarm
+
+        return animate_swarm(a)
+    if a.phi is None:
+        raise ParameterError("--phi is required (or --swarm FILE.nc)")
     from wallchaos import measures as analysis
     from wallchaos.plots.animation import check_animation_path, write_animation
     from wallchaos.io import write_dataset

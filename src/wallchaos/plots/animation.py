@@ -17,7 +17,7 @@ from wallchaos import plots
 from wallchaos.io import atomic_path
 from wallchaos.model.params import ParameterError, check_positive, check_steps
 
-__all__ = ["write_animation", "ANIMATION_SUFFIXES", "MAX_FRAMES", "frame_indices"]
+__all__ = ["write_animation", "encode_frames", "ANIMATION_SUFFIXES", "MAX_FRAMES", "frame_indices"]
 
 ANIMATION_SUFFIXES = (".gif", ".mp4")
 
@@ -86,6 +86,12 @@ def write_animation(data, path, *, fps: float = 20.0, stride: int = 5, trail: in
         canvas.draw()
         return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
+    return encode_frames(frame, idx, p, fps)
+
+
+def encode_frames(frame, idx, path, fps: float) -> Path:
+    """Write ``frame(i)`` (an RGB array) for each i of ``idx`` to a GIF (Pillow) or MP4 (ffmpeg), atomically."""
+    p = Path(path)
     if p.suffix.lower() == ".gif":
         from PIL import Image
 

@@ -1,0 +1,107 @@
+"""Throughput of the swarm engine: the cell list against brute force over all pairs, in one run.
+
+    python benchmarks/bench_swarm.py [--sizes 100 1000 10000 100000] [--robot-steps M] [--repeats K]
+                                     [--brute-max N] [--json FILE]
+
+Four robots per period on the square wall (ρ = 0.25, Φ = 0.75π, random placement in the
+default band, seed 1), each step RK4 with four exact sensor evaluations per robot
+(wall and every robot in range). For each N it prints robot-steps per second:
+
+- cells, 1 core and all cores (``numba.set_num_threads``): the engine as used;
+- brute, all cores: the same kernel with one cell holding every robot (O(N²)), for N up
+  to ``--brute-max``; the ratio cells/brute at each N;
+
+then the exponent of cost against N fitted over the sizes (least squares on log time per
+step), the peak memory traced during the largest run against the output it recorded, and
+the load average (the machine may be shared). Compilation is done first on a tiny run;
+each figure is the median of ``--repeats`` repeats.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import statistics
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+import numba
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "src"))
+
+from wallchaos.swarm import build_setup, run_setup  # noqa: E402
+
+
+def _setup(n, steps, every=None):
+    return build_setup("square", n=n, periods=max(1, n // 4), radius=0.25, phi=0.75 * math.pi, placement="random",
+                       seed=1, steps=steps, every=every or steps)
+
+
+def _rate(n, steps, repeats, *, threads, cell_list=True):
+    numba.set_num_threads(threads)
+    setup = _setup(n, steps)
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        run_setup(setup, cell_list=cell_list)
+        times.append(time.perf_counter() - t)
+    return n * steps / statistics.median(times)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", type=int, nargs="+", default=[100, 1000, 10000, 100000])
+    ap.add_argument("--robot-steps", type=float, default=2e6, help="robot-steps per timed run (cells)")
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--brute-max", type=int, default=10000)
+    ap.add_argument("--json", default=None)
+    a = ap.parse_args(argv)
+    cores = numba.config.NUMBA_NUM_THREADS
+    t = time.perf_counter()
+    run_setup(_setup(8, 3))
+    run_setup(_setup(8, 3), cell_list=False)
+    print(f"compile/load: {time.perf_counter() - t:.1f} s; threads available: {cores}; "
+          f"load average before: {os.getloadavg()}")
+    rows = []
+    print(f"{'N':>8} {'cells 1 core':>14} {'cells all':>14} {'brute all':>14} {'cells/brute':>12}   robot-steps/s")
+    for n in a.sizes:
+        steps = max(5, int(a.robot_steps / n))
+        one = _rate(n, steps, a.repeats, threads=1)
+        both = _rate(n, steps, a.repeats, threads=cores)
+        brute = None
+        if n <= a.brute_max:
+            b_steps = max(2, int(min(a.robot_steps, 3e9 / n) / n))  # brute force costs N² per step
+            brute = _rate(n, b_steps, 1 if n >= 10000 else a.repeats, threads=cores, cell_list=False)
+        ratio = f"{both / brute:12.1f}" if brute else " " * 12
+        print(f"{n:>8} {one:14.3e} {both:14.3e} {brute if brute else float('nan'):14.3e} {ratio}", flush=True)
+        rows.append({"n": n, "steps": steps, "cells_1core": one, "cells_all": both, "brute_all": brute})
+    ns = np.array([r["n"] for r in rows], float)
+    cost = ns / np.array([r["cells_all"] for r in rows])  # seconds per step
+    exponent = float(np.polyfit(np.log(ns), np.log(cost), 1)[0]) if len(ns) > 1 else math.nan
+    print(f"fitted cost exponent (time per step ~ N^p, all cores): p = {exponent:.3f}")
+    # Memory: a run of the largest N recording every 10th state, traced (numpy reports to tracemalloc).
+    n = max(a.sizes)
+    numba.set_num_threads(cores)
+    setup = _setup(n, 200, every=10)
+    tracemalloc.start()
+    ds = run_setup(setup)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    out = ds.nbytes
+    print(f"memory, N = {n}, 200 steps, every 10: peak traced {peak / 1e6:.1f} MB for an output of {out / 1e6:.1f} MB "
+          f"(ratio {peak / out:.2f})")
+    print(f"load average after: {os.getloadavg()}")
+    if a.json:
+        Path(a.json).write_text(json.dumps({"rows": rows, "exponent": exponent, "peak_bytes": peak,
+                                            "output_bytes": out, "threads": cores,
+                                            "load": os.getloadavg()}, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,101 @@
+"""The cell list: a uniform grid of robots, periodic in x on a ring, built in compiled code.
+
+Cells are at least C wide and high, where C is the search radius divided by
+``config.SWARM_CELL_SPLIT`` (m), so every robot within the search radius of a robot lies
+in the (2m + 1) × (2m + 1) cells around it (on a ring too short for 2m + 1 distinct
+columns, in every column). The grid spans the robots' current extent (one ring length in x on a ring) and
+has at most ``max_cells`` cells, widened when the robots are spread thinner than that;
+robots are placed by a stable counting sort, so the build costs O(N + cells) and
+allocates nothing. A search radius of inf gives one cell holding every robot: brute force
+over all pairs through the same code.
+
+The grid only chooses which robots are looked at, never what is computed for them, so a
+reading does not depend on the grid, the cell order or the robots' order (the readings
+are minima with an order-free tie rule).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+__all__ = ["build_cells", "cell_index", "GRID_SIZE"]
+
+#: Layout of the grid description array g: x_lo, cell width, nx, y_lo, cell height, ny,
+#: ring length (0 off a ring), search radius.
+GRID_SIZE = 8
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def cell_index(x, y, g):
+    """(ix, iy) of the cell holding position (x, y) under grid g."""
+    nx = int(g[2])
+    ny = int(g[5])
+    L = g[6]
+    if L > 0.0:
+        xr = x - L * math.floor(x / L)
+    else:
+        xr = x - g[0]
+    ix = min(max(int(xr / g[1]), 0), nx - 1)
+    iy = min(max(int((y - g[3]) / g[4]), 0), ny - 1)
+    return ix, iy
+
+
+@njit(cache=True, _nrt=False)
+def build_cells(pos, L, C, max_cells, g, cell_of, cstart, items):
+    """Sort robots (rows of ``pos``: x, y, …) into cells of side >= C; fills g, cell_of, cstart, items.
+
+    g[7] keeps C, the cell side the list was built for.
+
+    ``cstart`` needs ``max_cells + 1`` entries; robots of cell c are
+    ``items[cstart[c]:cstart[c + 1]]``, in increasing index.
+    """
+    n = pos.shape[0]
+    xmin = math.inf
+    xmax = -math.inf
+    ymin = math.inf
+    ymax = -math.inf
+    for i in range(n):
+        xmin = min(xmin, pos[i, 0])
+        xmax = max(xmax, pos[i, 0])
+        ymin = min(ymin, pos[i, 1])
+        ymax = max(ymax, pos[i, 1])
+    if L > 0.0:
+        nx = max(1, min(int(L / C), max_cells))
+        cw = L / nx
+        x_lo = 0.0
+    else:
+        span = xmax - xmin
+        nx = max(1, min(int(span / C) + 1, max_cells))
+        cw = max(C, span / nx)
+        x_lo = xmin
+    span_y = ymax - ymin
+    ny = max(1, min(int(span_y / C) + 1, max_cells // nx))
+    ch = max(C, span_y / ny)
+    g[0] = x_lo
+    g[1] = cw
+    g[2] = nx
+    g[3] = ymin
+    g[4] = ch
+    g[5] = ny
+    g[6] = L
+    g[7] = C
+    nc = nx * ny
+    for c in range(nc + 1):
+        cstart[c] = 0
+    for i in range(n):
+        ix, iy = cell_index(pos[i, 0], pos[i, 1], g)
+        c = iy * nx + ix
+        cell_of[i] = c
+        cstart[c + 1] += 1
+    for c in range(nc):
+        cstart[c + 1] += cstart[c]
+    # Place robots in index order (stable); cstart[c] is advanced as a cursor, then restored.
+    for i in range(n):
+        c = cell_of[i]
+        items[cstart[c]] = i
+        cstart[c] += 1
+    for c in range(nc, 0, -1):
+        cstart[c] = cstart[c - 1]
+    cstart[0] = 0

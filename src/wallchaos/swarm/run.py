@@ -1,0 +1,387 @@
+"""The public swarm runner: set-up, the compiled steps in bounded chunks, and the outputs.
+
+The kernel advances the swarm a chunk of steps at a time, into buffers sized by
+``config.SWARM_RECORD_VALUES`` (recorded values) and ``config.SWARM_CROSS_CAP`` (section
+crossings per robot); after each chunk the driver hands the rows to a sink: memory (a
+Dataset at the end), a netCDF file growing along ``time`` and ``crossing`` (so a long run
+needs memory for one chunk only), or a CSV table. The returned Dataset and the file hold
+the same numbers in the same order.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from wallchaos import config
+from wallchaos.integrate.rk4 import UNITS
+from wallchaos.io import atomic_path, check_output
+from wallchaos.model.discs import ROBOT_KIND_NAMES
+from wallchaos.model.dynamics import param_row
+from wallchaos.model.params import ParameterError, RobotParams
+from wallchaos.model.sensor import KIND_NAMES
+from wallchaos.swarm.cells import GRID_SIZE
+from wallchaos.swarm.setup import PER_ROBOT, SwarmSetup, build_setup
+from wallchaos.swarm.step import SEEN_NONE, SEEN_WALL, run_chunk, sense_all
+
+__all__ = ["swarm", "run_setup", "robot_section", "SWARM_SUFFIXES", "CSV_COLUMNS", "SWARM_UNITS"]
+
+SWARM_SUFFIXES = (".nc", ".csv")
+CSV_COLUMNS = ("t", "robot", "x", "y", "theta", "s", "seen")
+
+SWARM_UNITS = {**UNITS, "radius": "length", "x_final": "length", "y_final": "length", "theta_final": "rad",
+               "crossing_t": "time", "crossing_y": "length", "crossing_theta": "rad"}
+
+#: (name, dtype) of the (time, robot) variables.
+_FIELDS = (("x", np.float64), ("y", np.float64), ("theta", np.float64), ("theta_unwrapped", np.float64),
+           ("s", np.float64), ("seen", np.int32), ("kind", np.int8), ("segment", np.int32), ("overlaps", np.int32))
+#: (name, dtype) of the crossing variables.
+_CROSS = (("crossing_robot", np.int64), ("crossing_k", np.int64), ("crossing_t", np.float64),
+          ("crossing_y", np.float64), ("crossing_theta", np.float64), ("direction", np.int8))
+_KINDS = {**KIND_NAMES, **ROBOT_KIND_NAMES}
+_VAR_ATTRS = {
+    "seen": {"flag_values": [SEEN_WALL, SEEN_NONE], "flag_meanings": "wall nothing",
+             "comment": "what the reading came from: the index of a robot (>= 0), -2 the wall, -1 nothing within R"},
+    "kind": {"flag_values": sorted(_KINDS), "flag_meanings": " ".join(_KINDS[k] for k in sorted(_KINDS))},
+    "segment": {"comment": "wall segment seen (index within one period), -1 when not the wall"},
+    "overlaps": {"comment": "how many other robots' discs overlap this robot's (|c_i - c_j| < rho_i + rho_j)"},
+    "direction": {"flag_values": [-1, 1], "flag_meanings": "backward forward"},
+}
+
+
+def _wrap(th: np.ndarray) -> np.ndarray:
+    """θ wrapped to (−π, π], by the formula the single-robot results use."""
+    w = np.mod(th, 2 * np.pi)
+    return np.where(w > np.pi, w - 2 * np.pi, w)
+
+
+def _param_rows(setup: SwarmSetup) -> np.ndarray:
+    """Each robot's kernel parameter row, built by the single robot's ``param_row`` (bit for bit)."""
+    rb = setup.robots
+    keys = np.column_stack([rb["phi"], rb["v"], rb["alpha"], rb["R"], rb["r"]])
+    uniq, inv = np.unique(keys, axis=0, return_inverse=True)
+    rows = np.array([param_row(RobotParams(phi=u[0], v=u[1], alpha=u[2], R=u[3], r=u[4], dt=setup.dt), setup.law)
+                     for u in uniq])
+    return np.ascontiguousarray(rows[np.asarray(inv).ravel()])
+
+
+# --- sinks ---------------------------------------------------------------------------------
+
+
+class _MemorySink:
+    def __init__(self, setup):
+        self.rows = {name: [] for name, _ in _FIELDS}
+        self.t = []
+        self.cross = {name: [] for name, _ in _CROSS}
+
+    def add_rows(self, t, cols):
+        # Copies: the columns are views of the kernel's buffers, which the next chunk reuses.
+        self.t.append(np.array(t))
+        for k, v in cols.items():
+            self.rows[k].append(np.array(v))
+
+    def add_crossings(self, cols):
+        for k, v in cols.items():
+            self.cross[k].append(np.array(v))
+
+    def finish(self, setup, per_robot, attrs):
+        data = {k: (("time", "robot"), np.concatenate(v) if v else np.zeros((0, setup.n), dt))
+                for (k, dt), v in zip(_FIELDS, self.rows.values())}
+        data.update({k: ("robot", v) for k, v in per_robot.items()})
+        data.update({k: ("crossing", np.concatenate(self.cross[k]) if self.cross[k] else np.zeros(0, dt))
+                     for k, dt in _CROSS})
+        ds = xr.Dataset(data, coords={"t": ("time", np.concatenate(self.t)), "robot": np.arange(setup.n)},
+                        attrs=attrs)
+        return _label(ds)
+
+
+class _NetCDFSink:
+    """Grows ``time`` and ``crossing`` in an HDF5-backed netCDF file as chunks arrive."""
+
+    def __init__(self, setup, path):
+        import h5netcdf
+
+        self.f = h5netcdf.File(path, "w")
+        n = setup.n
+        self.f.dimensions = {"time": None, "robot": n, "crossing": None}
+        rows = max(1, min(2 ** 16 // n, 256))  # chunks of at most 64k values (HDF5 allocates whole chunks)
+        self.v = {"t": self.f.create_variable("t", ("time",), np.float64, chunks=(1024,))}
+        for name, dt in _FIELDS:
+            self.v[name] = self.f.create_variable(name, ("time", "robot"), dt, chunks=(rows, n))
+            self.v[name].attrs["coordinates"] = "t"
+        for name, dt in _CROSS:
+            self.v[name] = self.f.create_variable(name, ("crossing",), dt, chunks=(4096,))
+        self.f.create_variable("robot", ("robot",), np.int64, data=np.arange(n))
+        self.nt = 0
+        self.nc = 0
+
+    def add_rows(self, t, cols):
+        a, b = self.nt, self.nt + t.size
+        self.f.resize_dimension("time", b)
+        self.v["t"][a:b] = t
+        for k, v in cols.items():
+            self.v[k][a:b, :] = v
+        self.nt = b
+
+    def add_crossings(self, cols):
+        m = next(iter(cols.values())).size
+        if not m:
+            return
+        a, b = self.nc, self.nc + m
+        self.f.resize_dimension("crossing", b)
+        for k, v in cols.items():
+            self.v[k][a:b] = v
+        self.nc = b
+
+    def finish(self, setup, per_robot, attrs):
+        for k, v in per_robot.items():
+            self.f.create_variable(k, ("robot",), v.dtype, data=v)
+        for name, var in self.f.variables.items():
+            if name in SWARM_UNITS:
+                var.attrs["units"] = SWARM_UNITS[name]
+            for k, val in _VAR_ATTRS.get(name, {}).items():
+                var.attrs[k] = val
+        for k, val in attrs.items():
+            self.f.attrs[k] = int(val) if isinstance(val, bool) else val
+        self.f.close()
+
+    def abort(self):
+        with contextlib.suppress(Exception):
+            self.f.close()
+
+
+class _CSVSink:
+    """Rows ``t,robot,x,y,theta,s,seen``, floats exact (17 significant digits); crossings are not written."""
+
+    def __init__(self, setup, path):
+        self.fh = open(path, "w")
+        self.fh.write(",".join(CSV_COLUMNS) + "\n")
+        self.robot = np.arange(setup.n)
+
+    def add_rows(self, t, cols):
+        for r in range(t.size):
+            table = np.column_stack([np.full(self.robot.size, t[r]), self.robot, cols["x"][r], cols["y"][r],
+                                     cols["theta"][r], cols["s"][r], cols["seen"][r]])
+            np.savetxt(self.fh, table, fmt=["%.17g", "%d", "%.17g", "%.17g", "%.17g", "%.17g", "%d"], delimiter=",")
+
+    def add_crossings(self, cols):
+        pass
+
+    def finish(self, setup, per_robot, attrs):
+        self.fh.close()
+
+    def abort(self):
+        self.fh.close()
+
+
+def _label(ds: xr.Dataset) -> xr.Dataset:
+    for name, var in ds.variables.items():
+        if name in SWARM_UNITS:
+            var.attrs.setdefault("units", SWARM_UNITS[name])
+        for k, val in _VAR_ATTRS.get(name, {}).items():
+            var.attrs.setdefault(k, val)
+    return ds
+
+
+# --- the run -------------------------------------------------------------------------------
+
+
+@contextlib.contextmanager
+def _threads(parallel: bool):
+    import numba
+
+    before = numba.get_num_threads()
+    if not parallel:
+        numba.set_num_threads(1)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
+
+
+def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: bool = False,
+              cell_list: bool = True):
+    """Integrate a validated swarm into ``sink`` (memory by default); returns the sink's result.
+
+    ``cell_list=False`` searches every pair (brute force, O(N²)); the numbers are the same.
+    """
+    n = setup.n
+    rb = setup.robots
+    sink = _MemorySink(setup) if sink is None else sink
+    prm = _param_rows(setup)
+    work = prm.copy()
+    rho = np.ascontiguousarray(rb["radius"])
+    r_max = float(rb["R"].max())
+    geo = tuple(setup.wall.geometry(r_max))
+    reach = r_max + float(rho.max())
+    C = (reach + 2.0 * float(rb["v"].max()) * setup.dt) * (1.0 + config.SWARM_SKIN_REL) if cell_list else math.inf
+    side = C / config.SWARM_CELL_SPLIT  # cell side: the search visits SWARM_CELL_SPLIT cells either way
+    max_cells = 2 * n + 16
+    X = np.ascontiguousarray(np.column_stack([rb["x0"], rb["y0"], rb["theta0"]]))
+    g = np.zeros(GRID_SIZE)
+    cell_of = np.empty(n, np.int64)
+    cstart = np.empty(max_cells + 1, np.int64)
+    items = np.empty(n, np.int64)
+    K = np.empty((4, n, 3))
+    P1 = np.empty((n, 3))
+    P2 = np.empty((n, 3))
+    rep_s = np.empty(n)
+    rep_seen = np.empty(n, np.int64)
+    rep_kind = np.empty(n, np.int64)
+    rep_seg = np.empty(n, np.int64)
+    rep_ov = np.empty(n, np.int64)
+    rows_cap = max(1, config.SWARM_RECORD_VALUES // n)
+    rec_f = np.empty((rows_cap, n, 4))
+    rec_i = np.empty((rows_cap, n, 4), np.int64)
+    cap = config.SWARM_CROSS_CAP
+    cross_n = np.zeros(n, np.int64)
+    cross_k = np.empty((n, cap), np.int64)
+    cross_v = np.empty((n, cap, 3))
+    cross_d = np.empty((n, cap), np.int8)
+    lam = setup.section_period
+    every = setup.every
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=setup.steps, unit="step", desc=f"swarm of {n}")
+
+    def emit(steps_recorded, f, i):
+        cols = {"x": f[:, :, 0], "y": f[:, :, 1], "theta": _wrap(f[:, :, 2]), "theta_unwrapped": f[:, :, 2],
+                "s": f[:, :, 3], "seen": i[:, :, 0].astype(np.int32), "kind": i[:, :, 1].astype(np.int8),
+                "segment": i[:, :, 2].astype(np.int32), "overlaps": i[:, :, 3].astype(np.int32)}
+        sink.add_rows(steps_recorded * setup.dt, cols)
+
+    counts = np.zeros(n, np.int64)
+    try:
+        with _threads(parallel):
+            step = 0
+            while step < setup.steps:
+                todo = min(setup.steps - step, rows_cap * every)
+                done, rows = run_chunk(X, step, todo, every, prm, work, rho, geo, setup.ring_length, side, reach,
+                                       max_cells, lam, setup.repulsion, g, cell_of, cstart, items, K, P1, P2,
+                                       rep_s, rep_seen, rep_kind, rep_seg, rep_ov, rec_f, rec_i,
+                                       cross_n, cross_k, cross_v, cross_d)
+                if rows:
+                    recorded = np.arange(step, step + done)
+                    emit(recorded[recorded % every == 0], rec_f[:rows], rec_i[:rows])
+                if cross_n.any():
+                    robot = np.repeat(np.arange(n), cross_n)
+                    sel = np.arange(cap)[None, :] < cross_n[:, None]
+                    sink.add_crossings({"crossing_robot": robot, "crossing_k": cross_k[sel],
+                                        "crossing_t": cross_v[:, :, 0][sel], "crossing_y": cross_v[:, :, 1][sel],
+                                        "crossing_theta": cross_v[:, :, 2][sel], "direction": cross_d[sel]})
+                    counts += cross_n
+                step += done
+                if bar is not None:
+                    bar.update(done)
+            if setup.steps % every == 0:
+                sense_all(X, prm, work, rho, geo, setup.ring_length, side, max_cells, g, cell_of, cstart, items,
+                          setup.repulsion, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov, P1)
+                rec_f[0, :, :3] = X
+                rec_f[0, :, 3] = rep_s
+                for c, arr in enumerate((rep_seen, rep_kind, rep_seg, rep_ov)):
+                    rec_i[0, :, c] = arr
+                emit(np.array([setup.steps]), rec_f[:1], rec_i[:1])
+    except BaseException:
+        if hasattr(sink, "abort"):
+            sink.abort()
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+    per_robot = {k: np.asarray(rb[k], np.float64) for k in PER_ROBOT}
+    per_robot.update(x_final=X[:, 0].copy(), y_final=X[:, 1].copy(), theta_final=_wrap(X[:, 2]),
+                     crossings=counts)
+    attrs = {"model": "wallchaos swarm (MODEL.md, A swarm)", "control_law": setup.law.name,
+             "integrator": "RK4 fixed step, synchronous over the swarm", "neighbour_search":
+             "cell list" if cell_list else "all pairs"}
+    attrs.update(setup.wall.describe())
+    attrs["wall_json"] = setup.wall.to_json()  # so that figures can redraw any wall, arenas included
+    attrs.update(setup.attrs())
+    return sink.finish(setup, per_robot, attrs)
+
+
+def swarm(wall="square", *, n=None, periods=None, radius=None, phi=None, placement=None, x0=None, y0=None,
+          theta0=None, v=None, alpha=None, R=None, r=None, dt=None, steps=None, t_max=None, every: int = 1,
+          seed=None, band=None, params=None, repulsion=None, law="linear", section_period=None, out=None,
+          parallel: bool = True, progress: bool = False):
+    """Integrate a swarm of N robots that see the wall and each other (MODEL.md, "A swarm").
+
+    Parameters
+    ----------
+    wall : Wall or str, default "square"
+        A periodic wall (the swarm lives on a ring of ``periods`` periods) or a closed
+        polygon (an arena); an open polyline needs explicit positions.
+    n : int
+        Number of robots, >= 1 (default: the length of ``x0`` or of the ``params`` CSV).
+    periods : int, optional
+        Ring length in periods (default ceil(n/4)); L = periods·λ must exceed 2(R + radius).
+    radius, phi, v, alpha, R, r : scalar, list of n, or a distribution
+        Per-robot body radius ρ >= 0 (default 0.25), half field of view Φ (required),
+        speed, gain, range and set point. A distribution is ``("uniform", lo, hi)`` or
+        ``("normal", mean, sd)``, drawn with ``seed``.
+    placement : {"even", "random", "explicit"}, optional
+        "even": x = x0 + i·L/n at y0 (default −2); "random": seeded, uniform along the
+        ring within ``band`` = (far, near) below the wall's lowest point (default
+        (3, 0.5)), or uniform inside an arena; "explicit": ``x0``, ``y0`` lists. Default:
+        explicit when x0 is a list, else even on a ring and random in an arena.
+    x0, y0, theta0 : scalar or list of n
+        Starting positions and headings (θ default 0).
+    dt : float, default 0.1
+        The RK4 step, shared by the swarm.
+    steps, t_max : int, float
+        Run length (one of them; default t_max = 3000).
+    every : int, default 1
+        Record every ``every``-th state (and the last when it falls on the grid).
+    seed : int, optional
+        Seed for random placement and distributions.
+    params : path, optional
+        CSV with one row per robot and columns among x0, y0, theta0, phi, v, alpha, R, r, radius.
+    repulsion : float, optional
+        Soft-repulsion stiffness k > 0 (default none: discs may overlap).
+    section_period : float, optional
+        λ of the section lines x = kλ (default the wall's period; none in an arena).
+    out : path, optional
+        Stream the result to ``.nc`` (returned as a lazily opened Dataset) or ``.csv``
+        (columns t, robot, x, y, theta, s, seen; the path is returned), atomically.
+    parallel : bool, default True
+        All numba threads (the numbers are identical on one).
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimensions (time, robot): ``x``, ``y``, ``theta`` (wrapped), ``theta_unwrapped``,
+        ``s``, ``seen`` (robot index, −2 wall, −1 nothing), ``kind``, ``segment``,
+        ``overlaps``; coordinate ``t``. Per robot: its parameters, start and final state
+        and number of section crossings. Dimension ``crossing``: ``crossing_robot``,
+        ``crossing_k``, ``crossing_t``, ``crossing_y``, ``crossing_theta`` and
+        ``direction`` (+1 forward, −1 backward), chunk by chunk in time, robots in order
+        within a chunk (:func:`robot_section` picks one robot's).
+    """
+    path = None if out is None else check_output(out, SWARM_SUFFIXES)
+    setup = build_setup(wall, n=n, periods=periods, radius=radius, phi=phi, placement=placement, x0=x0, y0=y0,
+                        theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt, steps=steps, t_max=t_max, every=every,
+                        seed=seed, band=band, params=params, repulsion=repulsion, law=law,
+                        section_period=section_period)
+    if path is None:
+        return run_setup(setup, parallel=parallel, progress=progress)
+    with atomic_path(path) as tmp:
+        sink = (_NetCDFSink if path.suffix.lower() == ".nc" else _CSVSink)(setup, tmp)
+        run_setup(setup, sink, parallel=parallel, progress=progress)
+    if path.suffix.lower() == ".nc":
+        return xr.open_dataset(path, engine="h5netcdf")
+    return path
+
+
+def robot_section(ds: xr.Dataset, i: int) -> xr.Dataset:
+    """Robot ``i``'s section crossings, in time order, as ``k, t, y, theta, direction`` on ``crossing``."""
+    if not 0 <= int(i) < ds.sizes["robot"]:
+        raise ParameterError(f"robot must be in [0, {ds.sizes['robot'] - 1}], got {i!r}")
+    sel = np.flatnonzero(ds["crossing_robot"].values == int(i))
+    sub = ds[["crossing_k", "crossing_t", "crossing_y", "crossing_theta", "direction"]].isel(crossing=sel)
+    return sub.rename({"crossing_k": "k", "crossing_t": "t", "crossing_y": "y", "crossing_theta": "theta"})

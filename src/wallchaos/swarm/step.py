@@ -1,0 +1,317 @@
+"""Synchronous RK4 of a whole swarm: every stage evaluates every robot at that stage's positions.
+
+One step: build the cell list on the step's starting positions (search radius
+``R_max + ρ_max + 2·v_max·Δt``, so the same list serves all four stages: no stage
+position is farther than v·Δt from its start), then four parallel passes over the robots,
+one per stage, each reading only that stage's positions of all robots (so no robot moves
+"first"); the last pass also combines the stages, finds section crossings and records. Per robot the arithmetic is that of
+:func:`wallchaos.integrate.rk4.rk4_step`, in the same order, so a robot that never has
+another in range follows the single-robot trajectory bit for bit.
+
+A robot's reading is MODEL.md's ``min(R, wall, discs)``. The discs are looked at first;
+their least distance ``s_disc`` (or R) then becomes the wall sensor's range, i.e. the row's
+``P_R`` slot handed to :func:`~wallchaos.model.dynamics.rhs_kernel`, whose sensor returns
+``min(s_disc, wall)`` and applies the control law to it. So the swarm drives the very
+right-hand side of one robot, and any law added there drives swarms too. On a tie the
+disc is reported (the wall sensor replaces its range only by a strictly nearer point);
+between discs at one distance the one with the nearer centre, then the lower index, is
+reported: a rule that does not depend on the order robots are visited in.
+
+With soft repulsion (stiffness k > 0), each overlap δ = ρ_i + ρ_j − |c_i − c_j| > 0 adds
+``k·δ`` along the unit vector from j to i to robot i's velocity. The sum over neighbours
+is taken in fixed point (``config.SWARM_REPULSION_SCALE``) so that it is exact and free
+of order; the stage displacements are then checked against the cell list's skin and the
+list rebuilt wider in the rare step that needs it.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit, prange
+
+from wallchaos import config
+from wallchaos.model.discs import disc_kernel
+from wallchaos.model.dynamics import P_COSPHI, P_DT, P_PHI, P_R, P_SINPHI, rhs_kernel
+from wallchaos.integrate.section import wrap_angle
+from wallchaos.model.sensor import NONE
+from wallchaos.swarm.cells import build_cells, cell_index
+
+__all__ = ["SEEN_NONE", "SEEN_WALL", "run_chunk", "sense_all"]
+
+#: ``seen`` values: a robot index (>= 0), the wall, or nothing within R.
+SEEN_NONE = -1
+SEEN_WALL = -2
+
+_CULL = 1.0 + config.SWARM_CULL_SLACK
+_SCALE = config.SWARM_REPULSION_SCALE
+_SPLIT = config.SWARM_CELL_SPLIT
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _fixed(v):
+    return int(math.floor(v * _SCALE + 0.5))
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def _eval_robot(i, pos, prm, work, rho, geo, g, cell_of, cstart, items, stiff, out_k, stage,
+                rep_s, rep_seen, rep_kind, rep_seg, rep_ov):
+    """Derivatives of robot i at positions ``pos`` into ``out_k[stage, i]``; at stage 0 also its report."""
+    x = pos[i, 0]
+    y = pos[i, 1]
+    th = pos[i, 2]
+    p = prm[i]
+    R = p[P_R]
+    cphi = p[P_COSPHI]
+    sphi = p[P_SINPHI]
+    full = p[P_PHI] >= math.pi
+    hx = math.cos(th)
+    hy = math.sin(th)
+    lx = hx * cphi - hy * sphi
+    ly = hx * sphi + hy * cphi
+    rx = hx * cphi + hy * sphi
+    ry = hy * cphi - hx * sphi
+    rho_i = rho[i]
+    L = g[6]
+    nx = int(g[2])
+    ny = int(g[5])
+    count = stage == 0
+    best = R
+    bj = -1
+    bk = 0
+    bd2 = math.inf
+    ov = 0
+    fx = 0
+    fy = 0
+    c = cell_of[i]
+    ix = c % nx
+    iy = c // nx
+    inv_L = 1.0 / L if L > 0.0 else 0.0
+    # Cells are at least C / _SPLIT wide: visit _SPLIT columns and rows either side (mod nx
+    # on a ring), or every column of a ring too short for that (none is visited twice).
+    if L > 0.0 and nx < 2 * _SPLIT + 1:
+        x_first = 0
+        x_count = nx
+    elif L > 0.0:
+        x_first = ix - _SPLIT
+        x_count = 2 * _SPLIT + 1
+    else:
+        x_first = max(ix - _SPLIT, 0)
+        x_count = min(ix + _SPLIT, nx - 1) - x_first + 1
+    for jy in range(max(iy - _SPLIT, 0), min(iy + _SPLIT, ny - 1) + 1):
+        for a in range(x_count):
+            jx = (x_first + a) % nx
+            cell = jy * nx + jx
+            for q in range(cstart[cell], cstart[cell + 1]):
+                j = items[q]
+                if j == i:
+                    continue
+                wx = pos[j, 0] - x
+                if L > 0.0:
+                    # Nearest image, in [−L/2, L/2) (a multiplication by 1/L can only move
+                    # the choice at |wx| ≈ L/2, far out of range: L > 2(R + ρ)).
+                    wx -= L * math.floor(wx * inv_L + 0.5)
+                wy = pos[j, 1] - y
+                d2 = wx * wx + wy * wy
+                rj = rho[j]
+                if count or stiff > 0.0:
+                    sr = rho_i + rj
+                    if d2 < sr * sr:
+                        ov += 1
+                        if stiff > 0.0 and d2 > 0.0:
+                            d = math.sqrt(d2)
+                            f = stiff * (sr - d) / d
+                            fx -= _fixed(f * wx)
+                            fy -= _fixed(f * wy)
+                lim = best + rj
+                if d2 > lim * lim * _CULL:
+                    continue  # every point of j's disc is farther than the best so far
+                t, k = disc_kernel(wx, wy, hx, hy, lx, ly, rx, ry, cphi, sphi, full, R, rj)
+                # Ties (two discs one distance away, typically 0 from inside both) go to the
+                # nearer centre, then the lower index: an order-free rule, and one that a
+                # permutation of the robots only changes in exact coincidences.
+                if t < best or (t == best and bj >= 0 and (d2 < bd2 or (d2 == bd2 and j < bj))):
+                    best = t
+                    bj = j
+                    bk = k
+                    bd2 = d2
+    w = work[i]
+    w[P_R] = best  # the discs' reading becomes the wall sensor's range: s = min(best, wall)
+    dx, dy, dth, rep = rhs_kernel(x, y, th, w, geo)
+    if stiff > 0.0:
+        dx += fx / _SCALE
+        dy += fy / _SCALE
+    out_k[stage, i, 0] = dx
+    out_k[stage, i, 1] = dy
+    out_k[stage, i, 2] = dth
+    if count:
+        rep_s[i] = rep[0]
+        if rep[5] != NONE:
+            rep_seen[i] = SEEN_WALL
+            rep_kind[i] = rep[5]
+            rep_seg[i] = rep[3]
+        else:
+            rep_seen[i] = bj if bj >= 0 else SEEN_NONE
+            rep_kind[i] = bk
+            rep_seg[i] = -1
+        rep_ov[i] = ov
+
+
+@njit(cache=True, _nrt=False)
+def _crossing(x, y, th, x1, y1, th1, n, dt, lam):
+    """MODEL.md's section rule for one step: (direction, k, t, y, θ wrapped), direction 0 if none."""
+    c0 = math.floor(x / lam)
+    c1 = math.floor(x1 / lam)
+    if c1 == c0:
+        return 0, 0.0, 0.0, 0.0, 0.0
+    if x1 > x:
+        k = c1
+        d = 1
+    else:
+        k = c0
+        d = -1
+    f = (k * lam - x) / (x1 - x)
+    t0 = n * dt
+    t1 = (n + 1) * dt
+    return d, k, t0 + f * (t1 - t0), y + f * (y1 - y), wrap_angle(th + f * (th1 - th))
+
+
+@njit(cache=True, _nrt=False)
+def _max_shift(a, b):
+    m = 0.0
+    for i in range(a.shape[0]):
+        m = max(m, math.hypot(a[i, 0] - b[i, 0], a[i, 1] - b[i, 1]))
+    return m
+
+
+#: Robots per block of a parallel pass: each block is one call of a compiled function
+#: without reference counting, so the per-robot work is inlined and pays no call overhead.
+_BLOCK = 64
+
+
+@njit(cache=True, _nrt=False)
+def _stage_block(lo, hi, stage, src, dst, a, X, prm, work, rho, geo, g, cell_of, cstart, items, stiff, K,
+                 rep_s, rep_seen, rep_kind, rep_seg, rep_ov):
+    """Stage ``stage`` for robots lo..hi−1 at positions src; their next-stage positions into dst."""
+    for i in range(lo, hi):
+        _eval_robot(i, src, prm, work, rho, geo, g, cell_of, cstart, items, stiff, K, stage,
+                    rep_s, rep_seen, rep_kind, rep_seg, rep_ov)
+        dst[i, 0] = X[i, 0] + a * K[stage, i, 0]
+        dst[i, 1] = X[i, 1] + a * K[stage, i, 1]
+        dst[i, 2] = X[i, 2] + a * K[stage, i, 2]
+
+
+@njit(cache=True, _nrt=False)
+def _last_block(lo, hi, src, X, prm, work, rho, geo, g, cell_of, cstart, items, stiff, K,
+                rep_s, rep_seen, rep_kind, rep_seg, rep_ov, step, record, row, lam, rec_f, rec_i,
+                cross_n, cross_k, cross_v, cross_d):
+    """Stage 4 for robots lo..hi−1, then the RK4 combination, recording and section crossings.
+
+    Returns how many of these robots filled their crossing buffer.
+    """
+    dt = prm[0, P_DT]
+    h6 = dt / 6.0
+    cap = cross_k.shape[1]
+    full = 0
+    for i in range(lo, hi):
+        _eval_robot(i, src, prm, work, rho, geo, g, cell_of, cstart, items, stiff, K, 3,
+                    rep_s, rep_seen, rep_kind, rep_seg, rep_ov)
+        x = X[i, 0]
+        y = X[i, 1]
+        th = X[i, 2]
+        x1 = x + h6 * (K[0, i, 0] + 2.0 * K[1, i, 0] + 2.0 * K[2, i, 0] + K[3, i, 0])
+        y1 = y + h6 * (K[0, i, 1] + 2.0 * K[1, i, 1] + 2.0 * K[2, i, 1] + K[3, i, 1])
+        th1 = th + h6 * (K[0, i, 2] + 2.0 * K[1, i, 2] + 2.0 * K[2, i, 2] + K[3, i, 2])
+        if record:
+            rec_f[row, i, 0] = x
+            rec_f[row, i, 1] = y
+            rec_f[row, i, 2] = th
+            rec_f[row, i, 3] = rep_s[i]
+            rec_i[row, i, 0] = rep_seen[i]
+            rec_i[row, i, 1] = rep_kind[i]
+            rec_i[row, i, 2] = rep_seg[i]
+            rec_i[row, i, 3] = rep_ov[i]
+        if lam > 0.0:
+            d, k, tc, yc, thc = _crossing(x, y, th, x1, y1, th1, step, dt, lam)
+            if d != 0:
+                m = cross_n[i]
+                cross_k[i, m] = k
+                cross_v[i, m, 0] = tc
+                cross_v[i, m, 1] = yc
+                cross_v[i, m, 2] = thc
+                cross_d[i, m] = d
+                cross_n[i] = m + 1
+                if m + 1 >= cap:
+                    full += 1
+        X[i, 0] = x1
+        X[i, 1] = y1
+        X[i, 2] = th1
+    return full
+
+
+@njit(cache=True, parallel=True)
+def sense_all(X, prm, work, rho, geo, L, C, max_cells, g, cell_of, cstart, items, stiff, K,
+              rep_s, rep_seen, rep_kind, rep_seg, rep_ov, scratch):
+    """Stage-0 derivatives and reports of every robot at positions X (builds the cell list)."""
+    build_cells(X, L, C, max_cells, g, cell_of, cstart, items)
+    n = X.shape[0]
+    for b in prange((n + _BLOCK - 1) // _BLOCK):
+        _stage_block(b * _BLOCK, min(n, (b + 1) * _BLOCK), 0, X, scratch, 0.0, X, prm, work, rho, geo, g,
+                     cell_of, cstart, items, stiff, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov)
+
+
+@njit(cache=True, parallel=True)
+def run_chunk(X, n0, n_steps, every, prm, work, rho, geo, L, C, reach, max_cells, lam, stiff,
+              g, cell_of, cstart, items, K, P1, P2, rep_s, rep_seen, rep_kind, rep_seg, rep_ov,
+              rec_f, rec_i, cross_n, cross_k, cross_v, cross_d):
+    """Advance the swarm X (N × 3: x, y, θ unwrapped) from step n0 by up to n_steps steps.
+
+    Records every state n with n % every == 0 before stepping from it: rows of ``rec_f``
+    (x, y, θ, s) and ``rec_i`` (seen, kind, segment, overlaps). Section crossings go to
+    ``cross_*`` per robot (``lam`` = 0: none). Stops early when a robot's crossing buffer
+    is full. Returns (steps done, rows recorded).
+    """
+    n = X.shape[0]
+    nb = (n + _BLOCK - 1) // _BLOCK
+    dt = prm[0, P_DT]
+    h2 = 0.5 * dt
+    rows = 0
+    done = 0
+    for i in range(n):
+        cross_n[i] = 0
+    while done < n_steps:
+        step = n0 + done
+        build_cells(X, L, C, max_cells, g, cell_of, cstart, items)
+        record = step % every == 0
+        # Stage s reads the positions of stage s and writes each robot's position for stage
+        # s + 1 into the other buffer (X → P1 → P2 → P1), so one parallel pass per stage
+        # suffices; the last pass combines the stages, moves X and records.
+        for stage in range(3):
+            src = X if stage == 0 else (P2 if stage == 2 else P1)
+            dst = P2 if stage == 1 else P1
+            a = h2 if stage < 2 else dt
+            _widen(stage, stiff, reach, X, src, L, max_cells, g, cell_of, cstart, items)
+            for b in prange(nb):
+                _stage_block(b * _BLOCK, min(n, (b + 1) * _BLOCK), stage, src, dst, a, X, prm, work, rho, geo,
+                             g, cell_of, cstart, items, stiff, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov)
+        _widen(3, stiff, reach, X, P1, L, max_cells, g, cell_of, cstart, items)
+        full = 0
+        for b in prange(nb):
+            full += _last_block(b * _BLOCK, min(n, (b + 1) * _BLOCK), P1, X, prm, work, rho, geo, g, cell_of,
+                                cstart, items, stiff, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov, step, record,
+                                rows, lam, rec_f, rec_i, cross_n, cross_k, cross_v, cross_d)
+        if record:
+            rows += 1
+        done += 1
+        if full > 0:
+            break
+    return done, rows
+
+
+@njit(cache=True, _nrt=False)
+def _widen(stage, stiff, reach, X, src, L, max_cells, g, cell_of, cstart, items):
+    """With repulsion a robot can move farther than v·Δt within a step: widen the cell list if one did."""
+    if stiff > 0.0 and stage > 0:
+        need = (reach + 2.0 * _max_shift(X, src) * (1.0 + config.SWARM_SKIN_REL)) / _SPLIT
+        if need > g[7]:
+            build_cells(X, L, need, max_cells, g, cell_of, cstart, items)

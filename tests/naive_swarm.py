@@ -1,0 +1,154 @@
+"""Naive references for the swarm: the disc-in-sector distance and a brute-force swarm integrator.
+
+Plain Python floats, every other robot looked at (no cell list, no culling), every
+candidate of MODEL.md's "A swarm" computed and filtered explicitly, the wall read by
+``naive.sense``. The edge directions, the perpendicular distance of a disc's centre
+from an edge ray and the nearest-image rule are written with the same products as the
+kernels, so a ray tangent to a disc is decided alike (that decision is ill-conditioned:
+any other rounding moves the tangent point by ~1e-8).
+"""
+
+from __future__ import annotations
+
+import math
+
+import naive
+from wallchaos import config
+
+SEEN_NONE = -1
+SEEN_WALL = -2
+
+
+def edges(theta, phi):
+    hx, hy = math.cos(theta), math.sin(theta)
+    c, s = math.cos(phi), math.sin(phi)
+    return [(hx * c - hy * s, hx * s + hy * c), (hx * c + hy * s, hy * c - hx * s)]
+
+
+def disc_distance(p, theta, phi, R, c, rho):
+    """MODEL.md: least distance from p to a point of the disc (c, ρ) in the sector, or None."""
+    wx, wy = c[0] - p[0], c[1] - p[1]
+    d = math.sqrt(wx * wx + wy * wy)
+    if wx * wx + wy * wy <= rho * rho:
+        return 0.0
+    candidates = []
+    # The disc's point nearest p lies at distance d − ρ in the direction of w.
+    if d - rho <= R and (phi >= math.pi or _direction_in_sector(theta, phi, wx, wy)):
+        candidates.append(d - rho)
+    for ex, ey in edges(theta, phi):
+        b = ex * wx + ey * wy            # along the ray to the foot of the perpendicular from c
+        h = ex * wy - ey * wx            # perpendicular distance of c from the ray's line
+        if rho * rho - h * h >= 0.0 and b >= 0.0:
+            # The first of the two meetings (p is outside, so t >= 0 but for rounding).
+            t = max(0.0, b - math.sqrt(rho * rho - h * h))
+            if t <= R:
+                candidates.append(t)
+    return min(candidates) if candidates else None
+
+
+def _direction_in_sector(theta, phi, wx, wy):
+    """Is the direction (wx, wy) within Φ of the heading? (the wall reference's angle rule)."""
+    hx, hy = math.cos(theta), math.sin(theta)
+    angle = math.atan2(abs(hx * wy - hy * wx), hx * wx + hy * wy)
+    return angle <= phi + config.ANGLE_SLACK
+
+
+def nearest_image(dx, L):
+    return dx - L * math.floor(dx / L + 0.5) if L > 0 else dx  # (the kernel multiplies by 1/L: same choice in range)
+
+
+def fixed(v):
+    return math.floor(v * config.SWARM_REPULSION_SCALE + 0.5)
+
+
+def reading(wall, states, robots, i, L):
+    """(s, seen, overlaps, repulsion velocity) of robot i with every robot at ``states``."""
+    x, y, th = states[i]
+    rb = robots[i]
+    best, seen, best_d2 = rb["R"], SEEN_NONE, math.inf
+    overlaps, fx, fy = 0, 0, 0
+    for j, (xj, yj, _) in enumerate(states):
+        if j == i:
+            continue
+        wx, wy = nearest_image(xj - x, L), yj - y
+        rr = rb["radius"] + robots[j]["radius"]
+        if wx * wx + wy * wy < rr * rr:
+            overlaps += 1
+            d = math.sqrt(wx * wx + wy * wy)
+            if d > 0:
+                f = rb.get("k", 0.0) * (rr - d) / d
+                fx -= fixed(f * wx)
+                fy -= fixed(f * wy)
+        t = disc_distance((x, y), th, rb["phi"], rb["R"], (x + wx, y + wy), robots[j]["radius"])
+        d2 = wx * wx + wy * wy  # ties: the nearer centre, then the lower index
+        if t is not None and (t < best or (t == best and seen >= 0 and (d2, j) < (best_d2, seen))):
+            best, seen, best_d2 = t, j, d2
+    s_wall = naive.sense(wall, x, y, th, rb["phi"], rb["R"])
+    if s_wall < best:  # on a tie the robot is reported
+        best, seen = s_wall, SEEN_WALL
+    scale = config.SWARM_REPULSION_SCALE
+    return best, seen, overlaps, (fx / scale, fy / scale)
+
+
+def derivatives(wall, states, robots, L):
+    out = []
+    for i, (x, y, th) in enumerate(states):
+        rb = robots[i]
+        s, seen, ov, (fx, fy) = reading(wall, states, robots, i, L)
+        dx, dy = rb["v"] * math.cos(th), rb["v"] * math.sin(th)
+        if rb.get("k", 0.0) > 0:
+            dx, dy = dx + fx, dy + fy
+        out.append(((dx, dy, rb["alpha"] * (s - rb["r"])), (s, seen, ov)))
+    return out
+
+
+def step(wall, states, robots, dt, L):
+    """One synchronous RK4 step of the whole swarm; also the readings at its start."""
+    d1 = derivatives(wall, states, robots, L)
+    k1 = [d for d, _ in d1]
+    s2 = [tuple(st[c] + 0.5 * dt * k[c] for c in range(3)) for st, k in zip(states, k1)]
+    k2 = [d for d, _ in derivatives(wall, s2, robots, L)]
+    s3 = [tuple(st[c] + 0.5 * dt * k[c] for c in range(3)) for st, k in zip(states, k2)]
+    k3 = [d for d, _ in derivatives(wall, s3, robots, L)]
+    s4 = [tuple(st[c] + dt * k[c] for c in range(3)) for st, k in zip(states, k3)]
+    k4 = [d for d, _ in derivatives(wall, s4, robots, L)]
+    new = [tuple(st[c] + dt / 6.0 * (a[c] + 2 * b[c] + 2 * e[c] + f[c]) for c in range(3))
+           for st, a, b, e, f in zip(states, k1, k2, k3, k4)]
+    return new, [rep for _, rep in d1]
+
+
+def trajectory(wall, robots, steps, dt, L):
+    """Synchronous RK4 of the whole swarm. Returns per step the list of (x, y, θ, s, seen, overlaps)."""
+    states = [(rb["x0"], rb["y0"], rb["theta0"]) for rb in robots]
+    rows = []
+    for _ in range(steps):
+        new, reps = step(wall, states, robots, dt, L)
+        rows.append([st + rep for st, rep in zip(states, reps)])
+        states = new
+    rows.append([st + rep for st, (_, rep) in zip(states, derivatives(wall, states, robots, L))])
+    return rows
+
+
+def sampled_disc_min(p, theta, phi, R, c, rho, spacing, widen=False):
+    """Brute force: least distance over points of the disc sampled on a polar grid of ``spacing``.
+
+    With ``widen`` the sector is enlarged (angle and range) just enough that the sample
+    nearest the exact minimiser is always inside, so the exact value >= this − spacing.
+    """
+    best = math.inf
+    rings = max(1, math.ceil(rho / spacing))
+    for a in range(rings + 1):
+        rad = rho * a / rings
+        m = max(1, math.ceil(2 * math.pi * rad / spacing))
+        for b in range(m):
+            ang = 2 * math.pi * b / m
+            q = (c[0] + rad * math.cos(ang), c[1] + rad * math.sin(ang))
+            dist = math.hypot(q[0] - p[0], q[1] - p[1])
+            if widen:
+                slack = math.pi if dist <= spacing else math.asin(min(1.0, spacing / dist)) + 1e-9
+                ok = naive.in_sector(p, theta, min(math.pi, phi + slack), R + spacing, q)
+            else:
+                ok = naive.in_sector(p, theta, phi, R, q)
+            if ok:
+                best = min(best, dist)
+    return best
