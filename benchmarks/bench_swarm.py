@@ -43,14 +43,16 @@ def _setup(n, steps, every=None):
 
 
 def _rate(n, steps, repeats, *, threads, cell_list=True):
+    """(robot-steps per second of wall-clock time, per second of this process's CPU time), medians."""
     numba.set_num_threads(threads)
     setup = _setup(n, steps)
-    times = []
+    wall, cpu = [], []
     for _ in range(repeats):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         run_setup(setup, cell_list=cell_list)
-        times.append(time.perf_counter() - t)
-    return n * steps / statistics.median(times)
+        wall.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)
+    return n * steps / statistics.median(wall), n * steps / statistics.median(cpu)
 
 
 def main(argv=None) -> int:
@@ -68,22 +70,29 @@ def main(argv=None) -> int:
     print(f"compile/load: {time.perf_counter() - t:.1f} s; threads available: {cores}; "
           f"load average before: {os.getloadavg()}")
     rows = []
-    print(f"{'N':>8} {'cells 1 core':>14} {'cells all':>14} {'brute all':>14} {'cells/brute':>12}   robot-steps/s")
+    print("robot-steps per second of wall-clock time (in brackets: per CPU-second of this process, which on a\n"
+          "shared machine estimates what an idle core would give; with two threads it includes barrier waiting)")
+    print(f"{'N':>8} {'cells 1 core':>22} {'cells all cores':>22} {'brute all cores':>22} {'cells/brute':>12}")
     for n in a.sizes:
         steps = max(5, int(a.robot_steps / n))
         one = _rate(n, steps, a.repeats, threads=1)
         both = _rate(n, steps, a.repeats, threads=cores)
-        brute = None
+        brute = (math.nan, math.nan)
         if n <= a.brute_max:
             b_steps = max(2, int(min(a.robot_steps, 3e9 / n) / n))  # brute force costs N² per step
             brute = _rate(n, b_steps, 1 if n >= 10000 else a.repeats, threads=cores, cell_list=False)
-        ratio = f"{both / brute:12.1f}" if brute else " " * 12
-        print(f"{n:>8} {one:14.3e} {both:14.3e} {brute if brute else float('nan'):14.3e} {ratio}", flush=True)
-        rows.append({"n": n, "steps": steps, "cells_1core": one, "cells_all": both, "brute_all": brute})
+        ratio = f"{both[0] / brute[0]:12.1f}" if n <= a.brute_max else " " * 12
+        cells = " ".join(f"{w:10.3e} ({c:9.3e})" for w, c in (one, both, brute))
+        print(f"{n:>8} {cells} {ratio}  load {os.getloadavg()[0]:.1f}", flush=True)
+        rows.append({"n": n, "steps": steps, "cells_1core": one, "cells_all": both, "brute_all": brute,
+                     "load": os.getloadavg()})
     ns = np.array([r["n"] for r in rows], float)
-    cost = ns / np.array([r["cells_all"] for r in rows])  # seconds per step
-    exponent = float(np.polyfit(np.log(ns), np.log(cost), 1)[0]) if len(ns) > 1 else math.nan
-    print(f"fitted cost exponent (time per step ~ N^p, all cores): p = {exponent:.3f}")
+    exponent = {}
+    for key in ("cells_1core", "cells_all"):
+        cost = ns / np.array([r[key][1] for r in rows])  # CPU-seconds per step
+        exponent[key] = float(np.polyfit(np.log(ns), np.log(cost), 1)[0]) if len(ns) > 1 else math.nan
+    print(f"fitted cost exponent (CPU time per step ~ N^p): p = {exponent['cells_1core']:.3f} on 1 core, "
+          f"{exponent['cells_all']:.3f} on all cores")
     # Memory: a run of the largest N recording every 10th state, traced (numpy reports to tracemalloc).
     n = max(a.sizes)
     numba.set_num_threads(cores)

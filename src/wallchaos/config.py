@@ -190,7 +190,7 @@ SWARM_REPULSION_SCALE = 2.0 ** 40
 SWARM_RECORD_VALUES = 1_000_000
 
 #: Section crossings buffered per robot between two flushes.
-SWARM_CROSS_CAP = 32
+SWARM_CROSS_CAP = 8
 
 #: The cell list's cells are the search radius divided by this (m) on a side, and a
 #: robot's search visits m cells either way: finer cells visit less area beyond the

@@ -17,7 +17,7 @@ from wallchaos import plots
 from wallchaos.io import atomic_path
 from wallchaos.model.params import ParameterError, check_positive, check_steps
 
-__all__ = ["write_animation", "encode_frames", "ANIMATION_SUFFIXES", "MAX_FRAMES", "frame_indices"]
+__all__ = ["write_animation", "render_frames", "encode_frames", "ANIMATION_SUFFIXES", "MAX_FRAMES", "frame_indices"]
 
 ANIMATION_SUFFIXES = (".gif", ".mp4")
 
@@ -65,6 +65,13 @@ def write_animation(data, path, *, fps: float = 20.0, stride: int = 5, trail: in
     width, height : float, default 7, 4
         Frame size in inches.
     """
+    return render_frames(lambda ax, i: plots.plot_robot_frame(data, i, ax=ax, trail=trail), data.sizes["time"],
+                         path, fps=fps, stride=stride, dpi=dpi, width=width, height=height)
+
+
+def render_frames(draw, n_states: int, path, *, fps: float, stride: int, dpi: int, width: float,
+                  height: float) -> Path:
+    """Draw ``draw(ax, i)`` for every ``stride``-th of ``n_states`` states on an Agg canvas and encode them."""
     from matplotlib.figure import Figure
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
@@ -72,17 +79,17 @@ def write_animation(data, path, *, fps: float = 20.0, stride: int = 5, trail: in
     fps = check_positive("fps", fps)
     stride = check_steps("stride", stride)
     dpi = check_steps("dpi", dpi)
-    idx = frame_indices(data.sizes["time"], stride)
+    idx = frame_indices(n_states, stride)
     if idx.size > MAX_FRAMES:
         raise ParameterError(f"the animation would have {idx.size} frames, more than {MAX_FRAMES}: raise --stride "
-                             f"(to at least {int(np.ceil(data.sizes['time'] / MAX_FRAMES))}) or shorten the run")
+                             f"(to at least {int(np.ceil(n_states / MAX_FRAMES))}) or shorten the run")
     fig = Figure(figsize=(width, height), dpi=dpi, layout="constrained")
     canvas = FigureCanvasAgg(fig)
     ax = fig.add_subplot()
 
     def frame(i):
         ax.clear()
-        plots.plot_robot_frame(data, int(i), ax=ax, trail=trail)
+        draw(ax, int(i))
         canvas.draw()
         return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 

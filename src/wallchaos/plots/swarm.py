@@ -12,9 +12,9 @@ import math
 
 import numpy as np
 
-from wallchaos.model.params import ParameterError, check_positive, check_steps
+from wallchaos.model.params import ParameterError
 from wallchaos.model.walls import Wall
-from wallchaos.plots.animation import MAX_FRAMES, check_animation_path, encode_frames, frame_indices
+from wallchaos.plots.animation import render_frames
 from wallchaos.plots.orbits import C_WALL, _axes
 
 __all__ = ["plot_swarm_frame", "write_swarm_animation", "SEEN_COLOURS", "swarm_wall"]
@@ -98,25 +98,5 @@ def plot_swarm_frame(data, i: int, ax=None, *, sectors: bool = True):
 def write_swarm_animation(data, path, *, fps: float = 20.0, stride: int = 1, dpi: int = 80, width: float = 10.0,
                           height: float = 3.5, sectors: bool = True):
     """Render a swarm result (every ``stride``-th recorded state) to ``.gif`` or ``.mp4``."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    p = check_animation_path(path)
-    fps = check_positive("fps", fps)
-    stride = check_steps("stride", stride)
-    dpi = check_steps("dpi", dpi)
-    idx = frame_indices(data.sizes["time"], stride)
-    if idx.size > MAX_FRAMES:
-        raise ParameterError(f"the animation would have {idx.size} frames, more than {MAX_FRAMES}: raise --stride "
-                             f"(to at least {int(np.ceil(data.sizes['time'] / MAX_FRAMES))})")
-    fig = Figure(figsize=(width, height), dpi=dpi, layout="constrained")
-    canvas = FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
-
-    def frame(i):
-        ax.clear()
-        plot_swarm_frame(data, int(i), ax=ax, sectors=sectors)
-        canvas.draw()
-        return np.asarray(canvas.buffer_rgba())[..., :3].copy()
-
-    return encode_frames(frame, idx, p, fps)
+    return render_frames(lambda ax, i: plot_swarm_frame(data, i, ax=ax, sectors=sectors), data.sizes["time"], path,
+                         fps=fps, stride=stride, dpi=dpi, width=width, height=height)
