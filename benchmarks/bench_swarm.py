@@ -8,8 +8,8 @@ default band, seed 1), each step RK4 with four exact sensor evaluations per robo
 (wall and every robot in range). For each N it prints robot-steps per second:
 
 - cells, 1 core and all cores (``numba.set_num_threads``): the engine as used;
-- brute, all cores: the same kernel with one cell holding every robot (O(N²)), for N up
-  to ``--brute-max``; the ratio cells/brute at each N;
+- brute, 1 core and all cores: the same kernel with one cell holding every robot (O(N²)),
+  for N up to ``--brute-max``; the ratios cells/brute at each N;
 
 then the exponent of cost against N fitted over the sizes (least squares on log time per
 step), the peak memory traced during the largest run against the output it recorded, and
@@ -72,20 +72,23 @@ def main(argv=None) -> int:
     rows = []
     print("robot-steps per second of wall-clock time (in brackets: per CPU-second of this process, which on a\n"
           "shared machine estimates what an idle core would give; with two threads it includes barrier waiting)")
-    print(f"{'N':>8} {'cells 1 core':>22} {'cells all cores':>22} {'brute all cores':>22} {'cells/brute':>12}")
+    print(f"{'N':>8} {'cells 1 core':>22} {'cells all cores':>22} {'brute 1 core':>22} {'brute all cores':>22} "
+          f"{'cells/brute 1, all':>17}")
     for n in a.sizes:
         steps = max(5, int(a.robot_steps / n))
         one = _rate(n, steps, a.repeats, threads=1)
         both = _rate(n, steps, a.repeats, threads=cores)
-        brute = (math.nan, math.nan)
+        brute1 = brute = (math.nan, math.nan)
         if n <= a.brute_max:
             b_steps = max(2, int(min(a.robot_steps, 3e9 / n) / n))  # brute force costs N² per step
-            brute = _rate(n, b_steps, 1 if n >= 10000 else a.repeats, threads=cores, cell_list=False)
-        ratio = f"{both[0] / brute[0]:12.1f}" if n <= a.brute_max else " " * 12
-        cells = " ".join(f"{w:10.3e} ({c:9.3e})" for w, c in (one, both, brute))
+            reps = 1 if n >= 10000 else a.repeats
+            brute1 = _rate(n, b_steps, reps, threads=1, cell_list=False)
+            brute = _rate(n, b_steps, reps, threads=cores, cell_list=False)
+        ratio = f"{one[0] / brute1[0]:8.1f} {both[0] / brute[0]:8.1f}" if n <= a.brute_max else " " * 17
+        cells = " ".join(f"{w:10.3e} ({c:9.3e})" for w, c in (one, both, brute1, brute))
         print(f"{n:>8} {cells} {ratio}  load {os.getloadavg()[0]:.1f}", flush=True)
-        rows.append({"n": n, "steps": steps, "cells_1core": one, "cells_all": both, "brute_all": brute,
-                     "load": os.getloadavg()})
+        rows.append({"n": n, "steps": steps, "cells_1core": one, "cells_all": both, "brute_1core": brute1,
+                     "brute_all": brute, "load": os.getloadavg()})
     ns = np.array([r["n"] for r in rows], float)
     exponent = {}
     for key in ("cells_1core", "cells_all"):

@@ -38,9 +38,10 @@ def disc_distance(p, theta, phi, R, c, rho):
     for ex, ey in edges(theta, phi):
         b = ex * wx + ey * wy            # along the ray to the foot of the perpendicular from c
         h = ex * wy - ey * wx            # perpendicular distance of c from the ray's line
-        if rho * rho - h * h >= 0.0 and b >= 0.0:
+        # Touching within SWARM_RAY_SLACK (relative to the distance along the ray) counts.
+        if abs(h) <= rho + config.SWARM_RAY_SLACK * b and b >= 0.0:
             # The first of the two meetings (p is outside, so t >= 0 but for rounding).
-            t = max(0.0, b - math.sqrt(rho * rho - h * h))
+            t = max(0.0, b - math.sqrt(max(0.0, rho * rho - h * h)))
             if t <= R:
                 candidates.append(t)
     return min(candidates) if candidates else None

@@ -196,3 +196,12 @@ SWARM_CROSS_CAP = 8
 #: robot's search visits m cells either way: finer cells visit less area beyond the
 #: radius ((2m + 1)/(2m) of it in x instead of 3/2) for more, emptier cells.
 SWARM_CELL_SPLIT = 2
+
+#: Swarms of fewer robots than this run each step on one thread: a step of a few hundred
+#: robots costs less than starting four parallel regions and waiting at their barriers.
+SWARM_PARALLEL_MIN = 512
+
+#: An edge ray that misses a disc by at most this much relative to the distance along the
+#: ray (|h| <= ρ + SWARM_RAY_SLACK·b) touches it: a point disc lying on an edge ray in exact
+#: arithmetic is then seen whatever the rounding, as ANGLE_SLACK does for wall points.
+SWARM_RAY_SLACK = 4e-15

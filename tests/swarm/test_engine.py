@@ -127,8 +127,9 @@ def test_robots_out_of_range_are_single_robots():
 
 
 def _big(**kw):
-    return build_setup("square", n=240, periods=60, phi=0.75 * math.pi, placement="random", seed=3,
-                       radius=("uniform", 0.1, 0.5), R=("uniform", 3.0, 4.0), steps=300, every=2, **kw)
+    # More robots than config.SWARM_PARALLEL_MIN, so that the steps run on all threads.
+    return build_setup("square", n=600, periods=150, phi=0.75 * math.pi, placement="random", seed=3,
+                       radius=("uniform", 0.1, 0.5), R=("uniform", 3.0, 4.0), steps=150, every=2, **kw)
 
 
 VARS = ("x", "y", "theta_unwrapped", "s", "seen", "kind", "segment", "overlaps")
@@ -137,6 +138,7 @@ VARS = ("x", "y", "theta_unwrapped", "s", "seen", "kind", "segment", "overlaps")
 @pytest.mark.parametrize("repulsion", [None, 2.0])
 def test_same_bits_with_any_threads_cells_or_order(repulsion):
     setup = _big(repulsion=repulsion)
+    assert setup.n >= config.SWARM_PARALLEL_MIN
     ref = run_setup(setup, parallel=True)
     assert (ref["seen"].values >= 0).mean() > 0.05
     one = run_setup(setup, parallel=False)
@@ -147,7 +149,7 @@ def test_same_bits_with_any_threads_cells_or_order(repulsion):
     perm = np.random.default_rng(5).permutation(setup.n)
     inv = np.argsort(perm)
     robots = {k: v[perm] for k, v in setup.robots.items()}
-    shuffled = run_setup(build_setup("square", n=240, periods=60, placement="explicit", steps=300, every=2,
+    shuffled = run_setup(build_setup("square", n=600, periods=150, placement="explicit", steps=150, every=2,
                                      repulsion=repulsion, **robots))
     for k in VARS:
         got = shuffled[k].values[:, inv]

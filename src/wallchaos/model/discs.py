@@ -39,6 +39,7 @@ ROBOT_KIND_NAMES = {ROBOT_INSIDE: "robot_inside", ROBOT_NEAREST: "robot_nearest"
 
 _ANG = config.ANGLE_SLACK
 _FAR = config.SWARM_CULL_SLACK
+_RAY = config.SWARM_RAY_SLACK
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -54,9 +55,11 @@ def _ray_circle(wx, wy, ex, ey, rho):
     if b < 0.0:
         return math.inf
     h = ex * wy - ey * wx
-    disc = rho * rho - h * h
-    if disc < 0.0:
+    if abs(h) > rho + _RAY * b:
         return math.inf
+    # Within SWARM_RAY_SLACK of tangent (or of passing through a point disc) counts as
+    # touching: the angle test cannot place a direction closer than that to an edge ray.
+    disc = max(rho * rho - h * h, 0.0)
     return max(b - math.sqrt(disc), 0.0)  # p is outside: below 0 only by rounding, p on the circle
 
 

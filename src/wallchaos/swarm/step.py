@@ -46,6 +46,7 @@ SEEN_WALL = -2
 _CULL = 1.0 + config.SWARM_CULL_SLACK
 _SCALE = config.SWARM_REPULSION_SCALE
 _SPLIT = config.SWARM_CELL_SPLIT
+_PARALLEL_MIN = config.SWARM_PARALLEL_MIN
 
 
 @njit(cache=True, _nrt=False, inline="always")
@@ -273,6 +274,9 @@ def run_chunk(X, n0, n_steps, every, prm, work, rho, geo, L, C, reach, max_cells
     """
     n = X.shape[0]
     nb = (n + _BLOCK - 1) // _BLOCK
+    # A small swarm's step costs less than four parallel regions' start and barrier
+    # (far more on a shared machine): run it on this thread. The numbers are the same.
+    serial = n < _PARALLEL_MIN
     dt = prm[0, P_DT]
     h2 = 0.5 * dt
     rows = 0
@@ -291,15 +295,24 @@ def run_chunk(X, n0, n_steps, every, prm, work, rho, geo, L, C, reach, max_cells
             dst = P2 if stage == 1 else P1
             a = h2 if stage < 2 else dt
             _widen(stage, stiff, reach, X, src, L, max_cells, g, cell_of, cstart, items)
+            if serial:
+                _stage_block(0, n, stage, src, dst, a, X, prm, work, rho, geo, g, cell_of, cstart, items, stiff,
+                             K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov)
+                continue
             for b in prange(nb):
                 _stage_block(b * _BLOCK, min(n, (b + 1) * _BLOCK), stage, src, dst, a, X, prm, work, rho, geo,
                              g, cell_of, cstart, items, stiff, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov)
         _widen(3, stiff, reach, X, P1, L, max_cells, g, cell_of, cstart, items)
         full = 0
-        for b in prange(nb):
-            full += _last_block(b * _BLOCK, min(n, (b + 1) * _BLOCK), P1, X, prm, work, rho, geo, g, cell_of,
-                                cstart, items, stiff, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov, step, record,
-                                rows, lam, rec_f, rec_i, cross_n, cross_k, cross_v, cross_d)
+        if serial:
+            full = _last_block(0, n, P1, X, prm, work, rho, geo, g, cell_of, cstart, items, stiff, K, rep_s,
+                               rep_seen, rep_kind, rep_seg, rep_ov, step, record, rows, lam, rec_f, rec_i,
+                               cross_n, cross_k, cross_v, cross_d)
+        else:
+            for b in prange(nb):
+                full += _last_block(b * _BLOCK, min(n, (b + 1) * _BLOCK), P1, X, prm, work, rho, geo, g, cell_of,
+                                    cstart, items, stiff, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov, step,
+                                    record, rows, lam, rec_f, rec_i, cross_n, cross_k, cross_v, cross_d)
         if record:
             rows += 1
         done += 1
