@@ -19,6 +19,7 @@ SUBCOMMANDS = (
     "wallchaos.cli.chaos",
     "wallchaos.cli.figures",
     "wallchaos.cli.explore",
+    "wallchaos.cli.swarm",
 )
 
 
