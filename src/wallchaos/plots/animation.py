@@ -65,7 +65,7 @@ def write_animation(data, path, *, fps: float = 20.0, stride: int = 5, trail: in
     width, height : float, default 7, 4
         Frame size in inches.
     """
-    return render_frames(lambda ax, i: plots.plot_robot_frame(data, i, ax=ax, trail=trail), data.sizes["time"],
+    return render_frames(lambda ax, i: plots.plot_robot_frame(data, i, ax=ax, trail=trail), data.sizes["t"],
                          path, fps=fps, stride=stride, dpi=dpi, width=width, height=height)
 
 
