@@ -166,6 +166,17 @@ VARIABLES = {
     "transient": ("1", "fraction of the run discarded as transient"),
     "log_growth": ("1", "log growth of the separation over each renormalisation interval"),
     "estimate": ("1", "which exponent"),
+    # swarms (wallchaos.swarm): (t, robot) states, per-robot values, crossings of all robots
+    "robot": ("1", "robot number"),
+    "radius": ("length", "robot body radius (rho)"),
+    "seen": ("1", "what the reading came from (robot index, -2 wall, -1 nothing)"),
+    "overlaps": ("1", "other robots' discs overlapping this robot's"),
+    "crossings": ("1", "section crossings of the robot"),
+    "crossing_robot": ("1", "robot of the crossing"),
+    "crossing_k": ("1", "section line x = k*lambda"),
+    "crossing_t": ("time", "time of the section crossing"),
+    "crossing_y": ("length", "y at the section crossing"),
+    "crossing_theta": ("rad", "heading at the section crossing"),
 }
 
 #: What ``y``, ``theta`` and ``t`` mean in a sweep's section record (section points, not states).
@@ -178,7 +189,8 @@ SECTION_RECORD = {
 #: Units of the run settings kept as Dataset attributes (each gets ``<name>_units``).
 ATTRIBUTE_UNITS = {**{k: u for k, (u, _) in _RUN.items()}, "t_max": "time", "section_period": "length",
                    "t_transient": "time", "renorm": "time",
-                   "amplitude": "length", "wavelength": "length", "wall_amplitude": "length"}
+                   "amplitude": "length", "wavelength": "length", "wall_amplitude": "length",
+                   "ring_length": "length", "repulsion": "1/time"}
 
 
 def label(ds, **overrides):

@@ -10,7 +10,7 @@ def test_swarm_to_netcdf_and_animation(tmp_path, capsys):
     assert main(["swarm", "--wall", "square", "--n", "12", "--periods", "3", "--radius", "0.25", "--phi", "0.75pi",
                  "--placement", "random", "--seed", "2", "--steps", "40", "--every", "4", "--out", str(out)]) == 0
     with xr.open_dataset(out, engine="h5netcdf") as ds:
-        assert ds.sizes["robot"] == 12 and ds.sizes["time"] == 11 and ds.attrs["seed"] == 2
+        assert ds.sizes["robot"] == 12 and ds.sizes["t"] == 11 and ds.attrs["seed"] == 2
     gif = tmp_path / "swarm.gif"
     assert main(["animate", "--swarm", str(out), "--stride", "5", "--out", str(gif)]) == 0
     assert gif.stat().st_size > 1000

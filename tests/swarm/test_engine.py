@@ -11,7 +11,7 @@ import wallchaos as wc
 from conftest import WALL_NAMES
 from wallchaos import config
 from wallchaos.model import walls
-from wallchaos.swarm import build_setup, run_setup
+from wallchaos.swarm import build_setup, robot_section, run_setup
 
 ARENA = walls.polygon([(-8, -6), (8, -6), (8, 6), (-8, 6)], name="box")
 CASES = [(name, n) for name in WALL_NAMES for n in (2, 5, 8)] + [("arena", n) for n in (2, 5, 8)]
@@ -106,11 +106,12 @@ def test_repulsion_matches_naive(name):
 def test_one_robot_is_the_single_robot_engine(name, phi):
     ds = wc.swarm(name, n=1, phi=phi, x0=0.0, y0=-2.5, steps=1500)
     ref = wc.simulate(name, phi=phi, x0=0.0, y0=-2.5, steps=1500)
+    assert ds["x"].dims == ("t", "robot") and np.array_equal(ds["t"].values, ref["t"].values)
     for k in ("x", "y", "theta", "theta_unwrapped", "s", "segment"):
         assert np.array_equal(ds[k].values[:, 0], ref[k].values), k
     assert np.array_equal(ds["kind"].values[:, 0], ref["kind"].values)
     sec = wc.section(name, phi=phi, x0=0.0, y0=-2.5, steps=1500)
-    mine = wc.swarm.__module__ and __import__("wallchaos.swarm", fromlist=["robot_section"]).robot_section(ds, 0)
+    mine = robot_section(ds, 0)
     for k in ("k", "t", "y", "theta", "direction"):
         assert np.array_equal(mine[k].values, sec[k].values), k
 
@@ -173,7 +174,7 @@ def test_streaming_file_equals_memory(tmp_path, monkeypatch):
     small = wc.swarm("triangle", **setup_kw)
     out = tmp_path / "run.nc"
     streamed = wc.swarm("triangle", out=out, **setup_kw)
-    assert mem.sizes["time"] == 250 // 3 + 1 and mem["t"].values[-1] == pytest.approx(249 * 0.1)
+    assert mem.sizes["t"] == 250 // 3 + 1 and mem["t"].values[-1] == pytest.approx(249 * 0.1)
     for k in VARS + ("theta", "t"):
         assert np.array_equal(mem[k].values, small[k].values), k
         assert np.array_equal(mem[k].values, streamed[k].values), k

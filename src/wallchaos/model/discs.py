@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from wallchaos._numba_cache import njit
 
 from wallchaos import config
 from wallchaos.model.params import ParameterError, check_finite, check_positive, parse_phi
@@ -42,7 +42,7 @@ _FAR = config.SWARM_CULL_SLACK
 _RAY = config.SWARM_RAY_SLACK
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(_nrt=False, inline="always")
 def _ray_circle(wx, wy, ex, ey, rho):
     """Distance along the ray p + t e (|e| = 1) to its first meeting with the circle |q − c| = ρ.
 
@@ -63,7 +63,7 @@ def _ray_circle(wx, wy, ex, ey, rho):
     return max(b - math.sqrt(disc), 0.0)  # p is outside: below 0 only by rounding, p on the circle
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(_nrt=False, inline="always")
 def disc_kernel(wx, wy, hx, hy, lx, ly, rx, ry, cphi, sphi, full, R, rho):
     """Distance from p to the nearest point of the disc (centre p + w, radius ρ) in the sector.
 
@@ -92,7 +92,7 @@ def disc_kernel(wx, wy, hx, hy, lx, ly, rx, ry, cphi, sphi, full, R, rho):
     return math.inf, 0
 
 
-@njit(cache=True, _nrt=False)
+@njit(_nrt=False)
 def _disc_many(px, py, theta, cx, cy, phi, R, rho, out_t, out_kind):
     cphi = math.cos(phi)
     sphi = math.sin(phi)

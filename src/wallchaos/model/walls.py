@@ -160,6 +160,9 @@ class Wall:
     def n_segments(self) -> int:
         return len(self.segments[0])
 
+    def bounds_y(self) -> tuple[float, float]:
+        return float(self.vertices[:, 1].min()), float(self.vertices[:, 1].max())
+
     def points(self, x_min: float | None = None, x_max: float | None = None) -> np.ndarray:
         """The wall's vertices as one chain covering ``[x_min, x_max]`` (for drawing).
 
@@ -185,6 +188,11 @@ class Wall:
         for key, value in self.params.items():
             d[f"wall_{key}"] = value
         return d
+
+    def to_json(self) -> str:
+        """The wall as JSON (name, kind, params, points): enough to rebuild it, arenas included."""
+        return json.dumps({"name": self.name, "kind": self.kind, "params": self.params,
+                           "points": self.vertices.tolist()})
 
     # --- compiled geometry --------------------------------------------------------------
 

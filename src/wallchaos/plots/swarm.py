@@ -42,7 +42,7 @@ def plot_swarm_frame(data, i: int, ax=None, *, sectors: bool = True):
     from matplotlib.collections import PatchCollection
     from matplotlib.patches import Circle, Wedge
 
-    n_t = data.sizes["time"]
+    n_t = data.sizes["t"]
     if not 0 <= i < n_t:
         raise ParameterError(f"frame i must be in [0, {n_t - 1}], got {i}")
     ax = _axes(ax)
@@ -98,5 +98,5 @@ def plot_swarm_frame(data, i: int, ax=None, *, sectors: bool = True):
 def write_swarm_animation(data, path, *, fps: float = 20.0, stride: int = 1, dpi: int = 80, width: float = 10.0,
                           height: float = 3.5, sectors: bool = True):
     """Render a swarm result (every ``stride``-th recorded state) to ``.gif`` or ``.mp4``."""
-    return render_frames(lambda ax, i: plot_swarm_frame(data, i, ax=ax, sectors=sectors), data.sizes["time"], path,
+    return render_frames(lambda ax, i: plot_swarm_frame(data, i, ax=ax, sectors=sectors), data.sizes["t"], path,
                          fps=fps, stride=stride, dpi=dpi, width=width, height=height)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from wallchaos._numba_cache import njit
 
 __all__ = ["build_cells", "cell_index", "GRID_SIZE"]
 
@@ -27,7 +27,7 @@ __all__ = ["build_cells", "cell_index", "GRID_SIZE"]
 GRID_SIZE = 8
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(_nrt=False, inline="always")
 def cell_index(x, y, g):
     """(ix, iy) of the cell holding position (x, y) under grid g."""
     nx = int(g[2])
@@ -42,7 +42,7 @@ def cell_index(x, y, g):
     return ix, iy
 
 
-@njit(cache=True, _nrt=False)
+@njit(_nrt=False)
 def build_cells(pos, L, C, max_cells, g, cell_of, cstart, items):
     """Sort robots (rows of ``pos``: x, y, …) into cells of side >= C; fills g, cell_of, cstart, items.
 

@@ -3,7 +3,7 @@
 The kernel advances the swarm a chunk of steps at a time, into buffers sized by
 ``config.SWARM_RECORD_VALUES`` (recorded values) and ``config.SWARM_CROSS_CAP`` (section
 crossings per robot); after each chunk the driver hands the rows to a sink: memory (a
-Dataset at the end), a netCDF file growing along ``time`` and ``crossing`` (so a long run
+Dataset at the end), a netCDF file growing along ``t`` and ``crossing`` (so a long run
 needs memory for one chunk only), or a CSV table. The returned Dataset and the file hold
 the same numbers in the same order.
 """
@@ -18,25 +18,24 @@ import numpy as np
 import xarray as xr
 
 from wallchaos import config
-from wallchaos.integrate.rk4 import UNITS
+from wallchaos.integrate.crossing import wrap_angles
+from wallchaos.integrate.rk4 import run_rows
 from wallchaos.io import atomic_path, check_output
+from wallchaos.labels import VARIABLES, label
 from wallchaos.model.discs import ROBOT_KIND_NAMES
-from wallchaos.model.dynamics import param_row
 from wallchaos.model.params import ParameterError, RobotParams
+from wallchaos.model.rows import N_STATE, state_rows
 from wallchaos.model.sensor import KIND_NAMES
 from wallchaos.swarm.cells import GRID_SIZE
 from wallchaos.swarm.setup import PER_ROBOT, SwarmSetup, build_setup
 from wallchaos.swarm.step import SEEN_NONE, SEEN_WALL, run_chunk, sense_all
 
-__all__ = ["swarm", "run_setup", "robot_section", "SWARM_SUFFIXES", "CSV_COLUMNS", "SWARM_UNITS"]
+__all__ = ["swarm", "run_setup", "robot_section", "SWARM_SUFFIXES", "CSV_COLUMNS"]
 
 SWARM_SUFFIXES = (".nc", ".csv")
 CSV_COLUMNS = ("t", "robot", "x", "y", "theta", "s", "seen")
 
-SWARM_UNITS = {**UNITS, "radius": "length", "x_final": "length", "y_final": "length", "theta_final": "rad",
-               "crossing_t": "time", "crossing_y": "length", "crossing_theta": "rad"}
-
-#: (name, dtype) of the (time, robot) variables.
+#: (name, dtype) of the (t, robot) variables.
 _FIELDS = (("x", np.float64), ("y", np.float64), ("theta", np.float64), ("theta_unwrapped", np.float64),
            ("s", np.float64), ("seen", np.int32), ("kind", np.int8), ("segment", np.int32), ("overlaps", np.int32))
 #: (name, dtype) of the crossing variables.
@@ -53,18 +52,12 @@ _VAR_ATTRS = {
 }
 
 
-def _wrap(th: np.ndarray) -> np.ndarray:
-    """θ wrapped to (−π, π], by the formula the single-robot results use."""
-    w = np.mod(th, 2 * np.pi)
-    return np.where(w > np.pi, w - 2 * np.pi, w)
-
-
 def _param_rows(setup: SwarmSetup) -> np.ndarray:
-    """Each robot's kernel parameter row, built by the single robot's ``param_row`` (bit for bit)."""
+    """Each robot's kernel parameter row, built by the single robot's ``run_rows`` (bit for bit)."""
     rb = setup.robots
     keys = np.column_stack([rb["phi"], rb["v"], rb["alpha"], rb["R"], rb["r"]])
     uniq, inv = np.unique(keys, axis=0, return_inverse=True)
-    rows = np.array([param_row(RobotParams(phi=u[0], v=u[1], alpha=u[2], R=u[3], r=u[4], dt=setup.dt), setup.law)
+    rows = np.array([run_rows(RobotParams(phi=u[0], v=u[1], alpha=u[2], R=u[3], r=u[4], dt=setup.dt), setup.law)
                      for u in uniq])
     return np.ascontiguousarray(rows[np.asarray(inv).ravel()])
 
@@ -89,30 +82,33 @@ class _MemorySink:
             self.cross[k].append(np.array(v))
 
     def finish(self, setup, per_robot, attrs):
-        data = {k: (("time", "robot"), np.concatenate(v) if v else np.zeros((0, setup.n), dt))
+        data = {k: (("t", "robot"), np.concatenate(v) if v else np.zeros((0, setup.n), dt))
                 for (k, dt), v in zip(_FIELDS, self.rows.values())}
         data.update({k: ("robot", v) for k, v in per_robot.items()})
         data.update({k: ("crossing", np.concatenate(self.cross[k]) if self.cross[k] else np.zeros(0, dt))
                      for k, dt in _CROSS})
-        ds = xr.Dataset(data, coords={"t": ("time", np.concatenate(self.t)), "robot": np.arange(setup.n)},
-                        attrs=attrs)
-        return _label(ds)
+        n_cross = data["crossing_robot"][1].size
+        ds = xr.Dataset(data, coords={"t": np.concatenate(self.t), "robot": np.arange(setup.n),
+                                      "crossing": np.arange(n_cross)}, attrs=attrs)
+        for name, var in ds.variables.items():
+            var.attrs.update(_VAR_ATTRS.get(name, {}))
+        return label(ds)
 
 
 class _NetCDFSink:
-    """Grows ``time`` and ``crossing`` in an HDF5-backed netCDF file as chunks arrive."""
+    """Grows ``t`` and ``crossing`` in an HDF5-backed netCDF file as chunks arrive."""
 
     def __init__(self, setup, path):
         import h5netcdf
 
         self.f = h5netcdf.File(path, "w")
         n = setup.n
-        self.f.dimensions = {"time": None, "robot": n, "crossing": None}
+        self.f.dimensions = {"t": None, "robot": n, "crossing": None}
         rows = max(1, min(2 ** 16 // n, 256))  # chunks of at most 64k values (HDF5 allocates whole chunks)
-        self.v = {"t": self.f.create_variable("t", ("time",), np.float64, chunks=(1024,))}
+        self.v = {"t": self.f.create_variable("t", ("t",), np.float64, chunks=(1024,)),
+                  "crossing": self.f.create_variable("crossing", ("crossing",), np.int64, chunks=(4096,))}
         for name, dt in _FIELDS:
-            self.v[name] = self.f.create_variable(name, ("time", "robot"), dt, chunks=(rows, n))
-            self.v[name].attrs["coordinates"] = "t"
+            self.v[name] = self.f.create_variable(name, ("t", "robot"), dt, chunks=(rows, n))
         for name, dt in _CROSS:
             self.v[name] = self.f.create_variable(name, ("crossing",), dt, chunks=(4096,))
         self.f.create_variable("robot", ("robot",), np.int64, data=np.arange(n))
@@ -121,7 +117,7 @@ class _NetCDFSink:
 
     def add_rows(self, t, cols):
         a, b = self.nt, self.nt + t.size
-        self.f.resize_dimension("time", b)
+        self.f.resize_dimension("t", b)
         self.v["t"][a:b] = t
         for k, v in cols.items():
             self.v[k][a:b, :] = v
@@ -133,6 +129,7 @@ class _NetCDFSink:
             return
         a, b = self.nc, self.nc + m
         self.f.resize_dimension("crossing", b)
+        self.v["crossing"][a:b] = np.arange(a, b)
         for k, v in cols.items():
             self.v[k][a:b] = v
         self.nc = b
@@ -140,12 +137,12 @@ class _NetCDFSink:
     def finish(self, setup, per_robot, attrs):
         for k, v in per_robot.items():
             self.f.create_variable(k, ("robot",), v.dtype, data=v)
+        # The attributes label() gives the in-memory Dataset, written the same way.
         for name, var in self.f.variables.items():
-            if name in SWARM_UNITS:
-                var.attrs["units"] = SWARM_UNITS[name]
-            for k, val in _VAR_ATTRS.get(name, {}).items():
+            for k, val in {**dict(zip(("units", "long_name"), VARIABLES.get(name, ()))),
+                           **_VAR_ATTRS.get(name, {})}.items():
                 var.attrs[k] = val
-        for k, val in attrs.items():
+        for k, val in label(xr.Dataset(attrs=dict(attrs))).attrs.items():
             self.f.attrs[k] = int(val) if isinstance(val, bool) else val
         self.f.close()
 
@@ -176,15 +173,6 @@ class _CSVSink:
 
     def abort(self):
         self.fh.close()
-
-
-def _label(ds: xr.Dataset) -> xr.Dataset:
-    for name, var in ds.variables.items():
-        if name in SWARM_UNITS:
-            var.attrs.setdefault("units", SWARM_UNITS[name])
-        for k, val in _VAR_ATTRS.get(name, {}).items():
-            var.attrs.setdefault(k, val)
-    return ds
 
 
 # --- the run -------------------------------------------------------------------------------
@@ -221,14 +209,14 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
     C = (reach + 2.0 * float(rb["v"].max()) * setup.dt) * (1.0 + config.SWARM_SKIN_REL) if cell_list else math.inf
     side = C / config.SWARM_CELL_SPLIT  # cell side: the search visits SWARM_CELL_SPLIT cells either way
     max_cells = 2 * n + 16
-    X = np.ascontiguousarray(np.column_stack([rb["x0"], rb["y0"], rb["theta0"]]))
+    X = state_rows({k: rb[k] for k in ("phi", "x0", "y0", "theta0")})
     g = np.zeros(GRID_SIZE)
     cell_of = np.empty(n, np.int64)
     cstart = np.empty(max_cells + 1, np.int64)
     items = np.empty(n, np.int64)
-    K = np.empty((4, n, 3))
-    P1 = np.empty((n, 3))
-    P2 = np.empty((n, 3))
+    K = np.empty((4, n, N_STATE))
+    P1 = np.empty((n, N_STATE))
+    P2 = np.empty((n, N_STATE))
     rep_s = np.empty(n)
     rep_seen = np.empty(n, np.int64)
     rep_kind = np.empty(n, np.int64)
@@ -251,7 +239,7 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
         bar = tqdm(total=setup.steps, unit="step", desc=f"swarm of {n}")
 
     def emit(steps_recorded, f, i):
-        cols = {"x": f[:, :, 0], "y": f[:, :, 1], "theta": _wrap(f[:, :, 2]), "theta_unwrapped": f[:, :, 2],
+        cols = {"x": f[:, :, 0], "y": f[:, :, 1], "theta": wrap_angles(f[:, :, 2]), "theta_unwrapped": f[:, :, 2],
                 "s": f[:, :, 3], "seen": i[:, :, 0].astype(np.int32), "kind": i[:, :, 1].astype(np.int8),
                 "segment": i[:, :, 2].astype(np.int32), "overlaps": i[:, :, 3].astype(np.int32)}
         sink.add_rows(steps_recorded * setup.dt, cols)
@@ -295,7 +283,7 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
         if bar is not None:
             bar.close()
     per_robot = {k: np.asarray(rb[k], np.float64) for k in PER_ROBOT}
-    per_robot.update(x_final=X[:, 0].copy(), y_final=X[:, 1].copy(), theta_final=_wrap(X[:, 2]),
+    per_robot.update(x_final=X[:, 0].copy(), y_final=X[:, 1].copy(), theta_final=wrap_angles(X[:, 2]),
                      crossings=counts)
     attrs = {"model": "wallchaos swarm (MODEL.md, A swarm)", "control_law": setup.law.name,
              "integrator": "RK4 fixed step, synchronous over the swarm", "neighbour_search":
@@ -355,9 +343,10 @@ def swarm(wall="square", *, n=None, periods=None, radius=None, phi=None, placeme
     Returns
     -------
     xarray.Dataset
-        Dimensions (time, robot): ``x``, ``y``, ``theta`` (wrapped), ``theta_unwrapped``,
+        Dimensions (t, robot): ``x``, ``y``, ``theta`` (wrapped), ``theta_unwrapped``,
         ``s``, ``seen`` (robot index, −2 wall, −1 nothing), ``kind``, ``segment``,
-        ``overlaps``; coordinate ``t``. Per robot: its parameters, start and final state
+        ``overlaps``; coordinates ``t`` (= nΔt), ``robot`` and ``crossing`` (an index),
+        every variable with ``units`` and ``long_name``. Per robot: its parameters, start and final state
         and number of section crossings. Dimension ``crossing``: ``crossing_robot``,
         ``crossing_k``, ``crossing_t``, ``crossing_y``, ``crossing_theta`` and
         ``direction`` (+1 forward, −1 backward), chunk by chunk in time, robots in order

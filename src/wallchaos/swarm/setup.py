@@ -17,8 +17,8 @@ import numpy as np
 
 from wallchaos import config
 from wallchaos.integrate.rk4 import resolve_steps
-from wallchaos.model.dynamics import get_law
-from wallchaos.model.params import DEFAULTS, T_MAX, ParameterError, check_positive, check_steps, parse_phi
+from wallchaos.model.laws import get_law
+from wallchaos.model.params import DEFAULTS, ParameterError, check_positive, check_steps, parse_phi
 from wallchaos.model.walls import Wall, get_wall
 
 __all__ = ["SwarmSetup", "build_setup", "PLACEMENTS", "PER_ROBOT", "inside_polygon"]
@@ -216,7 +216,7 @@ def build_setup(wall="square", *, n=None, periods=None, radius=None, phi=None, p
     rng = np.random.default_rng(seed_v)
     dt = check_positive("dt", DEFAULTS["dt"] if dt is None else dt)
     every = check_steps("every", every)
-    n_steps = resolve_steps(dt, steps, T_MAX if steps is None and t_max is None else t_max)
+    n_steps = resolve_steps(dt, steps, t_max)
     k = 0.0 if repulsion is None else check_positive("repulsion", repulsion)
 
     robots = {}

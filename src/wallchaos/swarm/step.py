@@ -28,12 +28,14 @@ from __future__ import annotations
 
 import math
 
-from numba import njit, prange
+from numba import prange
 
 from wallchaos import config
+from wallchaos._numba_cache import njit
+from wallchaos.integrate.crossing import NO_CROSSING, crossing, section_cell, wrap_angle
 from wallchaos.model.discs import disc_kernel
-from wallchaos.model.dynamics import P_COSPHI, P_DT, P_PHI, P_R, P_SINPHI, rhs_kernel
-from wallchaos.integrate.section import wrap_angle
+from wallchaos.model.dynamics import rhs_kernel
+from wallchaos.model.rows import N_STATE, P_COSPHI, P_DT, P_PHI, P_R, P_SINPHI, S_THETA, S_X, S_Y
 from wallchaos.model.sensor import NONE
 from wallchaos.swarm.cells import build_cells, cell_index
 
@@ -49,18 +51,18 @@ _SPLIT = config.SWARM_CELL_SPLIT
 _PARALLEL_MIN = config.SWARM_PARALLEL_MIN
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(_nrt=False, inline="always")
 def _fixed(v):
     return int(math.floor(v * _SCALE + 0.5))
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@njit(_nrt=False, inline="always")
 def _eval_robot(i, pos, prm, work, rho, geo, g, cell_of, cstart, items, stiff, out_k, stage,
                 rep_s, rep_seen, rep_kind, rep_seg, rep_ov):
     """Derivatives of robot i at positions ``pos`` into ``out_k[stage, i]``; at stage 0 also its report."""
-    x = pos[i, 0]
-    y = pos[i, 1]
-    th = pos[i, 2]
+    x = pos[i, S_X]
+    y = pos[i, S_Y]
+    th = pos[i, S_THETA]
     p = prm[i]
     R = p[P_R]
     cphi = p[P_COSPHI]
@@ -107,12 +109,12 @@ def _eval_robot(i, pos, prm, work, rho, geo, g, cell_of, cstart, items, stiff, o
                 j = items[q]
                 if j == i:
                     continue
-                wx = pos[j, 0] - x
+                wx = pos[j, S_X] - x
                 if L > 0.0:
                     # Nearest image, in [−L/2, L/2) (a multiplication by 1/L can only move
                     # the choice at |wx| ≈ L/2, far out of range: L > 2(R + ρ)).
                     wx -= L * math.floor(wx * inv_L + 0.5)
-                wy = pos[j, 1] - y
+                wy = pos[j, S_Y] - y
                 d2 = wx * wx + wy * wy
                 rj = rho[j]
                 if count or stiff > 0.0:
@@ -138,13 +140,11 @@ def _eval_robot(i, pos, prm, work, rho, geo, g, cell_of, cstart, items, stiff, o
                     bd2 = d2
     w = work[i]
     w[P_R] = best  # the discs' reading becomes the wall sensor's range: s = min(best, wall)
-    dx, dy, dth, rep = rhs_kernel(x, y, th, w, geo)
+    ds = out_k[stage, i]
+    rep = rhs_kernel(pos[i], w, geo, ds)
     if stiff > 0.0:
-        dx += fx / _SCALE
-        dy += fy / _SCALE
-    out_k[stage, i, 0] = dx
-    out_k[stage, i, 1] = dy
-    out_k[stage, i, 2] = dth
+        ds[S_X] += fx / _SCALE
+        ds[S_Y] += fy / _SCALE
     if count:
         rep_s[i] = rep[0]
         if rep[5] != NONE:
@@ -158,30 +158,23 @@ def _eval_robot(i, pos, prm, work, rho, geo, g, cell_of, cstart, items, stiff, o
         rep_ov[i] = ov
 
 
-@njit(cache=True, _nrt=False)
-def _crossing(x, y, th, x1, y1, th1, n, dt, lam):
-    """MODEL.md's section rule for one step: (direction, k, t, y, θ wrapped), direction 0 if none."""
-    c0 = math.floor(x / lam)
-    c1 = math.floor(x1 / lam)
-    if c1 == c0:
-        return 0, 0.0, 0.0, 0.0, 0.0
-    if x1 > x:
-        k = c1
-        d = 1
-    else:
-        k = c0
-        d = -1
-    f = (k * lam - x) / (x1 - x)
+@njit(_nrt=False, inline="always")
+def _section_crossing(x, y, th, x1, y1, th1, n, dt, lam):
+    """MODEL.md's section rule (:func:`~wallchaos.integrate.crossing.crossing`) for one step of one
+    robot: (direction, k, t, y, θ wrapped), direction NO_CROSSING if none."""
+    k, d, f = crossing(x, x1, section_cell(x, lam), section_cell(x1, lam), lam)
+    if d == NO_CROSSING:
+        return d, k, 0.0, 0.0, 0.0
     t0 = n * dt
     t1 = (n + 1) * dt
     return d, k, t0 + f * (t1 - t0), y + f * (y1 - y), wrap_angle(th + f * (th1 - th))
 
 
-@njit(cache=True, _nrt=False)
+@njit(_nrt=False)
 def _max_shift(a, b):
     m = 0.0
     for i in range(a.shape[0]):
-        m = max(m, math.hypot(a[i, 0] - b[i, 0], a[i, 1] - b[i, 1]))
+        m = max(m, math.hypot(a[i, S_X] - b[i, S_X], a[i, S_Y] - b[i, S_Y]))
     return m
 
 
@@ -190,19 +183,18 @@ def _max_shift(a, b):
 _BLOCK = 64
 
 
-@njit(cache=True, _nrt=False)
+@njit(_nrt=False)
 def _stage_block(lo, hi, stage, src, dst, a, X, prm, work, rho, geo, g, cell_of, cstart, items, stiff, K,
                  rep_s, rep_seen, rep_kind, rep_seg, rep_ov):
     """Stage ``stage`` for robots lo..hi−1 at positions src; their next-stage positions into dst."""
     for i in range(lo, hi):
         _eval_robot(i, src, prm, work, rho, geo, g, cell_of, cstart, items, stiff, K, stage,
                     rep_s, rep_seen, rep_kind, rep_seg, rep_ov)
-        dst[i, 0] = X[i, 0] + a * K[stage, i, 0]
-        dst[i, 1] = X[i, 1] + a * K[stage, i, 1]
-        dst[i, 2] = X[i, 2] + a * K[stage, i, 2]
+        for c in range(N_STATE):
+            dst[i, c] = X[i, c] + a * K[stage, i, c]
 
 
-@njit(cache=True, _nrt=False)
+@njit(_nrt=False)
 def _last_block(lo, hi, src, X, prm, work, rho, geo, g, cell_of, cstart, items, stiff, K,
                 rep_s, rep_seen, rep_kind, rep_seg, rep_ov, step, record, row, lam, rec_f, rec_i,
                 cross_n, cross_k, cross_v, cross_d):
@@ -217,12 +209,15 @@ def _last_block(lo, hi, src, X, prm, work, rho, geo, g, cell_of, cstart, items, 
     for i in range(lo, hi):
         _eval_robot(i, src, prm, work, rho, geo, g, cell_of, cstart, items, stiff, K, 3,
                     rep_s, rep_seen, rep_kind, rep_seg, rep_ov)
-        x = X[i, 0]
-        y = X[i, 1]
-        th = X[i, 2]
-        x1 = x + h6 * (K[0, i, 0] + 2.0 * K[1, i, 0] + 2.0 * K[2, i, 0] + K[3, i, 0])
-        y1 = y + h6 * (K[0, i, 1] + 2.0 * K[1, i, 1] + 2.0 * K[2, i, 1] + K[3, i, 1])
-        th1 = th + h6 * (K[0, i, 2] + 2.0 * K[1, i, 2] + 2.0 * K[2, i, 2] + K[3, i, 2])
+        x = X[i, S_X]
+        y = X[i, S_Y]
+        th = X[i, S_THETA]
+        # rk4_step's combination, slot by slot in the same order (bit for bit)
+        for c in range(N_STATE):
+            X[i, c] = X[i, c] + h6 * (K[0, i, c] + 2.0 * K[1, i, c] + 2.0 * K[2, i, c] + K[3, i, c])
+        x1 = X[i, S_X]
+        y1 = X[i, S_Y]
+        th1 = X[i, S_THETA]
         if record:
             rec_f[row, i, 0] = x
             rec_f[row, i, 1] = y
@@ -233,8 +228,8 @@ def _last_block(lo, hi, src, X, prm, work, rho, geo, g, cell_of, cstart, items, 
             rec_i[row, i, 2] = rep_seg[i]
             rec_i[row, i, 3] = rep_ov[i]
         if lam > 0.0:
-            d, k, tc, yc, thc = _crossing(x, y, th, x1, y1, th1, step, dt, lam)
-            if d != 0:
+            d, k, tc, yc, thc = _section_crossing(x, y, th, x1, y1, th1, step, dt, lam)
+            if d != NO_CROSSING:
                 m = cross_n[i]
                 cross_k[i, m] = k
                 cross_v[i, m, 0] = tc
@@ -244,13 +239,10 @@ def _last_block(lo, hi, src, X, prm, work, rho, geo, g, cell_of, cstart, items, 
                 cross_n[i] = m + 1
                 if m + 1 >= cap:
                     full += 1
-        X[i, 0] = x1
-        X[i, 1] = y1
-        X[i, 2] = th1
     return full
 
 
-@njit(cache=True, parallel=True)
+@njit(parallel=True)
 def sense_all(X, prm, work, rho, geo, L, C, max_cells, g, cell_of, cstart, items, stiff, K,
               rep_s, rep_seen, rep_kind, rep_seg, rep_ov, scratch):
     """Stage-0 derivatives and reports of every robot at positions X (builds the cell list)."""
@@ -261,11 +253,11 @@ def sense_all(X, prm, work, rho, geo, L, C, max_cells, g, cell_of, cstart, items
                      cell_of, cstart, items, stiff, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov)
 
 
-@njit(cache=True, parallel=True)
+@njit(parallel=True)
 def run_chunk(X, n0, n_steps, every, prm, work, rho, geo, L, C, reach, max_cells, lam, stiff,
               g, cell_of, cstart, items, K, P1, P2, rep_s, rep_seen, rep_kind, rep_seg, rep_ov,
               rec_f, rec_i, cross_n, cross_k, cross_v, cross_d):
-    """Advance the swarm X (N × 3: x, y, θ unwrapped) from step n0 by up to n_steps steps.
+    """Advance the swarm X (N × N_STATE state rows, θ unwrapped) from step n0 by up to n_steps steps.
 
     Records every state n with n % every == 0 before stepping from it: rows of ``rec_f``
     (x, y, θ, s) and ``rec_i`` (seen, kind, segment, overlaps). Section crossings go to
@@ -321,7 +313,7 @@ def run_chunk(X, n0, n_steps, every, prm, work, rho, geo, L, C, reach, max_cells
     return done, rows
 
 
-@njit(cache=True, _nrt=False)
+@njit(_nrt=False)
 def _widen(stage, stiff, reach, X, src, L, max_cells, g, cell_of, cstart, items):
     """With repulsion a robot can move farther than v·Δt within a step: widen the cell list if one did."""
     if stiff > 0.0 and stage > 0:
