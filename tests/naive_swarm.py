@@ -33,7 +33,9 @@ def disc_distance(p, theta, phi, R, c, rho):
         return 0.0
     candidates = []
     # The disc's point nearest p lies at distance d − ρ in the direction of w.
-    if d - rho <= R and (phi >= math.pi or _direction_in_sector(theta, phi, wx, wy)):
+    # p itself (within ON_ROBOT_REL·R, as naive.in_sector) belongs to the sector whatever the direction.
+    if d - rho <= R and (phi >= math.pi or d - rho <= config.ON_ROBOT_REL * R
+                         or _direction_in_sector(theta, phi, wx, wy)):
         candidates.append(d - rho)
     for ex, ey in edges(theta, phi):
         b = ex * wx + ey * wy            # along the ray to the foot of the perpendicular from c

@@ -45,6 +45,7 @@ PRODUCERS = {
                                                  precision=0.05).scan_dataset(),
     "batch_lyapunov": lambda: batch_lyapunov("square", phi=[PHI], t_max=60),
     "lyapunov_settings": lambda: lyapunov_settings("square", phi=PHI, d0=(1e-8,), renorm=(1.0,), t_max=60),
+    "swarm": lambda: wc.swarm("square", n=3, phi=PHI, steps=300),
     "run_grid": lambda: run_grid("square", axes={"phi": [PHI, 1.0]}, t_max=60,
                                  records=("section", "final", "regime", "lyapunov")),
 }
@@ -171,6 +172,9 @@ def test_section_crossings_are_numbered_from_zero(results):
     fwd = results["forward"]
     # forward() keeps each crossing's number in the whole section
     np.testing.assert_array_equal(sec["y"].sel(crossing=fwd["crossing"]).values, fwd["y"].values)
+    sw = results["swarm"]
+    np.testing.assert_array_equal(sw["crossing"].values, np.arange(sw.sizes["crossing"]))
+    assert sw.sizes["crossing"] > 0 and sw["x"].dims == ("t", "robot")
 
 
 # --- the version ----------------------------------------------------------------------------

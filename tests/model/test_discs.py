@@ -98,6 +98,11 @@ def test_exact_cases():
     # ρ = 0 is a point: seen only inside the sector.
     assert _kernel(0, 0, 0, math.pi / 4, 4, 1, 0.5, 0.0) == pytest.approx(math.hypot(1, 0.5))
     assert _kernel(0, 0, 0, math.pi / 4, 4, 0.5, 1, 0.0) == math.inf
+    # A point disc within ON_ROBOT_REL·R of the robot is the robot's position, in the sector
+    # whatever its direction (hypothesis found one 4e-15 away, just outside an edge ray).
+    assert _kernel(0.0, 1.0, 0.0, 0.75 * math.pi, 4.0, -2.82842712474619e-15, 0.9999999999999972, 0.0) < 1e-14
+    assert _kernel(0, 0, 0, math.pi / 4, 4, -1e-14, 0, 0.0) == 1e-14
+    assert _kernel(0, 0, 0, math.pi / 4, 4, -1e-12, 0, 0.0) == math.inf
     # Out of range: the nearest point at R exactly is seen, beyond it not.
     assert _kernel(0, 0, 0, 1.0, 4, 4.5, 0, 0.5) == 4.0
     assert _kernel(0, 0, 0, 1.0, 4, 4.5 + 1e-9, 0, 0.5) == math.inf

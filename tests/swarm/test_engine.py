@@ -10,6 +10,7 @@ import naive_swarm
 import wallchaos as wc
 from conftest import WALL_NAMES
 from wallchaos import config
+from wallchaos.labels import unlabelled
 from wallchaos.model import walls
 from wallchaos.swarm import build_setup, robot_section, run_setup
 
@@ -183,6 +184,13 @@ def test_streaming_file_equals_memory(tmp_path, monkeypatch):
         assert np.array_equal(mem[k].values[order(mem)], small[k].values[order(small)]), k
         assert np.array_equal(small[k].values, streamed[k].values), k
     assert streamed["x"].attrs["units"] == "length" and streamed.attrs["n_robots"] == 30
+    # the file carries the labels and index coordinates the in-memory Dataset has
+    assert unlabelled(mem) == [] and unlabelled(streamed) == []
+    for name, var in mem.variables.items():
+        assert streamed[name].attrs["long_name"] == var.attrs["long_name"], name
+    assert streamed.attrs["wallchaos_version"] == mem.attrs["wallchaos_version"]
+    np.testing.assert_array_equal(streamed["crossing"].values, np.arange(streamed.sizes["crossing"]))
+    assert streamed["x"].dims == ("t", "robot") and "t" in streamed.indexes
     streamed.close()
 
 

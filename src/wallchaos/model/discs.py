@@ -40,6 +40,7 @@ ROBOT_KIND_NAMES = {ROBOT_INSIDE: "robot_inside", ROBOT_NEAREST: "robot_nearest"
 _ANG = config.ANGLE_SLACK
 _FAR = config.SWARM_CULL_SLACK
 _RAY = config.SWARM_RAY_SLACK
+_ON = config.ON_ROBOT_REL
 
 
 @njit(_nrt=False, inline="always")
@@ -79,8 +80,11 @@ def disc_kernel(wx, wy, hx, hy, lx, ly, rx, ry, cphi, sphi, full, R, rho):
     near = d - rho
     if near > R + _FAR * (R + d):
         return math.inf, 0  # every point of the disc is out of range, with room for rounding
-    # The nearest point lies along w: the wall sensor's test sin(Φ − angle(w, h)) >= 0.
-    if near <= R and (full or (wx * hx + wy * hy) * sphi - abs(wx * hy - wy * hx) * cphi >= -_ANG * d):
+    # The nearest point lies along w: the wall sensor's test sin(Φ − angle(w, h)) >= 0. A
+    # point within ON_ROBOT_REL·R of p is p itself, which belongs to the sector (MODEL.md),
+    # as for wall points: its direction is rounding noise.
+    if near <= R and (full or near <= _ON * R
+                      or (wx * hx + wy * hy) * sphi - abs(wx * hy - wy * hx) * cphi >= -_ANG * d):
         return near, ROBOT_NEAREST
     t_l = _ray_circle(wx, wy, lx, ly, rho)
     t_r = _ray_circle(wx, wy, rx, ry, rho)
