@@ -15,7 +15,7 @@ def register(sub) -> None:
                     "N robots, each a disc of radius ρ, on a ring of P periods of the wall (or in a polygon "
                     "arena), integrated together with RK4; each reading is the nearest visible point of the wall "
                     "or of another robot's disc (MODEL.md, 'A swarm'). Writes x, y, θ, s and what was seen over "
-                    "(time, robot): netCDF (.nc, with section crossings) or CSV (.csv: t,robot,x,y,theta,s,seen). "
+                    "(t, robot): netCDF (.nc, with section crossings) or CSV (.csv: t,robot,x,y,theta,s,seen). "
                     "Per-robot options take one value or a comma-separated list of N.")
     add_wall_options(p)
     g = p.add_argument_group("swarm")
@@ -73,7 +73,6 @@ def animate_swarm(a) -> int:
 
     import xarray as xr
 
-    from wallchaos.paper.figures import use_agg
     from wallchaos.plots.animation import check_animation_path
     from wallchaos.plots.swarm import write_swarm_animation
 
@@ -81,9 +80,8 @@ def animate_swarm(a) -> int:
     src = Path(a.swarm)
     if not src.is_file() or src.suffix.lower() != ".nc":
         raise ParameterError(f"--swarm must be an existing .nc file written by 'wallchaos swarm', got {a.swarm!r}")
-    use_agg()
     with xr.open_dataset(src, engine="h5netcdf") as ds:
         if "seen" not in ds or "robot" not in ds.dims:
-            raise ParameterError(f"--swarm {a.swarm!r} is not a swarm result (no 'seen' over (time, robot))")
+            raise ParameterError(f"--swarm {a.swarm!r} is not a swarm result (no 'seen' over (t, robot))")
         write_swarm_animation(ds.load(), out, fps=a.fps, stride=a.stride, dpi=a.dpi)
     return 0

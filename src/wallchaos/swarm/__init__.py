@@ -1,7 +1,7 @@
 """Swarms of wall-following robots that see the wall and each other (MODEL.md, "A swarm").
 
 :func:`swarm` validates, integrates (synchronous RK4, a cell list, all cores) and returns
-an xarray Dataset over (time, robot); see docs/swarm.md.
+an xarray Dataset over (t, robot); see docs/swarm.md.
 """
 
 from wallchaos.swarm.run import CSV_COLUMNS, SWARM_SUFFIXES, robot_section, run_setup, swarm
