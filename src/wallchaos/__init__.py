@@ -16,6 +16,7 @@ from wallchaos.model.laws import LAWS, ControlLaw
 from wallchaos.model.params import ParameterError, RobotParams, format_phi, parse_phi
 from wallchaos.model.sensor import Reading, sense
 from wallchaos.model.walls import Wall, get_wall, load_wall
+from wallchaos.swarm import swarm
 
 __all__ = [
     "walls", "Wall", "get_wall", "load_wall",
@@ -23,4 +24,5 @@ __all__ = [
     "sense", "Reading",
     "ControlLaw", "LAWS",
     "simulate", "section", "batch_section", "run_section", "forward", "backward",
+    "swarm",
 ]
