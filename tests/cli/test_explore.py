@@ -8,7 +8,6 @@ import sys
 import time
 import urllib.request
 
-import pytest
 
 from wallchaos.cli import build_parser, main
 

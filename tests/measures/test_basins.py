@@ -1,13 +1,11 @@
 """Attractor matching and basins of attraction."""
 
-import math
 
 import numpy as np
 import pytest
 import xarray as xr
 
 from wallchaos.measures.basins import basins_of_attraction, write_basins
-from wallchaos.measures.periods import CHAOTIC, FIXED_POINT, LEFT, PERIODIC
 from wallchaos.model.params import ParameterError
 
 

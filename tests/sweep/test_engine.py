@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from sweep_helpers import TESTS, ProcessCluster, _env, assert_bitwise, chunk_files, done_chunks
+from sweep_helpers import ProcessCluster, _env, assert_bitwise, chunk_files, done_chunks
 
 from wallchaos.cli import main
 from wallchaos.model.params import ParameterError

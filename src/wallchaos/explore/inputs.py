@@ -18,7 +18,7 @@ from wallchaos import config
 from wallchaos.integrate.rk4 import resolve_steps
 from wallchaos.measures.bifurcation import VALUES, phi_grid
 from wallchaos.model.params import PAPER_Y0
-from wallchaos.model.params import DEFAULTS, ParameterError, RobotParams, check_finite, check_steps, format_phi
+from wallchaos.model.params import DEFAULTS, ParameterError, RobotParams, check_finite, check_steps
 from wallchaos.model.walls import BUILTIN_WALLS, Wall, get_wall, periodic
 
 __all__ = ["FieldErrors", "RunSpec", "DiagramSpec", "WALL_CHOICES", "FIELDS", "parse_run", "parse_diagram", "canonical",

@@ -37,7 +37,7 @@ from wallchaos.model.discs import disc_kernel
 from wallchaos.model.dynamics import rhs_kernel
 from wallchaos.model.rows import N_STATE, P_COSPHI, P_DT, P_PHI, P_R, P_SINPHI, S_THETA, S_X, S_Y
 from wallchaos.model.sensor import NONE
-from wallchaos.swarm.cells import build_cells, cell_index
+from wallchaos.swarm.cells import build_cells
 
 __all__ = ["SEEN_NONE", "SEEN_WALL", "run_chunk", "sense_all"]
 
