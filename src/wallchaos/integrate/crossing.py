@@ -18,7 +18,7 @@ import numpy as np
 
 from wallchaos._numba_cache import njit
 
-__all__ = ["section_cell", "crossing", "wrap_angle", "wrap_angles", "FORWARD", "BACKWARD", "NO_CROSSING"]
+__all__ = ["section_cell", "crossing", "crossing_point", "wrap_angle", "wrap_angles", "FORWARD", "BACKWARD", "NO_CROSSING"]
 
 FORWARD = 1
 BACKWARD = -1
@@ -46,6 +46,22 @@ def crossing(x0, x1, c0, c1, lam):
         k = c0
         d = BACKWARD
     return k, d, (k * lam - x0) / (x1 - x0)
+
+
+@njit(_nrt=False, inline="always")
+def crossing_point(x, y, th, x1, y1, th1, c0, c1, n, dt, lam):
+    """MODEL.md's crossing of step n → n+1 with its interpolated point: (k, direction, t, y, θ).
+
+    t, y and the unwrapped θ are interpolated linearly in the fraction f of
+    :func:`crossing`, then θ is wrapped; direction is NO_CROSSING (and the rest 0) when the
+    step crosses no line.
+    """
+    k, d, f = crossing(x, x1, c0, c1, lam)
+    if d == NO_CROSSING:
+        return k, d, 0.0, 0.0, 0.0
+    t0 = n * dt
+    t1 = (n + 1) * dt
+    return k, d, t0 + f * (t1 - t0), y + f * (y1 - y), wrap_angle(th + f * (th1 - th))
 
 
 @njit(_nrt=False)

@@ -29,7 +29,7 @@ from numba import prange
 from wallchaos import config
 from wallchaos.labels import label
 from wallchaos._numba_cache import njit
-from wallchaos.integrate.crossing import NO_CROSSING, crossing, section_cell, wrap_angle, wrap_angles
+from wallchaos.integrate.crossing import NO_CROSSING, crossing_point, section_cell, wrap_angles
 from wallchaos.integrate.events import (N_COUNTS, N_MOTION_F, N_MOTION_I, SMOOTH_LAWS, advance_events,
                                         record_state, trajectory_events)
 from wallchaos.model.dynamics import rhs_kernel
@@ -134,14 +134,13 @@ def _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, work):
     while n < end and cnt < cap:
         rk4_step(s, s1, p, geo, w)
         c1 = section_cell(s1[S_X], lam)
-        k, d, f = crossing(s[S_X], s1[S_X], c0, c1, lam)
+        k, d, tc, yc, thc = crossing_point(s[S_X], s[S_Y], s[S_THETA], s1[S_X], s1[S_Y], s1[S_THETA],
+                                           c0, c1, n, dt, lam)
         if d != NO_CROSSING:
-            t0 = n * dt
-            t1 = (n + 1) * dt
             buf_k[j, cnt] = k
-            buf_v[j, cnt, 0] = t0 + f * (t1 - t0)
-            buf_v[j, cnt, 1] = s[S_Y] + f * (s1[S_Y] - s[S_Y])
-            buf_v[j, cnt, 2] = wrap_angle(s[S_THETA] + f * (s1[S_THETA] - s[S_THETA]))
+            buf_v[j, cnt, 0] = tc
+            buf_v[j, cnt, 1] = yc
+            buf_v[j, cnt, 2] = thc
             buf_d[j, cnt] = d
             cnt += 1
         s, s1 = s1, s

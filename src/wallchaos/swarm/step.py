@@ -32,7 +32,7 @@ from numba import prange
 
 from wallchaos import config
 from wallchaos._numba_cache import njit
-from wallchaos.integrate.crossing import NO_CROSSING, crossing, section_cell, wrap_angle
+from wallchaos.integrate.crossing import NO_CROSSING, crossing_point, section_cell
 from wallchaos.model.discs import disc_kernel
 from wallchaos.model.dynamics import rhs_kernel
 from wallchaos.model.rows import N_STATE, P_COSPHI, P_DT, P_PHI, P_R, P_SINPHI, S_THETA, S_X, S_Y
@@ -158,18 +158,6 @@ def _eval_robot(i, pos, prm, work, rho, geo, g, cell_of, cstart, items, stiff, o
         rep_ov[i] = ov
 
 
-@njit(_nrt=False, inline="always")
-def _section_crossing(x, y, th, x1, y1, th1, n, dt, lam):
-    """MODEL.md's section rule (:func:`~wallchaos.integrate.crossing.crossing`) for one step of one
-    robot: (direction, k, t, y, θ wrapped), direction NO_CROSSING if none."""
-    k, d, f = crossing(x, x1, section_cell(x, lam), section_cell(x1, lam), lam)
-    if d == NO_CROSSING:
-        return d, k, 0.0, 0.0, 0.0
-    t0 = n * dt
-    t1 = (n + 1) * dt
-    return d, k, t0 + f * (t1 - t0), y + f * (y1 - y), wrap_angle(th + f * (th1 - th))
-
-
 @njit(_nrt=False)
 def _max_shift(a, b):
     m = 0.0
@@ -228,7 +216,8 @@ def _last_block(lo, hi, src, X, prm, work, rho, geo, g, cell_of, cstart, items, 
             rec_i[row, i, 2] = rep_seg[i]
             rec_i[row, i, 3] = rep_ov[i]
         if lam > 0.0:
-            d, k, tc, yc, thc = _section_crossing(x, y, th, x1, y1, th1, step, dt, lam)
+            k, d, tc, yc, thc = crossing_point(x, y, th, x1, y1, th1, section_cell(x, lam), section_cell(x1, lam),
+                                               step, dt, lam)
             if d != NO_CROSSING:
                 m = cross_n[i]
                 cross_k[i, m] = k
