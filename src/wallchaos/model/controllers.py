@@ -1,0 +1,324 @@
+"""The controller protocol: a robot's brain as a compiled function a researcher writes.
+
+A controller maps what the robot senses, its own state and time, and its memory to the
+turn rate ω (and, if it wants, the speed). It is two compiled functions, the second
+optional::
+
+    law(t, s, r, p, ds) -> ω        called at every RK4 stage (it must be smooth in
+                                    nothing; it must not write anything but ``ds``)
+    update(t, s, r, p) -> None      called once after every completed step
+
+with
+
+``t``
+    the time of the stage (float64).
+``s``
+    the whole state row (float64[::1]): ``s[S_X], s[S_Y], s[S_THETA]`` (θ unwrapped), then
+    the controller's continuous memory at ``S_MEM, S_MEM + 1, …`` in the order of
+    ``memory=``, then its discrete memory in the order of ``discrete=``.
+``r``
+    the robot's sensor readings at this stage, one per sensor (float64[::1]); with the
+    default single exact sensor ``r[0]`` is MODEL.md's reading s.
+``p``
+    the run's parameter row (float64[::1]): the model's slots ``P_V, P_ALPHA, P_R, P_SET
+    (= r), P_PHI, P_DT, …`` of :mod:`wallchaos.model.rows`, then the controller's own
+    parameters at ``P_CTL, P_CTL + 1, …`` in the order of ``params=``.
+``ds``
+    the state's derivative row, which the law fills for its continuous memory
+    (``ds[S_MEM + k]``). The robot's own derivatives are the model's: the kernel sets
+    ``ds[D_SPEED]`` to the run's speed v before the call and reads it back after, so a law
+    that changes the speed writes it there; x' = speed·cos θ, y' = speed·sin θ and θ' = ω
+    are then filled in by the kernel.
+
+Continuous memory is integrated by the same RK4 step as the robot; discrete memory has a
+zero derivative (so RK4 carries it over bit for bit) and changes only in ``update``, which
+sees the state and the readings at the end of the step and may write any memory slot
+(discrete or continuous: a reset). Slots are plain integers so that a kernel reads them as
+constants: write ``KP = P_CTL`` at module level, not a dictionary lookup.
+
+Both functions are compiled with :func:`numba.cfunc` to the fixed signatures
+:data:`LAW_SIGNATURE` and :data:`UPDATE_SIGNATURE`. The integrators receive them as
+first-class functions of that type, so one compiled integrator serves every controller and
+numba's disk cache serves every process (a kernel specialised on a particular compiled
+function would be recompiled by every process). Array arguments cost about 2 ns each per
+call, which is why the law takes four arrays and not one per concept.
+
+The linear law of MODEL.md stays a built-in numbered law (:mod:`wallchaos.model.laws`),
+compiled into the kernels, so the default runs exactly as before; a controller that
+re-implements it gives the same numbers bit for bit.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numba
+import numpy as np
+from numba import types
+
+from wallchaos.model.params import ParameterError
+from wallchaos.model.rows import N_PARAM, N_STATE, S_X
+
+__all__ = ["Controller", "controller", "load_controller", "LAW_SIGNATURE", "UPDATE_SIGNATURE", "S_MEM", "P_CTL",
+           "D_SPEED"]
+
+_ROW = types.float64[::1]
+#: ``law(t, s, r, p, ds) -> ω``
+LAW_SIGNATURE = types.float64(types.float64, _ROW, _ROW, _ROW, _ROW)
+#: ``update(t, s, r, p) -> None``
+UPDATE_SIGNATURE = types.void(types.float64, _ROW, _ROW, _ROW)
+
+#: First state slot of a controller's memory (continuous first, then discrete).
+S_MEM = N_STATE
+#: First parameter slot of a controller's own parameters.
+P_CTL = N_PARAM
+#: The derivative slot through which a law may set the speed (holds v on entry).
+D_SPEED = S_X
+
+_NAME_OK = str.isidentifier
+
+
+def _names(kind: str, names, where: str) -> tuple[str, ...]:
+    names = tuple(names)
+    for n in names:
+        if not isinstance(n, str) or not _NAME_OK(n):
+            raise ParameterError(f"{where}: {kind} name {n!r} is not an identifier")
+    if len(set(names)) != len(names):
+        raise ParameterError(f"{where}: a {kind} name is given twice: {names}")
+    return names
+
+
+def _floats(kind: str, names: tuple[str, ...], values, where: str) -> tuple[float, ...]:
+    if values is None:
+        return (0.0,) * len(names)
+    values = tuple(float(x) for x in values)
+    if len(values) != len(names):
+        raise ParameterError(f"{where}: {kind} has {len(names)} slots {names} but {len(values)} initial values")
+    for n, x in zip(names, values):
+        if not math.isfinite(x):
+            raise ParameterError(f"{where}: initial {kind} {n} = {x} is not finite")
+    return values
+
+
+@dataclass(frozen=True, eq=False)
+class Controller:
+    """A compiled controller and what the integrators need to know about it.
+
+    Build one with the :func:`controller` decorator (or load one with
+    :func:`load_controller`); the fields are checked on construction. Two controllers are
+    equal when they come from the same source and declare the same slots.
+    """
+
+    name: str
+    law: object = field(repr=False)
+    update: object = field(repr=False, default=None)
+    params: tuple[tuple[str, float], ...] = ()
+    memory: tuple[str, ...] = ()
+    discrete: tuple[str, ...] = ()
+    memory_init: tuple[float, ...] = ()
+    discrete_init: tuple[float, ...] = ()
+    sensors: int = 1
+    formula: str = ""
+    source: str = ""
+
+    def __post_init__(self):
+        where = f"controller {self.name!r}" + (f" ({self.source})" if self.source else "")
+        if not isinstance(self.law, numba.core.ccallback.CFunc) or self.law._sig != LAW_SIGNATURE:
+            raise ParameterError(f"{where}: law must be compiled to {LAW_SIGNATURE} (use @controller)")
+        if self.update is not None and (not isinstance(self.update, numba.core.ccallback.CFunc)
+                                        or self.update._sig != UPDATE_SIGNATURE):
+            raise ParameterError(f"{where}: update must be compiled to {UPDATE_SIGNATURE} (use @controller)")
+        names = _names("parameter", (k for k, _ in self.params), where)
+        _floats("parameter", names, (v for _, v in self.params), where)
+        _names("memory", self.memory + self.discrete, where)
+        if len(self.memory_init) != len(self.memory) or len(self.discrete_init) != len(self.discrete):
+            raise ParameterError(f"{where}: initial values do not match the memory slots")
+        if not isinstance(self.sensors, int) or self.sensors < 1:
+            raise ParameterError(f"{where}: sensors = {self.sensors!r}; allowed: an integer ≥ 1")
+
+    def __eq__(self, other):
+        return isinstance(other, Controller) and self._key() == other._key()
+
+    def __hash__(self):
+        return hash(self._key())
+
+    def _key(self):
+        return (self.name, self.source, self.params, self.memory, self.discrete, self.memory_init,
+                self.discrete_init, self.sensors)
+
+    def __reduce__(self):
+        # A compiled function does not pickle; its source does (Dask workers import it).
+        if not self.source:
+            raise TypeError(f"controller {self.name!r} has no source to be loaded from in another process")
+        return (load_controller, (self.source,))
+
+    # --- slots ----------------------------------------------------------------------
+    @property
+    def param_names(self) -> tuple[str, ...]:
+        return tuple(k for k, _ in self.params)
+
+    @property
+    def defaults(self) -> dict[str, float]:
+        return dict(self.params)
+
+    @property
+    def state_width(self) -> int:
+        """Width of a run's state row under this controller."""
+        return N_STATE + len(self.memory) + len(self.discrete)
+
+    @property
+    def param_width(self) -> int:
+        """Width of a run's parameter row under this controller."""
+        return N_PARAM + len(self.params)
+
+    def state_slot(self, name: str) -> int:
+        slots = self.memory + self.discrete
+        if name not in slots:
+            raise ParameterError(f"controller {self.name!r} has no memory {name!r}: it has {slots}")
+        return S_MEM + slots.index(name)
+
+    def param_slot(self, name: str) -> int:
+        if name not in self.param_names:
+            raise ParameterError(f"controller {self.name!r} has no parameter {name!r}: it declares "
+                                 f"{self.param_names or 'none'}")
+        return P_CTL + self.param_names.index(name)
+
+    def memory_row(self) -> np.ndarray:
+        """Initial memory (continuous then discrete), to append to a state row."""
+        return np.array(self.memory_init + self.discrete_init, dtype=np.float64)
+
+    def param_values(self, overrides: dict | None = None) -> dict[str, np.ndarray]:
+        """The controller's parameters with ``overrides`` applied (scalars or arrays), checked.
+
+        An override that the controller does not declare is refused by name, so a typo
+        never runs the default silently.
+        """
+        overrides = dict(overrides or {})
+        unknown = [k for k in overrides if k not in self.param_names]
+        if unknown:
+            raise ParameterError(f"controller {self.name!r}" + (f" ({self.source})" if self.source else "")
+                                 + f" has no parameter {', '.join(map(repr, unknown))}: it declares "
+                                 + (", ".join(self.param_names) or "none"))
+        out = {}
+        for k, default in self.params:
+            x = np.asarray(overrides.get(k, default), dtype=np.float64)
+            if not np.all(np.isfinite(x)):
+                raise ParameterError(f"controller {self.name!r}: parameter {k} = {overrides.get(k)!r} is not finite")
+            out[k] = x
+        return out
+
+
+def controller(law=None, *, params=None, memory=(), discrete=(), memory_init=None, discrete_init=None,
+               sensors: int = 1, update=None, name: str | None = None, formula: str | None = None,
+               source: str | None = None):
+    """Decorate ``law(t, s, r, p, ds) -> ω`` to make a :class:`Controller`.
+
+    ``params`` maps each parameter name to its default (slots ``P_CTL + k`` in that order);
+    ``memory`` and ``discrete`` name the memory slots (``S_MEM + k``, continuous first);
+    ``update(t, s, r, p)`` is the once-per-step update. ``source`` ("module:name" or
+    "path/to/file.py:name") is how other processes load it; by default the law's own module
+    and name, which is right for a controller defined at module level of an importable
+    module or of a file loaded by :func:`load_controller`.
+
+    Compilation errors (a wrong signature, an unsupported operation) are reported as a
+    :class:`ParameterError` naming the function and numba's reason.
+    """
+    if law is None:
+        return lambda f: controller(f, params=params, memory=memory, discrete=discrete, memory_init=memory_init,
+                                    discrete_init=discrete_init, sensors=sensors, update=update, name=name,
+                                    formula=formula, source=source)
+    fname = getattr(law, "__name__", repr(law))
+    mod = sys.modules.get(getattr(law, "__module__", ""), None)
+    where = f"controller {fname!r} in {getattr(mod, '__wallchaos_source__', getattr(law, '__module__', '?'))}"
+    memory = _names("memory", memory, where)
+    discrete = _names("memory", discrete, where)
+    params = dict(params or {})
+    compiled_law = _compile(law, LAW_SIGNATURE, where)
+    compiled_update = None if update is None else _compile(update, UPDATE_SIGNATURE, where + " (update)")
+    if source is None:
+        source = _default_source(law)
+    doc = formula if formula is not None else (law.__doc__ or "").strip().split("\n\n")[0]
+    return Controller(name=name or fname, law=compiled_law, update=compiled_update,
+                      params=tuple((k, float(v)) for k, v in params.items()), memory=memory, discrete=discrete,
+                      memory_init=_floats("memory", memory, memory_init, where),
+                      discrete_init=_floats("memory", discrete, discrete_init, where),
+                      sensors=sensors, formula=" ".join(doc.split()), source=source)
+
+
+def _compile(fn, sig, where: str):
+    if not callable(fn):
+        raise ParameterError(f"{where}: {fn!r} is not a function")
+    try:
+        return numba.cfunc(sig, cache=True)(fn)
+    except Exception as exc:  # numba raises many kinds; the user needs the reason, not the type
+        first = str(exc).strip().splitlines()
+        raise ParameterError(f"{where} does not compile to {sig}: {first[0] if first else type(exc).__name__}"
+                             + ("\n" + "\n".join(first[1:12]) if len(first) > 1 else "")) from exc
+
+
+def _default_source(fn) -> str:
+    mod = sys.modules.get(getattr(fn, "__module__", ""), None)
+    origin = getattr(mod, "__wallchaos_source__", None)  # set by load_controller for files
+    if origin is not None:
+        return f"{origin}:{fn.__name__}"
+    if mod is not None and getattr(fn, "__qualname__", "") == fn.__name__:
+        return f"{mod.__name__}:{fn.__name__}"
+    return ""
+
+
+def _split(spec: str) -> tuple[str, str]:
+    if not isinstance(spec, str) or ":" not in spec:
+        raise ParameterError(f"controller {spec!r}: expected 'path/to/file.py:name' or 'package.module:name'")
+    where, name = spec.rsplit(":", 1)
+    if not where or not name.isidentifier():
+        raise ParameterError(f"controller {spec!r}: expected 'path/to/file.py:name' or 'package.module:name'")
+    return where, name
+
+
+def load_controller(spec: str) -> Controller:
+    """The :class:`Controller` named by ``"path/to/file.py:name"`` or ``"package.module:name"``.
+
+    A file is imported under a module name derived from its absolute path (so two files
+    with the same name do not collide, and a Dask worker that loads the same path gets the
+    same module). Every failure names the file, the function and the problem.
+    """
+    where, name = _split(spec)
+    if where.endswith(".py"):
+        path = Path(where).expanduser().resolve()
+        if not path.is_file():
+            raise ParameterError(f"controller {spec!r}: file {where} does not exist")
+        modname = "wallchaos_user_" + hashlib.sha256(str(path).encode()).hexdigest()[:12]
+        module = sys.modules.get(modname)
+        if module is None:
+            loader_spec = importlib.util.spec_from_file_location(modname, path)
+            module = importlib.util.module_from_spec(loader_spec)
+            module.__wallchaos_source__ = str(path)
+            sys.modules[modname] = module
+            try:
+                loader_spec.loader.exec_module(module)
+            except ParameterError as exc:
+                del sys.modules[modname]
+                raise ParameterError(f"controller {spec!r}: {exc}") from exc
+            except Exception as exc:
+                del sys.modules[modname]
+                raise ParameterError(f"controller {spec!r}: file {where} fails to import: "
+                                     f"{type(exc).__name__}: {exc}") from exc
+    else:
+        try:
+            module = importlib.import_module(where)
+        except Exception as exc:
+            raise ParameterError(f"controller {spec!r}: module {where} cannot be imported: "
+                                 f"{type(exc).__name__}: {exc}") from exc
+    obj = getattr(module, name, None)
+    if obj is None:
+        raise ParameterError(f"controller {spec!r}: {where} has no {name!r}")
+    if not isinstance(obj, Controller):
+        raise ParameterError(f"controller {spec!r}: {name!r} in {where} is a {type(obj).__name__}, not a "
+                             "controller (decorate it with @wallchaos.controller)")
+    return obj

@@ -1,0 +1,105 @@
+"""The controller protocol: declaration, slots, parameters, loading and the errors users see."""
+
+import pickle
+import textwrap
+
+import numpy as np
+import pytest
+from numba import njit
+
+from wallchaos.model.controllers import P_CTL, S_MEM, Controller, controller, load_controller
+from wallchaos.model.params import ParameterError
+from wallchaos.model.rows import N_PARAM, N_STATE, P_ALPHA, P_SET
+
+LINEAR_SRC = '''
+from wallchaos.model.controllers import controller, P_CTL
+from wallchaos.model.rows import P_ALPHA, P_SET
+GAIN = P_CTL
+
+@controller(params={"gain": 1.0}, memory=["z"], discrete=["n"], discrete_init=[3.0])
+def scaled(t, s, r, p, ds):
+    """ω = gain α (s − r)."""
+    ds[4] = -s[3]
+    return p[GAIN] * p[P_ALPHA] * (r[0] - p[P_SET])
+'''
+
+
+@njit
+def _call(f, t, s, r, p, ds):
+    return f(t, s, r, p, ds)
+
+
+@pytest.fixture
+def user_file(tmp_path):
+    path = tmp_path / "mine.py"
+    path.write_text(LINEAR_SRC)
+    return path
+
+
+def test_loaded_controller_declares_its_slots_and_runs(user_file):
+    c = load_controller(f"{user_file}:scaled")
+    assert isinstance(c, Controller) and c.name == "scaled" and c.formula == "ω = gain α (s − r)."
+    assert c.state_width == N_STATE + 2 and c.param_width == N_PARAM + 1
+    assert c.state_slot("z") == S_MEM and c.state_slot("n") == S_MEM + 1 and c.param_slot("gain") == P_CTL
+    assert list(c.memory_row()) == [0.0, 3.0]
+    p = np.zeros(c.param_width)
+    p[P_ALPHA], p[P_SET], p[P_CTL] = 0.5, 1.0, 2.0
+    s = np.array([0.0, 0.0, 0.0, 7.0, 3.0])
+    ds = np.zeros(5)
+    assert _call(c.law, 0.0, s, np.array([1.5]), p, ds) == 2.0 * 0.5 * 0.5
+    assert ds[4] == -7.0
+
+
+def test_controller_pickles_as_its_source(user_file):
+    c = load_controller(f"{user_file}:scaled")
+    assert pickle.loads(pickle.dumps(c)) == c
+
+
+def test_param_values_refuse_undeclared_and_non_finite(user_file):
+    c = load_controller(f"{user_file}:scaled")
+    assert float(c.param_values({"gain": 1.5})["gain"]) == 1.5
+    with pytest.raises(ParameterError, match="no parameter 'kp'.*declares gain"):
+        c.param_values({"kp": 1.0})
+    with pytest.raises(ParameterError, match="gain"):
+        c.param_values({"gain": float("nan")})
+
+
+@pytest.mark.parametrize("spec, message", [
+    ("{d}/missing.py:f", "does not exist"),
+    ("{d}/mine.py:nothing", "has no 'nothing'"),
+    ("{d}/mine.py:GAIN", "not a controller"),
+    ("no_colon", "expected 'path/to/file.py:name'"),
+    ("wallchaos_no_such_module:f", "cannot be imported"),
+])
+def test_bad_specs_name_the_problem(user_file, spec, message):
+    with pytest.raises(ParameterError, match=message):
+        load_controller(spec.format(d=user_file.parent))
+
+
+def test_wrong_signature_and_broken_file_are_refused_with_the_file_named(tmp_path):
+    sig = tmp_path / "sig.py"
+    sig.write_text(textwrap.dedent('''
+        from wallchaos.model.controllers import controller
+        @controller
+        def three(t, s, r):
+            return s[0]
+    '''))
+    with pytest.raises(ParameterError, match=r"sig\.py.*three.*does not compile"):
+        load_controller(f"{sig}:three")
+    broken = tmp_path / "broken.py"
+    broken.write_text("def f(:\n")
+    with pytest.raises(ParameterError, match=r"broken\.py fails to import: SyntaxError"):
+        load_controller(f"{broken}:f")
+
+
+def test_declarations_are_checked():
+    def law(t, s, r, p, ds):
+        return 0.0
+    with pytest.raises(ParameterError, match="given twice"):
+        controller(law, memory=["a"], discrete=["a"])
+    with pytest.raises(ParameterError, match="not an identifier"):
+        controller(law, params={"not ok": 1.0})
+    with pytest.raises(ParameterError, match="sensors"):
+        controller(law, sensors=0)
+    with pytest.raises(ParameterError, match="initial values"):
+        controller(law, memory=["a"], memory_init=[1.0, 2.0])
