@@ -270,3 +270,39 @@ SWARM_PARALLEL_MIN = 512
 #: ray (|h| <= ρ + SWARM_RAY_SLACK·b) touches it: a point disc lying on an edge ray in exact
 #: arithmetic is then seen whatever the rounding, as ANGLE_SLACK does for wall points.
 SWARM_RAY_SLACK = 4e-15
+
+
+# --- Hybrid runs: real and virtual robots over MQTT (wallchaos.hybrid, docs/hybrid.md) ----
+
+#: Version of the JSON payloads; a message with any other "schema" is rejected.
+HYBRID_SCHEMA = 1
+
+#: Topic prefix: every topic of a run is <prefix>/<run>/...
+HYBRID_PREFIX = "wallchaos"
+
+#: Largest accepted payload in bytes (a pose is ~150): anything bigger is rejected unread.
+HYBRID_MAX_PAYLOAD = 4096
+
+#: Largest |x|, |y| (m) and |θ| (rad) a pose may report; beyond it the pose is out of range.
+HYBRID_POSE_BOUND = 1.0e6
+
+#: Lockstep: seconds a tick waits for every live real robot's pose before marking the
+#: missing ones stale. Real time: a pose older than this at a tick is stale.
+HYBRID_TIMEOUT = 1.0
+
+#: Consecutive stale ticks after which a real robot is lost (no longer waited for).
+HYBRID_LOST_AFTER = 3
+
+#: Seconds the bridge waits for every listed real robot to register before tick 0.
+HYBRID_REGISTER_TIMEOUT = 20.0
+
+#: Seconds between a robot's heartbeats on .../live, and the MQTT keep-alive of every client.
+HYBRID_HEARTBEAT = 1.0
+HYBRID_KEEPALIVE = 5
+
+#: Rejected messages kept in the record's log (all are counted).
+HYBRID_REJECT_LOG = 1000
+
+#: Where a real robot with no pose yet (or ever) is parked: this far below the wall's lowest
+#: point, out of every sensor's range, not moving.
+HYBRID_PARK_DEPTH = 1.0e3

@@ -1,0 +1,251 @@
+"""The transport-neutral core of a hybrid run: its set-up, one tick of the swarm, a real robot's command.
+
+A hybrid swarm is a :class:`~wallchaos.swarm.SwarmSetup` whose first ``n_virtual`` robots
+are integrated by the swarm engine and whose last robots are real: at every tick their
+poses come from outside. One tick (:meth:`Stepper.tick`) puts the real robots' poses into
+the engine's state rows and runs exactly one synchronous step of the swarm engine
+(:func:`wallchaos.swarm.step.run_chunk`), so every robot, real or virtual, reads the wall
+and every other disc through the exact sensor, and the virtual robots advance one RK4
+step. Within that step a real robot's disc follows the model from its reported pose (its
+stage positions are the engine's; a stale, lost or absent one stands still: its speed is
+0 in the step); afterwards its state is replaced by its next reported pose. The same
+arithmetic runs in a live run and in its replay, which is why they agree bit for bit.
+
+A real robot's command (ω, v) is computed by one function, :func:`robot_command`, from
+its reading: today the swarm's per-robot law; a user controller plugs in there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from wallchaos import config
+from wallchaos._numba_cache import njit
+from wallchaos.hybrid.schema import check_robot_id
+from wallchaos.integrate.rk4 import run_rows
+from wallchaos.model.laws import omega_kernel
+from wallchaos.model.params import ParameterError, RobotParams, check_positive, check_steps
+from wallchaos.model.walls import get_wall
+from wallchaos.model.rows import N_STATE, P_ALPHA, P_LAW, P_SET, P_V, state_rows
+from wallchaos.swarm.cells import GRID_SIZE
+from wallchaos.swarm.setup import SwarmSetup, build_setup
+from wallchaos.swarm.step import run_chunk
+
+__all__ = ["MODES", "STATUS", "VIRTUAL", "LIVE", "STALE", "LOST", "ABSENT", "HybridSetup", "build_hybrid",
+           "Stepper", "Command", "robot_command"]
+
+MODES = ("lockstep", "realtime")
+
+#: A robot's status at a tick: virtual; real with a fresh pose; stale (no fresh pose: the
+#: last one is held); lost (stale ``lost_after`` ticks in a row: no longer waited for);
+#: absent (no pose yet: parked out of range).
+VIRTUAL, LIVE, STALE, LOST, ABSENT = 0, 1, 2, 3, 4
+STATUS = {VIRTUAL: "virtual", LIVE: "live", STALE: "stale", LOST: "lost", ABSENT: "absent"}
+
+
+@dataclass(frozen=True, eq=False)
+class HybridSetup:
+    """A validated hybrid run: the whole swarm (virtual robots first, then the real ones) and its timing."""
+
+    swarm: SwarmSetup
+    n_virtual: int
+    real_ids: tuple
+    mode: str
+    timeout: float          #: s: lockstep wait per tick; real time: a pose older than this is stale
+    lost_after: int         #: consecutive stale ticks after which a real robot is lost
+    run: str                #: the run's name, a topic level
+
+    @property
+    def n_real(self) -> int:
+        return len(self.real_ids)
+
+    @property
+    def ids(self) -> tuple:
+        """Every robot's id: ``v0, v1, ...`` for the virtual ones, then the real ids."""
+        return tuple(f"v{i}" for i in range(self.n_virtual)) + self.real_ids
+
+    def real_index(self, robot_id: str) -> int:
+        """The robot row of real robot ``robot_id``."""
+        return self.n_virtual + self.real_ids.index(robot_id)
+
+    def attrs(self) -> dict:
+        a = dict(self.swarm.attrs())
+        a.update(mode=self.mode, timeout=self.timeout, lost_after=self.lost_after, run=self.run,
+                 n_virtual=self.n_virtual, real_ids=",".join(self.real_ids), law=self.swarm.law.name,
+                 wall_json=self.swarm.wall.to_json())
+        for k in ("phi", "v", "alpha", "R", "r", "radius"):
+            a[f"robot_{k}"] = float(self.swarm.robots[k][0])
+        return a
+
+
+def parse_real(real) -> tuple:
+    """Real robot ids from a list or a comma-separated string (unique, each a topic level)."""
+    if real is None:
+        return ()
+    items = [q.strip() for q in real.split(",")] if isinstance(real, str) else list(real)
+    ids = tuple(check_robot_id(q) for q in items if q != "")
+    dup = sorted({q for q in ids if ids.count(q) > 1})
+    if dup:
+        raise ParameterError(f"real: robot ids must be unique, {dup} repeated")
+    for q in ids:
+        if q[0] == "v" and q[1:].isdigit():
+            raise ParameterError(f"real: id {q!r} is reserved for virtual robots (v0, v1, ...)")
+    return ids
+
+
+def build_hybrid(wall="square", *, phi, virtual: int = 0, real=None, periods=None, mode: str = "lockstep",
+                 steps=None, t_max=None, dt=None, v=None, alpha=None, R=None, r=None, radius=None,
+                 placement=None, x0=None, y0=None, theta0=None, seed=None, law="linear", timeout=None,
+                 lost_after=None, run: str = "run") -> HybridSetup:
+    """Validate a hybrid run: ``virtual`` robots placed as in :func:`wallchaos.swarm.swarm`, real ids ``real``.
+
+    Robot parameters are one value for every robot; the real robots' start poses come from
+    the robots themselves (x0, y0, theta0 place the virtual ones).
+    """
+    ids = parse_real(real)
+    nv = check_steps("virtual", virtual) if virtual else 0
+    if nv + len(ids) == 0:
+        raise ParameterError("a hybrid run needs at least one robot: virtual >= 1 or a real id")
+    if mode not in MODES:
+        raise ParameterError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+    timeout = check_positive("timeout", config.HYBRID_TIMEOUT if timeout is None else timeout)
+    lost_after = check_steps("lost_after", config.HYBRID_LOST_AFTER if lost_after is None else lost_after)
+    check_robot_id(run)
+    scalars = dict(phi=phi, v=v, alpha=alpha, R=R, r=r, radius=radius)
+    for k, val in scalars.items():
+        if val is not None and np.ndim(val) != 0:
+            raise ParameterError(f"{k}: a hybrid run takes one value for every robot, got {val!r}")
+    common = dict(periods=periods, dt=dt, steps=steps, t_max=t_max, law=law, **scalars)
+    if nv:
+        placed = build_setup(wall, n=nv, placement=placement, x0=x0, y0=y0, theta0=theta0, seed=seed, **common)
+        xs, ys, ths = (placed.robots[k] for k in ("x0", "y0", "theta0"))
+        if periods is None:
+            common["periods"] = placed.periods
+    else:
+        xs = ys = ths = np.zeros(0)
+    # Real robots start parked below the wall until their first pose arrives.
+    lo = get_wall(wall).bounds_y()[0]
+    nr = len(ids)
+    sw = build_setup(wall, n=nv + nr, placement="explicit", seed=seed,
+                     x0=np.concatenate([xs, np.zeros(nr)]).tolist(),
+                     y0=np.concatenate([ys, np.full(nr, lo - config.HYBRID_PARK_DEPTH)]).tolist(),
+                     theta0=np.concatenate([ths, np.zeros(nr)]).tolist(), **common)
+    return HybridSetup(swarm=sw, n_virtual=nv, real_ids=ids, mode=mode, timeout=float(timeout),
+                       lost_after=int(lost_after), run=run)
+
+
+# --- a real robot's command ------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Command:
+    """What a real robot is told to do until the next tick: turn rate ω (rad/s) and speed v (m/s)."""
+
+    omega: float
+    v: float
+
+
+@njit
+def _omega(law, s, r, alpha):
+    return omega_kernel(law, s - r, alpha)
+
+
+def robot_command(reading: float, row: np.ndarray) -> Command:
+    """The command of a real robot that reads ``reading`` (m), from its parameter row.
+
+    The one place a real robot's (ω, v) is computed: today the swarm's per-robot law
+    (``omega_kernel``, the engine's own arithmetic, so ω equals the turn rate the engine
+    gives the robot's disc in that step bit for bit); a user controller replaces this.
+    """
+    return Command(float(_omega(int(row[P_LAW]), reading, row[P_SET], row[P_ALPHA])), float(row[P_V]))
+
+
+# --- one tick of the swarm -----------------------------------------------------------------------
+
+
+@dataclass
+class TickResult:
+    """One tick's numbers (views into the stepper's buffers: copy what you keep)."""
+
+    state: np.ndarray     #: (n, 3) x, y, θ of every robot at the tick (before stepping)
+    reading: np.ndarray   #: (n,) s
+    info: np.ndarray      #: (n, 4) seen, kind, segment, overlaps
+    omega: np.ndarray     #: (n,) the turn rate the engine used at stage 1 (a real robot's command)
+
+
+class Stepper:
+    """The swarm engine, one step at a time, with the real robots' rows set from outside before each step."""
+
+    def __init__(self, setup: HybridSetup):
+        sw = setup.swarm
+        n = sw.n
+        self.setup = setup
+        self.n = n
+        self.real = np.arange(setup.n_virtual, n)
+        rb = sw.robots
+        row = run_rows(RobotParams(phi=float(rb["phi"][0]), v=float(rb["v"][0]), alpha=float(rb["alpha"][0]),
+                                   R=float(rb["R"][0]), r=float(rb["r"][0]), dt=sw.dt), sw.law)
+        self.row = row
+        self.prm = np.ascontiguousarray(np.tile(row, (n, 1)))
+        self.work = self.prm.copy()
+        self.rho = np.ascontiguousarray(rb["radius"])
+        r_max = float(rb["R"].max())
+        self.geo = tuple(sw.wall.geometry(r_max))
+        self.reach = r_max + float(self.rho.max())
+        self.side = (self.reach + 2.0 * float(rb["v"].max()) * sw.dt) * (1.0 + config.SWARM_SKIN_REL) \
+            / config.SWARM_CELL_SPLIT
+        self.max_cells = 2 * n + 16
+        self.X = state_rows({k: rb[k] for k in ("phi", "x0", "y0", "theta0")})
+        self.step_no = 0
+        e = np.empty
+        self.buf = dict(g=np.zeros(GRID_SIZE), cell_of=e(n, np.int64), cstart=e(self.max_cells + 1, np.int64),
+                        items=e(n, np.int64), K=e((4, n, N_STATE)), P1=e((n, N_STATE)), P2=e((n, N_STATE)),
+                        rep_s=e(n), rep_seen=e(n, np.int64), rep_kind=e(n, np.int64), rep_seg=e(n, np.int64),
+                        rep_ov=e(n, np.int64), rec_f=e((1, n, 4)), rec_i=e((1, n, 4), np.int64),
+                        cross_n=np.zeros(n, np.int64), cross_k=e((n, 1), np.int64), cross_v=e((n, 1, 3)),
+                        cross_d=e((n, 1), np.int8))
+
+    def tick(self, real_state: np.ndarray, moving: np.ndarray) -> TickResult:
+        """One step from the current state with the real robots at ``real_state`` ((n_real, 3) x, y, θ).
+
+        ``moving[k]`` False holds real robot k still within the step (stale, lost, absent).
+        """
+        X = self.X
+        X[self.real] = real_state
+        v = np.where(moving, self.row[P_V], 0.0)
+        self.prm[self.real, P_V] = v
+        self.work[self.real, P_V] = v
+        b = self.buf
+        done, rows = run_chunk(X, self.step_no, 1, 1, self.prm, self.work, self.rho, self.geo,
+                               self.setup.swarm.ring_length, self.side, self.reach, self.max_cells, 0.0, 0.0,
+                               b["g"], b["cell_of"], b["cstart"], b["items"], b["K"], b["P1"], b["P2"],
+                               b["rep_s"], b["rep_seen"], b["rep_kind"], b["rep_seg"], b["rep_ov"],
+                               b["rec_f"], b["rec_i"], b["cross_n"], b["cross_k"], b["cross_v"], b["cross_d"])
+        if done != 1 or rows != 1:  # pragma: no cover - the engine stops early only on full crossing buffers
+            raise RuntimeError(f"the swarm engine did {done} steps and {rows} records instead of 1")
+        self.step_no += 1
+        f = b["rec_f"][0]
+        return TickResult(state=f[:, :3], reading=f[:, 3], info=b["rec_i"][0], omega=b["K"][0, :, 2])
+
+    def outputs(self, res: TickResult, moving: np.ndarray):
+        """(ω, v) of every robot at this tick and the commands of the moving real robots ({k: Command}).
+
+        ω is the engine's for virtual and held robots; a moving real robot's is its command
+        (:func:`robot_command`), which equals the engine's under the swarm's law.
+        """
+        nv = self.setup.n_virtual
+        omega = res.omega.copy()
+        v = np.full(self.n, self.row[P_V])
+        v[nv:] = np.where(moving, self.row[P_V], 0.0)
+        cmds = {}
+        for k in np.flatnonzero(moving):
+            cmd = robot_command(float(res.reading[nv + k]), self.row)
+            omega[nv + k], v[nv + k] = cmd.omega, cmd.v
+            cmds[int(k)] = cmd
+        return omega, v, cmds
+
+    def park(self) -> np.ndarray:
+        """Where a real robot without a pose stands: its starting row (below the wall, out of range)."""
+        return state_rows({k: self.setup.swarm.robots[k] for k in ("phi", "x0", "y0", "theta0")})[self.real]

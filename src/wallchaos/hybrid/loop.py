@@ -1,0 +1,296 @@
+"""The tick loop of a hybrid run, transport-neutral: poses in, readings, commands and a record out.
+
+A transport (MQTT in :mod:`wallchaos.hybrid.mqtt`, or :class:`LocalTransport` for robots
+in this process) hands every message a robot sends to :meth:`Inbox.deliver` with its
+receive time, and publishes what the loop gives it (``clock``, ``scan``, ``cmd``,
+``status``). The inbox checks each message (:func:`wallchaos.hybrid.schema.decode`),
+refuses poses from robots that have not registered, counts and logs every rejection,
+and keeps the latest pose of each robot; nothing a robot sends reaches the engine
+except a checked pose.
+
+Timing (the policy docs/hybrid.md states):
+
+- **lockstep**: tick n publishes the clock, then waits up to ``timeout`` for a pose
+  answering tick n from every registered real robot that is not lost. A robot without
+  one is stale (its last pose is held, standing still); ``lost_after`` stale ticks in a
+  row make it lost (no longer waited for). A fresh pose makes any robot live again.
+- **realtime**: tick n is at t₀ + nΔt of the wall clock and uses each robot's latest pose;
+  one older than ``timeout`` (or none newer than the last used one after ``timeout``) is
+  stale, with the same lost rule. Each pose's latency and each used pose's age are recorded.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from collections import Counter
+
+import numpy as np
+
+from wallchaos import config
+from wallchaos.hybrid.core import ABSENT, LIVE, LOST, STALE, VIRTUAL, HybridSetup, Stepper
+from wallchaos.hybrid.schema import REASONS, Rejected, decode, encode
+
+__all__ = ["Inbox", "LocalTransport", "TickRecord", "run_loop", "EVENTS"]
+
+#: Event kinds in the record.
+EVENTS = ("registered", "stale", "lost", "live", "offline", "disconnected", "reconnected", "late")
+
+
+class Inbox:
+    """Checked messages from the robots, shared between the transport's thread and the loop."""
+
+    def __init__(self, setup: HybridSetup, now=time.monotonic):
+        self.setup = setup
+        self.now = now
+        self.t0 = now()
+        self.cond = threading.Condition()
+        self.ids = set(setup.real_ids)
+        self.registered: set = set()
+        self.rejoined: set = set()
+        self.latest: dict = {}          # id -> (msg, recv) the newest accepted pose
+        self.tick = 0                   # the tick being computed (a pose from a later tick is out of range)
+        self.clock_sent: dict = {}      # tick -> wall time the clock for it was published
+        self.rejected = Counter()
+        self.reject_log: list = []      # (time, reason, topic id, detail)
+        self.messages: list = []        # every accepted pose: (robot, tick, recv, stamp, x, y, θ, latency)
+        self.events: list = []          # (time, tick, robot row or -1, kind)
+        self.connections = 0            # transport (re)connections so far
+
+    def elapsed(self) -> float:
+        return self.now() - self.t0
+
+    def event(self, kind: str, robot: int = -1):
+        with self.cond:
+            self.events.append((self.elapsed(), self.tick, robot, EVENTS.index(kind)))
+            if kind == "reconnected":
+                self.connections += 1
+            self.cond.notify_all()
+
+    def reject(self, reason: str, robot_id: str, detail: str):
+        self.rejected[reason] += 1
+        if len(self.reject_log) < config.HYBRID_REJECT_LOG:
+            self.reject_log.append((self.elapsed(), REASONS.index(reason), str(robot_id)[:64], detail[:200]))
+
+    def deliver(self, robot_id: str, leaf: str, payload: bytes, recv: float | None = None):
+        """One message from robot ``robot_id``'s topic ``leaf``; never raises."""
+        recv = self.elapsed() if recv is None else recv
+        with self.cond:
+            try:
+                if len(payload) > config.HYBRID_MAX_PAYLOAD:
+                    raise Rejected("oversized", f"{len(payload)} bytes")
+                if robot_id not in self.ids:
+                    raise Rejected("unknown_robot", f"{robot_id!r} is not a real robot of this run")
+                msg = decode(payload, leaf, robot_id)
+                row = self.setup.real_index(robot_id)
+                if leaf == "register":
+                    if robot_id in self.registered:
+                        self.rejoined.add(robot_id)  # after a reconnection: waited for again even if lost
+                    self.registered.add(robot_id)
+                    self.events.append((recv, self.tick, row, EVENTS.index("registered")))
+                elif robot_id not in self.registered:
+                    raise Rejected("unregistered", f"{leaf} from {robot_id!r} before it registered")
+                elif leaf == "live":
+                    if msg.get("alive") is False:
+                        self.events.append((recv, self.tick, row, EVENTS.index("offline")))
+                else:
+                    self._pose(robot_id, row, msg, recv)
+            except Rejected as exc:
+                self.reject(exc.reason, robot_id, exc.detail)
+            self.cond.notify_all()
+
+    def _pose(self, robot_id, row, msg, recv):
+        k = msg["tick"]
+        if k > self.tick:
+            raise Rejected("out_of_range", f"pose for tick {k} while at tick {self.tick}")
+        sent = self.clock_sent.get(k)
+        latency = recv - sent if sent is not None else np.nan
+        self.messages.append((row, k, recv, float(msg["stamp"]), float(msg["x"]), float(msg["y"]),
+                              float(msg["theta"]), latency))
+        old = self.latest.get(robot_id)
+        if old is not None and old[0]["tick"] > k:
+            return  # an older pose after a newer one: logged, not used
+        self.latest[robot_id] = (msg, recv)
+
+    def fresh(self, robot_id: str, tick: int) -> bool:
+        got = self.latest.get(robot_id)
+        return got is not None and got[0]["tick"] == tick
+
+
+class LocalTransport:
+    """Robots in this process (objects with ``register()``, ``on_clock(msg) -> payload | None``, ``on_cmd(payload)``).
+
+    Synchronous and without a network: the reference a networked run is compared with.
+    """
+
+    def __init__(self, robots: dict):
+        self.robots = robots
+        self.inbox = None
+
+    def start(self, inbox: Inbox):
+        self.inbox = inbox
+        for rid, robot in self.robots.items():
+            inbox.deliver(rid, "register", robot.register())
+
+    def publish(self, kind: str, payload: bytes, robot_id: str | None = None):
+        if kind == "clock":
+            msg = json.loads(payload)
+            for rid, robot in self.robots.items():
+                out = robot.on_clock(msg)
+                if out is not None:
+                    self.inbox.deliver(rid, "pose", out)
+        elif kind == "cmd":
+            self.robots[robot_id].on_cmd(payload)
+
+    def close(self):
+        pass
+
+
+class TickRecord:
+    """Everything the loop computes, tick by tick (copied out of the stepper's buffers)."""
+
+    def __init__(self, n):
+        self.n = n
+        # tick_time: wall time of each tick's clock (s since the start); tick_cost: of its step and publishing
+        self.rows = {k: [] for k in ("state", "reading", "info", "omega", "v_cmd", "status", "age", "latency",
+                                     "tick_time", "tick_cost")}
+
+    def add(self, **cols):
+        for k, v in cols.items():
+            self.rows[k].append(np.array(v))
+
+
+def _wait_registration(inbox: Inbox, transport, timeout: float):
+    deadline = inbox.now() + timeout
+    with inbox.cond:
+        while inbox.registered != inbox.ids and inbox.now() < deadline:
+            inbox.cond.wait(max(0.0, min(0.05, deadline - inbox.now())))
+
+
+def run_loop(setup: HybridSetup, transport, *, register_timeout: float | None = None, on_tick=None,
+             progress: bool = False, now=time.monotonic, sleep=time.sleep):
+    """Run ``setup`` over ``transport``; returns (record, inbox, stepper) for :mod:`wallchaos.hybrid.record`.
+
+    ``on_tick(n)`` is called after each tick (tests use it to inject faults).
+    """
+    sw = setup.swarm
+    st = Stepper(setup)
+    inbox = Inbox(setup, now)
+    transport.start(inbox)
+    _wait_registration(inbox, transport, config.HYBRID_REGISTER_TIMEOUT if register_timeout is None
+                       else register_timeout)
+    nv, nr, n = setup.n_virtual, setup.n_real, sw.n
+    ids = setup.real_ids
+    stale = np.zeros(nr, np.int64)
+    status = np.full(nr, ABSENT, np.int8)
+    held = st.park()
+    used_recv = np.full(nr, -np.inf)
+    rec = TickRecord(n)
+    realtime = setup.mode == "realtime"
+    dt = sw.dt
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=sw.steps, unit="tick", desc=f"hybrid {setup.mode}")
+    start = inbox.elapsed()
+    try:
+        for tick in range(sw.steps):
+            with inbox.cond:
+                inbox.tick = tick
+            if realtime:
+                wait = start + tick * dt - inbox.elapsed()
+                if wait > 0:
+                    sleep(wait)
+            t_clock = inbox.elapsed()
+            inbox.clock_sent[tick] = t_clock
+            clock = encode("clock", run=setup.run, tick=tick, t=tick * dt, dt=dt, mode=setup.mode)
+            transport.publish("clock", clock)
+            if not realtime:
+                _wait_lockstep(inbox, transport, clock, tick, status, setup.timeout)
+            t_used = inbox.elapsed()
+            age = np.full(n, np.nan)
+            latency = np.full(n, np.nan)
+            moving = np.zeros(nr, bool)
+            with inbox.cond:
+                for k, rid in enumerate(ids):
+                    got = inbox.latest.get(rid)
+                    if realtime:
+                        ok = got is not None and got[1] > used_recv[k] and t_used - got[1] <= setup.timeout
+                    else:
+                        ok = inbox.fresh(rid, tick)
+                    row = nv + k
+                    before = status[k]
+                    if ok:
+                        msg, recv = got
+                        held[k] = (msg["x"], msg["y"], msg["theta"])
+                        used_recv[k] = recv
+                        stale[k] = 0
+                        inbox.rejoined.discard(rid)
+                        status[k] = LIVE
+                        moving[k] = True
+                        sent = inbox.clock_sent.get(msg["tick"])
+                        latency[row] = recv - sent if sent is not None else np.nan
+                    elif before != ABSENT:
+                        stale[k] += 1
+                        status[k] = LOST if stale[k] >= setup.lost_after else STALE
+                    if got is not None:
+                        age[row] = t_used - got[1]
+                    if status[k] != before and status[k] in (STALE, LOST, LIVE):
+                        name = {STALE: "stale", LOST: "lost", LIVE: "live"}[int(status[k])]
+                        if not (name == "live" and before == ABSENT):
+                            inbox.events.append((t_used, tick, row, EVENTS.index(name)))
+            res = st.tick(held, moving)
+            omega, v_cmd, cmds = st.outputs(res, moving)
+            for k, rid in enumerate(ids):
+                row = nv + k
+                if status[k] == ABSENT:
+                    continue
+                s = float(res.reading[row])
+                transport.publish("scan", encode("scan", id=rid, tick=tick, t=tick * dt, range=s,
+                                                 range_max=float(sw.robots["R"][0]),
+                                                 angle_min=-float(sw.robots["phi"][0]),
+                                                 angle_max=float(sw.robots["phi"][0]),
+                                                 seen=int(res.info[row, 0])), rid)
+                if moving[k]:
+                    cmd = cmds[k]
+                    transport.publish("cmd", encode("cmd", id=rid, tick=tick, t=tick * dt, omega=cmd.omega,
+                                                    v=cmd.v, dt=dt), rid)
+            full_status = np.concatenate([np.full(nv, VIRTUAL, np.int8), status])
+            rec.add(state=res.state, reading=res.reading, info=res.info, omega=omega, v_cmd=v_cmd,
+                    status=full_status, age=age, latency=latency, tick_time=t_clock,
+                    tick_cost=inbox.elapsed() - t_used)
+            if bar is not None:
+                bar.update(1)
+            if on_tick is not None:
+                on_tick(tick)
+    finally:
+        if bar is not None:
+            bar.close()
+        transport.close()
+    return rec, inbox, st
+
+
+def _wait_lockstep(inbox: Inbox, transport, clock: bytes, tick: int, status, timeout: float):
+    """Until every registered real robot that is not lost (or has registered again) has a pose for ``tick``.
+
+    At most ``timeout`` s. A transport that reconnected meanwhile may have lost the clock:
+    it is published again (outside the inbox's lock, which the transport's thread takes).
+    """
+    deadline = inbox.now() + timeout
+    ids = inbox.setup.real_ids
+    seen = inbox.connections
+    while True:
+        with inbox.cond:
+            waiting = [rid for k, rid in enumerate(ids) if rid in inbox.registered and not inbox.fresh(rid, tick)
+                       and (status[k] != LOST or rid in inbox.rejoined)]
+            left = deadline - inbox.now()
+            if not waiting or left <= 0:
+                return
+            again = inbox.connections != seen
+            seen = inbox.connections
+            if not again:
+                inbox.cond.wait(min(left, 0.05))
+        if again:
+            transport.publish("clock", clock)

@@ -1,0 +1,93 @@
+"""The public hybrid API: :func:`hybrid` (a run over an MQTT broker) and :func:`replay_file`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import xarray as xr
+
+from wallchaos.hybrid.core import build_hybrid
+from wallchaos.hybrid.loop import run_loop
+from wallchaos.hybrid.mqtt import BrokerOptions, MqttTransport, parse_broker
+from wallchaos.hybrid.record import differences, record_dataset, replay
+from wallchaos.io import check_output, write_dataset
+from wallchaos.model.params import ParameterError
+
+__all__ = ["hybrid", "run_hybrid", "replay_file"]
+
+
+def run_hybrid(setup, transport, *, out=None, register_timeout=None, on_tick=None, progress: bool = False,
+               attrs: dict | None = None) -> xr.Dataset:
+    """Run a validated set-up over any transport; the record, written to ``out`` (.nc) when given."""
+    path = None if out is None else check_output(out, (".nc",))
+    rec, inbox, st = run_loop(setup, transport, register_timeout=register_timeout, on_tick=on_tick,
+                              progress=progress)
+    ds = record_dataset(setup, rec, inbox, st, attrs)
+    if path is not None:
+        write_dataset(ds, path)
+    return ds
+
+
+def hybrid(broker, wall="square", *, phi, virtual: int = 0, real=None, periods=None, mode: str = "lockstep",
+           steps=None, t_max=None, dt=None, v=None, alpha=None, R=None, r=None, radius=None, placement=None,
+           x0=None, y0=None, theta0=None, seed=None, law="linear", timeout=None, lost_after=None,
+           run: str = "run", username=None, password=None, tls_ca=None, tls_cert=None, tls_key=None,
+           tls_insecure: bool = False, register_timeout=None, on_tick=None, out=None,
+           progress: bool = False) -> xr.Dataset:
+    """A swarm of ``virtual`` simulated robots and the real robots ``real`` over the MQTT broker ``broker``.
+
+    Parameters
+    ----------
+    broker : str or BrokerOptions
+        ``HOST:PORT`` of the broker (with ``username``/``password`` and ``tls_*`` for
+        anything beyond loopback).
+    wall, phi, periods, v, alpha, R, r, radius, dt, law :
+        As in :func:`wallchaos.swarm.swarm` (one value for every robot).
+    virtual : int
+        Number of virtual robots, placed as :func:`wallchaos.swarm.swarm` places them
+        (``placement``, ``x0``, ``y0``, ``theta0``, ``seed``).
+    real : list of str or "ID,ID,..."
+        The real robots' ids; they must register before their poses count.
+    mode : {"lockstep", "realtime"}
+        Lockstep waits each tick for every live real robot's pose (at most ``timeout`` s);
+        real time ticks every Δt seconds of wall-clock time with the latest poses.
+    timeout, lost_after :
+        The stale/lost policy (docs/hybrid.md); defaults ``config.HYBRID_TIMEOUT`` and
+        ``config.HYBRID_LOST_AFTER``.
+    steps, t_max : run length (one of them).
+    run : str
+        The run's name, the topic level ``wallchaos/<run>/...``.
+    out : path, optional
+        Write the record to this ``.nc`` file (atomically).
+
+    Returns
+    -------
+    xarray.Dataset
+        The record: every pose, reading, command, latency, stale/lost event and rejection.
+    """
+    opts = broker if isinstance(broker, BrokerOptions) else parse_broker(
+        broker, username=username, password=password, tls_ca=tls_ca, tls_cert=tls_cert, tls_key=tls_key,
+        tls_insecure=tls_insecure)
+    if out is not None:
+        check_output(out, (".nc",))
+    setup = build_hybrid(wall, phi=phi, virtual=virtual, real=real, periods=periods, mode=mode, steps=steps,
+                         t_max=t_max, dt=dt, v=v, alpha=alpha, R=R, r=r, radius=radius, placement=placement,
+                         x0=x0, y0=y0, theta0=theta0, seed=seed, law=law, timeout=timeout, lost_after=lost_after,
+                         run=run)
+    return run_hybrid(setup, MqttTransport(opts, setup), out=out, register_timeout=register_timeout,
+                      on_tick=on_tick, progress=progress, attrs={"broker": f"{opts.host}:{opts.port}"})
+
+
+def replay_file(path, out=None) -> tuple[xr.Dataset, list[str]]:
+    """Replay the record at ``path``; returns (the replay, the variables that differ from the record)."""
+    p = Path(path)
+    if not p.is_file() or p.suffix.lower() != ".nc":
+        raise ParameterError(f"replay needs an existing .nc record written by 'wallchaos hybrid', got {str(path)!r}")
+    if out is not None:
+        check_output(out, (".nc",))
+    with xr.open_dataset(p, engine="h5netcdf") as ds:
+        ds = ds.load()
+    again = replay(ds)
+    if out is not None:
+        write_dataset(again, out)
+    return again, differences(ds, again)

@@ -1,0 +1,143 @@
+"""The wire format of a hybrid run: topics, JSON payloads (schema version, SI units) and their checks.
+
+Nothing here touches a network: :func:`decode` turns raw bytes from any transport into a
+checked message or a :class:`Rejected` with its reason, so every transport rejects the
+same things for the same reasons. Lengths are metres, angles radians, times seconds
+(a hybrid run fixes the model's length and time units as m and s).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from dataclasses import dataclass
+
+from wallchaos import config
+
+__all__ = ["SCHEMA", "REASONS", "Rejected", "Topics", "QOS", "decode", "encode", "check_robot_id"]
+
+SCHEMA = config.HYBRID_SCHEMA
+
+#: Why a message was rejected (the record counts each).
+REASONS = ("oversized", "malformed", "schema", "non_finite", "out_of_range", "unknown_robot", "unregistered",
+           "unknown_topic")
+
+#: Message types robots send, with their required numeric fields.
+_FROM_ROBOT = {
+    "register": (),
+    "live": (),
+    "pose": ("tick", "stamp", "x", "y", "theta"),
+}
+#: Integer fields (a JSON float such as 3.0 is refused: a tick is a count).
+_INTEGER = ("tick",)
+_ID = re.compile(r"^[A-Za-z0-9_-]{1,32}$")
+
+#: MQTT QoS per topic: clock, poses and commands are QoS 1 in lockstep (a lost one would stall
+#: a tick until its timeout) and QoS 0 in real time (a late one is worth less than the next);
+#: registration and liveness are always QoS 1, the bridge's status is retained.
+QOS = {
+    "lockstep": {"clock": 1, "pose": 1, "scan": 1, "cmd": 1, "register": 1, "live": 1, "status": 1},
+    "realtime": {"clock": 0, "pose": 0, "scan": 0, "cmd": 0, "register": 1, "live": 1, "status": 1},
+}
+
+
+class Rejected(Exception):
+    """A message refused, with its reason (one of :data:`REASONS`)."""
+
+    def __init__(self, reason: str, detail: str):
+        super().__init__(f"{reason}: {detail}")
+        self.reason = reason
+        self.detail = detail
+
+
+def check_robot_id(text) -> str:
+    """A robot id: 1 to 32 letters, digits, '_' or '-' (it is a topic level)."""
+    if not isinstance(text, str) or not _ID.match(text):
+        from wallchaos.model.params import ParameterError
+
+        raise ParameterError(f"a real robot id must be 1-32 letters, digits, '_' or '-', got {text!r}")
+    return text
+
+
+@dataclass(frozen=True)
+class Topics:
+    """The topic tree of run ``run``: ``<prefix>/<run>/clock``, ``.../robot/<id>/<leaf>``, ``.../bridge/status``."""
+
+    run: str
+    prefix: str = config.HYBRID_PREFIX
+
+    @property
+    def root(self) -> str:
+        return f"{self.prefix}/{self.run}"
+
+    @property
+    def clock(self) -> str:
+        return f"{self.root}/clock"
+
+    @property
+    def status(self) -> str:
+        return f"{self.root}/bridge/status"
+
+    def robot(self, robot_id: str, leaf: str) -> str:
+        return f"{self.root}/robot/{robot_id}/{leaf}"
+
+    def parse(self, topic: str):
+        """(robot id, leaf) of a robot topic of this run, or None."""
+        head = f"{self.root}/robot/"
+        if not topic.startswith(head):
+            return None
+        parts = topic[len(head):].split("/")
+        if len(parts) != 2:
+            return None
+        return parts[0], parts[1]
+
+
+def encode(kind: str, **fields) -> bytes:
+    """A payload: ``{"schema": SCHEMA, "type": kind, ...}`` as compact JSON (floats round-trip exactly)."""
+    return json.dumps({"schema": SCHEMA, "type": kind, **fields}, separators=(",", ":"), allow_nan=False).encode()
+
+
+def _finite(name, value):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise Rejected("malformed", f"{name} must be a number, got {type(value).__name__}")
+    if not math.isfinite(value):
+        raise Rejected("non_finite", f"{name} = {value!r}")
+    return value
+
+
+def decode(payload: bytes, leaf: str, topic_id: str) -> dict:
+    """The checked message a robot sent on ``.../robot/<topic_id>/<leaf>``; raises :class:`Rejected`.
+
+    Checks, in order: size, JSON object, schema version, type matching the topic, the id in
+    the payload matching the topic, numeric fields present, finite and in range.
+    """
+    if len(payload) > config.HYBRID_MAX_PAYLOAD:
+        raise Rejected("oversized", f"{len(payload)} bytes > {config.HYBRID_MAX_PAYLOAD}")
+    if leaf not in _FROM_ROBOT:
+        raise Rejected("unknown_topic", f"robot topic leaf {leaf!r}")
+    try:
+        # NaN and Infinity are not JSON; Python's parser accepts them, so they are parsed and refused below.
+        msg = json.loads(payload)
+    except (UnicodeDecodeError, ValueError, RecursionError) as exc:
+        raise Rejected("malformed", f"not JSON: {exc.__class__.__name__}") from None
+    if not isinstance(msg, dict):
+        raise Rejected("malformed", f"not a JSON object but {type(msg).__name__}")
+    if msg.get("schema") != SCHEMA:
+        raise Rejected("schema", f"schema {msg.get('schema')!r}, expected {SCHEMA}")
+    if msg.get("type") != leaf:
+        raise Rejected("malformed", f"type {msg.get('type')!r} on a {leaf!r} topic")
+    if msg.get("id") != topic_id:
+        raise Rejected("malformed", f"id {msg.get('id')!r} on robot {topic_id!r}'s topic")
+    for name in _FROM_ROBOT[leaf]:
+        if name not in msg:
+            raise Rejected("malformed", f"{leaf} without {name!r}")
+        value = _finite(name, msg[name])
+        if name in _INTEGER:
+            if not isinstance(value, int) or value < 0:
+                raise Rejected("out_of_range" if isinstance(value, int) else "malformed", f"{name} = {value!r}")
+        elif name != "stamp" and abs(value) > config.HYBRID_POSE_BOUND:
+            raise Rejected("out_of_range", f"|{name}| = {abs(value):g} > {config.HYBRID_POSE_BOUND:g}")
+    if leaf == "live" and not isinstance(msg.get("alive", True), bool):
+        raise Rejected("malformed", "alive must be true or false")
+    return msg
