@@ -5,13 +5,14 @@
 # Idempotent: apt-get runs only for what is missing, and only where it can (apt-get
 # present and running as root); elsewhere the tests that need a missing program skip and
 # say so. chromium + chromium-driver: the explorer's end-to-end tests (headless, driven by
-# Selenium).
+# Selenium). mosquitto: the MQTT broker the hybrid tests start on loopback ports.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 missing=()
 command -v chromium >/dev/null 2>&1 || missing+=(chromium)
 command -v chromedriver >/dev/null 2>&1 || missing+=(chromium-driver)
+{ command -v mosquitto || [ -x /usr/sbin/mosquitto ]; } >/dev/null 2>&1 || missing+=(mosquitto)
 if [ ${#missing[@]} -gt 0 ]; then
     if command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
         echo "run-tests: installing ${missing[*]}" >&2

@@ -20,12 +20,13 @@ SUBCOMMANDS = (
     "wallchaos.cli.figures",
     "wallchaos.cli.explore",
     "wallchaos.cli.swarm",
+    "wallchaos.cli.hybrid",
 )
 
 
 # Optional dependencies and the extra that installs each (pyproject.toml).
 _EXTRAS = {"matplotlib": "plot", "PIL": "plot", "markdown": "plot", "dask": "dask", "distributed": "dask",
-          "tornado": "explore"}
+          "tornado": "explore", "paho": "hybrid"}
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -194,7 +194,7 @@ def emulate(broker, ids, *, run: str = "run", x0=0.0, y0=-2.0, theta0=0.0, laten
                     # (again) after the bridge (re)connected: a registration sent before it listened is lost
                     seen_running.set()
                     client.publish(topics.robot(robot.id, "register"), robot.register(), qos=qos["register"])
-                elif state in ("finished", "gone") and seen_running.is_set():
+                elif state == "finished" and seen_running.is_set():  # "gone" (its will): it may come back
                     finished.set()
 
         c.on_connect = on_connect

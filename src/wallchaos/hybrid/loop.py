@@ -56,7 +56,7 @@ class Inbox:
         self.reject_log: list = []      # (time, reason, topic id, detail)
         self.messages: list = []        # every accepted pose: (robot, tick, recv, stamp, x, y, θ, latency)
         self.events: list = []          # (time, tick, robot row or -1, kind)
-        self.connections = 0            # transport (re)connections so far
+        self.connections = 0            # (re)connections of the bridge and registrations of robots so far
 
     def elapsed(self) -> float:
         return self.now() - self.t0
@@ -85,6 +85,7 @@ class Inbox:
                 msg = decode(payload, leaf, robot_id)
                 row = self.setup.real_index(robot_id)
                 if leaf == "register":
+                    self.connections += 1  # a robot (re)connected: it may have missed the clock
                     if robot_id in self.registered:
                         self.rejoined.add(robot_id)  # after a reconnection: waited for again even if lost
                     self.registered.add(robot_id)
@@ -275,8 +276,8 @@ def run_loop(setup: HybridSetup, transport, *, register_timeout: float | None = 
 def _wait_lockstep(inbox: Inbox, transport, clock: bytes, tick: int, status, timeout: float):
     """Until every registered real robot that is not lost (or has registered again) has a pose for ``tick``.
 
-    At most ``timeout`` s. A transport that reconnected meanwhile may have lost the clock:
-    it is published again (outside the inbox's lock, which the transport's thread takes).
+    At most ``timeout`` s. A transport that reconnected meanwhile, or a robot that
+    registered again, may have missed the clock: it is published again (outside the inbox's lock, which the transport's thread takes).
     """
     deadline = inbox.now() + timeout
     ids = inbox.setup.real_ids
