@@ -160,10 +160,10 @@ def _fuzz(address, run):
     for _ in range(100):  # random bytes, never JSON (a leading 0xff is not UTF-8)
         msgs.append(("a", "pose", b"\xff" + rng.bytes(int(rng.integers(0, 300))), "malformed"))
     c = mqtt.Client(mqtt.CallbackAPIVersion.VERSION2, client_id="fuzzer")
+    c.max_inflight_messages_set(1000)
     host, port = address.split(":")
     c.connect(host, int(port))
     c.loop_start()
-    c.max_inflight_messages_set(1000)
     for info in [c.publish(t.robot(rid, leaf), payload, qos=1) for rid, leaf, payload, _ in msgs]:
         info.wait_for_publish(10)
     c.disconnect()
@@ -269,3 +269,42 @@ def test_emulator_arc_is_exact():
             if abs(omega) > 1e-6:
                 assert math.hypot(x1 - cx, y1 - cy) == pytest.approx(abs(1.5 / omega), rel=1e-12)
         assert th1 == pytest.approx(th + omega * 0.1, abs=1e-15)
+
+
+def test_cli_hybrid_then_replay(broker, tmp_path, capsys):
+    from wallchaos.cli import main
+
+    stop = _emulators(broker.address, ["a", "b"], "cli")
+    out = tmp_path / "run.nc"
+    try:
+        rc = main(["hybrid", "--broker", broker.address, "--run", "cli", "--wall", "square", "--phi", "0.75pi",
+                   "--virtual", "4", "--real", "a,b", "--periods", "3", "--mode", "lockstep", "--steps", "50",
+                   "--timeout", "5", "--out", str(out)])
+    finally:
+        stop.set()
+    assert rc == 0 and out.is_file() and "50 ticks" in capsys.readouterr().out
+    assert main(["replay", str(out)]) == 0 and "identical" in capsys.readouterr().out
+    # a tampered record is caught
+    import xarray as xr
+
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        bad = ds.load()
+    bad["s"].values[20, 1] = np.nextafter(bad["s"].values[20, 1], 10)
+    bad.to_netcdf(tmp_path / "bad.nc", engine="h5netcdf")
+    assert main(["replay", str(tmp_path / "bad.nc")]) == 1
+    assert main(["hybrid", "--broker", "nohost", "--phi", "0.75pi", "--virtual", "1", "--steps", "2",
+                 "--out", str(tmp_path / "x.nc")]) == 2
+    assert not (tmp_path / "x.nc").exists()
+
+
+def test_figures_draw_a_record(tmp_path):
+    pytest.importorskip("matplotlib")
+    from wallchaos.hybrid.figures import plot_latency, plot_staleness, write_hybrid_animation, write_timing_figure
+
+    ds = _local(build_hybrid(**RUN, real="a,b", steps=20))
+    ax = plot_latency(ds)
+    assert len(ax.lines) == 2 and ax.get_ylabel() == "round trip [ms]"
+    assert len(plot_staleness(ds).lines) == 2
+    write_timing_figure(ds, tmp_path / "t.png")
+    write_hybrid_animation(ds, tmp_path / "a.gif", stride=5)
+    assert (tmp_path / "t.png").stat().st_size > 0 and (tmp_path / "a.gif").stat().st_size > 0
