@@ -68,6 +68,8 @@ def register(sub) -> None:
     t = p.add_argument_group("timing")
     t.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
                    help="lockstep: each tick waits for every live real robot; realtime: a tick every Δt seconds")
+    t.add_argument("--pace", action="store_true",
+                   help="lockstep: no faster than one tick per Δt of wall-clock time (realtime always is)")
     t.add_argument("--timeout", type=float, default=config.HYBRID_TIMEOUT,
                    help="s: lockstep wait per tick / real-time age beyond which a pose is stale")
     t.add_argument("--lost-after", type=int, default=config.HYBRID_LOST_AFTER,
@@ -112,7 +114,7 @@ def _hybrid(a) -> int:
     kw = {k: (None if getattr(a, k) is None else _floats(k, getattr(a, k))) for k in ("x0", "y0", "theta0")}
     ds = hybrid(_broker(a), wall_from_args(a), phi=a.phi, virtual=a.virtual, real=a.real, periods=a.periods,
                 mode=a.mode, v=a.v, alpha=a.alpha, R=a.R, r=a.r, dt=a.dt, law=a.law, radius=a.radius,
-                placement=a.placement, seed=a.seed, timeout=a.timeout, lost_after=a.lost_after, run=a.run,
+                placement=a.placement, seed=a.seed, pace=a.pace, timeout=a.timeout, lost_after=a.lost_after, run=a.run,
                 register_timeout=a.register_timeout, out=a.out, progress=a.progress, **kw, **time_kwargs(a))
     lat = ds["latency"].values
     print(f"hybrid: {ds.sizes['tick']} ticks, {ds.sizes['robot']} robots ({a.virtual} virtual), "

@@ -56,6 +56,7 @@ class HybridSetup:
     timeout: float          #: s: lockstep wait per tick; real time: a pose older than this is stale
     lost_after: int         #: consecutive stale ticks after which a real robot is lost
     run: str                #: the run's name, a topic level
+    pace: bool = False      #: lockstep: also start tick n no earlier than t₀ + nΔt of the wall clock
 
     @property
     def n_real(self) -> int:
@@ -72,7 +73,7 @@ class HybridSetup:
 
     def attrs(self) -> dict:
         a = dict(self.swarm.attrs())
-        a.update(mode=self.mode, timeout=self.timeout, lost_after=self.lost_after, run=self.run,
+        a.update(mode=self.mode, pace=int(self.pace), timeout=self.timeout, lost_after=self.lost_after, run=self.run,
                  n_virtual=self.n_virtual, real_ids=",".join(self.real_ids), law=self.swarm.law.name,
                  wall_json=self.swarm.wall.to_json())
         for k in ("phi", "v", "alpha", "R", "r", "radius"):
@@ -98,7 +99,7 @@ def parse_real(real) -> tuple:
 def build_hybrid(wall="square", *, phi, virtual: int = 0, real=None, periods=None, mode: str = "lockstep",
                  steps=None, t_max=None, dt=None, v=None, alpha=None, R=None, r=None, radius=None,
                  placement=None, x0=None, y0=None, theta0=None, seed=None, law="linear", timeout=None,
-                 lost_after=None, run: str = "run") -> HybridSetup:
+                 lost_after=None, run: str = "run", pace: bool = False) -> HybridSetup:
     """Validate a hybrid run: ``virtual`` robots placed as in :func:`wallchaos.swarm.swarm`, real ids ``real``.
 
     Robot parameters are one value for every robot; the real robots' start poses come from
@@ -133,7 +134,7 @@ def build_hybrid(wall="square", *, phi, virtual: int = 0, real=None, periods=Non
                      y0=np.concatenate([ys, np.full(nr, lo - config.HYBRID_PARK_DEPTH)]).tolist(),
                      theta0=np.concatenate([ths, np.zeros(nr)]).tolist(), **common)
     return HybridSetup(swarm=sw, n_virtual=nv, real_ids=ids, mode=mode, timeout=float(timeout),
-                       lost_after=int(lost_after), run=run)
+                       lost_after=int(lost_after), run=run, pace=bool(pace) or mode == "realtime")
 
 
 # --- a real robot's command ------------------------------------------------------------------

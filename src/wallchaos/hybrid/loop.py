@@ -200,7 +200,7 @@ def run_loop(setup: HybridSetup, transport, *, register_timeout: float | None = 
         for tick in range(sw.steps):
             with inbox.cond:
                 inbox.tick = tick
-            if realtime:
+            if setup.pace:
                 wait = start + tick * dt - inbox.elapsed()
                 if wait > 0:
                     sleep(wait)

@@ -128,6 +128,7 @@ def setup_of(ds: xr.Dataset) -> HybridSetup:
     return build_hybrid(swarm_wall(ds), virtual=nv, real=real, periods=None if periods is None else int(periods),
                         mode=str(a["mode"]), steps=int(ds.sizes["tick"]), dt=float(a["dt"]), law=str(a["law"]),
                         timeout=float(a["timeout"]), lost_after=int(a["lost_after"]), run=str(a["run"]),
+                        pace=bool(int(a.get("pace", 0))),
                         **kw, **start)
 
 

@@ -31,7 +31,7 @@ def run_hybrid(setup, transport, *, out=None, register_timeout=None, on_tick=Non
 def hybrid(broker, wall="square", *, phi, virtual: int = 0, real=None, periods=None, mode: str = "lockstep",
            steps=None, t_max=None, dt=None, v=None, alpha=None, R=None, r=None, radius=None, placement=None,
            x0=None, y0=None, theta0=None, seed=None, law="linear", timeout=None, lost_after=None,
-           run: str = "run", username=None, password=None, tls_ca=None, tls_cert=None, tls_key=None,
+           run: str = "run", pace: bool = False, username=None, password=None, tls_ca=None, tls_cert=None, tls_key=None,
            tls_insecure: bool = False, register_timeout=None, on_tick=None, out=None,
            progress: bool = False) -> xr.Dataset:
     """A swarm of ``virtual`` simulated robots and the real robots ``real`` over the MQTT broker ``broker``.
@@ -51,6 +51,9 @@ def hybrid(broker, wall="square", *, phi, virtual: int = 0, real=None, periods=N
     mode : {"lockstep", "realtime"}
         Lockstep waits each tick for every live real robot's pose (at most ``timeout`` s);
         real time ticks every Δt seconds of wall-clock time with the latest poses.
+    pace : bool
+        Lockstep only: also wait for the wall clock (tick n no earlier than nΔt s after
+        tick 0), i.e. lockstep at 1/Δt ticks per second at most.
     timeout, lost_after :
         The stale/lost policy (docs/hybrid.md); defaults ``config.HYBRID_TIMEOUT`` and
         ``config.HYBRID_LOST_AFTER``.
@@ -73,7 +76,7 @@ def hybrid(broker, wall="square", *, phi, virtual: int = 0, real=None, periods=N
     setup = build_hybrid(wall, phi=phi, virtual=virtual, real=real, periods=periods, mode=mode, steps=steps,
                          t_max=t_max, dt=dt, v=v, alpha=alpha, R=R, r=r, radius=radius, placement=placement,
                          x0=x0, y0=y0, theta0=theta0, seed=seed, law=law, timeout=timeout, lost_after=lost_after,
-                         run=run)
+                         run=run, pace=pace)
     return run_hybrid(setup, MqttTransport(opts, setup), out=out, register_timeout=register_timeout,
                       on_tick=on_tick, progress=progress, attrs={"broker": f"{opts.host}:{opts.port}"})
 
