@@ -43,7 +43,8 @@ def _emulators(address, ids, run, **kw):
 
 
 def _local(setup, ids=("a", "b")):
-    return run_hybrid(setup, LocalTransport({i: EmulatedRobot(i, *STARTS[i]) for i in ids}))
+    # register_timeout 0: a listed robot that is not among ``ids`` never registers (absent)
+    return run_hybrid(setup, LocalTransport({i: EmulatedRobot(i, *STARTS[i]) for i in ids}), register_timeout=0)
 
 
 def _same(a, b, names=SIMULATED + ("status",)):

@@ -168,8 +168,9 @@ def emulate(broker, ids, *, run: str = "run", x0=0.0, y0=-2.0, theta0=0.0, laten
         def on_connect(client, userdata, flags, reason_code, properties, robot=robot):
             if reason_code.is_failure:
                 return
+            # (it drives by the bridge's commands: a robot with its own controller also subscribes to scan)
             client.subscribe([(topics.clock, qos["clock"]), (topics.robot(robot.id, "cmd"), qos["cmd"]),
-                              (topics.robot(robot.id, "scan"), qos["scan"]), (topics.status, 1)])
+                              (topics.status, 1)])
             client.publish(topics.robot(robot.id, "register"), robot.register(), qos=qos["register"])
 
         def on_message(client, userdata, msg, robot=robot, seen_running=seen_running):

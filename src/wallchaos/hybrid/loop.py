@@ -51,6 +51,7 @@ class Inbox:
         self.rejoined: set = set()
         self.latest: dict = {}          # id -> (msg, recv) the newest accepted pose
         self.tick = 0                   # the tick being computed (a pose from a later tick is out of range)
+        self.fresh_ids: set = set()     # robots with a pose for self.tick (see set_tick)
         self.clock_sent: dict = {}      # tick -> wall time the clock for it was published
         self.rejected = Counter()
         self.reject_log: list = []      # (time, reason, topic id, detail)
@@ -113,6 +114,13 @@ class Inbox:
         if old is not None and old[0]["tick"] > k:
             return  # an older pose after a newer one: logged, not used
         self.latest[robot_id] = (msg, recv)
+        if k == self.tick:
+            self.fresh_ids.add(robot_id)
+
+    def set_tick(self, tick: int):
+        with self.cond:
+            self.tick = tick
+            self.fresh_ids = {rid for rid, (msg, _) in self.latest.items() if msg["tick"] == tick}
 
     def fresh(self, robot_id: str, tick: int) -> bool:
         got = self.latest.get(robot_id)
@@ -198,8 +206,7 @@ def run_loop(setup: HybridSetup, transport, *, register_timeout: float | None = 
     start = inbox.elapsed()
     try:
         for tick in range(sw.steps):
-            with inbox.cond:
-                inbox.tick = tick
+            inbox.set_tick(tick)
             if setup.pace:
                 wait = start + tick * dt - inbox.elapsed()
                 if wait > 0:
@@ -276,22 +283,25 @@ def run_loop(setup: HybridSetup, transport, *, register_timeout: float | None = 
 def _wait_lockstep(inbox: Inbox, transport, clock: bytes, tick: int, status, timeout: float):
     """Until every registered real robot that is not lost (or has registered again) has a pose for ``tick``.
 
-    At most ``timeout`` s. A transport that reconnected meanwhile, or a robot that
-    registered again, may have missed the clock: it is published again (outside the inbox's lock, which the transport's thread takes).
+    At most ``timeout`` s. After a reconnection of the bridge or a robot's registration
+    (which change whom to wait for) the clock may have been missed: it is published again,
+    outside the inbox's lock (the transport's thread takes that lock).
     """
     deadline = inbox.now() + timeout
     ids = inbox.setup.real_ids
-    seen = inbox.connections
+    seen = None
     while True:
+        republish = False
         with inbox.cond:
-            waiting = [rid for k, rid in enumerate(ids) if rid in inbox.registered and not inbox.fresh(rid, tick)
-                       and (status[k] != LOST or rid in inbox.rejoined)]
+            if inbox.connections != seen:
+                republish = seen is not None  # not on the first pass: the clock has just gone out
+                seen = inbox.connections
+                need = {rid for k, rid in enumerate(ids)
+                        if rid in inbox.registered and (status[k] != LOST or rid in inbox.rejoined)}
             left = deadline - inbox.now()
-            if not waiting or left <= 0:
+            if need <= inbox.fresh_ids or left <= 0:
                 return
-            again = inbox.connections != seen
-            seen = inbox.connections
-            if not again:
+            if not republish:
                 inbox.cond.wait(min(left, 0.05))
-        if again:
+        if republish:
             transport.publish("clock", clock)
