@@ -40,8 +40,8 @@ import numpy as np
 SRC = Path(__file__).resolve().parent.parent / "src"
 sys.path.insert(0, str(SRC))
 
-from wallchaos.hybrid import LocalTransport, build_hybrid, hybrid  # noqa: E402
-from wallchaos.hybrid.core import LIVE, STALE, Stepper  # noqa: E402
+from wallchaos.hybrid import LocalTransport, build_hybrid, hybrid
+from wallchaos.hybrid.core import LIVE, STALE, Stepper
 
 
 def _free_port():

@@ -12,16 +12,27 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mqtt_broker import PASSWORD, USER
 
 import wallchaos as wc
-from wallchaos.hybrid import (SIMULATED, EmulatedRobot, advance, LocalTransport, build_hybrid, differences, emulate, hybrid,
-                              parse_broker, replay, replay_file, run_hybrid)
+from wallchaos.hybrid import (
+    SIMULATED,
+    EmulatedRobot,
+    LocalTransport,
+    advance,
+    build_hybrid,
+    differences,
+    emulate,
+    hybrid,
+    parse_broker,
+    replay,
+    replay_file,
+    run_hybrid,
+)
 from wallchaos.hybrid.core import LIVE, LOST, STALE
 from wallchaos.hybrid.loop import EVENTS
 from wallchaos.hybrid.schema import REASONS, Topics, encode
 from wallchaos.model.params import ParameterError
-
-from mqtt_broker import PASSWORD, USER
 
 pytestmark = pytest.mark.timeout(120)
 
@@ -220,6 +231,23 @@ def test_credentials_are_required_on_a_password_listener(broker):
     assert ds.sizes["tick"] == 3 and ds.attrs["broker"] == auth
 
 
+def test_tls_with_a_generated_ca(broker):
+    if broker.tls_port is None:
+        pytest.skip("openssl is not installed: no certificates for the TLS listener")
+    tls = f"127.0.0.1:{broker.tls_port}"
+    with pytest.raises(ParameterError, match="refused"):  # plain MQTT to a TLS listener
+        hybrid(tls, **RUN, steps=3, run="tls")
+    stop = threading.Event()
+    t = threading.Thread(target=emulate, args=(parse_broker(tls, tls_ca=str(broker.ca)), ["a"]),
+                         kwargs=dict(run="tls", x0=5.0, stop=stop), daemon=True)
+    t.start()
+    try:
+        ds = hybrid(tls, **RUN, real="a", steps=20, run="tls", tls_ca=str(broker.ca), timeout=5.0)
+    finally:
+        stop.set()
+    assert (ds["status"].values[:, 4] == LIVE).all()
+
+
 def test_clients_set_tcp_nodelay_and_connect_out_only(broker):
     from wallchaos.hybrid.mqtt import connect, make_client
 
@@ -300,7 +328,12 @@ def test_cli_hybrid_then_replay(broker, tmp_path, capsys):
 
 def test_figures_draw_a_record(tmp_path):
     pytest.importorskip("matplotlib")
-    from wallchaos.hybrid.figures import plot_latency, plot_staleness, write_hybrid_animation, write_timing_figure
+    from wallchaos.hybrid.figures import (
+        plot_latency,
+        plot_staleness,
+        write_hybrid_animation,
+        write_timing_figure,
+    )
 
     ds = _local(build_hybrid(**RUN, real="a,b", steps=20))
     ax = plot_latency(ds)

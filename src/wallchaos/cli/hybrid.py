@@ -5,8 +5,14 @@ from __future__ import annotations
 import sys
 
 from wallchaos import config
-from wallchaos.cli._common import add_command, add_robot_options, add_time_options, add_wall_options, time_kwargs, \
-    wall_from_args
+from wallchaos.cli._common import (
+    add_command,
+    add_robot_options,
+    add_time_options,
+    add_wall_options,
+    time_kwargs,
+    wall_from_args,
+)
 from wallchaos.model.params import ParameterError
 
 
@@ -109,6 +115,8 @@ def register(sub) -> None:
 
 
 def _hybrid(a) -> int:
+    import numpy as np
+
     from wallchaos.hybrid import hybrid
 
     kw = {k: (None if getattr(a, k) is None else _floats(k, getattr(a, k))) for k in ("x0", "y0", "theta0")}
@@ -119,9 +127,7 @@ def _hybrid(a) -> int:
     lat = ds["latency"].values
     print(f"hybrid: {ds.sizes['tick']} ticks, {ds.sizes['robot']} robots ({a.virtual} virtual), "
           f"{ds.sizes['message']} poses, {int(ds['rejected'].sum())} rejected -> {a.out}")
-    if (lat == lat).any():
-        import numpy as np
-
+    if np.isfinite(lat).any():
         print(f"hybrid: pose round trip p50 {np.nanpercentile(lat, 50) * 1e3:.2f} ms, "
               f"p99 {np.nanpercentile(lat, 99) * 1e3:.2f} ms")
     return 0

@@ -7,13 +7,38 @@ run's record; :func:`replay_file` re-runs a record in pure simulation. The core
 one transport (:mod:`~wallchaos.hybrid.mqtt`). See docs/hybrid.md.
 """
 
-from wallchaos.hybrid.core import MODES, STATUS, Command, HybridSetup, build_hybrid, robot_command
+from wallchaos.hybrid.core import (
+           MODES,
+           STATUS,
+           Command,
+           HybridSetup,
+           build_hybrid,
+           robot_command,
+)
 from wallchaos.hybrid.emulator import EmulatedRobot, advance, emulate
 from wallchaos.hybrid.loop import LocalTransport
 from wallchaos.hybrid.mqtt import BrokerOptions, parse_broker
 from wallchaos.hybrid.record import SIMULATED, differences, replay, setup_of
 from wallchaos.hybrid.run import hybrid, replay_file, run_hybrid
 
-__all__ = ["hybrid", "replay_file", "run_hybrid", "replay", "differences", "setup_of", "SIMULATED", "build_hybrid",
-           "HybridSetup", "MODES", "STATUS", "Command", "robot_command", "EmulatedRobot", "advance", "emulate",
-           "LocalTransport", "BrokerOptions", "parse_broker"]
+__all__ = [
+           "MODES",
+           "SIMULATED",
+           "STATUS",
+           "BrokerOptions",
+           "Command",
+           "EmulatedRobot",
+           "HybridSetup",
+           "LocalTransport",
+           "advance",
+           "build_hybrid",
+           "differences",
+           "emulate",
+           "hybrid",
+           "parse_broker",
+           "replay",
+           "replay_file",
+           "robot_command",
+           "run_hybrid",
+           "setup_of",
+]

@@ -26,15 +26,32 @@ from wallchaos._numba_cache import njit
 from wallchaos.hybrid.schema import check_robot_id
 from wallchaos.integrate.rk4 import run_rows
 from wallchaos.model.laws import omega_kernel
-from wallchaos.model.params import ParameterError, RobotParams, check_positive, check_steps
-from wallchaos.model.walls import get_wall
+from wallchaos.model.params import (
+    ParameterError,
+    RobotParams,
+    check_positive,
+    check_steps,
+)
 from wallchaos.model.rows import N_STATE, P_ALPHA, P_LAW, P_SET, P_V, state_rows
+from wallchaos.model.walls import get_wall
 from wallchaos.swarm.cells import GRID_SIZE
 from wallchaos.swarm.setup import SwarmSetup, build_setup
 from wallchaos.swarm.step import run_chunk
 
-__all__ = ["MODES", "STATUS", "VIRTUAL", "LIVE", "STALE", "LOST", "ABSENT", "HybridSetup", "build_hybrid",
-           "Stepper", "Command", "robot_command"]
+__all__ = [
+    "ABSENT",
+    "LIVE",
+    "LOST",
+    "MODES",
+    "STALE",
+    "STATUS",
+    "VIRTUAL",
+    "Command",
+    "HybridSetup",
+    "Stepper",
+    "build_hybrid",
+    "robot_command",
+]
 
 MODES = ("lockstep", "realtime")
 

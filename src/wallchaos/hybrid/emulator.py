@@ -23,7 +23,7 @@ from wallchaos import config
 from wallchaos.hybrid.schema import Topics, check_robot_id, encode
 from wallchaos.model.params import ParameterError, check_finite
 
-__all__ = ["advance", "EmulatedRobot", "emulate"]
+__all__ = ["EmulatedRobot", "advance", "emulate"]
 
 
 def advance(x: float, y: float, theta: float, omega: float, v: float, dt: float):

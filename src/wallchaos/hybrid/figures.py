@@ -13,8 +13,14 @@ from wallchaos.hybrid.core import LIVE, LOST, STALE
 from wallchaos.plots.animation import render_frames
 from wallchaos.plots.swarm import plot_swarm_frame
 
-__all__ = ["as_swarm", "plot_hybrid_frame", "write_hybrid_animation", "plot_latency", "plot_staleness",
-           "write_timing_figure"]
+__all__ = [
+    "as_swarm",
+    "plot_hybrid_frame",
+    "plot_latency",
+    "plot_staleness",
+    "write_hybrid_animation",
+    "write_timing_figure",
+]
 
 _REAL = "#2ca02c"
 _STATUS_COLOUR = {STALE: "#ff7f0e", LOST: "#d62728"}
@@ -92,7 +98,7 @@ def plot_staleness(ds: xr.Dataset, ax=None):
     t = ds["t"].values
     st = ds["status"].values
     for j in _real_rows(ds):
-        line, = ax.plot(t, ds["age"].values[:, j] * 1e3, lw=1, label=str(ds["robot_id"].values[j]))
+        ax.plot(t, ds["age"].values[:, j] * 1e3, lw=1, label=str(ds["robot_id"].values[j]))
         for code, colour in _STATUS_COLOUR.items():
             sel = st[:, j] == code
             if sel.any():

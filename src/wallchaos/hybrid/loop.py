@@ -29,10 +29,18 @@ from collections import Counter
 import numpy as np
 
 from wallchaos import config
-from wallchaos.hybrid.core import ABSENT, LIVE, LOST, STALE, VIRTUAL, HybridSetup, Stepper
+from wallchaos.hybrid.core import (
+    ABSENT,
+    LIVE,
+    LOST,
+    STALE,
+    VIRTUAL,
+    HybridSetup,
+    Stepper,
+)
 from wallchaos.hybrid.schema import REASONS, Rejected, decode, encode
 
-__all__ = ["Inbox", "LocalTransport", "TickRecord", "run_loop", "EVENTS"]
+__all__ = ["EVENTS", "Inbox", "LocalTransport", "TickRecord", "run_loop"]
 
 #: Event kinds in the record.
 EVENTS = ("registered", "stale", "lost", "live", "offline", "disconnected", "reconnected", "late")
@@ -45,6 +53,7 @@ class Inbox:
         self.setup = setup
         self.now = now
         self.t0 = now()
+        self.epoch = time.time()        # the Unix time of t0: relates the robots' stamps to the bridge's times
         self.cond = threading.Condition()
         self.ids = set(setup.real_ids)
         self.registered: set = set()
@@ -111,6 +120,8 @@ class Inbox:
         self.messages.append((row, k, recv, float(msg["stamp"]), float(msg["x"]), float(msg["y"]),
                               float(msg["theta"]), latency))
         old = self.latest.get(robot_id)
+        if k < self.tick and self.setup.mode == "lockstep":
+            self.events.append((recv, self.tick, row, EVENTS.index("late")))  # after its tick's timeout
         if old is not None and old[0]["tick"] > k:
             return  # an older pose after a newer one: logged, not used
         self.latest[robot_id] = (msg, recv)

@@ -18,7 +18,7 @@ from wallchaos import config
 from wallchaos.hybrid.schema import QOS, Topics, encode
 from wallchaos.model.params import ParameterError
 
-__all__ = ["BrokerOptions", "parse_broker", "make_client", "MqttTransport"]
+__all__ = ["BrokerOptions", "MqttTransport", "make_client", "parse_broker"]
 
 
 @dataclass(frozen=True)
@@ -148,6 +148,9 @@ class MqttTransport:
         def on_disconnect(client, userdata, flags, reason_code, properties):
             if self.connected:
                 inbox.event("disconnected")
+            elif not ready.is_set():  # dropped before CONNACK: a TLS or protocol mismatch
+                self.refused = f"connection closed before it was accepted ({reason_code})"
+                ready.set()
 
         def on_message(client, userdata, msg):
             parsed = t.parse(msg.topic)

@@ -20,7 +20,7 @@ from wallchaos.hybrid.loop import EVENTS, TickRecord
 from wallchaos.hybrid.schema import REASONS
 from wallchaos.model.params import ParameterError
 
-__all__ = ["record_dataset", "replay", "differences", "SIMULATED", "setup_of"]
+__all__ = ["SIMULATED", "differences", "record_dataset", "replay", "setup_of"]
 
 #: The (tick, robot) variables a replay recomputes; they must match the record bit for bit.
 SIMULATED = ("x", "y", "theta", "s", "seen", "kind", "segment", "overlaps", "omega", "v_cmd")
@@ -96,7 +96,8 @@ def record_dataset(setup: HybridSetup, rec, inbox, stepper: Stepper, attrs: dict
     data.update({k: ("rejection", v) for k, v in rj.items()})
     coords = {"tick": np.arange(n_t), "t": ("tick", np.arange(n_t) * sw.dt), "robot": np.arange(sw.n),
               "robot_id": ("robot", np.array(setup.ids, dtype=str)), "reason": np.array(REASONS, dtype=str)}
-    a = {"model": "wallchaos hybrid run (docs/hybrid.md)", "schema": 1, "ring_length": sw.ring_length}
+    a = {"model": "wallchaos hybrid run (docs/hybrid.md)", "schema": 1, "ring_length": sw.ring_length,
+         "bridge_epoch": inbox.epoch}
     a.update(setup.attrs())
     a.update(attrs or {})
     ds = xr.Dataset(data, coords=coords, attrs=a)

@@ -13,7 +13,7 @@ from wallchaos.hybrid.record import differences, record_dataset, replay
 from wallchaos.io import check_output, write_dataset
 from wallchaos.model.params import ParameterError
 
-__all__ = ["hybrid", "run_hybrid", "replay_file"]
+__all__ = ["hybrid", "replay_file", "run_hybrid"]
 
 
 def run_hybrid(setup, transport, *, out=None, register_timeout=None, on_tick=None, progress: bool = False,

@@ -14,8 +14,9 @@ import re
 from dataclasses import dataclass
 
 from wallchaos import config
+from wallchaos.model.params import ParameterError
 
-__all__ = ["SCHEMA", "REASONS", "Rejected", "Topics", "QOS", "decode", "encode", "check_robot_id"]
+__all__ = ["QOS", "REASONS", "SCHEMA", "Rejected", "Topics", "check_robot_id", "decode", "encode"]
 
 SCHEMA = config.HYBRID_SCHEMA
 
@@ -54,8 +55,6 @@ class Rejected(Exception):
 def check_robot_id(text) -> str:
     """A robot id: 1 to 32 letters, digits, '_' or '-' (it is a topic level)."""
     if not isinstance(text, str) or not _ID.match(text):
-        from wallchaos.model.params import ParameterError
-
         raise ParameterError(f"a real robot id must be 1-32 letters, digits, '_' or '-', got {text!r}")
     return text
 
