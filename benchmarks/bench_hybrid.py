@@ -14,6 +14,9 @@ per second (Δt = 1/f) for ``--seconds``. It prints, over every live robot-tick:
   addition to a pure run of the same swarm paced at f, which takes ticks·Δt exactly);
 - the bridge's busy time per tick (step + publishing) against the pure engine's step of
   the same 2N-robot swarm (measured in the same run, median of repeats);
+- CPU time per tick of the bridge's process (its network thread included) and of the
+  emulator processes together (the machine may be shared: CPU time says what idle cores
+  would need, wall-clock latency what this machine gave);
 - stale robot-ticks (a pose later than the timeout) and the load average.
 
 Aims (issue 16): p99 < 5 ms for 100 robots at 10 Hz in lockstep; the bridge adding at most
@@ -26,6 +29,7 @@ import argparse
 import getpass
 import json
 import os
+import resource
 import shutil
 import socket
 import statistics
@@ -80,6 +84,10 @@ def _pure_step(n_real, dt, repeats=200):
     return statistics.median(times)
 
 
+def _cpu(a, b):
+    return (b.ru_utime + b.ru_stime) - (a.ru_utime + a.ru_stime)
+
+
 def _periods(n_real):
     return max(3, int(np.ceil(2 * n_real * 2.5 / 10.0)))
 
@@ -101,13 +109,17 @@ def bench(port, n_real, rate, seconds, procs):
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
     try:
         t0 = time.perf_counter()
+        cpu0 = resource.getrusage(resource.RUSAGE_SELF)
         ds = hybrid(f"127.0.0.1:{port}", "square", phi="0.75pi", virtual=n_real, real=ids, periods=periods,
                     steps=steps, dt=dt, mode="lockstep", pace=True, timeout=0.5, lost_after=1000, run=run,
                     register_timeout=60)
         wall_total = time.perf_counter() - t0
+        cpu1 = resource.getrusage(resource.RUSAGE_SELF)
+        kids0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     finally:
         for p in emus:
             p.wait(30)
+    kids1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     st = ds["status"].values[:, n_real:]
     lat = ds["latency"].values[:, n_real:][st == LIVE]
     tick_wall = ds["tick_wall"].values
@@ -119,6 +131,7 @@ def bench(port, n_real, rate, seconds, procs):
             "p50_ms": float(np.percentile(lat, 50) * 1e3), "p99_ms": float(np.percentile(lat, 99) * 1e3),
             "max_ms": float(lat.max() * 1e3), "msgs_per_s": (n_in + n_out) / span,
             "behind": wall / (steps * dt) - 1.0, "busy_ms": float(np.median(ds["tick_cost"].values) * 1e3),
+            "bridge_cpu_ms": _cpu(cpu0, cpu1) / steps * 1e3, "emulator_cpu_ms": _cpu(kids0, kids1) / steps * 1e3,
             "pure_step_ms": _pure_step(n_real, dt) * 1e3, "stale": int((st == STALE).sum()),
             "wall_s_with_registration": wall_total}
 
@@ -141,14 +154,15 @@ def main(argv=None):
     rows = []
     try:
         print(f"{'real':>5} {'Hz':>4} {'ticks':>5} {'p50 ms':>7} {'p99 ms':>7} {'max ms':>7} {'msg/s':>8} "
-              f"{'behind':>7} {'busy ms':>8} {'pure ms':>8} {'stale':>5}")
+              f"{'behind':>7} {'busy ms':>8} {'pure ms':>8} {'cpu br':>7} {'cpu emu':>7} {'stale':>5}")
         for n in a.robots:
             for rate in a.rates:
                 r = bench(port, n, rate, a.seconds, a.procs)
                 rows.append(r)
                 print(f"{n:>5} {rate:>4} {r['ticks']:>5} {r['p50_ms']:>7.2f} {r['p99_ms']:>7.2f} {r['max_ms']:>7.1f} "
                       f"{r['msgs_per_s']:>8.0f} {r['behind'] * 100:>6.1f}% {r['busy_ms']:>8.2f} "
-                      f"{r['pure_step_ms']:>8.3f} {r['stale']:>5}", flush=True)
+                      f"{r['pure_step_ms']:>8.3f} {r['bridge_cpu_ms']:>7.2f} {r['emulator_cpu_ms']:>7.2f} {r['stale']:>5}",
+                      flush=True)
     finally:
         proc.terminate()
         proc.wait(10)

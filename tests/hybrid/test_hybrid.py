@@ -86,6 +86,12 @@ def test_lockstep_over_mqtt_equals_pure_simulation_and_replay_bit_for_bit(broker
     assert (ds["seen"].values[:, 4:] >= 0).any() and np.isin(ds["seen"].values[:, :4], [4, 5]).any()
     # a real robot's command is the turn rate the engine gave its disc
     assert np.all(np.isfinite(ds["latency"].values[:, 4:])) and np.isnan(ds["latency"].values[:, :4]).all()
+    import xarray as xr
+
+    from wallchaos.labels import unlabelled
+
+    with xr.open_dataset(tmp_path / "run.nc", engine="h5netcdf") as f:
+        assert unlabelled(f) == [] and f.attrs["mode"] == "lockstep" and f.attrs["real_ids"] == "a,b"
     again, bad = replay_file(tmp_path / "run.nc", out=tmp_path / "replay.nc")
     assert bad == []
     _same(ds, again, SIMULATED)
