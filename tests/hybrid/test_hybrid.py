@@ -206,7 +206,7 @@ def test_fuzzed_bad_messages_change_nothing_and_are_counted(broker):
 
 
 def test_realtime_records_latency_and_staleness(broker):
-    stop = _emulators(broker.address, ["a", "b"], "rt", mode="realtime", latency=0.02, jitter=0.01, drop=0.25,
+    stop = _emulators(broker.address, ["a", "b"], "rt", latency=0.02, jitter=0.01, drop=0.25,
                       seed=3, pose_noise=1e-3, clock_skew=0.5)
     try:
         ds = hybrid(broker.address, **RUN, real="a,b", t_max=3.0, mode="realtime", timeout=0.15, run="rt")

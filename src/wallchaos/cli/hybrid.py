@@ -96,7 +96,6 @@ def register(sub) -> None:
     e.add_argument("--x0", default="0", help="starting x (one value or one per id)")
     e.add_argument("--y0", default="-2", help="starting y (one value or one per id)")
     e.add_argument("--theta0", default="0", help="starting θ")
-    e.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep", help="the run's mode (QoS)")
     e.add_argument("--latency", type=float, default=0.0, help="s added before each pose is sent")
     e.add_argument("--jitter", type=float, default=0.0, help="s: a uniform extra delay in [0, jitter)")
     e.add_argument("--drop", type=float, default=0.0, help="probability a pose is not sent")
@@ -139,7 +138,7 @@ def _emulate(a) -> int:
     ids = [q.strip() for q in a.id.split(",") if q.strip()]
     counts = emulate(_broker(a), ids, run=a.run, x0=_floats("x0", a.x0), y0=_floats("y0", a.y0),
                      theta0=_floats("theta0", a.theta0), latency=a.latency, jitter=a.jitter, drop=a.drop,
-                     pose_noise=a.pose_noise, clock_skew=a.clock_skew, seed=a.seed, mode=a.mode, max_time=a.max_time)
+                     pose_noise=a.pose_noise, clock_skew=a.clock_skew, seed=a.seed, max_time=a.max_time)
     for rid, c in counts.items():
         print(f"emulate-robot {rid}: {c['clocks']} clocks, {c['poses']} poses, {c['cmds']} commands")
     return 0

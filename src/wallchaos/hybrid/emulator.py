@@ -132,7 +132,7 @@ class _Later:
 
 def emulate(broker, ids, *, run: str = "run", x0=0.0, y0=-2.0, theta0=0.0, latency: float = 0.0,
             jitter: float = 0.0, drop: float = 0.0, pose_noise: float = 0.0, clock_skew: float = 0.0,
-            seed=None, mode: str = "lockstep", stop: threading.Event | None = None, max_time: float | None = None,
+            seed=None, stop: threading.Event | None = None, max_time: float | None = None,
             ready: threading.Event | None = None) -> dict:
     """Emulate robots ``ids`` (one MQTT connection each) until the bridge finishes, ``stop`` or ``max_time``.
 
@@ -149,7 +149,7 @@ def emulate(broker, ids, *, run: str = "run", x0=0.0, y0=-2.0, theta0=0.0, laten
         if not (math.isfinite(val) and val >= 0):
             raise ParameterError(f"{name} must be a time >= 0 in seconds, got {val!r}")
     starts = [np.broadcast_to(np.asarray(q, np.float64), (len(ids),)) for q in (x0, y0, theta0)]
-    qos = QOS[mode]
+    qos = QOS
     topics = Topics(run)
     stop = stop or threading.Event()
     seeds = np.random.SeedSequence(seed).spawn(len(ids))

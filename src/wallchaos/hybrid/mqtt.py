@@ -112,7 +112,7 @@ class MqttTransport:
         self.options = options
         self.setup = setup
         self.topics = Topics(setup.run)
-        self.qos = QOS[setup.mode]
+        self.qos = QOS
         self.client = None
         self.inbox = None
         self.connected = 0

@@ -34,13 +34,13 @@ _FROM_ROBOT = {
 _INTEGER = ("tick",)
 _ID = re.compile(r"^[A-Za-z0-9_-]{1,32}$")
 
-#: MQTT QoS per topic: clock, poses and commands are QoS 1 in lockstep (a lost one would stall
-#: a tick until its timeout) and QoS 0 in real time (a late one is worth less than the next);
-#: registration and liveness are always QoS 1, the bridge's status is retained.
-QOS = {
-    "lockstep": {"clock": 1, "pose": 1, "scan": 1, "cmd": 1, "register": 1, "live": 1, "status": 1},
-    "realtime": {"clock": 0, "pose": 0, "scan": 0, "cmd": 0, "register": 1, "live": 1, "status": 1},
-}
+#: MQTT QoS per topic. Clients use clean sessions, so the broker keeps nothing for a client
+#: that is away and QoS 1 would only add an acknowledgement per message on a live TCP
+#: connection (measured: 30 % more bridge CPU for 100 robots): the per-tick topics are QoS 0,
+#: and a tick lost in a disconnection is recovered by the protocol (the clock is published
+#: again, the robot answers again, a missing command repeats the last). Registration and
+#: liveness are QoS 1 (rare, and they change whom a tick waits for); the status is retained.
+QOS = {"clock": 0, "pose": 0, "scan": 0, "cmd": 0, "register": 1, "live": 1, "status": 1}
 
 
 class Rejected(Exception):
