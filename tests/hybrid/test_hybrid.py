@@ -122,6 +122,7 @@ def test_killed_emulator_is_lost_after_the_timeout_and_the_run_goes_on(broker):
     kinds = [EVENTS[k] for k in ds["event_kind"].values[ds["event_robot"].values == 5]]
     assert "stale" in kinds and "lost" in kinds and "offline" in kinds  # the broker published its will
     assert differences(ds, replay(ds)) == []
+    assert ds.sizes["message"] == int((st[:, 4:] == LIVE).sum())  # every pose used is in the message log
     # the lost robot stands still at its last pose
     assert np.all(ds["x"].values[12:, 5] == ds["x"].values[11, 5])
 
@@ -202,6 +203,7 @@ def test_fuzzed_bad_messages_change_nothing_and_are_counted(broker):
     assert got == sent and sum(got.values()) == 142
     assert ds.sizes["rejection"] == sum(got.values())
     _same(ds, _local(build_hybrid(**RUN, real="a,b,c", steps=60)))
+    assert ds.sizes["message"] == 120 and (ds["status"].values[:, 6] == 4).all()  # c absent throughout
     assert differences(ds, replay(ds)) == []
 
 
