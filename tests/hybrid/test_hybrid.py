@@ -63,6 +63,14 @@ def _same(a, b, names=SIMULATED + ("status",)):
         assert a[k].dtype == b[k].dtype and np.array_equal(a[k].values, b[k].values, equal_nan=True), k
 
 
+def _every_used_pose_logged(ds):
+    """Nothing lost from the record: each pose a tick used is in the message log (repeats allowed)."""
+    logged = set(zip(ds["msg_robot"].values.tolist(), ds["msg_tick"].values.tolist(), ds["msg_x"].values.tolist()))
+    tick, row = np.nonzero(ds["status"].values == LIVE)
+    used = set(zip(row.tolist(), tick.tolist(), ds["x"].values[tick, row].tolist()))
+    assert used and used <= logged
+
+
 def test_without_real_robots_the_core_is_the_swarm_bit_for_bit():
     ds = run_hybrid(build_hybrid(**RUN, steps=150), LocalTransport({}))
     sw = wc.swarm("square", n=4, periods=3, phi="0.75pi", steps=150)
@@ -122,7 +130,7 @@ def test_killed_emulator_is_lost_after_the_timeout_and_the_run_goes_on(broker):
     kinds = [EVENTS[k] for k in ds["event_kind"].values[ds["event_robot"].values == 5]]
     assert "stale" in kinds and "lost" in kinds and "offline" in kinds  # the broker published its will
     assert differences(ds, replay(ds)) == []
-    assert ds.sizes["message"] == int((st[:, 4:] == LIVE).sum())  # every pose used is in the message log
+    _every_used_pose_logged(ds)
     # the lost robot stands still at its last pose
     assert np.all(ds["x"].values[12:, 5] == ds["x"].values[11, 5])
 
@@ -143,7 +151,7 @@ def test_broker_restart_is_reconnected_and_the_gap_recorded(broker):
     kinds = np.array(kinds)
     assert t_ev[kinds == "reconnected"][0] - t_ev[kinds == "disconnected"][0] >= 0.2
     # nothing lost: one accepted pose per robot for every tick it was live
-    assert ds.sizes["message"] >= int((st == LIVE).sum())
+    _every_used_pose_logged(ds)
     assert differences(ds, replay(ds)) == []
 
 
@@ -225,6 +233,7 @@ def test_realtime_records_latency_and_staleness(broker):
     assert abs(np.median(gaps) - 0.1) < 0.02
     # stamps carry the emulator's clock skew (its stamps are on time.time() + 0.5)
     assert ds.sizes["message"] > 0 and np.all(np.isfinite(ds["msg_stamp"].values))
+    _every_used_pose_logged(ds)
     assert differences(ds, replay(ds)) == []
 
 

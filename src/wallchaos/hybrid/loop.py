@@ -61,6 +61,7 @@ class Inbox:
         self.latest: dict = {}          # id -> (msg, recv) the newest accepted pose
         self.tick = 0                   # the tick being computed (a pose from a later tick is out of range)
         self.fresh_ids: set = set()     # robots with a pose for self.tick (see set_tick)
+        self.need: set | None = None    # whom a lockstep tick waits for (woken when all are fresh)
         self.clock_sent: dict = {}      # tick -> wall time the clock for it was published
         self.rejected = Counter()
         self.reject_log: list = []      # (time, reason, topic id, detail)
@@ -103,12 +104,16 @@ class Inbox:
                 elif robot_id not in self.registered:
                     raise Rejected("unregistered", f"{leaf} from {robot_id!r} before it registered")
                 elif leaf == "live":
-                    if msg.get("alive") is False:
-                        self.events.append((recv, self.tick, row, EVENTS.index("offline")))
+                    if msg.get("alive") is not False:
+                        return  # a heartbeat: nothing to wake the loop for
+                    self.events.append((recv, self.tick, row, EVENTS.index("offline")))
                 else:
                     self._pose(robot_id, row, msg, recv)
+                    if self.need is not None and not self.need <= self.fresh_ids:
+                        return  # not the last pose the tick waits for: do not wake the loop (GIL hand-over)
             except Rejected as exc:
                 self.reject(exc.reason, robot_id, exc.detail)
+                return
             self.cond.notify_all()
 
     def _pose(self, robot_id, row, msg, recv):
@@ -311,7 +316,9 @@ def _wait_lockstep(inbox: Inbox, transport, clock: bytes, tick: int, status, tim
                         if rid in inbox.registered and (status[k] != LOST or rid in inbox.rejoined)}
             left = deadline - inbox.now()
             if need <= inbox.fresh_ids or left <= 0:
+                inbox.need = None
                 return
+            inbox.need = need
             if not republish:
                 inbox.cond.wait(min(left, 0.05))
         if republish:
