@@ -65,9 +65,9 @@ def _same(a, b, names=SIMULATED + ("status",)):
 
 def _every_used_pose_logged(ds):
     """Nothing lost from the record: each pose a tick used is in the message log (repeats allowed)."""
-    logged = set(zip(ds["msg_robot"].values.tolist(), ds["msg_tick"].values.tolist(), ds["msg_x"].values.tolist()))
+    logged = set(zip(ds["msg_robot"].values.tolist(), ds["msg_x"].values.tolist(), ds["msg_y"].values.tolist()))
     tick, row = np.nonzero(ds["status"].values == LIVE)
-    used = set(zip(row.tolist(), tick.tolist(), ds["x"].values[tick, row].tolist()))
+    used = set(zip(row.tolist(), ds["x"].values[tick, row].tolist(), ds["y"].values[tick, row].tolist()))
     assert used and used <= logged
 
 
