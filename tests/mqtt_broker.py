@@ -17,8 +17,6 @@ from pathlib import Path
 
 import pytest
 
-pytest.importorskip("paho.mqtt", reason="paho-mqtt (the 'hybrid' extra) is not installed")
-
 MOSQUITTO = shutil.which("mosquitto") or ("/usr/sbin/mosquitto" if Path("/usr/sbin/mosquitto").exists() else None)
 PASSWD = shutil.which("mosquitto_passwd")
 USER, PASSWORD = "robot", "s3cret-pw"
@@ -89,6 +87,7 @@ def _certificates(d: Path) -> bool:
 
 @pytest.fixture(scope="session")
 def broker(tmp_path_factory):
+    pytest.importorskip("paho.mqtt", reason="paho-mqtt (the 'hybrid' extra) is not installed")
     if MOSQUITTO is None or PASSWD is None:
         pytest.skip("mosquitto (Debian package 'mosquitto') is not installed: tools/run-tests.sh installs it as root")
     d = tmp_path_factory.mktemp("mosquitto")
