@@ -248,6 +248,16 @@ def test_credentials_are_required_on_a_password_listener(broker):
     assert ds.sizes["tick"] == 3 and ds.attrs["broker"] == auth
 
 
+def test_cli_reads_the_password_from_the_environment(broker, tmp_path, monkeypatch):
+    from wallchaos.cli import main
+
+    args = ["hybrid", "--broker", f"127.0.0.1:{broker.auth_port}", "--username", USER, "--password-env",
+            "WC_TEST_PW", "--phi", "0.75pi", "--virtual", "2", "--steps", "3", "--out", str(tmp_path / "a.nc")]
+    assert main(args) == 2  # the variable is not set
+    monkeypatch.setenv("WC_TEST_PW", PASSWORD)
+    assert main(args) == 0 and (tmp_path / "a.nc").is_file()
+
+
 def test_tls_with_a_generated_ca(broker):
     if broker.tls_port is None:
         pytest.skip("openssl is not installed: no certificates for the TLS listener")
