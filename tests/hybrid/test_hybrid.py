@@ -80,6 +80,20 @@ def test_without_real_robots_the_core_is_the_swarm_bit_for_bit():
     assert np.array_equal(ds["x_final"].values, sw["x_final"].values)
 
 
+@pytest.mark.parametrize("law", ["linear", "bang_bang", "saturated"])
+def test_a_real_robots_command_is_the_turn_rate_the_engine_gave_its_disc(law):
+    from wallchaos.hybrid.core import Stepper, robot_command
+
+    st = Stepper(build_hybrid(**RUN, real="a,b", steps=50, law=law))
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        poses = np.column_stack([rng.uniform(0, 30, 2), rng.uniform(-5, -0.5, 2), rng.uniform(-4, 4, 2)])
+        res = st.tick(poses, np.ones(2, bool))
+        for row in range(6):
+            cmd = robot_command(float(res.reading[row]), st.row)
+            assert cmd.omega == res.omega[row] and cmd.v == 1.0
+
+
 def test_lockstep_over_mqtt_equals_pure_simulation_and_replay_bit_for_bit(broker, tmp_path):
     stop = _emulators(broker.address, ["a", "b"], "eq")
     try:
@@ -92,7 +106,6 @@ def test_lockstep_over_mqtt_equals_pure_simulation_and_replay_bit_for_bit(broker
     _same(ds, _local(build_hybrid(**RUN, real="a,b", steps=200)))
     # the real robots interact (they read discs and are read as discs), so this is not trivial
     assert (ds["seen"].values[:, 4:] >= 0).any() and np.isin(ds["seen"].values[:, :4], [4, 5]).any()
-    # a real robot's command is the turn rate the engine gave its disc
     assert np.all(np.isfinite(ds["latency"].values[:, 4:])) and np.isnan(ds["latency"].values[:, :4]).all()
     import xarray as xr
 
