@@ -270,3 +270,43 @@ SWARM_PARALLEL_MIN = 512
 #: ray (|h| <= ρ + SWARM_RAY_SLACK·b) touches it: a point disc lying on an edge ray in exact
 #: arithmetic is then seen whatever the rounding, as ANGLE_SLACK does for wall points.
 SWARM_RAY_SLACK = 4e-15
+
+# --- Chaos control (wallchaos.control) ---------------------------------------------------
+
+#: Central finite-difference step of the section map's Jacobian and of ∂P/∂p (relative to
+#: max(|p|, 1) for a parameter). Measured on the square at Φ = 60π/64: the Jacobian agrees to
+#: 1e-8 for steps 1e-7 … 1e-5, while 1e-4 already straddles a switch of the sensed point.
+CONTROL_FD_STEP = 1e-6
+
+#: Newton on P(z) − z stops when max|P(z) − z| is at most this (y and θ), or after CONTROL_NEWTON_ITER steps.
+CONTROL_FIXED_TOL = 1e-10
+CONTROL_NEWTON_ITER = 30
+
+#: The uncontrolled run whose close returns seed Newton: its length, the fraction of its
+#: section dropped first, how many close returns are tried, the distance within which two
+#: fixed points are one, and the radius within which section points count as visits of z*.
+CONTROL_SEARCH_TIME = 10000.0
+CONTROL_SEARCH_SKIP = 0.1
+CONTROL_CANDIDATES = 8
+CONTROL_DISTINCT = 1e-6
+CONTROL_VISIT_RADIUS = 0.05
+
+#: A gain design is refused as uncontrollable below this relative size (f_u·w, det[w, Aw]).
+CONTROL_SINGULAR = 1e-10
+
+#: Grid points per gain component of the delayed-feedback design's first search.
+CONTROL_DELAYED_GRID = 41
+
+#: A control experiment: forward crossings per start, random starts (0, y0, θ0) drawn
+#: uniformly from these ranges, OGY's capture neighbourhood (max |z − z*| in y and θ), and
+#: the capture rule: a start is captured at crossing c when every later section point is
+#: within CONTROL_CAPTURE_TOL of z* and at least CONTROL_HOLD crossings follow c.
+CONTROL_CROSSINGS = 1000
+CONTROL_Y0_RANGE = (-5.0, -1.0)
+CONTROL_THETA0_RANGE = (-0.7853981633974483, 0.7853981633974483)
+CONTROL_RADIUS = 0.1
+CONTROL_CAPTURE_TOL = 0.01
+CONTROL_HOLD = 100
+
+#: Continuous delayed feedback's gain K when none is given (ω's term K(σ(t − τ) − σ(t))).
+CONTROL_CONTINUOUS_GAIN = 0.5
