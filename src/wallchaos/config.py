@@ -273,14 +273,22 @@ SWARM_RAY_SLACK = 4e-15
 
 # --- Chaos control (wallchaos.control) ---------------------------------------------------
 
-#: Central finite-difference step of the section map's Jacobian and of ∂P/∂p (relative to
-#: max(|p|, 1) for a parameter). Measured on the square at Φ = 60π/64: the Jacobian agrees to
-#: 1e-8 for steps 1e-7 … 1e-5, while 1e-4 already straddles a switch of the sensed point.
+#: Central finite-difference step of Newton's Jacobian on P(z) − z. Measured on the square at
+#: Φ = 60π/64: the Jacobian agrees to 1e-8 for steps 1e-7 … 1e-5 (1e-4 straddles a switch).
 CONTROL_FD_STEP = 1e-6
+
+#: Step of the linearisation the gains are designed from (A = DP(z*) and w = ∂P/∂p, relative
+#: to max(|p|, 1) for a parameter): a secant over the scale the control acts on, not the
+#: tangent, because the fixed-step map has kinks O(Δt²Δω) wherever a switch of the sensed
+#: point crosses a stage of the step. Measured on the square at Φ = 60π/64 (OGY on r, 1 %,
+#: 100 starts, 500 crossings): tangent (1e-6) 17 % captured, secants 1e-3, 3e-3, 1e-2: 22, 20, 23 %.
+CONTROL_SECANT_STEP = 3e-3
 
 #: Newton on P(z) − z stops when max|P(z) − z| is at most this (y and θ), or after CONTROL_NEWTON_ITER steps.
 CONTROL_FIXED_TOL = 1e-10
-CONTROL_NEWTON_ITER = 30
+CONTROL_NEWTON_ITER = 60
+#: Newton's longest step (max norm): undamped, candidates near a ghost ran off to where the robot sees nothing.
+CONTROL_NEWTON_STEP = 0.2
 
 #: The uncontrolled run whose close returns seed Newton: its length, the fraction of its
 #: section dropped first, how many close returns are tried, the distance within which two
@@ -310,3 +318,11 @@ CONTROL_HOLD = 100
 
 #: Continuous delayed feedback's gain K when none is given (ω's term K(σ(t − τ) − σ(t))).
 CONTROL_CONTINUOUS_GAIN = 0.5
+
+#: OGY's targeting (Shinbrot, Grebogi, Ott & Yorke 1990): outside the capture neighbourhood,
+#: δ is chosen (|δ| ≤ δ_max) to put the orbit on z*'s stable direction this many crossings
+#: ahead, from two probes of the exact dynamics. 0 is OGY alone. At most CONTROL_TARGETING_MAX.
+#: Measured on the square at Φ = 60π/64 (r, 1 %, 100 starts, 500 crossings): 0 (OGY alone)
+#: 21 % captured; 1 crossing ahead 99 % (median 71 crossings); 2: 98 % (101); 3: 76 % (186).
+CONTROL_TARGETING = 1
+CONTROL_TARGETING_MAX = 8

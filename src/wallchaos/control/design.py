@@ -29,7 +29,7 @@ import numpy as np
 
 from wallchaos import config
 
-__all__ = ["Design", "ogy_design", "delayed_design", "delayed_matrix", "odd_number_limited"]
+__all__ = ["Design", "left_unstable", "ogy_design", "delayed_design", "delayed_matrix", "odd_number_limited"]
 
 
 @dataclass(frozen=True)
@@ -49,6 +49,14 @@ def _sorted_eig(A):
     mu, V = np.linalg.eig(A)
     order = np.argsort(-np.abs(mu), kind="stable")
     return mu[order], V[:, order]
+
+
+def left_unstable(A) -> np.ndarray:
+    """The unit left eigenvector f_u of A's largest-modulus multiplier (real part, for a real one)."""
+    A = np.asarray(A, dtype=np.float64)
+    ml, W = np.linalg.eig(A.T)
+    f = np.real(W[:, int(np.argmax(np.abs(ml)))])
+    return f / np.linalg.norm(f)
 
 
 def ogy_design(A, w) -> Design:

@@ -41,7 +41,7 @@ from wallchaos.model.dynamics import rhs_kernel
 from wallchaos.model.rows import N_STATE, P_ALPHA, P_DT, P_SET, S_THETA, S_X, S_Y
 
 __all__ = ["OGY", "DISCRETE", "CONTINUOUS", "READING", "HEADING", "N_CFG", "N_REC", "N_OUT", "memory_width",
-           "control_batch", "control_serial", "ogy_delta", "delayed_delta", "continuous_delta"]
+           "control_batch", "control_serial", "target_delta", "N_WORK", "ogy_delta", "delayed_delta", "continuous_delta"]
 
 # Methods.
 OGY = 0
@@ -65,7 +65,12 @@ C_KC = 9       # continuous gain K
 C_DELAY = 10   # continuous delay m (steps)
 C_SIGNAL = 11  # READING or HEADING
 C_ON = 12      # forward crossings before control switches on
-N_CFG = 13
+C_HORIZON = 13  # OGY targeting: crossings ahead (0: off)
+C_FUY = 14     # left unstable eigenvector f_u (y, θ) for targeting
+C_FUTH = 15
+C_PROBE = 16   # targeting's finite-difference step in the parameter
+C_PROBE_STEPS = 17  # most RK4 steps a probe integrates
+N_CFG = 18
 
 # Memory row of one trajectory.
 M_PREV_Y = 0
@@ -93,6 +98,11 @@ O_LOGSUM = 3
 O_INTERVALS = 4
 O_COLLAPSED = 5
 N_OUT = 6
+
+
+#: Scratch state rows of a run: RK4's, the two trajectories (and their next states), a
+#: separation, the flow vector, and a targeting probe's two.
+N_WORK = RK4_WORK + 8
 
 
 def memory_width(delay: int) -> int:
@@ -134,9 +144,61 @@ def continuous_delta(delayed, now, k, alpha, dmax):
     return _clip(-k * (delayed - now) / alpha, dmax)
 
 
+@njit(_nrt=False)
+def _probe(s, cfg, geo, lam, horizon, w, pw):
+    """The unstable component f_u·(z − z*) at the ``horizon``-th forward crossing from state ``s``.
+
+    A copy of the trajectory is integrated with parameter row ``pw`` (exactly as the run
+    would be, the same RK4 from the same state); NaN when it makes no such crossing in
+    ``cfg[C_PROBE_STEPS]`` steps. ``w`` holds RK4's rows and two more at RK4_WORK + 6.
+    """
+    a = w[RK4_WORK + 6]
+    a1 = w[RK4_WORK + 7]
+    for i in range(N_STATE):
+        a[i] = s[i]
+    seen = 0
+    for n in range(int(cfg[C_PROBE_STEPS])):
+        rk4_step(a, a1, pw, geo, w)
+        k, d, tc, yc, thc = crossing_point(a[S_X], a[S_Y], a[S_THETA], a1[S_X], a1[S_Y], a1[S_THETA],
+                                           section_cell(a[S_X], lam), section_cell(a1[S_X], lam), n, 1.0, lam)
+        a, a1 = a1, a
+        if d == FORWARD:
+            seen += 1
+            if seen == horizon:
+                return cfg[C_FUY] * (yc - cfg[C_ZY]) + cfg[C_FUTH] * wrap_angle(thc - cfg[C_ZTH])
+            # After the first iterate the parameter is back to nominal (the law is re-decided then).
+            pw[int(cfg[C_SLOT])] = cfg[C_P0]
+    return math.nan
+
+
+@njit(_nrt=False)
+def target_delta(s, prm, cfg, geo, lam, w, pw):
+    """Targeting: the δ (|δ| ≤ δ_max, else 0) that puts the orbit on z*'s stable direction
+    ``cfg[C_HORIZON]`` crossings ahead, from two probes (δ = 0 and δ = h) and a secant."""
+    slot = int(cfg[C_SLOT])
+    horizon = int(cfg[C_HORIZON])
+    h = cfg[C_PROBE]
+    for i in range(prm.shape[0]):
+        pw[i] = prm[i]
+    pw[slot] = cfg[C_P0]
+    u0 = _probe(s, cfg, geo, lam, horizon, w, pw)
+    for i in range(prm.shape[0]):
+        pw[i] = prm[i]
+    pw[slot] = cfg[C_P0] + h
+    u1 = _probe(s, cfg, geo, lam, horizon, w, pw)
+    slope = (u1 - u0) / h
+    if not (slope != 0.0 and math.isfinite(slope) and math.isfinite(u0)):
+        return 0.0
+    d = -u0 / slope
+    if abs(d) > cfg[C_DMAX]:
+        return 0.0
+    return d
+
+
 @njit(_nrt=False, inline="always")
-def _on_crossing(y, th, prm, mem, cfg):
-    """A forward crossing of one trajectory: set its parameter for the next iterate; return the effort."""
+def _on_crossing(y, th, s, prm, mem, cfg, geo, lam, w, pw):
+    """A forward crossing of one trajectory (``s`` its state just past the line): set its
+    parameter for the next iterate; return the effort."""
     method = int(cfg[C_METHOD])
     if mem[M_CROSS] >= cfg[C_ON]:
         mem[M_ACTIVE] = 1.0
@@ -149,6 +211,8 @@ def _on_crossing(y, th, prm, mem, cfg):
     if mem[M_ACTIVE] > 0.0:
         if method == OGY:
             d = ogy_delta(y, th, cfg[C_ZY], cfg[C_ZTH], cfg[C_GY], cfg[C_GTH], cfg[C_RADIUS], cfg[C_DMAX])
+            if d == 0.0 and cfg[C_HORIZON] > 0.0 and not _near(y, th, cfg):
+                d = target_delta(s, prm, cfg, geo, lam, w, pw)
         elif mem[M_HAVE_PREV] > 0.0:
             d = delayed_delta(y, th, mem[M_PREV_Y], mem[M_PREV_TH], cfg[C_GY], cfg[C_GTH], cfg[C_DMAX])
     mem[M_PREV_Y] = y
@@ -156,6 +220,12 @@ def _on_crossing(y, th, prm, mem, cfg):
     mem[M_HAVE_PREV] = 1.0
     prm[int(cfg[C_SLOT])] = cfg[C_P0] + d
     return abs(d)
+
+
+@njit(_nrt=False, inline="always")
+def _near(y, th, cfg):
+    """Inside OGY's capture neighbourhood (where the local law, not targeting, decides)."""
+    return abs(y - cfg[C_ZY]) <= cfg[C_RADIUS] and abs(wrap_angle(th - cfg[C_ZTH])) <= cfg[C_RADIUS]
 
 
 @njit(_nrt=False, inline="always")
@@ -184,8 +254,8 @@ def _step(s, s1, prm, mem, cfg, geo, lam, n, work):
 def _controlled_run(s0, prm0, cfg, geo, lam, max_cross, max_steps, d0, u, n_renorm, rec, out, w, pw, mw):
     """One controlled run from state row ``s0``: ``rec`` gets a row per forward crossing, ``out`` the totals.
 
-    ``n_renorm`` = 0 runs the reference alone (no exponent). ``w`` is (RK4_WORK + 6, N_STATE),
-    ``pw`` (2, N_PARAM) and ``mw`` (2, memory width) scratch rows of the two trajectories.
+    ``n_renorm`` = 0 runs the reference alone (no exponent). ``w`` is (N_WORK, N_STATE),
+    ``pw`` (3, N_PARAM: the two trajectories' and a probe's) and ``mw`` (2, memory width) scratch rows.
     """
     ref = w[RK4_WORK]
     ref1 = w[RK4_WORK + 1]
@@ -203,6 +273,11 @@ def _controlled_run(s0, prm0, cfg, geo, lam, max_cross, max_steps, d0, u, n_reno
     for i in range(mr.shape[0]):
         mr[i] = 0.0
         mc[i] = 0.0
+    # Control on from the start unless it is to wait for some crossings (continuous feedback
+    # acts between crossings, so "on at crossing 0" means from the first step).
+    if cfg[C_ON] <= 0.0:
+        mr[M_ACTIVE] = 1.0
+        mc[M_ACTIVE] = 1.0
     for i in range(N_STATE):
         ref[i] = s0[i]
         cp[i] = s0[i] + d0 * u[i]
@@ -216,7 +291,7 @@ def _controlled_run(s0, prm0, cfg, geo, lam, max_cross, max_steps, d0, u, n_reno
     while n < max_steps and nf < max_cross:
         k, d, tc, yc, thc = _step(ref, ref1, pr, mr, cfg, geo, lam, n, w)
         if d == FORWARD:
-            eff = _on_crossing(yc, thc, pr, mr, cfg)
+            eff = _on_crossing(yc, thc, ref1, pr, mr, cfg, geo, lam, w, pw[2])
             rec[nf, R_T] = tc
             rec[nf, R_Y] = yc
             rec[nf, R_TH] = thc
@@ -230,7 +305,7 @@ def _controlled_run(s0, prm0, cfg, geo, lam, max_cross, max_steps, d0, u, n_reno
         if n_renorm > 0:
             k, d, tc, yc, thc = _step(cp, cp1, pc, mc, cfg, geo, lam, n, w)
             if d == FORWARD:
-                _on_crossing(yc, thc, pc, mc, cfg)
+                _on_crossing(yc, thc, cp1, pc, mc, cfg, geo, lam, w, pw[2])
             cp, cp1 = cp1, cp
         n += 1
         if n_renorm > 0 and n % n_renorm == 0:
@@ -284,18 +359,18 @@ def control_batch(state, prm, cfg, geo, lam, max_cross, max_steps, d0, u, n_reno
     allocated once per run, never per step.
     """
     for j in prange(state.shape[0]):
-        w = np.empty((RK4_WORK + 6, N_STATE))
-        pw = np.empty((2, prm.shape[0]))
+        w = np.empty((N_WORK, N_STATE))
+        pw = np.empty((3, prm.shape[0]))
         mw = np.empty((2, mem_width))
         _controlled_run(state[j], prm, cfg, geo, lam, max_cross, max_steps, d0, u, n_renorm, rec[j], out[j],
                         w, pw, mw)
 
 
-@njit(_nrt=False)
+@njit
 def control_serial(state, prm, cfg, geo, lam, max_cross, max_steps, d0, u, n_renorm, mem_width, rec, out):
     """:func:`control_batch` on one thread (same numbers)."""
-    w = np.empty((RK4_WORK + 6, N_STATE))
-    pw = np.empty((2, prm.shape[0]))
+    w = np.empty((N_WORK, N_STATE))
+    pw = np.empty((3, prm.shape[0]))
     mw = np.empty((2, mem_width))
     for j in range(state.shape[0]):
         _controlled_run(state[j], prm, cfg, geo, lam, max_cross, max_steps, d0, u, n_renorm, rec[j], out[j],

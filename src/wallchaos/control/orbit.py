@@ -5,13 +5,15 @@ candidates where the orbit nearly returns to itself (close returns: |z_{n+1} −
 Newton's method on g(z) = P(z) − z, with the Jacobian by central finite differences of the
 section map P (:class:`wallchaos.measures.lyapunov.SectionMap`, which restarts every iterate on
 x = 0), refines each to a fixed point z*; A = DP(z*) and the parameter sensitivity
-w = ∂P/∂p at z* are central differences too. The functions on a plain map (``jacobian``,
+w = ∂P/∂p at z* are central secants over ``config.CONTROL_SECANT_STEP`` (the scale the
+control acts on: the fixed-step map has small kinks where switches cross RK4 stages). The functions on a plain map (``jacobian``,
 ``newton_fixed_point``, ``close_returns``) take any callable, so the tests check them on maps
 with known answers (Hénon, a linear saddle).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -19,7 +21,9 @@ import numpy as np
 
 from wallchaos import config
 from wallchaos.integrate.rk4 import batch_section
-from wallchaos.measures.lyapunov import SectionMap, section_map
+from wallchaos.control.events import EventSectionMap
+from wallchaos.integrate.rk4 import check_method
+from wallchaos.measures.lyapunov import section_map
 from wallchaos.model.params import DEFAULTS, ParameterError, parse_phi
 from wallchaos.model.rows import P_ALPHA, P_SET
 from wallchaos.model.walls import get_wall
@@ -60,12 +64,14 @@ def jacobian(f, z, step: float, *, angular=None) -> np.ndarray:
 
 
 def newton_fixed_point(f, z0, *, step: float = config.CONTROL_FD_STEP, fixed_tol: float = config.CONTROL_FIXED_TOL,
-                       max_iter: int = config.CONTROL_NEWTON_ITER, angular=None):
+                       max_iter: int = config.CONTROL_NEWTON_ITER, max_step: float = config.CONTROL_NEWTON_STEP,
+                       angular=None):
     """Newton's method on g(z) = f(z) − z from ``z0``, the Jacobian by central differences.
 
     Returns ``(z, A, residual, iterations, converged)``: A = Df(z) at the last point and the
     residual max|f(z) − z| (angles wrapped). Converged when the residual is at most
-    ``fixed_tol``; a singular or non-finite step stops it unconverged.
+    ``fixed_tol``; a singular or non-finite step stops it unconverged. A step longer than
+    ``max_step`` (max norm) is shortened to it.
     """
     z = np.array(z0, dtype=np.float64)
     eye = np.eye(z.size)
@@ -89,6 +95,9 @@ def newton_fixed_point(f, z0, *, step: float = config.CONTROL_FD_STEP, fixed_tol
             return z, A, res, it, False
         if not np.isfinite(dz).all():
             return z, A, res, it, False
+        big = float(np.abs(dz).max())
+        if big > max_step:  # damped: a far step leaves the region the candidate came from
+            dz *= max_step / big
         z = z + dz
     gz = g(z)
     res = float(np.abs(gz).max()) if np.isfinite(gz).all() else math.inf
@@ -100,11 +109,11 @@ def real_or_modulus(mu: complex) -> float:
     return float(mu.real) if abs(mu.imag) <= 1e-12 * max(1.0, abs(mu)) else float(abs(mu))
 
 
-def map_with(m: SectionMap, slot: int, value: float) -> SectionMap:
-    """The same section map with parameter slot ``slot`` set to ``value``."""
+def map_with(m, slot: int, value: float):
+    """The same section map (SectionMap or EventSectionMap) with parameter slot ``slot`` set to ``value``."""
     prm = m.prm.copy()
     prm[slot] = value
-    return SectionMap(prm, m.geo, m.period, m.max_steps)
+    return dataclasses.replace(m, prm=prm)
 
 
 @dataclass(frozen=True)
@@ -128,6 +137,7 @@ class FixedPoint:
     value: float
     visits: int
     candidates: int
+    integrator: str = "rk4"
 
     @property
     def unstable(self) -> complex:
@@ -146,21 +156,29 @@ class FixedPoint:
 def find_fixed_point(wall="square", *, phi, param: str = "r", v=DEFAULTS["v"], alpha=DEFAULTS["alpha"],
                      R=DEFAULTS["R"], r=DEFAULTS["r"], dt=DEFAULTS["dt"], y0: float = DEFAULTS["y0"],
                      t_max: float = config.CONTROL_SEARCH_TIME, candidates: int = config.CONTROL_CANDIDATES,
-                     radius: float = config.CONTROL_VISIT_RADIUS) -> FixedPoint:
+                     radius: float = config.CONTROL_VISIT_RADIUS, integrator: str = "rk4",
+                     guesses=None) -> FixedPoint:
     """The period-1 orbit the uncontrolled robot's section visits most, from measured data.
 
     A run of ``t_max`` from (0, y0, 0) gives the forward section; its ``candidates`` best
     close returns start Newton's method on the section map (:func:`newton_fixed_point`);
     of the distinct fixed points found, the one with the most section points within
     ``radius`` (in y and θ) is returned, with A, w = ∂P/∂``param`` and the multipliers.
-    Raises ParameterError, naming Φ and what was searched, when no period-1 orbit is found.
+    ``guesses`` (points (y, θ)) are tried before the close returns (the fixed-step orbit
+    seeding the event-located one, say). ``integrator`` "events" uses the event-located method for the run and the section map
+    (:class:`wallchaos.control.events.EventSectionMap`). Raises ParameterError, naming Φ and
+    what was searched, when no period-1 orbit is found.
     """
+    integrator = check_method(integrator)
     if param not in PARAM_SLOTS:
         raise ParameterError(f"param must be one of {', '.join(PARAM_SLOTS)}, got {param!r}")
     wall = get_wall(wall)
     phi = parse_phi(phi)
     m = section_map(wall, phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
-    ds = batch_section(wall, phi=phi, y0=y0, v=v, alpha=alpha, R=R, r=r, dt=dt, t_max=t_max, parallel=False)
+    if integrator == "events":
+        m = EventSectionMap(m.prm, m.geo, m.period, m.max_steps)
+    ds = batch_section(wall, phi=phi, y0=y0, v=v, alpha=alpha, R=R, r=r, dt=dt, t_max=t_max, parallel=False,
+                       method=integrator)
     fwd = ds.direction.values == 1
     z = np.c_[ds.y.values[fwd], ds.theta.values[fwd]]
     z = z[int(config.CONTROL_SEARCH_SKIP * len(z)):]
@@ -173,7 +191,13 @@ def find_fixed_point(wall="square", *, phi, param: str = "r", v=DEFAULTS["v"], a
 
     found = []
     best_res = math.inf
-    for z0 in close_returns(z, candidates, angular=1):
+    seeds = list(close_returns(z, candidates, angular=1))
+    if guesses is not None:
+        g = np.asarray(guesses, dtype=np.float64).reshape(-1, 2)
+        if not np.isfinite(g).all():
+            raise ParameterError(f"guesses must be finite points (y, theta), got {guesses!r}")
+        seeds = list(g) + seeds
+    for z0 in seeds:
         zs, A, res, _it, ok = newton_fixed_point(P, z0, angular=1)
         best_res = min(best_res, res)
         if not ok:
@@ -189,12 +213,14 @@ def find_fixed_point(wall="square", *, phi, param: str = "r", v=DEFAULTS["v"], a
             f"{min(candidates, len(z))} best close returns of {len(z)} section points (y in "
             f"[{z[:, 0].min():.3g}, {z[:, 0].max():.3g}], theta in [{z[:, 1].min():.3g}, {z[:, 1].max():.3g}]) "
             f"reached max|P(z) - z| = {best_res:.3g}, not <= {config.CONTROL_FIXED_TOL:g}")
-    zs, A, res, visits = max(found, key=lambda q: q[3])
+    zs, _A, res, visits = max(found, key=lambda q: q[3])
+    A = jacobian(P, zs, config.CONTROL_SECANT_STEP, angular=1)
     slot = PARAM_SLOTS[param]
     p0 = float(m.prm[slot])
-    h = config.CONTROL_FD_STEP * max(abs(p0), 1.0)
+    h = config.CONTROL_SECANT_STEP * max(abs(p0), 1.0)
     w = _wrapped(map_with(m, slot, p0 + h)(zs)[0] - map_with(m, slot, p0 - h)(zs)[0], 1) / (2 * h)
     mu = np.linalg.eigvals(A)
     mu = mu[np.argsort(-np.abs(mu), kind="stable")]
     return FixedPoint(point=zs, jacobian=A, sensitivity=w, multipliers=mu, return_time=float(m(zs)[1]),
-                      residual=res, param=param, value=p0, visits=visits, candidates=min(candidates, len(z)))
+                      residual=res, param=param, value=p0, visits=visits, candidates=min(candidates, len(z)),
+                      integrator=integrator)

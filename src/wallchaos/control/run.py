@@ -22,10 +22,11 @@ import xarray as xr
 
 from wallchaos import config
 from wallchaos.control import kernel as K
-from wallchaos.control.design import Design, delayed_design, delayed_matrix, ogy_design
+from wallchaos.control.design import Design, delayed_design, delayed_matrix, left_unstable, ogy_design
 from wallchaos.control.orbit import PARAM_SLOTS, FixedPoint, find_fixed_point, map_with
 from wallchaos.integrate.crossing import wrap_angles
-from wallchaos.integrate.rk4 import resolve_section_period, run_params, run_rows
+from wallchaos.control.events import EventSectionMap, event_control_batch
+from wallchaos.integrate.rk4 import check_method, resolve_section_period, run_params, run_rows
 from wallchaos.labels import VARIABLES, label
 from wallchaos.measures.lyapunov import section_map
 from wallchaos.model.params import DEFAULTS, ParameterError, check_positive, check_range, check_steps
@@ -51,6 +52,9 @@ class ControlSpec:
     delay : continuous delay in RK4 steps (default the orbit's period, rounded). radius : OGY's
     capture neighbourhood. crossings : forward crossings per start. switch_on : crossings
     before control switches on. capture_tol, hold : the capture rule (see config).
+    targeting : OGY only: outside the capture neighbourhood, steer the orbit onto z*'s stable
+    direction this many crossings ahead (two probes of the exact dynamics per crossing, a
+    secant in δ, |δ| ≤ δ_max); 0 is OGY alone, which waits for the orbit to come by.
     """
 
     method: str = "ogy"
@@ -65,6 +69,7 @@ class ControlSpec:
     switch_on: int = 0
     capture_tol: float = config.CONTROL_CAPTURE_TOL
     hold: int = config.CONTROL_HOLD
+    targeting: int = config.CONTROL_TARGETING
 
     def __post_init__(self):
         if self.method not in METHODS:
@@ -95,6 +100,9 @@ class ControlSpec:
             raise ParameterError(f"switch_on must be an integer in [0, crossings={self.crossings}), "
                                  f"got {self.switch_on!r}")
         check_positive("capture_tol", self.capture_tol)
+        if not (isinstance(self.targeting, (int, np.integer)) and 0 <= self.targeting <= config.CONTROL_TARGETING_MAX):
+            raise ParameterError(f"targeting must be an integer in [0, {config.CONTROL_TARGETING_MAX}] (crossings "
+                                 f"ahead; 0: pure OGY), got {self.targeting!r}")
         if not (isinstance(self.hold, (int, np.integer)) and 1 <= self.hold < self.crossings):
             raise ParameterError(f"hold must be an integer in [1, crossings={self.crossings}), got {self.hold!r}")
 
@@ -143,6 +151,12 @@ def _config_row(spec: ControlSpec, fp: FixedPoint, design: Design, dt: float) ->
     cfg[K.C_DELAY] = _delay(spec, fp, dt)
     cfg[K.C_SIGNAL] = SIGNALS[spec.signal]
     cfg[K.C_ON] = spec.switch_on
+    if spec.method == "ogy" and spec.targeting:
+        fu = left_unstable(fp.jacobian)
+        cfg[K.C_HORIZON] = spec.targeting
+        cfg[K.C_FUY], cfg[K.C_FUTH] = fu
+        cfg[K.C_PROBE] = cfg[K.C_DMAX]  # a secant over the whole range δ may take
+        cfg[K.C_PROBE_STEPS] = math.ceil(4.0 * spec.targeting * fp.return_time / dt)
     return cfg
 
 
@@ -177,7 +191,8 @@ def control_experiment(wall="square", *, phi, method: str = "ogy", param: str = 
                        delay: int | None = None, radius: float = config.CONTROL_RADIUS,
                        crossings: int = config.CONTROL_CROSSINGS, switch_on: int = 0,
                        capture_tol: float = config.CONTROL_CAPTURE_TOL, hold: int = config.CONTROL_HOLD,
-                       lyapunov: bool = True, d0: float = config.LYAP_D0, renorm: float = config.LYAP_RENORM,
+                       targeting: int = config.CONTROL_TARGETING, integrator: str = "rk4", lyapunov: bool = True,
+                       d0: float = config.LYAP_D0, renorm: float = config.LYAP_RENORM,
                        v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"], R: float = DEFAULTS["R"],
                        r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"], y0_range=config.CONTROL_Y0_RANGE,
                        theta0_range=config.CONTROL_THETA0_RANGE, fixed_point: FixedPoint | None = None,
@@ -188,12 +203,16 @@ def control_experiment(wall="square", *, phi, method: str = "ogy", param: str = 
     ----------
     wall, phi, v, alpha, R, r, dt
         The robot, as in :func:`wallchaos.simulate` (law linear).
-    method, param, max_change, variant, signal, gain, delay, radius, crossings, switch_on, capture_tol, hold
+    method, param, max_change, variant, signal, gain, delay, radius, crossings, switch_on, capture_tol, hold,
+    targeting
         The control (see :class:`ControlSpec`); |δp| ≤ max_change·p.
     starts : int, default 100
         Random starts (0, y0, θ0), y0 and θ0 uniform in ``y0_range`` and ``theta0_range``.
     seed : int, default 0
         Seed of the starts (numpy's default_rng).
+    integrator : {"rk4", "events"}, default "rk4"
+        MODEL.md's fixed step, or the event-located method (:mod:`wallchaos.control.events`;
+        discrete laws, one crossing of targeting, no λ⊥: ``lyapunov`` must be False).
     lyapunov : bool, default True
         Also integrate a copy (controlled too) for λ⊥ of the controlled run; ``d0`` and
         ``renorm`` as in :func:`wallchaos.measures.lyapunov_exponent`.
@@ -207,7 +226,8 @@ def control_experiment(wall="square", *, phi, method: str = "ogy", param: str = 
     xarray.Dataset
         Dimension ``start``: ``y0``, ``theta0``, ``captured``, ``crossings_to_capture``
         (−1 when not captured), ``effort_after`` (median |δp| after capture),
-        ``effort_max_after``, ``lyapunov_transverse`` (per unit time, after capture, or
+        ``effort_max_after``, ``effort_final`` (largest |δp| over the last ``hold`` crossings:
+        the settled level), ``lyapunov_transverse`` (per unit time, after capture, or
         over the run's last 70 % when not captured), ``lyapunov_map`` (per crossing),
         ``n_forward``, ``n_backward``. Dimensions (``start``, ``crossing``): ``y``, ``theta``,
         ``t``, ``effort`` (|δp| set at each forward crossing; NaN after a run's last).
@@ -217,8 +237,16 @@ def control_experiment(wall="square", *, phi, method: str = "ogy", param: str = 
     """
     spec = ControlSpec(method=method, param=param, max_change=max_change, variant=variant, signal=signal, gain=gain,
                        delay=delay, radius=radius, crossings=crossings, switch_on=switch_on,
-                       capture_tol=capture_tol, hold=hold)
+                       capture_tol=capture_tol, hold=hold, targeting=targeting)
     starts = check_steps("starts", starts)
+    integrator = check_method(integrator)
+    if integrator == "events":
+        if spec.continuous:
+            raise ParameterError("integrator 'events' runs the discrete laws (OGY, discrete Pyragas), not continuous")
+        if lyapunov:
+            raise ParameterError("integrator 'events' measures no λ⊥ (one trajectory per start): pass lyapunov=False")
+        if spec.targeting > 1:
+            raise ParameterError(f"integrator 'events' targets one crossing ahead, got targeting={spec.targeting}")
     wall = get_wall(wall)
     p = run_params(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
     for name, rng in (("y0_range", y0_range), ("theta0_range", theta0_range)):
@@ -232,8 +260,10 @@ def control_experiment(wall="square", *, phi, method: str = "ogy", param: str = 
     lam = resolve_section_period(wall, None)
     if fixed_point is None:
         fixed_point = find_fixed_point(wall, phi=p.phi, param=spec.param, v=p.v, alpha=p.alpha, R=p.R, r=p.r,
-                                       dt=p.dt)
+                                       dt=p.dt, integrator=integrator)
     fp = fixed_point
+    if fp.integrator != integrator:
+        raise ParameterError(f"fixed_point was found with integrator {fp.integrator!r}, the run uses {integrator!r}")
     design = _design(spec, fp)
     cfg = _config_row(spec, fp, design, p.dt)
     prm = run_rows(p, "linear")
@@ -256,7 +286,10 @@ def control_experiment(wall="square", *, phi, method: str = "ogy", param: str = 
     try:
         for g0 in range(0, starts, group):
             sl = slice(g0, min(starts, g0 + group))
-            if parallel:
+            if integrator == "events":
+                event_control_batch(state[sl, S_Y], state[sl, S_THETA], prm, cfg, geo, lam, spec.crossings,
+                                    max_steps, rec[sl], out[sl])
+            elif parallel:
                 K.control_batch(state[sl], prm, cfg, geo, lam, spec.crossings, max_steps, d0 if lyapunov else 0.0,
                                 u, n_renorm, mem_width, rec[sl], out[sl])
             else:
@@ -267,7 +300,9 @@ def control_experiment(wall="square", *, phi, method: str = "ogy", param: str = 
     finally:
         if bar is not None:
             bar.close()
-    return _dataset(wall, p, spec, fp, design, state, rec, out, n_renorm, seed)
+    ds = _dataset(wall, p, spec, fp, design, state, rec, out, n_renorm, seed)
+    ds.attrs["integrator"] = integrator
+    return ds
 
 
 def _dataset(wall, p, spec, fp, design, state, rec, out, n_renorm, seed) -> xr.Dataset:
@@ -276,6 +311,7 @@ def _dataset(wall, p, spec, fp, design, state, rec, out, n_renorm, seed) -> xr.D
     cap = np.full(starts, -1, np.int64)
     eff_med = np.full(starts, np.nan)
     eff_max = np.full(starts, np.nan)
+    eff_final = np.full(starts, np.nan)
     lyap = np.full(starts, np.nan)
     lyap_map = np.full(starts, np.nan)
     zs = np.asarray(fp.point)
@@ -288,6 +324,7 @@ def _dataset(wall, p, spec, fp, design, state, rec, out, n_renorm, seed) -> xr.D
             e = rec[j, c:n, K.R_EFFORT]
             eff_med[j] = float(np.median(e))
             eff_max[j] = float(e.max())
+            eff_final[j] = float(rec[j, n - spec.hold:n, K.R_EFFORT].max())
         if n_renorm > 0 and n >= 2:
             c0 = c if c >= 0 else int(0.3 * n)
             c0 = min(c0, n - 2)
@@ -302,6 +339,7 @@ def _dataset(wall, p, spec, fp, design, state, rec, out, n_renorm, seed) -> xr.D
         "y0": ("start", state[:, S_Y]), "theta0": ("start", state[:, S_THETA]),
         "captured": ("start", captured), "crossings_to_capture": ("start", cap),
         "effort_after": ("start", eff_med), "effort_max_after": ("start", eff_max),
+        "effort_final": ("start", eff_final),
         "lyapunov_transverse": ("start", lyap), "lyapunov_map": ("start", lyap_map),
         "n_forward": ("start", nf), "n_backward": ("start", out[:, K.O_BACKWARD].astype(np.int64)),
         "y": (("start", "crossing"), rec[:, :, K.R_Y]),
@@ -313,13 +351,15 @@ def _dataset(wall, p, spec, fp, design, state, rec, out, n_renorm, seed) -> xr.D
              "variant": spec.variant, "param": spec.param, "max_change": spec.max_change,
              "delta_max": spec.max_change * abs(fp.value), "nominal": fp.value, "seed": int(seed) if seed is not None else -1,
              "radius": spec.radius, "capture_tol": spec.capture_tol, "hold": spec.hold,
-             "switch_on": spec.switch_on, "design": design.kind, "gain": [float(q) for q in design.gain],
+             "switch_on": spec.switch_on, "targeting": spec.targeting if spec.method == "ogy" else 0,
+             "design": design.kind, "gain": [float(q) for q in design.gain],
              "closed_loop_radius": design.radius, "stabilisable": int(design.stabilisable),
              "reason": design.reason, **fp.describe(), **p.as_dict(), **wall.describe()}
     if spec.continuous:
         attrs.update(signal=spec.signal, delay_steps=_delay(spec, fp, p.dt))
     ds = xr.Dataset(data, coords={"start": np.arange(starts), "crossing": crossing}, attrs=attrs)
     ds.attrs.update(summarise(ds))
+    ds.attrs["outcome"] = _outcome(ds.attrs, starts)
     units = VARIABLES[spec.param][0]
     return label(ds, start=("1", "random start"), y=("length", "y at the forward crossing"),
                  theta=("rad", "heading at the forward crossing, wrapped to (-pi, pi]"),
@@ -327,10 +367,23 @@ def _dataset(wall, p, spec, fp, design, state, rec, out, n_renorm, seed) -> xr.D
                  effort=(units, f"|delta {spec.param}| set at the forward crossing"),
                  effort_after=(units, f"median |delta {spec.param}| after capture"),
                  effort_max_after=(units, f"largest |delta {spec.param}| after capture"),
+                 effort_final=(units, f"largest |delta {spec.param}| over the last hold crossings (settled)"),
                  lyapunov_transverse=("1/time", "transverse Lyapunov exponent of the controlled run"),
                  lyapunov_map=("1/crossing", "section-map exponent of the controlled run"),
                  crossings_to_capture=("1", "forward crossings until capture (-1: not captured)"),
                  n_forward=("1", "forward crossings of the run"), n_backward=("1", "backward crossings of the run"))
+
+
+def _outcome(a: dict, starts: int) -> str:
+    """One sentence on what the control achieved, with the numbers it rests on."""
+    n = int(round(a["capture_fraction"] * starts))
+    basis = (f"closed-loop radius {a['closed_loop_radius']:.4g} of the linearisation, unstable multiplier "
+             f"{a['multiplier_unstable']:.4g}")
+    if not a["stabilisable"]:
+        return f"cannot stabilise the orbit: {a['reason']}; {n} of {starts} starts captured"
+    if n == 0:
+        return f"not stabilised: 0 of {starts} starts captured ({basis}; |delta| <= {a['delta_max']:.4g})"
+    return f"stabilised: {n} of {starts} starts captured ({basis})"
 
 
 def summarise(ds: xr.Dataset) -> dict:
@@ -341,6 +394,7 @@ def summarise(ds: xr.Dataset) -> dict:
     return {"capture_fraction": float(cap.mean()) if n else math.nan,
             "median_crossings_to_capture": float(np.median(cc)) if cc.size else math.nan,
             "median_effort_after": float(np.median(ds["effort_after"].values[cap])) if cc.size else math.nan,
+            "max_effort_final": float(np.max(ds["effort_final"].values[cap])) if cc.size else math.nan,
             "median_lyapunov_transverse": float(np.nanmedian(ds["lyapunov_transverse"].values))
             if np.isfinite(ds["lyapunov_transverse"].values).any() else math.nan}
 
@@ -361,6 +415,8 @@ def section_jitter(ds: xr.Dataset, wall="square", *, start: int | None = None, c
         raise ParameterError(f"start {j} was not captured")
     a = ds.attrs
     m = section_map(wall, phi=a["phi"], v=a["v"], alpha=a["alpha"], R=a["R"], r=a["r"], dt=a["dt"])
+    if a.get("integrator", "rk4") == "events":
+        m = EventSectionMap(m.prm, m.geo, m.period, m.max_steps)
     slot = PARAM_SLOTS[a["param"]]
     y = ds["y"].values[j]
     th = ds["theta"].values[j]
