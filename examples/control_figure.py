@@ -15,10 +15,10 @@ from wallchaos.control import control_experiment, find_fixed_point, section_jitt
 from wallchaos.plots.control import plot_capture, plot_effort  # noqa: E402
 
 PHI = "60/64pi"
-kw = dict(starts=4, seed=3, crossings=400, switch_on=100, hold=100)
+kw = dict(starts=4, seed=3, crossings=500, switch_on=100, hold=100)
 fp = find_fixed_point("square", phi=PHI)
 rk = control_experiment("square", phi=PHI, fixed_point=fp, **kw)
-fpe = find_fixed_point("square", phi=PHI, integrator="events")
+fpe = find_fixed_point("square", phi=PHI, integrator="events", t_max=1000.0, guesses=[fp.point])
 ev = control_experiment("square", phi=PHI, fixed_point=fpe, integrator="events", lyapunov=False, **kw)
 j = int(np.flatnonzero(rk.captured.values & ev.captured.values)[0])
 fig, (a, b) = plt.subplots(2, 1, figsize=(6.5, 5.2), sharex=True, layout="constrained")
@@ -30,5 +30,8 @@ a.set_title(f"square, Φ = 60π/64: OGY on r, |δr| ≤ 1 % of r, start {j} "
 fig.savefig(sys.argv[1], dpi=130)
 print(f"start {j}: captured at {int(rk.crossings_to_capture[j])} (rk4), {int(ev.crossings_to_capture[j])} (events); "
       f"effort after {float(rk.effort_after[j]):.3g} / {float(ev.effort_after[j]):.3g}; lyapunov_transverse "
-      f"{float(rk.lyapunov_transverse[j]):.4f}; jitter {section_jitter(rk, 'square', start=j):.3g} / "
-      f"{section_jitter(ev, 'square', start=j):.3g}")
+      f"{float(rk.lyapunov_transverse[j]):.4f}")
+for name, d in (("rk4", rk), ("events", ev)):
+    print(f"{name} section jitter over 200 crossings from capture: median "
+          f"{section_jitter(d, 'square', start=j, count=200):.3g}, largest "
+          f"{section_jitter(d, 'square', start=j, count=200, quantile=1.0):.3g}")

@@ -96,7 +96,7 @@ def summary_text(ds) -> str:
              f"{s['multiplier_unstable']:.4g}, {s['multiplier_stable']:.4g}, period {s['return_time']:.4g}",
              f"{s['method']} ({s['variant']}) on {s['param']}, |δ{s['param']}| <= {s['delta_max']:.4g}: "
              f"design {s['design']}, gain {[round(g, 5) for g in s['gain']]}, closed-loop radius "
-             f"{s['closed_loop_radius']:.4g}" + ("" if s["stabilisable"] else f" -- NOT STABILISABLE: {s['reason']}"),
+             f"{f(s['closed_loop_radius'])}" + ("" if s["stabilisable"] else f" -- NOT STABILISABLE: {s['reason']}"),
              f"captured {int(round(s['capture_fraction'] * ds.sizes['start']))} of {ds.sizes['start']} starts "
              f"({s['capture_fraction']:.0%}); median crossings to capture {f(s['median_crossings_to_capture'], '.0f')}; "
              f"median effort after capture {f(s['median_effort_after'], '.3g')} (settled, largest: "

@@ -23,6 +23,7 @@ from wallchaos.control.kernel import (C_DMAX, C_GTH, C_GY, C_HORIZON, C_FUTH, C_
                                       delayed_delta, ogy_delta)
 from wallchaos.integrate.crossing import FORWARD, wrap_angle
 from wallchaos.integrate.events import event_step, sense_feature
+from wallchaos.measures.lyapunov import SectionMap
 from wallchaos.model.rows import P_DT
 
 __all__ = ["EventSectionMap", "event_control_batch"]
@@ -73,14 +74,9 @@ def _section_map(y, th, prm, geo, lam, max_steps, bk, bv, bd):
 
 
 @dataclass(frozen=True, eq=False)
-class EventSectionMap:
+class EventSectionMap(SectionMap):
     """:class:`wallchaos.measures.lyapunov.SectionMap` with the event-located integrator:
-    (y, θ) on x = 0 ↦ the next forward crossing's (y, θ wrapped), and the return time."""
-
-    prm: np.ndarray
-    geo: tuple
-    period: float
-    max_steps: int
+    (y, θ) on x = 0 ↦ the next forward crossing's (y, θ continuing the input's), and the return time."""
 
     def __call__(self, point):
         y, th = (float(q) for q in point)

@@ -122,7 +122,7 @@ def _design(spec: ControlSpec, fp: FixedPoint) -> Design:
         mu = fp.unstable
         g = np.array(spec.gain if spec.gain is not None else (config.CONTROL_CONTINUOUS_GAIN,))
         limited = abs(mu.imag) < 1e-12 and mu.real > 1.0
-        return Design(g, "continuous", float(abs(mu)), not limited,
+        return Design(g, "continuous", math.nan, not limited,
                       f"odd-number limitation: real unstable multiplier {mu.real:.4g} > 1" if limited else "")
     d = ogy_design(fp.jacobian, fp.sensitivity) if spec.method == "ogy" else \
         delayed_design(fp.jacobian, fp.sensitivity)
@@ -219,7 +219,8 @@ def control_experiment(wall="square", *, phi, method: str = "ogy", param: str = 
     fixed_point : FixedPoint, optional
         The orbit to control (default: found by :func:`find_fixed_point` with y0 = −2).
     progress : bool
-        A progress bar over the starts. parallel : spread the starts over all cores.
+        A progress bar over the starts. parallel : spread the starts over all cores (the same
+        numbers either way; the event-located kernel always runs on all cores).
 
     Returns
     -------
@@ -377,8 +378,11 @@ def _dataset(wall, p, spec, fp, design, state, rec, out, n_renorm, seed) -> xr.D
 def _outcome(a: dict, starts: int) -> str:
     """One sentence on what the control achieved, with the numbers it rests on."""
     n = int(round(a["capture_fraction"] * starts))
-    basis = (f"closed-loop radius {a['closed_loop_radius']:.4g} of the linearisation, unstable multiplier "
-             f"{a['multiplier_unstable']:.4g}")
+    if math.isnan(a["closed_loop_radius"]):
+        basis = f"no linear design: the loop is a delay equation; unstable multiplier {a['multiplier_unstable']:.4g}"
+    else:
+        basis = (f"closed-loop radius {a['closed_loop_radius']:.4g} of the linearisation, unstable multiplier "
+                 f"{a['multiplier_unstable']:.4g}")
     if not a["stabilisable"]:
         return f"cannot stabilise the orbit: {a['reason']}; {n} of {starts} starts captured"
     if n == 0:
@@ -399,8 +403,10 @@ def summarise(ds: xr.Dataset) -> dict:
             if np.isfinite(ds["lyapunov_transverse"].values).any() else math.nan}
 
 
-def section_jitter(ds: xr.Dataset, wall="square", *, start: int | None = None, count: int = 50) -> float:
-    """The integrator's own section jitter on a captured run: median |z_{n+1} − P_{p_n}(z_n)|.
+def section_jitter(ds: xr.Dataset, wall="square", *, start: int | None = None, count: int = 50,
+                   quantile: float = 0.5) -> float:
+    """The integrator's own section jitter on a captured run: a quantile (default the median)
+    of max|z_{n+1} − P_{p_n}(z_n)| over ``count`` crossings from the capture.
 
     P is the restarted section map with the parameter the control set at crossing n; the
     long run crosses each line at another phase of the step grid, and this difference is
@@ -428,7 +434,7 @@ def section_jitter(ds: xr.Dataset, wall="square", *, start: int | None = None, c
         q = map_with(m, slot, a["nominal"] + dp)((y[i], th[i]))[0]
         e = np.array([q[0] - y[i + 1], (q[1] - th[i + 1] + math.pi) % (2 * math.pi) - math.pi])
         out.append(float(np.abs(e).max()))
-    return float(np.median(out))
+    return float(np.quantile(out, check_range("quantile", quantile, 0.0, 1.0, lo_open=False, hi_open=False)))
 
 
 def _applied(ds, y, th, py, pth) -> float:
