@@ -54,7 +54,7 @@ def main(argv=None) -> None:
     print(f"{'case':>18} {'s / 1e6 steps':>14} {'ratio':>6}")
     print(f"{'batch_section':>18} {per:>14.3f} {1.0:>6.2f}")
     for name, c in cases.items():
-        t = statistics.median(timeit.repeat(lambda: control_experiment("square", **{**kw, **c}), number=1,
+        t = statistics.median(timeit.repeat(lambda c=c: control_experiment("square", **{**kw, **c}), number=1,
                                             repeat=a.repeats))
         # The controlled runs stop at their crossing count: time per step of their own length.
         n = control_experiment("square", **{**kw, **c}).t.values

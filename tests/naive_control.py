@@ -55,7 +55,7 @@ def clip(x, b):
 
 def probe_u(wall, state, r, p0, fu, z, *, phi, v, alpha, R, dt, lam, max_steps):
     """f_u·(z' − z*) at the next forward crossing from ``state``, r held for that iterate."""
-    for n in range(max_steps):
+    for _n in range(max_steps):
         new, _s = naive.rk4_step(wall, state, v, alpha, R, r, phi, dt)
         c0, c1 = math.floor(state[0] / lam), math.floor(new[0] / lam)
         if c1 != c0 and new[0] > state[0]:

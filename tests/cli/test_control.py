@@ -1,6 +1,5 @@
 """``wallchaos control``: files, summary, and bad input refused before any work (exit 2, no file)."""
 
-import math
 
 import pandas as pd
 import pytest

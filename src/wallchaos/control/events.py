@@ -18,8 +18,7 @@ from numba import prange
 
 from wallchaos._numba_cache import njit
 from wallchaos.control.kernel import (C_DMAX, C_GTH, C_GY, C_HORIZON, C_FUTH, C_FUY, C_METHOD, C_ON, C_P0,
-                                      C_PROBE, C_PROBE_STEPS, C_RADIUS, C_SLOT, C_ZTH, C_ZY, DISCRETE, N_REC,
-                                      O_BACKWARD, O_FORWARD, O_STEPS, OGY, R_EFFORT, R_T, R_TH, R_Y,
+                                      C_PROBE, C_PROBE_STEPS, C_RADIUS, C_SLOT, C_ZTH, C_ZY, DISCRETE, O_BACKWARD, O_FORWARD, O_STEPS, OGY, R_EFFORT, R_T, R_TH, R_Y,
                                       delayed_delta, ogy_delta)
 from wallchaos.integrate.crossing import FORWARD, wrap_angle
 from wallchaos.integrate.events import event_step, sense_feature

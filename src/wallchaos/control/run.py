@@ -30,7 +30,7 @@ from wallchaos.integrate.rk4 import check_method, resolve_section_period, run_pa
 from wallchaos.labels import VARIABLES, label
 from wallchaos.measures.lyapunov import section_map
 from wallchaos.model.params import DEFAULTS, ParameterError, check_positive, check_range, check_steps
-from wallchaos.model.rows import N_STATE, P_SET, S_THETA, S_Y
+from wallchaos.model.rows import N_STATE, S_THETA, S_Y
 from wallchaos.model.walls import get_wall
 
 __all__ = ["ControlSpec", "METHODS", "VARIANTS", "SIGNALS", "control_experiment", "summarise", "section_jitter"]
