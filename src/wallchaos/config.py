@@ -306,3 +306,59 @@ HYBRID_REJECT_LOG = 1000
 #: Where a real robot with no pose yet (or ever) is parked: this far below the wall's lowest
 #: point, out of every sensor's range, not moving.
 HYBRID_PARK_DEPTH = 1.0e3
+
+# --- Chaos control (wallchaos.control) ---------------------------------------------------
+
+#: Central finite-difference step of Newton's Jacobian on P(z) − z. Measured on the square at
+#: Φ = 60π/64: the Jacobian agrees to 1e-8 for steps 1e-7 … 1e-5 (1e-4 straddles a switch).
+CONTROL_FD_STEP = 1e-6
+
+#: Step of the linearisation the gains are designed from (A = DP(z*) and w = ∂P/∂p, relative
+#: to max(|p|, 1) for a parameter): a secant over the scale the control acts on, not the
+#: tangent, because the fixed-step map has kinks O(Δt²Δω) wherever a switch of the sensed
+#: point crosses a stage of the step. Measured on the square at Φ = 60π/64 (OGY on r, 1 %,
+#: 100 starts, 500 crossings): tangent (1e-6) 17 % captured, secants 1e-3, 3e-3, 1e-2: 22, 20, 23 %.
+CONTROL_SECANT_STEP = 3e-3
+
+#: Newton on P(z) − z stops when max|P(z) − z| is at most this (y and θ), or after CONTROL_NEWTON_ITER steps.
+CONTROL_FIXED_TOL = 1e-10
+CONTROL_NEWTON_ITER = 60
+#: Newton's longest step (max norm): undamped, candidates near a ghost ran off to where the robot sees nothing.
+CONTROL_NEWTON_STEP = 0.2
+
+#: The uncontrolled run whose close returns seed Newton: its length, the fraction of its
+#: section dropped first, how many close returns are tried, the distance within which two
+#: fixed points are one, and the radius within which section points count as visits of z*.
+CONTROL_SEARCH_TIME = 10000.0
+CONTROL_SEARCH_SKIP = 0.1
+CONTROL_CANDIDATES = 8
+CONTROL_DISTINCT = 1e-6
+CONTROL_VISIT_RADIUS = 0.05
+
+#: A gain design is refused as uncontrollable below this relative size (f_u·w, det[w, Aw]).
+CONTROL_SINGULAR = 1e-10
+
+#: Grid points per gain component of the delayed-feedback design's first search.
+CONTROL_DELAYED_GRID = 41
+
+#: A control experiment: forward crossings per start, random starts (0, y0, θ0) drawn
+#: uniformly from these ranges, OGY's capture neighbourhood (max |z − z*| in y and θ), and
+#: the capture rule: a start is captured at crossing c when every later section point is
+#: within CONTROL_CAPTURE_TOL of z* and at least CONTROL_HOLD crossings follow c.
+CONTROL_CROSSINGS = 1000
+CONTROL_Y0_RANGE = (-5.0, -1.0)
+CONTROL_THETA0_RANGE = (-0.7853981633974483, 0.7853981633974483)
+CONTROL_RADIUS = 0.1
+CONTROL_CAPTURE_TOL = 0.01
+CONTROL_HOLD = 100
+
+#: Continuous delayed feedback's gain K when none is given (ω's term K(σ(t − τ) − σ(t))).
+CONTROL_CONTINUOUS_GAIN = 0.5
+
+#: OGY's targeting (Shinbrot, Grebogi, Ott & Yorke 1990): outside the capture neighbourhood,
+#: δ is chosen (|δ| ≤ δ_max) to put the orbit on z*'s stable direction this many crossings
+#: ahead, from two probes of the exact dynamics. 0 is OGY alone. At most CONTROL_TARGETING_MAX.
+#: Measured on the square at Φ = 60π/64 (r, 1 %, 100 starts, 500 crossings): 0 (OGY alone)
+#: 21 % captured; 1 crossing ahead 99 % (median 71 crossings); 2: 98 % (101); 3: 76 % (186).
+CONTROL_TARGETING = 1
+CONTROL_TARGETING_MAX = 8
