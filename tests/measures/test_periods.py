@@ -139,3 +139,66 @@ def test_period_needs_two_repeats_and_ignores_padding():
     assert P.series_periods(np.array([1.0, 2.0, 1.0, 2.0, np.nan]), period_tol=TOL, max_period=4) == 2
     assert P.series_periods(np.array([3.0, 3.0, np.nan, np.nan]), period_tol=TOL, max_period=4) == 1
     assert P.series_periods(np.full(5, np.nan), period_tol=TOL, max_period=4) == 0
+
+
+# --- one verdict per run: the 0–1 test against λ⊥ ------------------------------------------
+
+def _qp_series(n=300):
+    return np.sin(2 * math.pi * np.arange(n) * (math.sqrt(5) - 1) / 2)
+
+
+@pytest.mark.parametrize("lam, name", [(0.3, "chaotic"), (-0.35, "disputed"), (config.LYAP_ZERO, "disputed"),
+                                       (math.nan, "chaotic"), (None, "chaotic")])
+def test_chaotic_series_needs_a_positive_exponent(lam, name):
+    """K ≥ 0.5 (logistic r = 4) with λ⊥ ≤ LYAP_ZERO is disputed, both values kept."""
+    reg = P.classify(logistic_series(4.0, 1000), period_tol=1e-6, lyapunov=lam)
+    assert reg.name == name and reg.zero_one > 0.9
+    assert (math.isnan(reg.lyapunov) if lam is None or math.isnan(lam) else reg.lyapunov == lam)
+
+
+@pytest.mark.parametrize("lam, name", [(0.2, "disputed"), (-0.5, "quasi-periodic"), (0.0, "quasi-periodic")])
+def test_quasi_periodic_series_with_a_positive_exponent_is_disputed(lam, name):
+    reg = P.classify(_qp_series(), np.zeros(300), progress=300, lyapunov=lam)
+    assert reg.name == name and reg.zero_one < 0.5
+
+
+def test_dispute_leaves_other_verdicts_alone():
+    codes = np.array(list(P.REGIMES), np.int8)
+    lam = np.array([1.0, -1.0])
+    for c in codes:
+        out = P.dispute(np.full(2, c, np.int8), lam)
+        assert out.dtype == np.int8
+        if c == P.CHAOTIC:
+            assert out.tolist() == [P.CHAOTIC, P.DISPUTED]
+        elif c == P.QUASI_PERIODIC:
+            assert out.tolist() == [P.DISPUTED, P.QUASI_PERIODIC]
+        else:
+            assert out.tolist() == [c, c]
+    assert int(P.dispute(P.CHAOTIC, math.nan)) == P.CHAOTIC
+    assert P.regime_label(P.DISPUTED, 0) == "disputed"
+
+
+def test_regime_map_marks_disputed_runs_both_ways():
+    """A constructed regime map: reclassify checks each run's series against its λ⊥."""
+    import xarray as xr
+    from wallchaos.measures.regimes import reclassify, regime_table
+
+    chaos = logistic_series(4.0, 300)
+    qp = _qp_series()
+    y = np.stack([chaos, chaos, qp, qp])[None]          # (phi=1, y0=4, point)
+    lam = np.array([[0.4, -0.35, 0.2, -0.5]])
+    nan = np.full_like(y, np.nan)
+    ds = xr.Dataset({"y": (("phi", "y0", "point"), y), "theta": (("phi", "y0", "point"), np.zeros_like(y)),
+                     "y_back": (("phi", "y0", "point"), nan), "theta_back": (("phi", "y0", "point"), nan),
+                     "progress": (("phi", "y0"), np.full((1, 4), 300)),
+                     "lyapunov_transverse": (("phi", "y0"), lam)},
+                    coords={"phi": [0.24 * math.pi], "y0": [-1.0, -2.0, -3.0, -4.0]})
+    out = reclassify(ds, period_tol=1e-6)
+    names = [P.REGIMES[int(c)] for c in out["regime"].values[0]]
+    assert names == ["chaotic", "disputed", "disputed", "quasi-periodic"]
+    series = [P.REGIMES[int(c)] for c in out["regime_series"].values[0]]
+    assert series == ["chaotic", "chaotic", "quasi-periodic", "quasi-periodic"]
+    assert "disputed" in out.attrs["regime_rule"] and out["regime"].attrs["flag_meanings"].split()[7] == "disputed"
+    np.testing.assert_array_equal(out["lyapunov_transverse"].values, lam)     # both values kept
+    assert np.isfinite(out["zero_one"].values).all()
+    assert "regime_series" in regime_table(out)

@@ -24,7 +24,8 @@ def test_regimes_agree_with_the_exponent_sign(wall):
     """Chaotic by the section series (no period, 0–1 test K >= 0.5) <=> λ⊥ > 0, for three initial states."""
     phis = np.array(CASES[wall]) / 64 * math.pi
     ds = Rg.regime_map(wall, phi=phis, y0=[-2.0, -3.0, -4.0])
-    chaotic = ds["regime"].values == CHAOTIC
+    np.testing.assert_array_equal(ds["regime"].values, ds["regime_series"].values)   # nothing disputed here
+    chaotic = ds["regime_series"].values == CHAOTIC
     assert chaotic.any() and (~chaotic).any()
     np.testing.assert_array_equal(chaotic, ds["lyapunov_transverse"].values > config.LYAP_ZERO)
     np.testing.assert_array_equal(chaotic, ds["lyapunov"].values > config.LYAP_ZERO)

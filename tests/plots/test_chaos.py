@@ -24,7 +24,7 @@ def regime_ds():
     return xr.Dataset(
         {"y": (("phi", "y0", "point"), rng.normal(size=(8, 2, 5))),
          "y_back": (("phi", "y0", "point"), np.full((8, 2, 5), np.nan)),
-         "regime": (("phi", "y0"), np.tile([2, 3, 3, 4, 5, 5, 1, 0], (2, 1)).T.astype(np.int8)),
+         "regime": (("phi", "y0"), np.tile([2, 3, 3, 4, 5, 7, 1, 0], (2, 1)).T.astype(np.int8)),
          "lyapunov_transverse": (("phi", "y0"), rng.normal(size=(8, 2)) * 0.05)},
         coords={"phi": phi, "y0": y0})
 
@@ -81,7 +81,14 @@ def test_regimes_colour_each_cell_by_its_code(regime_ds):
     np.testing.assert_array_equal(np.asarray(mesh.get_array()).reshape(2, 8), regime_ds["regime"].values.T)
     assert [t.get_text() for t in ax.get_yticklabels()] == ["-2", "-3"] and ax.get_ylabel() == "y0"
     names = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert names == ["left", "backward", "fixed point", "periodic", "quasi-periodic", "chaotic"]
+    assert names == ["left (2)", "backward (2)", "fixed point (2)", "periodic (4)", "quasi-periodic (2)",
+                     "chaotic (2)", "disputed (2)"]
+    # A disputed cell has a colour of its own, drawn where the code says.
+    rgba = mesh.to_rgba(np.asarray(mesh.get_array()).reshape(2, 8))
+    disputed = regime_ds["regime"].values.T == 7
+    colours = {tuple(c) for c in rgba[disputed]}
+    assert colours == {matplotlib.colors.to_rgba(plots.REGIME_COLORS[7])}
+    assert not any(tuple(c) in colours for c in rgba[~disputed])
 
 
 def test_exponents_one_line_per_initial_state_with_the_zero_band(regime_ds):

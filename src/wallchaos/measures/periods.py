@@ -20,6 +20,11 @@ direction (MODEL.md: forward +1, backward −1) and the section lines they lie o
     No period and K ≥ 0.5.
 ``undetermined``
     Too few points (fewer than ``min_points``) to tell.
+``disputed``
+    The 0–1 test and the transverse Lyapunov exponent λ⊥ disagree (:func:`dispute`):
+    K ≥ 0.5 with λ⊥ ≤ ``config.LYAP_ZERO`` (a jittering series of a stable orbit), or
+    K < 0.5 with λ⊥ > ``config.LYAP_ZERO``. Only given λ⊥; both values are kept
+    beside the code, so nothing is decided by one of the two alone.
 
 The tolerance matters in this model: a periodic orbit of the flow, integrated with a
 fixed step, crosses the section at a slightly different step phase each time, which
@@ -41,7 +46,8 @@ from wallchaos.model.params import ParameterError, check_positive, check_steps
 from wallchaos.measures.zero_one import MIN_LENGTH, zero_one_test
 
 __all__ = ["detect_period", "series_periods", "classify", "Regime", "REGIMES", "regime_label",
-           "LEFT", "BACKWARD", "FIXED_POINT", "PERIODIC", "QUASI_PERIODIC", "CHAOTIC", "UNDETERMINED"]
+           "dispute", "LEFT", "BACKWARD", "FIXED_POINT", "PERIODIC", "QUASI_PERIODIC", "CHAOTIC",
+           "UNDETERMINED", "DISPUTED"]
 
 LEFT = 0
 BACKWARD = 1
@@ -50,9 +56,11 @@ PERIODIC = 3
 QUASI_PERIODIC = 4
 CHAOTIC = 5
 UNDETERMINED = 6
+DISPUTED = 7
 #: Regime codes (as stored in tables) and their names.
 REGIMES = {LEFT: "left", BACKWARD: "backward", FIXED_POINT: "fixed point", PERIODIC: "periodic",
-           QUASI_PERIODIC: "quasi-periodic", CHAOTIC: "chaotic", UNDETERMINED: "undetermined"}
+           QUASI_PERIODIC: "quasi-periodic", CHAOTIC: "chaotic", UNDETERMINED: "undetermined",
+           DISPUTED: "disputed"}
 
 
 def regime_label(code: int, period: int) -> str:
@@ -158,8 +166,9 @@ def series_periods(values, *, period_tol: float = config.DISTINCT_TOL, max_perio
 @dataclass(frozen=True)
 class Regime:
     """The regime of one run: ``code`` (see :data:`REGIMES`), ``name``, ``period`` (0 when
-    none), ``zero_one`` (K of the 0–1 test, NaN when not computed), and the post-transient
-    crossing counts and progress (section lines advanced) it was read from."""
+    none), ``zero_one`` (K of the 0–1 test, NaN when not computed), the post-transient
+    crossing counts and progress (section lines advanced) it was read from, and
+    ``lyapunov`` (the λ⊥ it was checked against, NaN when none was given)."""
 
     code: int
     name: str
@@ -168,11 +177,13 @@ class Regime:
     n_forward: int
     n_backward: int
     progress: int | None
+    lyapunov: float = math.nan
 
 
 def classify(y, theta=None, *, y_back=None, theta_back=None, progress: int | None = None,
              period_tol: float = config.PERIOD_TOL, max_period: int = config.MAX_PERIOD,
-             min_points: int = config.MIN_SECTION_POINTS, chaotic_k: float = config.ZERO_ONE_CHAOTIC) -> Regime:
+             min_points: int = config.MIN_SECTION_POINTS, chaotic_k: float = config.ZERO_ONE_CHAOTIC,
+             lyapunov: float | None = None, lyapunov_zero: float = config.LYAP_ZERO) -> Regime:
     """Classify a run from its post-transient section series (see the module for the classes).
 
     Parameters
@@ -190,6 +201,11 @@ def classify(y, theta=None, *, y_back=None, theta_back=None, progress: int | Non
         Fewest points to classify at all (``undetermined`` below).
     chaotic_k : float, default 0.5
         K of the 0–1 test at or above which a series without period is chaotic.
+    lyapunov : float, optional
+        The run's transverse exponent λ⊥ (1/time). Given, a verdict of the 0–1 test that
+        its sign contradicts becomes ``disputed`` (:func:`dispute`).
+    lyapunov_zero : float, default ``config.LYAP_ZERO`` = 5e-3
+        λ⊥ above this reads as chaotic.
     """
     if y_back is not None and (theta is None) != (theta_back is None):
         raise ParameterError("give theta and theta_back together (or neither)")
@@ -215,7 +231,28 @@ def classify(y, theta=None, *, y_back=None, theta_back=None, progress: int | Non
         code = UNDETERMINED
     else:
         code = CHAOTIC if k >= chaotic_k else QUASI_PERIODIC
-    return Regime(code, REGIMES[code], period, k, n_f, n_b, progress)
+    lam = math.nan if lyapunov is None else float(lyapunov)
+    code = int(dispute(code, lam, lyapunov_zero=lyapunov_zero))
+    return Regime(code, REGIMES[code], period, k, n_f, n_b, progress, lam)
+
+
+def dispute(code, lyapunov, *, lyapunov_zero: float = config.LYAP_ZERO):
+    """Regime codes with every verdict of the 0–1 test that λ⊥ contradicts made ``disputed``.
+
+    The one rule that makes a run's verdict agree with its exponent: ``chaotic`` (0–1 test
+    K ≥ 0.5) with λ⊥ ≤ ``lyapunov_zero``, and ``quasi-periodic`` (K < 0.5) with
+    λ⊥ > ``lyapunov_zero``, become :data:`DISPUTED`; every other code, and every run whose
+    λ⊥ is NaN (not computed), is returned unchanged. Periodic verdicts are not the 0–1
+    test's and stay. Works elementwise on arrays (same shape as ``code``).
+    """
+    c = np.asarray(code)
+    lam = np.asarray(lyapunov, dtype=np.float64)
+    with np.errstate(invalid="ignore"):
+        chaos_by_exp = lam > lyapunov_zero
+        regular_by_exp = lam <= lyapunov_zero   # False for NaN
+    bad = ((c == CHAOTIC) & regular_by_exp) | ((c == QUASI_PERIODIC) & chaos_by_exp)
+    out = np.where(bad, DISPUTED, c).astype(c.dtype if c.dtype.kind in "iu" else np.int64)
+    return out if out.ndim else out[()]
 
 
 def _series_points(y, theta) -> np.ndarray:

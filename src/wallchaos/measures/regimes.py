@@ -14,6 +14,10 @@ which loads them when a grid asks for them):
     the same run length and transient fraction: ``lyapunov`` (flow), ``lyapunov_transverse``
     and ``lyapunov_map``.
 
+:func:`regime_map` then gives each run one verdict: where the 0–1 test and λ⊥ disagree
+(:func:`~wallchaos.measures.periods.dispute`) the run's ``regime`` is ``disputed``, and
+``regime_series`` keeps what the section series alone says.
+
 Both are module-level functions of the RunContext alone, so they run unchanged wherever
 run_grid sends a chunk (an embedded loop or a Dask worker that imports this module).
 """
@@ -32,16 +36,16 @@ from wallchaos.sweep import run_grid
 from wallchaos.sweep.grid import after_transient, run_length
 from wallchaos.model.walls import get_wall
 from wallchaos.measures.lyapunov import run_benettin
-from wallchaos.measures.periods import REGIMES, classify
+from wallchaos.measures.periods import REGIMES, classify, dispute
 
 __all__ = ["regime_map", "write_regime_map", "reclassify", "regime_table", "regime_record", "lyapunov_record",
-           "REGIME_COLUMNS"]
+           "REGIME_COLUMNS", "DISPUTE_RULE"]
 
 #: Blocks of Φ a regime map is cut into when it shows progress.
 PROGRESS_BLOCKS = 16
 
 #: Columns of the CSV table.
-REGIME_COLUMNS = ["phi", "y0", "regime", "period", "zero_one", "progress", "n_forward", "n_backward",
+REGIME_COLUMNS = ["phi", "y0", "regime", "regime_series", "period", "zero_one", "progress", "n_forward", "n_backward",
                   "lyapunov", "lyapunov_transverse", "lyapunov_map"]
 
 
@@ -86,9 +90,30 @@ def lyapunov_record(ctx) -> dict:
 
 
 
+#: The rule that settles a run's verdict, as the attributes and the report state it.
+DISPUTE_RULE = ("a run the 0-1 test calls chaotic (K >= {k:g}) with lambda_transverse <= {z:g}, or quasi-periodic "
+                "(K < {k:g}) with lambda_transverse > {z:g}, is disputed; regime_series keeps the series' verdict")
+
+
+def _settle(ds: xr.Dataset) -> xr.Dataset:
+    """One verdict per run: the series' regime checked against λ⊥ (when the map has it)."""
+    if "lyapunov_transverse" not in ds:
+        return ds
+    series = ds["regime"].copy()
+    ds["regime_series"] = series
+    ds["regime"] = (series.dims, dispute(series.values, ds["lyapunov_transverse"].transpose(*series.dims).values))
+    ds["regime_series"].attrs["description"] = "regime read from the section series alone (before the exponent)"
+    ds.attrs.update(lyapunov_zero=config.LYAP_ZERO,
+                    regime_rule=DISPUTE_RULE.format(k=config.ZERO_ONE_CHAOTIC, z=config.LYAP_ZERO))
+    return ds
+
+
 def _label(ds: xr.Dataset, period_tol, max_period) -> xr.Dataset:
-    ds["regime"].attrs.update(flag_values=list(REGIMES), flag_meanings=" ".join(n.replace(" ", "_") for n in
-                                                                                 REGIMES.values()))
+    ds = _settle(ds)
+    flags = dict(flag_values=list(REGIMES), flag_meanings=" ".join(n.replace(" ", "_") for n in REGIMES.values()))
+    for name in ("regime", "regime_series"):
+        if name in ds:
+            ds[name].attrs.update(flags)
     ds["period"].attrs["description"] = "period on the section (0: none up to max_period)"
     ds["zero_one"].attrs["description"] = "K of the 0-1 test (NaN where a period was found)"
     ds["progress"].attrs["description"] = "section lines advanced over the post-transient crossings"
@@ -171,7 +196,9 @@ def regime_map(wall="square", *, phi, y0=PAPER_Y0, theta0: float = DEFAULTS["the
         ``theta``, ``y_back``, ``theta_back``, ``n_forward``, ``n_backward``; ``regime``
         (codes in :data:`~wallchaos.measures.periods.REGIMES`), ``period``, ``zero_one``,
         ``progress``; and with ``lyapunov`` the exponents ``lyapunov``,
-        ``lyapunov_transverse`` (1/time) and ``lyapunov_map`` (1/crossing).
+        ``lyapunov_transverse`` (1/time) and ``lyapunov_map`` (1/crossing), and
+        ``regime_series`` (the section series' verdict alone): ``regime`` is then
+        ``disputed`` where the 0–1 test and λ⊥ disagree (:data:`DISPUTE_RULE`).
     """
     wall = get_wall(wall)
     steps, t_max = run_length(steps, t_max)

@@ -33,7 +33,7 @@ from wallchaos.measures.basins import basins_of_attraction, write_basins
 from wallchaos.measures.bifpoints import FEIGENBAUM_DELTA, bifurcation_points, write_bifurcation_points
 from wallchaos.measures.bifurcation import phi_grid
 from wallchaos.measures.lyapunov import lyapunov_settings
-from wallchaos.measures.periods import CHAOTIC, REGIMES, regime_label
+from wallchaos.measures.periods import CHAOTIC, DISPUTED, REGIMES, regime_label
 from wallchaos.measures.regimes import regime_map, write_regime_map
 from wallchaos.paper.figures import new_figure, save_figure
 from wallchaos.plots import chaos as plots
@@ -124,7 +124,8 @@ def _coexisting(ds) -> np.ndarray:
 def _wall_numbers(ds) -> dict:
     code = ds["regime"].values
     lam = ds["lyapunov_transverse"].values
-    chaotic = code == CHAOTIC
+    # The agreement counts are the series' verdict (before the exponent settles it) against λ⊥.
+    chaotic = ds["regime_series"].values == CHAOTIC
     positive = lam > config.LYAP_ZERO
     j = int(np.argmin(np.abs(ds["y0"].values + 2.0)))
     phi = ds["phi"].values
@@ -134,10 +135,18 @@ def _wall_numbers(ds) -> dict:
         shares={name: float((code == c).mean()) for c, name in REGIMES.items()},
         both=int((chaotic & positive).sum()), series_only=int((chaotic & ~positive).sum()),
         exp_only=int((~chaotic & positive).sum()), neither=int((~chaotic & ~positive).sum()),
+        disputed=int((code == DISPUTED).sum()), disputed_at=_ranges(phi, (code == DISPUTED).any(axis=1)),
+        disputed_k=_median(ds["zero_one"].values[code == DISPUTED]), disputed_lam=_median(lam[code == DISPUTED]),
         first_series=first_series, first_exp=first_exp, y0_first=float(ds["y0"].values[j]),
         max_flow=float(np.nanmax(ds["lyapunov"].values)), max_trans=float(np.nanmax(lam)),
         argmax_phi=float(phi[np.unravel_index(np.nanargmax(lam), lam.shape)[0]]),
     )
+
+
+def _median(v) -> float:
+    v = np.asarray(v, float)
+    v = v[np.isfinite(v)]
+    return float(np.median(v)) if v.size else math.nan
 
 
 def _basin_phis(wall: str, res: BeyondResults) -> tuple[list[float], str]:
@@ -318,7 +327,8 @@ def _regimes_md(res: BeyondResults, figs: dict) -> list[str]:
     for wall, nb in res.numbers.items():
         sh = nb["shares"]
         rows.append(f"| {wall} | {sh['fixed point']:.0%} | {sh['periodic']:.0%} | {sh['quasi-periodic']:.0%} | "
-                    f"{sh['chaotic']:.0%} | {sh['backward']:.0%} | {sh['left']:.0%} | {sh['undetermined']:.0%} | "
+                    f"{sh['chaotic']:.0%} | {nb['disputed']} ({sh['disputed']:.0%}) | {sh['backward']:.0%} | "
+                    f"{sh['left']:.0%} | {sh['undetermined']:.0%} | "
                     f"{nb['max_flow']:.3f} | {nb['max_trans']:.3f} at {_fmt_phi(nb['argmax_phi'])} | "
                     f"{nb['both']} / {nb['neither']} / {nb['series_only']} / {nb['exp_only']} |")
     md = ["### Regime maps", "",
@@ -326,9 +336,20 @@ def _regimes_md(res: BeyondResults, figs: dict) -> list[str]:
           f"(period within {config.PERIOD_TOL:g}, else the 0–1 test), the largest exponents found, and how the "
           "series' verdict agrees with the exponent's sign (chaotic and λ⊥ > 0 / regular and λ⊥ ≤ 0 / chaotic "
           "but λ⊥ ≤ 0 / regular but λ⊥ > 0):", "",
-          "| wall | fixed point | periodic | quasi-periodic | chaotic | backward | left | undetermined | "
+          "| wall | fixed point | periodic | quasi-periodic | chaotic | disputed | backward | left | undetermined | "
           "max λ | max λ⊥ | agreement |",
-          "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|", *rows, ""]
+          "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|", *rows, "",
+          "**One verdict per run.** A regime that calls a run chaotic must agree with its exponent, so the map "
+          "settles each run by one rule: a run the 0–1 test calls chaotic (K ≥ "
+          f"{config.ZERO_ONE_CHAOTIC:g}) whose λ⊥ ≤ {config.LYAP_ZERO:g}, or quasi-periodic (K < "
+          f"{config.ZERO_ONE_CHAOTIC:g}) whose λ⊥ > {config.LYAP_ZERO:g}, is *disputed* (magenta in the "
+          "figures); both values stay in the data (`zero_one`, `lyapunov_transverse`, and `regime_series`, the "
+          "series' verdict alone). A disputed run is not counted as chaotic: the 0–1 test reads a stable orbit "
+          "whose section points jitter with the fixed step's phase as aperiodic, while λ⊥ < 0 says that nearby "
+          "states converge onto it (the section *Does it survive Δt → 0?* checks this on the flow itself).", "",
+          *[f"- {wall}: {nb['disputed']} disputed run(s){nb['disputed_at']}"
+            + (f"; median K {nb['disputed_k']:.2f}, median λ⊥ {nb['disputed_lam']:.3f}" if nb["disputed"] else "")
+            for wall, nb in res.numbers.items()], ""]
     for wall in res.regime_maps:
         md += [f"![{wall}: bifurcation diagram, regimes and exponent]({figs[f'regime_map_{wall}']})", ""]
     return md

@@ -17,7 +17,9 @@ __all__ = ["REGIME_COLORS", "plot_bifurcation", "plot_regimes", "plot_exponents"
            "plot_bifurcation_points"]
 
 #: One colour per regime code.
-REGIME_COLORS = {0: "#bbbbbb", 1: "#8c564b", 2: "#1f77b4", 3: "#2ca02c", 4: "#ff7f0e", 5: "#d62728", 6: "#000000"}
+#: Disputed runs (the 0–1 test and λ⊥ disagree) are magenta: neither chaotic red nor a regular colour.
+REGIME_COLORS = {0: "#bbbbbb", 1: "#8c564b", 2: "#1f77b4", 3: "#2ca02c", 4: "#ff7f0e", 5: "#d62728", 6: "#000000",
+                 7: "#e040fb"}
 
 KIND_COLORS = {"period doubling": "#2ca02c", "period change": "#1f77b4", "attractor jump": "#9467bd",
                "regime change": "#d62728"}
@@ -67,7 +69,10 @@ def plot_bifurcation(ds, ax=None, *, var: str = "y", backward: bool = True, size
 
 
 def plot_regimes(ds, ax=None, *, legend: bool = True):
-    """Regime of every (Φ, initial state) of a regime map, one colour per regime, y0 upwards."""
+    """Regime of every (Φ, initial state) of a regime map, one colour per regime, y0 upwards.
+
+    Disputed runs (the 0–1 test and λ⊥ disagree) have their own colour; the legend names
+    each regime present with its count of runs."""
     from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.patches import Patch
 
@@ -87,7 +92,8 @@ def plot_regimes(ds, ax=None, *, legend: bool = True):
     _phi_axis(ax)
     if legend:
         present = sorted(set(np.unique(codes).tolist()))
-        ax.legend(handles=[Patch(color=REGIME_COLORS[c], label=REGIMES[c]) for c in present], fontsize=6,
+        ax.legend(handles=[Patch(color=REGIME_COLORS[c], label=f"{REGIMES[c]} ({int((codes == c).sum())})")
+                           for c in present], fontsize=6,
                   ncol=len(present), loc="upper left", bbox_to_anchor=(0, 1.45), frameon=False)
     return ax
 
