@@ -22,14 +22,14 @@ from numba.core import caching
 import wallchaos
 from wallchaos import _numba_cache
 from wallchaos.integrate import events, rk4
-from wallchaos.measures import convergence, lyapunov
+from wallchaos.measures import lyapunov
 from wallchaos.model import sensor
 
 SRC = Path(wallchaos.__file__).resolve().parent.parent
 STEP_LOOPS = [rk4._trajectory, rk4._advance_one, rk4._advance_serial, lyapunov._benettin,
               lyapunov._next_forward_crossing, sensor.sensor_kernel, sensor._sense_many,
               events._trajectory_events, events._advance_one, events._advance_serial, events.event_step,
-              convergence._transverse_events]
+              lyapunov._benettin_events, lyapunov._ev_advance]
 
 
 def _python(code: str, **env) -> str:

@@ -1,4 +1,4 @@
-"""``--method rk4|events`` on ``wallchaos simulate`` and ``wallchaos section``."""
+"""``--method rk4|events`` on every command that runs the robot."""
 
 import xarray as xr
 
@@ -21,3 +21,21 @@ def test_events_with_bang_bang_exits_2(tmp_path, capsys):
     assert main(["simulate", "--wall", "square", "--phi", "1", "--steps", "5", "--law", "bang_bang",
                  "--method", "events", "--out", str(out)]) == 2
     assert "bang_bang" in capsys.readouterr().err and not out.exists()
+
+
+def test_cli_commands_take_method(tmp_path, capsys):
+    out = tmp_path / "reg.nc"
+    assert main(["regimes", "--wall", "sawtooth", "--phi-count", "4", "--phi-min", "0.25pi", "--phi-max", "0.5pi",
+                 "--y0", "-2", "--t-max", "300", "--method", "events", "--out", str(out)]) == 0
+    ds = xr.open_dataset(out)
+    assert ds.attrs["method"] == "events" and "switches" in ds and "regime_series" in ds
+    out = tmp_path / "ly.csv"
+    assert main(["lyapunov", "--wall", "sawtooth", "--phi", "19/64pi", "--t-max", "300", "--method", "events",
+                 "--section-map-count", "50", "--out", str(out)]) == 0
+    assert main(["lyapunov", "--wall", "square", "--phi", "1", "--t-max", "300", "--method", "events",
+                 "--law", "bang_bang", "--out", str(tmp_path / "bad.csv")]) == 2
+    assert "bang_bang" in capsys.readouterr().err and not (tmp_path / "bad.csv").exists()
+    out = tmp_path / "bif.nc"
+    assert main(["bifurcation", "--wall", "sawtooth", "--phi-count", "8", "--y0", "-2", "--t-max", "200",
+                 "--method", "events", "--data", str(out), "--out", str(tmp_path / "bif.png")]) == 0
+    assert xr.open_dataset(out).attrs["method"] == "events"

@@ -69,6 +69,9 @@ BAD = [
     (edit({'type = "sawtooth"': 'type = "flat"\namplitude = 1.0'}), "walls[0].amplitude: the flat wall has no"),
     (edit({'type = "sawtooth"': 'type = "sine"\nn = 0'}), "walls[0].n: must be an integer >= 1"),
     (edit(add_top='law = "pid"\n'), "law: unknown control law 'pid'"),
+    (edit(add_top='method = "euler"\n'), "method must be one of rk4, events, got 'euler'"),
+    (edit(add_top='method = 4\n'), "method: must be rk4 or events, got 4"),
+    (edit(add_top='method = "events"\nlaw = "bang_bang"\n'), "method 'events' needs a law smooth in s"),
     (edit(add_top='records = ["no_such_record"]\n'), "records[0]: unknown record 'no_such_record'"),
     (edit(add_top='records = ["section", "section"]\n'), "records: a record is listed twice"),
     (edit(add_top='records = []\n'), "records: give at least one record"),
@@ -137,6 +140,7 @@ def test_hash_covers_results_and_nothing_else(tmp_path):
         BASE + "[fixed]\nR = 4.0\nr = 3\n",                    # MODEL.md's defaults, spelled out
         BASE.replace("phi = [0.5, 1.0]", "phi = { start = 0.5, stop = 1.0, num = 2 }"),
         BASE.replace('type = "sawtooth"', 'type = "sawtooth"\namplitude = 1.0\nwavelength = 10'),
+        'method = "rk4"\n' + BASE,                              # the default, spelled out: rk4 hashes unchanged
     ]
     for text in same:
         assert load_spec(write(tmp_path, text)).hash == h, text
@@ -149,6 +153,7 @@ def test_hash_covers_results_and_nothing_else(tmp_path):
         "transient = 0.5\n" + BASE,
         'records = ["section"]\n' + BASE,
         'law = "saturated"\n' + BASE,
+        'method = "events"\n' + BASE,
         "max_points = 5\n" + BASE,
         BASE + "[fixed]\nalpha = 1.5\n",
     ]
@@ -208,3 +213,13 @@ def test_cli_help_and_usage_errors(capsys):
 def test_missing_spec_file(tmp_path):
     with pytest.raises(ParameterError, match="does not exist"):
         load_spec(tmp_path / "nope.toml")
+
+
+def test_method_survives_the_canonical_form():
+    spec = load_spec({"t_max": 100, "method": "events", "walls": [{"type": "sawtooth"}], "axes": {"phi": [0.5]}})
+    assert spec.method == "events" and spec.canonical()["method"] == "events"
+    assert SweepSpec.from_canonical(spec.canonical()).method == "events"
+    assert "method" not in load_spec(BASE_DICT).canonical()
+
+
+BASE_DICT = {"t_max": 100, "walls": [{"type": "sawtooth"}], "axes": {"phi": [0.5, 1.0], "y0": [-1.0, -2.0]}}

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from wallchaos.integrate.rk4 import METHODS
 from wallchaos.model.params import DEFAULTS, T_MAX, ParameterError, check_positive, check_range, check_steps
 from wallchaos.model.walls import BUILTIN_WALLS, KINDS, get_wall
 
@@ -46,6 +47,9 @@ def add_robot_options(p: argparse.ArgumentParser, *, phi: bool = True) -> None:
     g.add_argument("--v", type=float, default=DEFAULTS["v"], help="forward speed v > 0")
     g.add_argument("--dt", type=float, default=DEFAULTS["dt"], help="RK4 step Δt > 0")
     g.add_argument("--law", default="linear", help="control law (linear: ω = α(s − r), bang_bang, saturated)")
+    g.add_argument("--method", choices=METHODS, default="rk4",
+                   help="rk4: MODEL.md's fixed step; events: switches of the seen feature and section crossings "
+                        "located (docs/flow.md; a law smooth in s only)")
 
 
 def add_start_options(p: argparse.ArgumentParser) -> None:
@@ -71,7 +75,7 @@ def wall_from_args(a):
 
 
 def robot_kwargs(a, *, phi: bool = True) -> dict:
-    kw = dict(v=a.v, alpha=a.alpha, R=a.R, r=a.r, dt=a.dt, law=a.law)
+    kw = dict(v=a.v, alpha=a.alpha, R=a.R, r=a.r, dt=a.dt, law=a.law, method=a.method)
     if phi:
         kw["phi"] = a.phi
     return kw

@@ -37,15 +37,11 @@ def _options(p) -> None:
     add_robot_options(p)
     add_start_options(p)
     add_time_options(p)
-    p.add_argument("--method", choices=("rk4", "events"), default="rk4",
-                   help="rk4: MODEL.md's fixed step (default); events: switches of the seen feature and "
-                        "section crossings located (docs/flow.md)")
 
 
 def _simulate(a) -> int:
     out = check_output(a.out)
-    ds = simulate(wall_from_args(a), **robot_kwargs(a), **start_kwargs(a), **time_kwargs(a), every=a.every,
-                  method=a.method)
+    ds = simulate(wall_from_args(a), **robot_kwargs(a), **start_kwargs(a), **time_kwargs(a), every=a.every)
     write_dataset(ds, out, TRAJECTORY_COLUMNS)
     return 0
 
@@ -53,6 +49,6 @@ def _simulate(a) -> int:
 def _section(a) -> int:
     out = check_output(a.out)
     ds = section(wall_from_args(a), **robot_kwargs(a), **start_kwargs(a), **time_kwargs(a),
-                 section_period=a.section_period, progress=a.progress, method=a.method)
+                 section_period=a.section_period, progress=a.progress)
     write_dataset(ds, out, SECTION_COLUMNS)
     return 0

@@ -34,7 +34,7 @@ BASIN_COLUMNS = ["y0", "theta0", "attractor", "regime", "period"]
 def basins_of_attraction(wall="square", *, phi, y0=None, theta0=None, v: float = DEFAULTS["v"],
                          alpha: float = DEFAULTS["alpha"], R: float = DEFAULTS["R"], r: float = DEFAULTS["r"],
                          dt: float = DEFAULTS["dt"], steps: int | None = None, t_max: float | None = T_MAX,
-                         law="linear", transient: float = TRANSIENT, attractor_tol: float = config.ATTRACTOR_TOL,
+                         law="linear", method: str = "rk4", transient: float = TRANSIENT, attractor_tol: float = config.ATTRACTOR_TOL,
                          progress: bool = False) -> xr.Dataset:
     """The basins of attraction of one Φ over a grid of initial states (0, y0, θ0).
 
@@ -47,7 +47,7 @@ def basins_of_attraction(wall="square", *, phi, y0=None, theta0=None, v: float =
         Initial heights (below the wall).
     theta0 : array_like, default 33 values from −π/2 to π/2
         Initial headings (radians).
-    v, alpha, R, r, dt, law, steps, t_max, transient
+    v, alpha, R, r, dt, law, method, steps, t_max, transient
         As in :func:`~wallchaos.measures.regimes.regime_map` (default t_max = 3000, transient 0.3).
     attractor_tol : float, default 0.1
         Attractor matching tolerance (see :mod:`wallchaos.measures.attractors`).
@@ -70,7 +70,7 @@ def basins_of_attraction(wall="square", *, phi, y0=None, theta0=None, v: float =
     theta0 = (np.linspace(-math.pi / 2, math.pi / 2, 33) if theta0 is None
               else np.atleast_1d(np.asarray(theta0, dtype=np.float64)))
     ds = run_grid(wall, axes={"y0": y0, "theta0": theta0},
-                  fixed=dict(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt), steps=steps, t_max=t_max, law=law,
+                  fixed=dict(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt), steps=steps, t_max=t_max, law=law, method=method,
                   records=("section", "regime"), transient=transient, max_points=config.ATTRACTOR_POINTS,
                   progress=progress)
     sigs = grid_signatures(ds, ("y0", "theta0"))

@@ -125,7 +125,7 @@ def locate_changes(evaluate, grid, *, differ, precision: float, progress=None) -
 
 def orbit_symbols(wall, *, phi, y0=DEFAULTS["y0"], theta0=DEFAULTS["theta0"], period: int = 1, v=DEFAULTS["v"],
                   alpha=DEFAULTS["alpha"], R=DEFAULTS["R"], r=DEFAULTS["r"], dt=DEFAULTS["dt"], steps=None,
-                  t_max=T_MAX, law="linear", transient=TRANSIENT) -> dict:
+                  t_max=T_MAX, law="linear", method: str = "rk4", transient=TRANSIENT) -> dict:
     """What the sensor sees on a run's post-transient orbit.
 
     Returns ``{(kind, segment): share}``: for each symbol -- the sensed point's kind
@@ -137,7 +137,7 @@ def orbit_symbols(wall, *, phi, y0=DEFAULTS["y0"], theta0=DEFAULTS["theta0"], pe
     wall = get_wall(wall)
     steps, t_max = run_length(steps, t_max)
     traj = simulate(wall, phi=phi, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt, steps=steps,
-                    t_max=t_max, law=law)
+                    t_max=t_max, law=law, method=method)
     n = traj.sizes["t"]
     start = transient_drop(n, transient)
     x = traj["x"].values[start:]
@@ -310,7 +310,7 @@ def find_cascades(points, y0: float | None = None) -> list[Cascade]:
 def bifurcation_points(wall="square", *, phi, y0=DEFAULTS["y0"], theta0: float = DEFAULTS["theta0"],
                        v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"], R: float = DEFAULTS["R"],
                        r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"], steps: int | None = None,
-                       t_max: float | None = T_MAX, law="linear", transient: float = TRANSIENT,
+                       t_max: float | None = T_MAX, law="linear", method: str = "rk4", transient: float = TRANSIENT,
                        precision: float = 1e-4, jump_tol: float = config.ATTRACTOR_TOL, border: bool = True,
                        progress: bool = False) -> BifurcationPoints:
     """Locate the bifurcation points of a wall along Φ, for one or more initial states.
@@ -323,7 +323,7 @@ def bifurcation_points(wall="square", *, phi, y0=DEFAULTS["y0"], theta0: float =
     y0 : float or array_like, default −2.0
         Initial height(s); each is followed separately (coexisting attractors have their
         own bifurcations).
-    theta0, v, alpha, R, r, dt, law, steps, t_max, transient
+    theta0, v, alpha, R, r, dt, law, method, steps, t_max, transient
         The runs (defaults 0, 1, 1, 4, 3, 0.1, "linear", t_max = 3000, transient 0.3).
     precision : float, default 1e-4
         Width in Φ (radians) below which a bracket is final.
@@ -366,7 +366,7 @@ def bifurcation_points(wall="square", *, phi, y0=DEFAULTS["y0"], theta0: float =
 
             def evaluate(phis, _y=y, _scan=scan):
                 ds = run_grid(wall, axes={"phi": phis}, fixed={"y0": float(_y), **robot}, steps=steps, t_max=t_max,
-                              law=law, records=("section", "regime"), transient=transient,
+                              law=law, method=method, records=("section", "regime"), transient=transient,
                               max_points=config.ATTRACTOR_POINTS)
                 if not _scan:
                     _scan.update(regime=ds["regime"].values, period=ds["period"].values)
@@ -377,7 +377,7 @@ def bifurcation_points(wall="square", *, phi, y0=DEFAULTS["y0"], theta0: float =
             for b in brackets:
                 point = BifurcationPoint.from_bracket(b, float(y))
                 if border and (_periodic(b.sig_lo.regime) or _periodic(b.sig_hi.regime)):
-                    kw = dict(y0=float(y), **robot, steps=steps, t_max=t_max, law=law, transient=transient)
+                    kw = dict(y0=float(y), **robot, steps=steps, t_max=t_max, law=law, method=method, transient=transient)
                     lo = orbit_symbols(wall, phi=b.lo, period=max(b.sig_lo.period, 1), **kw)
                     hi = orbit_symbols(wall, phi=b.hi, period=max(b.sig_hi.period, 1), **kw)
                     a, d = border_symbols(lo, hi)

@@ -110,7 +110,7 @@ def bifurcation(wall="sawtooth", *, value: str = "y", phi=None, phi_count: int =
                 phi_max=None, y0=PAPER_Y0, x0: float = DEFAULTS["x0"], theta0: float = DEFAULTS["theta0"],
                 t_max: float = T_MAX, transient: float = TRANSIENT, direction: str = "forward",
                 v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"], R: float = DEFAULTS["R"],
-                r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"], law="linear", bins: int = config.DENSITY_BINS,
+                r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"], law="linear", method: str = "rk4", bins: int = config.DENSITY_BINS,
                 progress: bool = False) -> xr.Dataset:
     """Section values against Φ for several initial states, measured column by column.
 
@@ -133,8 +133,8 @@ def bifurcation(wall="sawtooth", *, value: str = "y", phi=None, phi_count: int =
     direction : {"forward", "backward"}, default "forward"
         Which crossings are the diagram's values and are measured; the other direction's
         values are kept beside them.
-    v, alpha, R, r, dt, law
-        The robot (see :func:`wallchaos.simulate`).
+    v, alpha, R, r, dt, law, method
+        The robot and the integration method (see :func:`wallchaos.simulate`).
     bins : int, default ``config.DENSITY_BINS``
         Rows of the per-column density histogram.
     progress : bool, default False
@@ -162,7 +162,7 @@ def bifurcation(wall="sawtooth", *, value: str = "y", phi=None, phi_count: int =
     bins = check_steps("bins", bins)
     grid = run_grid(wall, axes={"phi": phis, "y0": y0s},
                     fixed=dict(x0=x0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt),
-                    t_max=t_max, law=law, records=("section", "final", "late_drift"),
+                    t_max=t_max, law=law, method=method, records=("section", "final", "late_drift"),
                     transient=transient, progress=progress)
     other = "theta" if value == "y" else "y"
     ds = grid.drop_vars([other, f"{other}_back", "t", "t_back"])

@@ -112,7 +112,7 @@ def cobweb_from_section(sec: xr.Dataset, *, value: str = "y", log_shift=None, tr
 def cobweb(wall="sawtooth", *, phi, value: str = "y", log_shift=None, x0: float = DEFAULTS["x0"],
            y0: float = DEFAULTS["y0"], theta0: float = DEFAULTS["theta0"], v: float = DEFAULTS["v"],
            alpha: float = DEFAULTS["alpha"], R: float = DEFAULTS["R"], r: float = DEFAULTS["r"],
-           dt: float = DEFAULTS["dt"], steps=None, t_max=None, law="linear", transient: float = 0.0,
+           dt: float = DEFAULTS["dt"], steps=None, t_max=None, law="linear", method: str = "rk4", transient: float = 0.0,
            direction: str = "forward") -> xr.Dataset:
     """Integrate one run and return its cobweb (see :func:`cobweb_from_section`).
 
@@ -123,5 +123,5 @@ def cobweb(wall="sawtooth", *, phi, value: str = "y", log_shift=None, x0: float 
         check_finite("log_shift", log_shift)
     steps, t_max = run_length(steps, t_max)
     sec = section(wall, phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt,
-                  steps=steps, t_max=t_max, law=law)
+                  steps=steps, t_max=t_max, law=law, method=method)
     return cobweb_from_section(sec, value=value, log_shift=log_shift, transient=transient, direction=direction)

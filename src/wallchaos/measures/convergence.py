@@ -13,9 +13,10 @@ fixed-step method and with the event-located one (:mod:`wallchaos.integrate.even
   :func:`wallchaos.measures.lyapunov.lyapunov_exponent`, with the run's own method);
 - ``switches``, ``sliding``: the located switches and sliding segments (events only).
 
-:func:`verdicts` reads the table: a claim of chaos survives for the flow when, with
-events at the smallest Δt, λ⊥ is positive and the section has no period; it collapses
-onto a periodic orbit when the event-located section repeats.
+:func:`flow_verdicts` reads the table by :data:`VERDICT_RULE`: a claim of chaos survives
+for the flow when, with events, the section has no period at the smallest Δt and λ⊥ is
+positive at every Δt; it collapses onto a periodic orbit when the event-located section
+repeats.
 """
 
 from __future__ import annotations
@@ -26,17 +27,14 @@ import numpy as np
 import xarray as xr
 
 from wallchaos import config
-from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import FORWARD
-from wallchaos.integrate.events import event_step, no_section_buffers, sense_feature
-from wallchaos.integrate.rk4 import batch_runs, batch_section, resolve_steps, run_rows
-from wallchaos.measures.lyapunov import _perturbation, _renormalise, method_steps, run_benettin
-from wallchaos.model.params import DEFAULTS, TRANSIENT, T_MAX, ParameterError, RobotParams
-from wallchaos.model.rows import N_STATE, S_THETA, S_X, S_Y
-from wallchaos.model.switching import held_rhs
+from wallchaos.integrate.rk4 import batch_runs, batch_section, resolve_steps
+from wallchaos.measures.lyapunov import run_benettin
+from wallchaos.model.params import DEFAULTS, TRANSIENT, T_MAX, ParameterError
 from wallchaos.model.walls import get_wall
 
-__all__ = ["flow_convergence", "verdicts", "section_residual", "PAPER_LOW_PHI", "CONVERGENCE_DT"]
+__all__ = ["flow_convergence", "verdicts", "flow_verdicts", "section_residual", "PAPER_LOW_PHI", "CONVERGENCE_DT",
+           "VERDICT_RULE", "PERIODIC_ORBIT", "CHAOS_SURVIVES", "NOT_CHAOTIC"]
 
 #: The paper's low-Φ claims of chaos: (wall, Φ as the paper writes it, what it claims).
 PAPER_LOW_PHI = (
@@ -67,59 +65,6 @@ def section_residual(y, theta, *, period_tol: float, max_period: int = config.MA
             return k, r
         best = min(best, r)
     return 0, best
-
-
-@njit(_nrt=False)
-def _transverse_events(x, y, th, prm, geo, d0, u, n_renorm, n_skip, n_total, ref, copy, sep, bk, bv, bd):
-    """Σ log(d/d0) of the transverse separation, and the intervals measured, with event steps.
-
-    The two-trajectory method of ``lyapunov._benettin`` (transverse copy only), each
-    trajectory advanced by :func:`event_step` with its own held motion; a copy moved by
-    the renormalisation senses its feature afresh. ``u`` is the perturbation as a state row;
-    ``ref``, ``copy``, ``sep`` are state-row scratch (``sep`` zero) and ``bk, bv, bd`` empty
-    section buffers, passed in so that the loop runs without reference counting.
-    """
-    xb = x + d0 * u[S_X]
-    yb = y + d0 * u[S_Y]
-    tb = th + d0 * u[S_THETA]
-    k, i, m, qx, qy = sense_feature(x, y, th, prm, geo)
-    sg, fk, fi, fm, fqx, fqy = 0, k, i, m, qx, qy
-    kb, ib, mb, qxb, qyb = sense_feature(xb, yb, tb, prm, geo)
-    sgb, fkb, fib, fmb, fqxb, fqyb = 0, kb, ib, mb, qxb, qyb
-    total = 0.0
-    n_meas = 0
-    for r in range(n_total // n_renorm):
-        for _ in range(n_renorm):
-            (x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, _c, _a, _b, _s) = event_step(
-                x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, 0.0, 0.0, bk, bv, bd, 0, 0)
-            (xb, yb, tb, kb, ib, mb, qxb, qyb, sgb, fkb, fib, fmb, fqxb, fqyb, _c, _a, _b, _s) = event_step(
-                xb, yb, tb, kb, ib, mb, qxb, qyb, sgb, fkb, fib, fmb, fqxb, fqyb, prm, geo, 0.0, 0.0, bk, bv, bd, 0, 0)
-        fx, fy, ft = held_rhs(k, i, m, qx, qy, x, y, th, prm, geo)
-        dx = xb - x
-        dy = yb - y
-        dt_ = tb - th
-        c = (dx * fx + dy * fy + dt_ * ft) / (fx * fx + fy * fy + ft * ft)
-        ref[S_X], ref[S_Y], ref[S_THETA] = x, y, th
-        sep[S_X], sep[S_Y], sep[S_THETA] = dx - c * fx, dy - c * fy, dt_ - c * ft
-        lb, _col = _renormalise(ref, copy, sep, d0, u)
-        xb, yb, tb = copy[S_X], copy[S_Y], copy[S_THETA]
-        kb, ib, mb, qxb, qyb = sense_feature(xb, yb, tb, prm, geo)
-        sgb = 0
-        if r * n_renorm >= n_skip:
-            total += lb
-            n_meas += 1
-    return total, n_meas
-
-
-def _lambda_t_events(wall, phi, y0, dt, steps, transient) -> float:
-    p = RobotParams(phi=phi, dt=dt)
-    prm = run_rows(p, "linear")
-    geo = tuple(wall.geometry(p.R))
-    n_renorm, n_skip = method_steps(dt, steps, transient=transient)
-    total, n_meas = _transverse_events(0.0, y0, 0.0, prm, geo, config.LYAP_D0, _perturbation(None),
-                                       n_renorm, n_skip, steps, np.empty(N_STATE), np.empty(N_STATE),
-                                       np.zeros(N_STATE), *no_section_buffers())
-    return total / (n_meas * n_renorm * dt) if n_meas else math.nan
 
 
 def flow_convergence(cases=PAPER_LOW_PHI, *, dts=CONVERGENCE_DT, methods=("rk4", "events"),
@@ -163,12 +108,9 @@ def flow_convergence(cases=PAPER_LOW_PHI, *, dts=CONVERGENCE_DT, methods=("rk4",
                     out["sliding"][a, b, c] = int(sec["sliding_segments"].values[0])
                     out["unlocated"][a, b, c] = int(sec["unlocated_switches"].values[0])
                 if lyapunov:
-                    if method == "events":
-                        out["lambda_t"][a, b, c] = _lambda_t_events(wall, phi, y0, dt, steps, transient)
-                    else:
-                        runs = batch_runs(phi=phi, y0=y0, dt=dt)
-                        res_l = run_benettin(wall, runs, np.array([steps]), transient=transient)
-                        out["lambda_t"][a, b, c] = float(res_l["transverse"][0])
+                    runs = batch_runs(phi=phi, y0=y0, dt=dt)
+                    res_l = run_benettin(wall, runs, np.array([steps]), transient=transient, method=method)
+                    out["lambda_t"][a, b, c] = float(res_l["transverse"][0])
                 if bar is not None:
                     bar.update(1)
     if bar is not None:
@@ -186,23 +128,47 @@ def flow_convergence(cases=PAPER_LOW_PHI, *, dts=CONVERGENCE_DT, methods=("rk4",
     return ds
 
 
-def verdicts(table: xr.Dataset, *, lambda_zero: float = config.LYAP_ZERO) -> dict[str, str]:
-    """One sentence per case: what the event-located flow does as Δt → 0."""
+#: The verdicts of :func:`flow_verdicts`, in the order the rule tries them.
+PERIODIC_ORBIT = "periodic orbit"
+CHAOS_SURVIVES = "chaos survives"
+NOT_CHAOTIC = "aperiodic, not chaotic"
+
+#: The rule, as the report states it.
+VERDICT_RULE = ("read off the event-located runs at the finest Δt: if the section repeats (a period k ≤ 64 with "
+                "every |P_(n+k) − P_n| ≤ period_tol, P = (y, θ)), the motion is a periodic orbit of the flow and "
+                "any irregularity the fixed step shows is its step-phase jitter; otherwise, if λ⊥ > {z:g} at every "
+                "Δt with events, the chaos survives Δt → 0; otherwise the motion is aperiodic but not chaotic")
+
+
+def flow_verdicts(table: xr.Dataset, *, lambda_zero: float = config.LYAP_ZERO) -> dict[str, tuple[str, str]]:
+    """``{case: (verdict, sentence)}``: what the event-located flow does as Δt → 0 (:data:`VERDICT_RULE`)."""
     out = {}
     ev = table.sel({"method": "events"})
     fine = ev.isel(dt=int(np.argmin(table["dt"].values)))
     for case in table["case"].values:
         f = fine.sel(case=case)
         spreads = ev["spread"].sel(case=case).values
+        lams = ev["lambda_t"].sel(case=case).values
         period = int(f["period"]) if np.isfinite(f["period"]) else 0
         lam = float(f["lambda_t"])
         if period > 0:
-            verdict = (f"collapses onto a periodic orbit: period {period}, section repeats to "
-                       f"{float(f['residual']):.1e}")
-        elif np.isfinite(lam) and lam > lambda_zero:
-            verdict = f"chaos survives: no period, λ⊥ = {lam:.3f} > 0"
+            verdict = PERIODIC_ORBIT
+            text = (f"collapses onto a periodic orbit: period {period}, section repeats to "
+                    f"{float(f['residual']):.1e}")
+            if np.isfinite(lam) and lam > lambda_zero:
+                text += (f" (the two-trajectory λ⊥ = {lam:.3f} > 0 contradicts the repeating section: copies "
+                         "straddling a singular switch separate by more than d0)")
+        elif np.isfinite(lams).all() and (lams > lambda_zero).all():
+            verdict = CHAOS_SURVIVES
+            text = f"chaos survives: no period, λ⊥ = {lam:.3f} > 0 at every Δt"
         else:
-            verdict = (f"aperiodic but not chaotic at the finest Δt (λ⊥ = {lam:.3f}, residual "
-                       f"{float(f['residual']):.1e}; spread {spreads[0]:.3g} → {spreads[-1]:.3g})")
-        out[str(case)] = verdict
+            verdict = NOT_CHAOTIC
+            text = (f"aperiodic but not chaotic at the finest Δt (λ⊥ = {lam:.3f}, residual "
+                    f"{float(f['residual']):.1e}; spread {spreads[0]:.3g} → {spreads[-1]:.3g})")
+        out[str(case)] = (verdict, text)
     return out
+
+
+def verdicts(table: xr.Dataset, *, lambda_zero: float = config.LYAP_ZERO) -> dict[str, str]:
+    """One sentence per case: what the event-located flow does as Δt → 0 (see :func:`flow_verdicts`)."""
+    return {case: text for case, (_, text) in flow_verdicts(table, lambda_zero=lambda_zero).items()}

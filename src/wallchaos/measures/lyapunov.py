@@ -50,13 +50,16 @@ from numba import prange
 from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import BACKWARD, FORWARD, crossing, section_cell
-from wallchaos.integrate.rk4 import RK4_WORK, batch_runs, resolve_section_period, resolve_steps, rk4_step, run_params
+from wallchaos.integrate.events import N_COUNTS, N_MOTION_F, N_MOTION_I, event_step, sense_feature
+from wallchaos.integrate.rk4 import (METHODS, RK4_WORK, batch_runs, check_method, resolve_section_period, resolve_steps,
+                                     rk4_step, run_params)
 from wallchaos.labels import label
 from wallchaos.model.dynamics import rhs_kernel
 from wallchaos.model.laws import get_law
 from wallchaos.model.params import (DEFAULTS, TRANSIENT, T_MAX, ParameterError, check_finite, check_positive,
                                     check_range, check_steps, parse_phi)
 from wallchaos.model.rows import N_STATE, P_DT, S_THETA, S_X, S_Y, param_rows, state_rows
+from wallchaos.model.switching import held_rhs
 from wallchaos.model.walls import get_wall
 from wallchaos.sweep.grid import run_length, transient_drop
 
@@ -192,6 +195,132 @@ def _benettin_batch(state, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, out)
         _benettin(state[j], prm[j], geo, lam, d0, u, n_renorm[j], n_skip[j], n_total[j], hist, out[j], w)
 
 
+# --- the same two-trajectory sums with event-located steps (method="events") -------------
+
+#: Rows of an events Benettin run's motion (reference, flow copy, transverse copy).
+_EV_REF, _EV_A, _EV_B = 0, 1, 2
+
+
+@njit(error_model="numpy", _nrt=False)
+def _ev_sense(s, mot_i, mot_f, prm, geo):
+    """Start (or restart, after the state was moved) the held motion of state row ``s``."""
+    k, i, m, qx, qy = sense_feature(s[S_X], s[S_Y], s[S_THETA], prm, geo)
+    mot_i[0], mot_i[1], mot_i[2], mot_i[3], mot_i[4], mot_i[5], mot_i[6] = k, i, m, 0, k, i, m
+    mot_f[0], mot_f[1], mot_f[2], mot_f[3] = qx, qy, qx, qy
+
+
+@njit(error_model="numpy", _nrt=False)
+def _ev_advance(s, mot_i, mot_f, n, prm, geo, lam, bk, bv, bd, sw):
+    """``n`` event steps of state row ``s`` with its motion; adds its switches to ``sw``.
+
+    With ``lam > 0`` the section crossings are counted (``bk, bv, bd`` hold at least two);
+    returns (forward, backward) crossings.
+    """
+    x, y, th = s[S_X], s[S_Y], s[S_THETA]
+    k, i, m, sg, fk, fi, fm = mot_i[0], mot_i[1], mot_i[2], mot_i[3], mot_i[4], mot_i[5], mot_i[6]
+    qx, qy, fqx, fqy = mot_f[0], mot_f[1], mot_f[2], mot_f[3]
+    n_f = 0
+    n_b = 0
+    for _ in range(n):
+        (x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, cnt, a, b, c) = event_step(
+            x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, lam, 0.0, bk, bv, bd, 0, 0)
+        for q in range(cnt):
+            if bd[0, q] == FORWARD:
+                n_f += 1
+            elif bd[0, q] == BACKWARD:
+                n_b += 1
+        sw[0] += a
+        sw[1] += b
+        sw[2] += c
+    s[S_X], s[S_Y], s[S_THETA] = x, y, th
+    mot_i[0], mot_i[1], mot_i[2], mot_i[3], mot_i[4], mot_i[5], mot_i[6] = k, i, m, sg, fk, fi, fm
+    mot_f[0], mot_f[1], mot_f[2], mot_f[3] = qx, qy, fqx, fqy
+    return n_f, n_b
+
+
+@njit(error_model="numpy", _nrt=False)
+def _benettin_events(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, out, w, mot_i, mot_f, bk, bv, bd,
+                     sw, scratch):
+    """:func:`_benettin` with every trajectory advanced by event-located steps.
+
+    Each of the three trajectories carries its own held motion (``mot_i``, ``mot_f``: one
+    row each); a copy moved by the renormalisation senses its feature afresh. The flow
+    vector of the transverse projection is the reference's held field (the sliding motion
+    while it slides). ``w`` has four state rows; ``sw`` receives the reference's located
+    and unlocated switches and sliding segments (``scratch``, of the same shape, the copies').
+    """
+    ref = w[0]
+    a = w[1]
+    b = w[2]
+    sep = w[3]
+    for q in range(N_STATE):
+        ref[q] = s0[q]
+        a[q] = s0[q] + d0 * u[q]
+        b[q] = a[q]
+    _ev_sense(ref, mot_i[_EV_REF], mot_f[_EV_REF], prm, geo)
+    _ev_sense(a, mot_i[_EV_A], mot_f[_EV_A], prm, geo)
+    _ev_sense(b, mot_i[_EV_B], mot_f[_EV_B], prm, geo)
+    s_full = 0.0
+    s_tr = 0.0
+    n_meas = 0
+    n_f = 0
+    n_b = 0
+    n_col = 0
+    for r in range(n_total // n_renorm):
+        measured = r * n_renorm >= n_skip
+        f_, b_ = _ev_advance(ref, mot_i[_EV_REF], mot_f[_EV_REF], n_renorm, prm, geo, lam, bk, bv, bd, sw)
+        _ev_advance(a, mot_i[_EV_A], mot_f[_EV_A], n_renorm, prm, geo, 0.0, bk, bv, bd, scratch)
+        _ev_advance(b, mot_i[_EV_B], mot_f[_EV_B], n_renorm, prm, geo, 0.0, bk, bv, bd, scratch)
+        if measured:
+            n_f += f_
+            n_b += b_
+        for q in range(N_STATE):
+            sep[q] = a[q] - ref[q]
+        la, col = _renormalise(ref, a, sep, d0, u)
+        n_col += col
+        _ev_sense(a, mot_i[_EV_A], mot_f[_EV_A], prm, geo)
+        mi = mot_i[_EV_REF]
+        mf = mot_f[_EV_REF]
+        fx, fy, ft = held_rhs(mi[0], mi[1], mi[2], mf[0], mf[1], ref[S_X], ref[S_Y], ref[S_THETA], prm, geo)
+        for q in range(N_STATE):
+            sep[q] = b[q] - ref[q]
+        c = (sep[S_X] * fx + sep[S_Y] * fy + sep[S_THETA] * ft) / (fx * fx + fy * fy + ft * ft)
+        sep[S_X] -= c * fx
+        sep[S_Y] -= c * fy
+        sep[S_THETA] -= c * ft
+        lb, col = _renormalise(ref, b, sep, d0, u)
+        n_col += col
+        _ev_sense(b, mot_i[_EV_B], mot_f[_EV_B], prm, geo)
+        if measured:
+            if n_meas < hist.shape[0]:
+                hist[n_meas, 0] = la
+                hist[n_meas, 1] = lb
+            s_full += la
+            s_tr += lb
+            n_meas += 1
+    out[O_FLOW] = s_full
+    out[O_TRANS] = s_tr
+    out[O_INTERVALS] = n_meas
+    out[O_FORWARD] = n_f
+    out[O_BACKWARD] = n_b
+    out[O_COLLAPSE] = n_col
+
+
+@njit(error_model="numpy", parallel=True)
+def _benettin_events_batch(state, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, out, sw):
+    hist = np.empty((0, 2))
+    for j in prange(state.shape[0]):
+        w = np.empty((4, N_STATE))  # one set per run, not per step
+        mot_i = np.empty((3, N_MOTION_I), np.int64)
+        mot_f = np.empty((3, N_MOTION_F))
+        bk = np.empty((1, 2), np.int64)
+        bv = np.empty((1, 2, 3))
+        bd = np.empty((1, 2), np.int8)
+        scratch = np.zeros(N_COUNTS, np.int64)
+        _benettin_events(state[j], prm[j], geo, lam, d0, u, n_renorm[j], n_skip[j], n_total[j], hist, out[j], w,
+                         mot_i, mot_f, bk, bv, bd, sw[j], scratch)
+
+
 @njit(_nrt=False)
 def _next_forward_crossing(y, th, prm, geo, lam, max_steps, w):
     """From (0, y, θ), RK4 until the first forward crossing of any line x = kλ.
@@ -216,6 +345,26 @@ def _next_forward_crossing(y, th, prm, geo, lam, max_steps, w):
             return s[S_Y] + f * (s1[S_Y] - s[S_Y]), s[S_THETA] + f * (s1[S_THETA] - s[S_THETA]), (n + f) * dt, True
         s, s1 = s1, s
         c0 = c1
+    return math.nan, math.nan, max_steps * dt, False
+
+
+@njit(error_model="numpy", _nrt=False)
+def _next_forward_crossing_events(y, th, prm, geo, lam, max_steps, bk, bv, bd):
+    """:func:`_next_forward_crossing` with event-located steps: the crossing is the one the
+    events method locates on its own sub-step map (θ continued from the start's, not
+    wrapped). ``bk, bv, bd`` are section buffers of one row holding at least two."""
+    dt = prm[P_DT]
+    x = 0.0
+    k, i, m, qx, qy = sense_feature(x, y, th, prm, geo)
+    sg, fk, fi, fm, fqx, fqy = 0, k, i, m, qx, qy
+    for n in range(max_steps):
+        (x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, cnt, _a, _b, _c) = event_step(
+            x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, lam, n * dt, bk, bv, bd, 0, 0)
+        for q in range(cnt):
+            if bd[0, q] == FORWARD:
+                tc = bv[0, q, 2]
+                d = tc - th
+                return bv[0, q, 1], th + (d - 2.0 * math.pi * math.floor(d / (2.0 * math.pi) + 0.5)), bv[0, q, 0], True
     return math.nan, math.nan, max_steps * dt, False
 
 
@@ -307,12 +456,16 @@ def _exponents(out: np.ndarray, n_renorm: np.ndarray, dt: np.ndarray) -> dict[st
 
 
 def run_benettin(wall, runs: dict, steps: np.ndarray, *, law="linear", section_period=None,
-                 d0=config.LYAP_D0, renorm=config.LYAP_RENORM, transient=TRANSIENT, perturbation=None) -> dict:
+                 d0=config.LYAP_D0, renorm=config.LYAP_RENORM, transient=TRANSIENT, perturbation=None,
+                 method: str = "rk4") -> dict:
     """The batch kernel on validated flat runs (as ``integrate.batch_runs`` returns them).
 
     Returns ``{"flow", "transverse", "map", "time", "intervals", "crossings_forward",
-    "crossings_backward", "collapsed", "renorm"}``, one value per run.
+    "crossings_backward", "collapsed", "renorm"}``, one value per run; with
+    ``method="events"`` (every trajectory event-located, docs/flow.md) also ``switches``,
+    ``unlocated_switches``, ``sliding_segments`` of each reference trajectory.
     """
+    method = check_method(method, law)
     wall = get_wall(wall)
     d0 = _check_d0(d0)
     u = _perturbation(perturbation)
@@ -327,8 +480,14 @@ def run_benettin(wall, runs: dict, steps: np.ndarray, *, law="linear", section_p
     geo = tuple(wall.geometry(float(runs["R"].max())))
     state = state_rows(runs)
     out = np.zeros((steps.size, N_OUT))
-    _benettin_batch(state, prm, geo, lam, d0, u, n_renorm, n_skip, steps, out)
+    sw = np.zeros((steps.size, N_COUNTS), np.int64)
+    if method == "events":
+        _benettin_events_batch(state, prm, geo, lam, d0, u, n_renorm, n_skip, steps, out, sw)
+    else:
+        _benettin_batch(state, prm, geo, lam, d0, u, n_renorm, n_skip, steps, out)
     res = _exponents(out, n_renorm, dts)
+    if method == "events":
+        res.update(switches=sw[:, 0], unlocated_switches=sw[:, 1], sliding_segments=sw[:, 2])
     res.update(intervals=out[:, O_INTERVALS].astype(np.int64), crossings_forward=out[:, O_FORWARD].astype(np.int64),
                crossings_backward=out[:, O_BACKWARD].astype(np.int64), collapsed=out[:, O_COLLAPSE].astype(np.int64),
                renorm=n_renorm * dts)
@@ -341,7 +500,7 @@ def lyapunov_exponent(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: flo
                       steps: int | None = None, t_max: float | None = T_MAX, law="linear",
                       transient: float = TRANSIENT, d0: float = config.LYAP_D0, renorm: float = config.LYAP_RENORM,
                       perturbation=None, section_period: float | None = None,
-                      history: bool = False) -> LyapunovResult:
+                      history: bool = False, method: str = "rk4") -> LyapunovResult:
     """Largest Lyapunov exponents of one run by the two-trajectory method (see the module).
 
     Parameters
@@ -366,6 +525,9 @@ def lyapunov_exponent(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: flo
         Spacing λ of the section lines for the crossing counts (default the wall's period).
     history : bool, default False
         Also return every measured interval's log(d/d0).
+    method : {"rk4", "events"}, default "rk4"
+        Integrate the reference and both copies with MODEL.md's fixed step or with the
+        event-located method (docs/flow.md).
 
     Returns
     -------
@@ -383,12 +545,20 @@ def lyapunov_exponent(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: flo
     n_renorm, n_skip = method_steps(p.dt, n, renorm=renorm, transient=transient)
     lam = resolve_section_period(wall, section_period)
     runs = batch_runs(phi=p.phi, x0=x0, y0=y0, theta0=theta0, v=p.v, alpha=p.alpha, R=p.R, r=p.r, dt=p.dt)
+    method = check_method(method, law)
     prm = param_rows(runs, get_law(law).number)[0]
     n_meas = n // n_renorm - (-(-n_skip // n_renorm))
     hist = np.zeros((n_meas if history else 0, 2))
     out = np.zeros(N_OUT)
-    _benettin(state_rows(runs)[0], prm, tuple(wall.geometry(p.R)), lam, d0, u, n_renorm, n_skip, n, hist, out,
-              np.empty((BENETTIN_WORK, N_STATE)))
+    geo = tuple(wall.geometry(p.R))
+    if method == "events":
+        _benettin_events(state_rows(runs)[0], prm, geo, lam, d0, u, n_renorm, n_skip, n, hist, out,
+                         np.empty((4, N_STATE)), np.empty((3, N_MOTION_I), np.int64), np.empty((3, N_MOTION_F)),
+                         np.empty((1, 2), np.int64), np.empty((1, 2, 3)), np.empty((1, 2), np.int8),
+                         np.zeros(N_COUNTS, np.int64), np.zeros(N_COUNTS, np.int64))
+    else:
+        _benettin(state_rows(runs)[0], prm, geo, lam, d0, u, n_renorm, n_skip, n, hist, out,
+                  np.empty((BENETTIN_WORK, N_STATE)))
     ex = _exponents(out[None, :], np.array([n_renorm]), np.array([p.dt]))
     return LyapunovResult(
         flow=float(ex["flow"][0]), transverse=float(ex["transverse"][0]), map=float(ex["map"][0]),
@@ -401,28 +571,32 @@ def batch_lyapunov(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], 
                    v=DEFAULTS["v"], alpha=DEFAULTS["alpha"], R=DEFAULTS["R"], r=DEFAULTS["r"], dt=DEFAULTS["dt"],
                    steps=None, t_max=T_MAX, law="linear", outer: bool = False, transient: float = TRANSIENT,
                    d0: float = config.LYAP_D0, renorm: float = config.LYAP_RENORM, perturbation=None,
-                   section_period=None) -> xr.Dataset:
+                   section_period=None, method: str = "rk4") -> xr.Dataset:
     """:func:`lyapunov_exponent` for many runs at once, on all cores.
 
     Run parameters may be arrays, broadcast together (or combined as an outer product with
     ``outer=True``), as in :func:`wallchaos.batch_section`; the method's parameters are one
     value for the batch. Returns a Dataset on dimension ``run`` with the run parameters and
     ``lyapunov`` (flow), ``lyapunov_transverse``, ``lyapunov_map``, ``time``, ``intervals``,
-    ``crossings_forward``, ``crossings_backward``, ``collapsed``.
+    ``crossings_forward``, ``crossings_backward``, ``collapsed``. ``method`` is the
+    integration method ("rk4", or "events": then also each run's ``switches``,
+    ``unlocated_switches``, ``sliding_segments``).
     """
     wall = get_wall(wall)
     steps, t_max = run_length(steps, t_max)
     runs = batch_runs(phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt, outer=outer)
     n_steps = np.array([resolve_steps(d, steps, t_max) for d in runs["dt"]], np.int64)
     res = run_benettin(wall, runs, n_steps, law=law, section_period=section_period, d0=d0, renorm=renorm,
-                       transient=transient, perturbation=perturbation)
+                       transient=transient, perturbation=perturbation, method=method)
     data = {k: ("run", val) for k, val in runs.items()}
+    data.update({k: ("run", res[k]) for k in ("switches", "unlocated_switches", "sliding_segments") if k in res})
     data.update(steps=("run", n_steps), lyapunov=("run", res["flow"]),
                 lyapunov_transverse=("run", res["transverse"]), lyapunov_map=("run", res["map"]),
                 time=("run", res["time"]), intervals=("run", res["intervals"]),
                 crossings_forward=("run", res["crossings_forward"]),
                 crossings_backward=("run", res["crossings_backward"]), collapsed=("run", res["collapsed"]))
-    ds = xr.Dataset(data, attrs={"method": "two-trajectory (Benettin) with renormalisation", "d0": _check_d0(d0),
+    ds = xr.Dataset(data, attrs={"method": check_method(method, law), "integrator": METHODS[method],
+                                 "lyapunov_method": "two-trajectory (Benettin) with renormalisation", "d0": _check_d0(d0),
                                  "renorm": float(renorm), "transient": float(transient), **wall.describe()})
     return label(ds)
 
@@ -460,7 +634,8 @@ class SectionMap:
 
     An iterate starts the robot at (0, y, θ) -- on the line x = 0, every line being the
     same for a periodic wall -- and integrates with the model's RK4 until the first
-    forward crossing of any line, read as MODEL.md's section (linear interpolation). The
+    forward crossing of any line, read as MODEL.md's section (linear interpolation; with
+    ``method="events"``, event-located steps and the crossing located on them). The
     step grid restarts at every iterate, so this map has no hidden step phase; it differs
     from one long run's section by the interpolation error, O(Δt²).
 
@@ -473,29 +648,36 @@ class SectionMap:
     geo: tuple
     period: float
     max_steps: int
+    method: str = "rk4"
 
     def __call__(self, point):
         y, th = (float(q) for q in point)
-        y1, th1, t, ok = _next_forward_crossing(y, th, self.prm, self.geo, self.period, self.max_steps,
-                                                np.empty((MAP_WORK, N_STATE)))
+        if self.method == "events":
+            y1, th1, t, ok = _next_forward_crossing_events(y, th, self.prm, self.geo, self.period, self.max_steps,
+                                                           np.empty((1, 2), np.int64), np.empty((1, 2, 3)),
+                                                           np.empty((1, 2), np.int8))
+        else:
+            y1, th1, t, ok = _next_forward_crossing(y, th, self.prm, self.geo, self.period, self.max_steps,
+                                                    np.empty((MAP_WORK, N_STATE)))
         return np.array([y1, th1]), t
 
 
 def section_map(wall="square", *, phi, v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"],
                 R: float = DEFAULTS["R"], r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"], law="linear",
-                max_steps: int = config.SECTION_MAP_MAX_STEPS) -> SectionMap:
+                max_steps: int = config.SECTION_MAP_MAX_STEPS, method: str = "rk4") -> SectionMap:
     """The section map of a periodic wall for one robot (see :class:`SectionMap`).
 
-    Parameters are those of :func:`wallchaos.simulate`; ``max_steps`` (default 100 000)
-    bounds the RK4 steps of one iterate.
+    Parameters are those of :func:`wallchaos.simulate` (``method`` included); ``max_steps``
+    (default 100 000) bounds the steps of one iterate.
     """
+    method = check_method(method, law)
     wall = get_wall(wall)
     if wall.period is None:
         raise ParameterError(f"wall '{wall.name}' is not periodic: the section map needs a periodic wall")
     p = run_params(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
     runs = batch_runs(phi=p.phi, v=p.v, alpha=p.alpha, R=p.R, r=p.r, dt=p.dt)
     return SectionMap(param_rows(runs, get_law(law).number)[0], tuple(wall.geometry(p.R)), float(wall.period),
-                      check_steps("max_steps", max_steps))
+                      check_steps("max_steps", max_steps), method)
 
 
 @dataclass(frozen=True)
@@ -595,7 +777,7 @@ def section_map_lyapunov(wall="square", *, phi, y0: float = DEFAULTS["y0"], thet
                          v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"], R: float = DEFAULTS["R"],
                          r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"], law="linear", n: int = 1000,
                          transient: float = TRANSIENT, d0: float = config.LYAP_D0,
-                         max_steps: int = config.SECTION_MAP_MAX_STEPS) -> MapLyapunovResult:
+                         max_steps: int = config.SECTION_MAP_MAX_STEPS, method: str = "rk4") -> MapLyapunovResult:
     """The section map's largest exponent, by :func:`map_lyapunov` on :func:`section_map`.
 
     Starts at the section point (y0, θ0) on x = 0 and iterates ``n`` times (default 1000,
@@ -604,5 +786,5 @@ def section_map_lyapunov(wall="square", *, phi, y0: float = DEFAULTS["y0"], thet
     flow's exponent. NaN, with ``left_at`` set, when the robot stops crossing forwards.
     """
     y0, theta0 = check_finite("y0", y0), check_finite("theta0", theta0)
-    m = section_map(wall, phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt, law=law, max_steps=max_steps)
+    m = section_map(wall, phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt, law=law, max_steps=max_steps, method=method)
     return map_lyapunov(m, [y0, theta0], n=n, transient=transient, d0=d0, perturbation=[1.0, 1.0])

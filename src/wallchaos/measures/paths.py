@@ -52,12 +52,12 @@ def _x_mod(wall, x: np.ndarray) -> np.ndarray:
 def trajectory(wall="sawtooth", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFAULTS["y0"],
                theta0: float = DEFAULTS["theta0"], v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"],
                R: float = DEFAULTS["R"], r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"], steps=None, t_max=None,
-               law="linear", transient: float = 0.0) -> xr.Dataset:
+               law="linear", method: str = "rk4", transient: float = 0.0) -> xr.Dataset:
     """One run with everything its figures draw: the path, x mod λ, the section, the wall.
 
     Parameters
     ----------
-    wall, phi, x0, y0, theta0, v, alpha, R, r, dt, steps, t_max, law
+    wall, phi, x0, y0, theta0, v, alpha, R, r, dt, steps, t_max, law, method
         As for :func:`wallchaos.simulate`; neither ``steps`` nor ``t_max``: ``t_max = T_MAX``.
     transient : float, default 0
         Fraction of the run's time marked as transient (``settled`` is 0 before it, 1
@@ -76,7 +76,7 @@ def trajectory(wall="sawtooth", *, phi, x0: float = DEFAULTS["x0"], y0: float = 
     wall = get_wall(wall)
     steps, t_max = run_length(steps, t_max)
     kw = dict(phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt, steps=steps,
-              t_max=t_max, law=law)
+              t_max=t_max, law=law, method=method)
     ds = simulate(wall, **kw)
     t = ds["t"].values
     ds["x_mod"] = ("t", _x_mod(wall, ds["x"].values))
@@ -124,7 +124,7 @@ def _late_measures(ds: xr.Dataset, transient: float, r: float) -> dict:
 
 def r_sweep(wall="sawtooth", *, phi, r=PAPER_R_VALUES, x0: float = DEFAULTS["x0"], y0: float = DEFAULTS["y0"],
             theta0: float = DEFAULTS["theta0"], v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"],
-            R: float = DEFAULTS["R"], dt: float = DEFAULTS["dt"], steps=None, t_max=None, law="linear",
+            R: float = DEFAULTS["R"], dt: float = DEFAULTS["dt"], steps=None, t_max=None, law="linear", method: str = "rk4",
             transient: float = 0.0) -> xr.Dataset:
     """The same start driven with several set points r (the paper's r from 1.5 to 3.5).
 
@@ -148,7 +148,7 @@ def r_sweep(wall="sawtooth", *, phi, r=PAPER_R_VALUES, x0: float = DEFAULTS["x0"
     if rs.size == 0:
         raise ParameterError("r must hold at least one set point, got an empty list")
     runs = [trajectory(wall, phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=float(ri), dt=dt,
-                       steps=steps, t_max=t_max, law=law, transient=transient) for ri in rs]
+                       steps=steps, t_max=t_max, law=law, method=method, transient=transient) for ri in rs]
     keep = ["x", "y", "x_mod", "theta", "theta_unwrapped", "s", "late_x_speed", "late_turn_rate",
             "late_heading_change", "late_extent", "late_mean_s", "late_near_r", "turn_max", "turn_min"]
     stacked = xr.concat([d[keep] for d in runs], dim="r").assign_coords(r=rs)
@@ -169,7 +169,7 @@ def _phis(phi) -> np.ndarray:
 def attractor_paths(wall="square", *, phi, y0=PAPER_Y0, x0: float = DEFAULTS["x0"],
                     theta0: float = DEFAULTS["theta0"], v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"],
                     R: float = DEFAULTS["R"], r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"],
-                    t_max: float = T_MAX, transient: float = TRANSIENT, law="linear", stride: int = 1) -> xr.Dataset:
+                    t_max: float = T_MAX, transient: float = TRANSIENT, law="linear", method: str = "rk4", stride: int = 1) -> xr.Dataset:
     """Paths from several initial states after the transient, for the 3-D view (x mod λ, y, θ).
 
     Parameters
@@ -205,7 +205,7 @@ def attractor_paths(wall="square", *, phi, y0=PAPER_Y0, x0: float = DEFAULTS["x0
     for p in phis:
         for y in y0s:
             kw = dict(phi=float(p), x0=x0, y0=float(y), theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt,
-                      t_max=t_max, law=law)
+                      t_max=t_max, law=law, method=method)
             d = simulate(wall, **kw)
             t = d["t"].values
             sel = np.flatnonzero(t >= transient * t[-1])[::stride]
@@ -244,7 +244,7 @@ def attractor_paths(wall="square", *, phi, y0=PAPER_Y0, x0: float = DEFAULTS["x0
 def poincare(wall="square", *, phi, y0=PAPER_Y0, x0: float = DEFAULTS["x0"], theta0: float = DEFAULTS["theta0"],
              v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"], R: float = DEFAULTS["R"],
              r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"], t_max: float = T_MAX, transient: float = TRANSIENT,
-             law="linear", progress: bool = False) -> xr.Dataset:
+             law="linear", method: str = "rk4", progress: bool = False) -> xr.Dataset:
     """Section values (y, θ) at x = kλ of several runs: the Poincaré plot's data.
 
     Parameters
@@ -266,7 +266,7 @@ def poincare(wall="square", *, phi, y0=PAPER_Y0, x0: float = DEFAULTS["x0"], the
     y0s = check_y0(y0)
     ds = run_grid(wall, axes={"phi": _phis(phi), "y0": y0s},
                   fixed=dict(x0=x0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt),
-                  t_max=t_max, law=law, records=("section", "final"), transient=transient, progress=progress)
+                  t_max=t_max, law=law, method=method, records=("section", "final"), transient=transient, progress=progress)
     groups = np.stack([attractor_groups(ds["y"].values[i]) for i in range(ds.sizes["phi"])])
     ds["group"] = (("phi", "y0"), groups)
     ds["n_groups"] = ("phi", groups.max(axis=1) + 1)

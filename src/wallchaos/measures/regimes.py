@@ -84,7 +84,7 @@ def regime_record(ctx) -> dict:
 def lyapunov_record(ctx) -> dict:
     """The ``lyapunov`` record: the two-trajectory exponents of every run (config defaults)."""
     res = run_benettin(ctx.wall, ctx.runs, ctx.steps, law=ctx.law, section_period=ctx.section_period,
-                       transient=ctx.transient)
+                       transient=ctx.transient, method=ctx.method)
     return {"lyapunov": ((), res["flow"]), "lyapunov_transverse": ((), res["transverse"]),
             "lyapunov_map": ((), res["map"])}
 
@@ -159,7 +159,7 @@ def reclassify(ds: xr.Dataset, *, period_tol: float = config.PERIOD_TOL,
 
 def regime_map(wall="square", *, phi, y0=PAPER_Y0, theta0: float = DEFAULTS["theta0"], v: float = DEFAULTS["v"],
                alpha: float = DEFAULTS["alpha"], R: float = DEFAULTS["R"], r: float = DEFAULTS["r"],
-               dt: float = DEFAULTS["dt"], steps: int | None = None, t_max: float | None = T_MAX, law="linear",
+               dt: float = DEFAULTS["dt"], steps: int | None = None, t_max: float | None = T_MAX, law="linear", method: str = "rk4",
                transient: float = TRANSIENT, lyapunov: bool = True, period_tol: float = config.PERIOD_TOL,
                max_period: int = config.MAX_PERIOD, max_points: int | None = None,
                progress: bool = False) -> xr.Dataset:
@@ -173,8 +173,9 @@ def regime_map(wall="square", *, phi, y0=PAPER_Y0, theta0: float = DEFAULTS["the
         :func:`~wallchaos.measures.bifurcation.phi_grid`.
     y0 : array_like, default the paper's nine states −1.0 … −5.0
         Initial heights; every run starts at (0, y0, theta0).
-    theta0, v, alpha, R, r, dt, law
-        The rest of the run (defaults 0, 1, 1, 4, 3, 0.1, "linear").
+    theta0, v, alpha, R, r, dt, law, method
+        The rest of the run (defaults 0, 1, 1, 4, 3, 0.1, "linear", "rk4"); with "events" the
+        exponents are the event-located flow's too, and each run records its switches.
     steps, t_max : default t_max = 3000
         Length of every run (MODEL.md's protocol: 3000 time units).
     transient : float, default 0.3
@@ -206,7 +207,7 @@ def regime_map(wall="square", *, phi, y0=PAPER_Y0, theta0: float = DEFAULTS["the
     max_period = check_steps("max_period", max_period)
     records = ("section", "regime") + (("lyapunov",) if lyapunov else ())
     phis = np.atleast_1d(np.asarray(phi, dtype=object))
-    kw = dict(fixed=dict(theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt), steps=steps, t_max=t_max, law=law,
+    kw = dict(fixed=dict(theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt), steps=steps, t_max=t_max, law=law, method=method,
               records=records, transient=transient, max_points=max_points)
     y0s = np.atleast_1d(np.asarray(y0, dtype=np.float64))
     if progress and phis.size > 1:

@@ -16,6 +16,7 @@ from typing import Callable
 import xarray as xr
 
 from wallchaos import plots
+from wallchaos.plots import chaos as chaos_plots
 from wallchaos.io import atomic_path, write_dataset
 from wallchaos.model.params import ParameterError, format_phi
 
@@ -184,6 +185,17 @@ def _attractors(ds, color_by="group", **_):
     return fig
 
 
+def _convergence(ds, **_):
+    fig = new_figure(9, 3.6)
+    a0, a1 = fig.subplots(1, 2)
+    chaos_plots.plot_convergence(ds, a0, var="spread")
+    chaos_plots.plot_convergence(ds, a1, var="lambda_t")
+    a0.set_title("section spread: events solid, fixed step dashed", fontsize=8)
+    a1.set_title("λ⊥ (two-trajectory, the run's own method)", fontsize=8)
+    a1.legend(fontsize=5, frameon=False, ncol=2, loc="best")
+    return fig
+
+
 COMPOSERS: dict[str, Callable] = {
     "walls": _walls,
     "trajectory": _trajectory,
@@ -194,6 +206,7 @@ COMPOSERS: dict[str, Callable] = {
     "bifurcation": _bifurcation,
     "poincare": _poincare,
     "attractors_3d": _attractors,
+    "convergence": _convergence,
 }
 
 

@@ -14,7 +14,7 @@ from wallchaos.measures.periods import CHAOTIC, REGIMES, regime_label
 
 __all__ = ["REGIME_COLORS", "plot_bifurcation", "plot_regimes", "plot_exponents", "plot_regime_map",
            "plot_basins", "plot_attractor_clouds", "plot_lyapunov_settings", "plot_lyapunov_history",
-           "plot_bifurcation_points"]
+           "plot_bifurcation_points", "plot_convergence"]
 
 #: One colour per regime code.
 #: Disputed runs (the 0–1 test and λ⊥ disagree) are magenta: neither chaotic red nor a regular colour.
@@ -229,6 +229,32 @@ def plot_bifurcation_points(result, ax=None, *, y0_index: int = 0):
     ax.set_xlim(0, math.pi)
     _phi_axis(ax)
     ax.legend(fontsize=6, frameon=False, ncol=5, loc="upper left")
+    return ax
+
+
+#: Line style and marker of each integration method in :func:`plot_convergence`.
+METHOD_STYLE = {"rk4": ("--", "s"), "events": ("-", "o")}
+
+
+def plot_convergence(ds, ax=None, *, var: str = "spread"):
+    """A Δt → 0 table (:func:`~wallchaos.measures.convergence.flow_convergence`): ``var``
+    against Δt, one colour per case, the fixed step dashed (squares), events solid (circles).
+    ``spread`` and ``residual`` are drawn log-log, ``lambda_t`` on a linear scale."""
+    ax = _ax(ax, figsize=(5, 3.5))
+    dts = ds["dt"].values
+    for c, case in enumerate(ds["case"].values):
+        for method in ds["method"].values:
+            ls, mk = METHOD_STYLE.get(str(method), (":", "^"))
+            vals = ds[var].sel(case=case, method=method).values
+            ax.plot(dts, vals, ls=ls, marker=mk, ms=3, lw=1, color=f"C{c % 10}", label=f"{case}, {method}")
+    ax.set_xscale("log", base=2)
+    if var in ("spread", "residual"):
+        ax.set_yscale("log")
+    else:
+        ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("Δt")
+    ax.set_ylabel({"spread": "section spread (max − min y)", "residual": "periodicity residual",
+                   "lambda_t": "λ⊥ [1/time]"}.get(var, var))
     return ax
 
 

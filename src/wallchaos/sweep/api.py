@@ -19,6 +19,7 @@ __all__ = ["run_grid"]
 
 
 def run_grid(wall="square", *, axes: dict, fixed: dict | None = None, steps=None, t_max=None, law="linear",
+             method: str = "rk4",
              records=("section", "final"), transient: float = TRANSIENT, max_points: int | None = None,
              section_period=None, progress: bool = False, store=None, scheduler=None, workers: int | None = None,
              chunk_runs: int | None = None) -> xr.Dataset:
@@ -36,6 +37,10 @@ def run_grid(wall="square", *, axes: dict, fixed: dict | None = None, steps=None
         axis or fixed).
     steps, t_max : int or float
         Run length (one for the whole grid; neither given: t_max = T_MAX, 3000).
+    method : {"rk4", "events"}, default "rk4"
+        Integration method of every run (docs/flow.md); "events" adds each run's
+        ``switches``, ``unlocated_switches`` and ``sliding_segments``, and the records
+        that integrate (``lyapunov``) use it too.
     records : tuple of str, default ("section", "final")
         What to keep of each run (see :data:`RECORDS`).
     transient : float, default 0.3
@@ -68,7 +73,7 @@ def run_grid(wall="square", *, axes: dict, fixed: dict | None = None, steps=None
         any executor, chunking or number of interruptions.
     """
     spec = SweepSpec(walls=(get_wall(wall),), axes=dict(axes), fixed=dict(fixed or {}), steps=steps,
-                     t_max=t_max, law=law if isinstance(law, str) else get_law(law).name,
+                     t_max=t_max, law=law if isinstance(law, str) else get_law(law).name, method=method,
                      records=tuple(records), transient=transient, max_points=max_points,
                      section_period=section_period, chunk_runs=chunk_runs)
     return execute(spec, store=store, scheduler=scheduler, workers=workers, progress=progress)

@@ -65,6 +65,7 @@ class ChunkTask:
     geometry_R: float
     spec_hash: str
     store: object = None   # the store's writer (NetcdfWriter, ZarrWriter), or None: results returned
+    method: str = "rk4"
 
     @property
     def n_steps(self) -> int:
@@ -89,7 +90,7 @@ def run_chunk(task: ChunkTask, parallel: bool = False, progress=None) -> ChunkRe
     t0 = time.perf_counter()
     out = compute_runs(task.wall, task.runs, task.steps, law=task.law, records=task.records,
                        transient=task.transient, max_points=task.max_points, section_period=task.section_period,
-                       parallel=parallel, progress=progress, geometry_R=task.geometry_R)
+                       parallel=parallel, progress=progress, geometry_R=task.geometry_R, method=task.method)
     n = task.chunk.stop - task.chunk.start
     for name, (extra, arr) in list(out.items()):
         arr = np.asarray(arr)
@@ -109,7 +110,7 @@ def _task(plan: Plan, chunk: Chunk, store) -> ChunkTask:
     sl = slice(chunk.start, chunk.stop)
     return ChunkTask(chunk, wp.label, wp.wall, {k: np.ascontiguousarray(v[sl]) for k, v in wp.runs.items()},
                      np.ascontiguousarray(wp.steps[sl]), plan.spec.law, plan.records, plan.spec.transient,
-                     plan.max_points, wp.section_period, plan.geometry_R, plan.spec.hash, store)
+                     plan.max_points, wp.section_period, plan.geometry_R, plan.spec.hash, store, plan.spec.method)
 
 
 # --- progress and summary ----------------------------------------------------------------

@@ -27,6 +27,7 @@ import numpy as np
 import xarray as xr
 
 from wallchaos.integrate.crossing import wrap_angles
+from wallchaos.integrate.events import N_COUNTS
 from wallchaos.integrate.rk4 import batch_runs, resolve_section_period, run_section_kernel
 from wallchaos.labels import SECTION_RECORD, label
 from wallchaos.model.laws import get_law
@@ -59,6 +60,8 @@ class RunContext:
     direction: np.ndarray
     counts: np.ndarray
     final: np.ndarray
+    method: str = "rk4"           # the integration method of the runs (records that integrate use it)
+    switches: np.ndarray | None = None   # (runs, 3) located, unlocated switches, sliding segments (events)
 
 
 def run_length(steps=None, t_max=None) -> tuple[int | None, float | None]:
@@ -160,19 +163,25 @@ def grid_runs(axes: dict, fixed: dict | None = None) -> tuple[dict[str, np.ndarr
 
 def compute_runs(wall, runs: dict, steps: np.ndarray, *, law="linear", records=("section", "final"),
                  transient: float = TRANSIENT, max_points: int, section_period=None, parallel: bool = True,
-                 progress=None, geometry_R: float | None = None) -> dict:
+                 progress=None, geometry_R: float | None = None, method: str = "rk4") -> dict:
     """Integrate flat runs and evaluate the records: ``{name: (extra_dims, array)}``.
 
     ``records`` holds names or :class:`~wallchaos.sweep.records.Record` objects; a sweep's
     chunk tasks pass the objects, so a worker needs only to import the module that defines
-    each record's function, not to have run a ``register_record``.
+    each record's function, not to have run a ``register_record``. With ``method="events"``
+    every run's ``switches``, ``unlocated_switches`` and ``sliding_segments`` are added.
     """
     wall = get_wall(wall)
     lam = resolve_section_period(wall, section_period)
+    sw = np.zeros((steps.size, N_COUNTS), np.int64) if method == "events" else None
     k, vals, dirs, counts, final = run_section_kernel(wall, runs, steps, law, lam, parallel=parallel,
-                                                      progress=progress, geometry_R=geometry_R)
-    ctx = RunContext(wall, runs, steps, get_law(law), lam, transient, max_points, k, vals, dirs, counts, final)
+                                                      progress=progress, geometry_R=geometry_R, method=method,
+                                                      switches=sw)
+    ctx = RunContext(wall, runs, steps, get_law(law), lam, transient, max_points, k, vals, dirs, counts, final,
+                     method, sw)
     out = {}
+    if sw is not None:
+        out.update(switches=((), sw[:, 0]), unlocated_switches=((), sw[:, 1]), sliding_segments=((), sw[:, 2]))
     for rec in records:
         out.update(get_record(rec).compute(ctx))
     return out

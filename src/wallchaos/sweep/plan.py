@@ -26,7 +26,7 @@ import numpy as np
 import xarray as xr
 
 from wallchaos import config
-from wallchaos.integrate.rk4 import resolve_section_period, resolve_steps
+from wallchaos.integrate.rk4 import METHODS, resolve_section_period, resolve_steps
 from wallchaos.model.params import ParameterError
 from wallchaos.sweep.grid import RECORDS, default_max_points, grid_dataset, grid_runs
 from wallchaos.sweep.spec import SweepSpec
@@ -195,7 +195,8 @@ def grid_frame(plan: Plan) -> xr.Dataset:
 
 def _wall_dataset(plan: Plan, wp: WallPlan, full: dict) -> xr.Dataset:
     attrs = dict(steps=int(plan.n_steps), transient=plan.spec.transient, max_points=int(plan.max_points),
-                 section_period=wp.section_period, records=",".join(plan.spec.records))
+                 section_period=wp.section_period, records=",".join(plan.spec.records), method=plan.spec.method,
+                 integrator=METHODS[plan.spec.method])
     return grid_dataset(wp.wall, plan.spec.law, plan.dims, plan.coords, wp.runs, full, attrs)
 
 

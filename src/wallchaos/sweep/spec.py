@@ -42,6 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
+from wallchaos.integrate.rk4 import check_method
 from wallchaos.model.laws import get_law
 from wallchaos.model.params import (TRANSIENT, ParameterError, check_finite, check_range, check_run_values,
                                     check_set_point, check_steps, parse_phi)
@@ -58,7 +59,7 @@ PARAMETERS = tuple(DEFAULTS)
 ANGLES = ("phi", "theta0")
 
 TOP_KEYS = ("description", "imports", "walls", "axes", "fixed", "steps", "t_max", "transient", "records",
-            "max_points", "law", "section_period", "chunk_runs")
+            "max_points", "law", "method", "section_period", "chunk_runs")
 BUILTIN_KEYS = ("type", "amplitude", "wavelength", "n", "label")
 FILE_KEYS = ("file", "kind", "label")
 RANGE_KEYS = ("start", "stop", "num", "step", "times", "over")
@@ -202,6 +203,10 @@ class SweepSpec:
         (:func:`wallchaos.sweep.grid.default_max_points`).
     law : str, default "linear"
         Control law name.
+    method : {"rk4", "events"}, default "rk4"
+        Integration method (MODEL.md's fixed step, or the event-located one of docs/flow.md,
+        which needs a law smooth in s); with "events" every run also records its
+        ``switches``, ``unlocated_switches`` and ``sliding_segments``.
     section_period : float, optional
         Spacing λ of the section lines (default each wall's period).
     chunk_runs : int, optional
@@ -227,6 +232,7 @@ class SweepSpec:
     records: tuple = ("section", "final")
     max_points: int | None = None
     law: str = "linear"
+    method: str = "rk4"
     section_period: float | None = None
     chunk_runs: int | None = None
     labels: tuple | None = None
@@ -317,6 +323,10 @@ class SweepSpec:
             get_law(self.law)
         except ParameterError as exc:
             _fail("law", str(exc))
+        try:
+            check_method(self.method, self.law)
+        except ParameterError as exc:
+            _fail("method", str(exc))
         if self.section_period is not None:
             object.__setattr__(self, "section_period", _positive("section_period", self.section_period))
         else:
@@ -352,6 +362,9 @@ class SweepSpec:
             "max_points": self.max_points,
             "law": self.law,
             "section_period": self.section_period,
+            # Only named when not MODEL.md's fixed step, so that every rk4 spec keeps its hash
+            # (and its stores stay valid).
+            **({"method": self.method} if self.method != "rk4" else {}),
         }
 
     @property
@@ -370,7 +383,8 @@ class SweepSpec:
         fixed = {k: v for k, v in data["fixed"].items() if v is not None}
         return cls(walls=walls, axes=axes, fixed=fixed, steps=data["steps"], t_max=data["t_max"],
                    transient=data["transient"], records=tuple(data["records"]), max_points=data["max_points"],
-                   law=data["law"], section_period=data["section_period"], chunk_runs=chunk_runs,
+                   law=data["law"], method=data.get("method", "rk4"), section_period=data["section_period"],
+                   chunk_runs=chunk_runs,
                    labels=tuple(w["label"] for w in data["walls"]), description=description,
                    imports=tuple(imports))
 
@@ -505,7 +519,9 @@ def spec_from_dict(raw: dict, *, base=".", chunk_runs=None) -> SweepSpec:
         _integer("steps", raw["steps"], minimum=1)
     if "law" in raw and not isinstance(raw["law"], str):
         _fail("law", f"must be a control law name, got {raw['law']!r}")
-    kwargs = {k: raw[k] for k in ("steps", "t_max", "transient", "max_points", "law", "section_period",
+    if "method" in raw and not isinstance(raw["method"], str):
+        _fail("method", f"must be rk4 or events, got {raw['method']!r}")
+    kwargs = {k: raw[k] for k in ("steps", "t_max", "transient", "max_points", "law", "method", "section_period",
                                   "chunk_runs", "description") if k in raw}
     if chunk_runs is not None:
         kwargs["chunk_runs"] = chunk_runs
