@@ -124,10 +124,24 @@ def test_report_sets_each_claim_beside_a_verdict(out):
     assert "How the verdicts are reached" in md and "Beyond the paper" not in md
 
 
+def test_report_asks_whether_each_claim_survives_dt_to_zero(out):
+    md = (out / "report.md").read_text()
+    assert "## Does it survive Δt → 0?" in md and "**The rule.**" in md and "](flow_convergence.png)" in md
+    ds = _open(out / "flow_convergence.nc")
+    assert list(ds["method"].values) == ["rk4", "events"] and list(ds["dt"].values) == [0.1, 0.05, 0.025]
+    assert ds.sizes["case"] == 5 and set(ds["verdict"].values) <= {"periodic orbit", "chaos survives",
+                                                                   "aperiodic, not chaotic"}
+    # The sawtooth's channel at 19π/64 is a periodic orbit of the flow; its full chaos at 121π/128 survives.
+    verdict = dict(zip(ds["case"].values, ds["verdict"].values))
+    assert verdict["sawtooth 19/64pi"] == "periodic orbit" and verdict["sawtooth 121/128pi"] == "chaos survives"
+    for case in ds["case"].values:
+        assert f"{case.replace('pi', 'π')}" in md
+
+
 def test_html_report_is_self_contained(out):
     page = (out / "report.html").read_text()
     srcs = re.findall(r'<img[^>]*src="([^"]+)"', page)
-    assert len(srcs) == len(rp.FIGURES)
+    assert len(srcs) == len(rp.FIGURES) + 1       # and the "Does it survive Δt → 0?" figure
     assert all(s.startswith("data:image/png;base64,") for s in srcs)
     assert "<table>" in page and "agrees" in page
 

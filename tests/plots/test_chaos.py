@@ -171,3 +171,23 @@ def test_lyapunov_history_draws_both_running_estimates():
     np.testing.assert_array_equal(trans.get_ydata(), -1 / t)
     assert (flow.get_label(), trans.get_label()) == ("flow", "transverse")
     assert ax.get_xlabel() == "time after the transient"
+
+
+def test_convergence_one_line_per_case_and_method():
+    dts = np.array([0.1, 0.05, 0.025])
+    spread = np.array([[[1e-2, 5e-3, 2e-3], [1e-4, 6e-6, 4e-7]], [[3e-2, 2e-2, 1e-2], [2e-2, 1e-2, 2e-2]]])
+    ds = xr.Dataset({"spread": (("case", "method", "dt"), spread),
+                     "lambda_t": (("case", "method", "dt"), -spread)},
+                    coords={"case": ["sawtooth 19/64pi", "square 1/4pi"], "method": ["rk4", "events"], "dt": dts})
+    ax = plots.plot_convergence(ds, _bare())
+    assert len(ax.lines) == 4 and ax.get_xscale() == "log" and ax.get_yscale() == "log"
+    for ln, (c, m) in zip(ax.lines, [(0, 0), (0, 1), (1, 0), (1, 1)]):
+        np.testing.assert_array_equal(ln.get_xdata(), dts)
+        np.testing.assert_array_equal(ln.get_ydata(), spread[c, m])
+        assert ln.get_linestyle() == ("--" if m == 0 else "-")
+    assert ax.lines[0].get_color() == ax.lines[1].get_color() != ax.lines[2].get_color()
+    ds["lambda_t"][1, 1, 0] = 3.4                               # off the scale: at the edge, marked
+    lam = plots.plot_convergence(ds, _bare(), var="lambda_t")
+    assert lam.get_yscale() == "linear" and lam.get_ylabel() == "λ⊥ [1/time]"
+    assert lam.lines[3].get_ydata()[0] == plots.LAMBDA_CLIP and lam.lines[4].get_marker() == "^"
+    assert [t.get_text() for t in lam.get_xticklabels()] == ["0.1", "0.05", "0.025"]

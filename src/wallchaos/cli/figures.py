@@ -144,6 +144,8 @@ def register(sub) -> None:
     p.add_argument("--out", default="wallchaos-output", help="output folder (created if missing)")
     p.add_argument("--quick", action="store_true", help="coarse but complete: 64 Φ values, T = 1000")
     p.add_argument("--no-beyond", action="store_true", help="leave out the 'beyond the paper' chaos section")
+    p.add_argument("--no-flow", action="store_true",
+                   help="leave out the 'Does it survive Δt → 0?' section (both integration methods at four Δt)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=_reproduce)
 
@@ -241,7 +243,7 @@ def _animate(a) -> int:
 def _reproduce(a) -> int:
     from wallchaos.paper.reproduce import reproduce
 
-    res = reproduce(a.out, quick=a.quick, progress=not a.quiet, beyond=not a.no_beyond)
+    res = reproduce(a.out, quick=a.quick, progress=not a.quiet, beyond=not a.no_beyond, flow=not a.no_flow)
     if not a.quiet:
         counts = {}
         for c in res["claims"]:

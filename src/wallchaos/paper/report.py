@@ -76,8 +76,11 @@ def _rows_table(rows) -> list[str]:
 
 
 def write_report(out: Path, *, settings, specs, saved: dict, claim_list, rows, beyond: str | None,
-                 seconds: float) -> tuple[Path, Path]:
-    """Write ``report.md`` and ``report.html`` into ``out``; returns their paths."""
+                 seconds: float, flow: str | None = None) -> tuple[Path, Path]:
+    """Write ``report.md`` and ``report.html`` into ``out``; returns their paths.
+
+    ``flow`` and ``beyond`` are whole sections (each with its own level-2 heading), placed
+    after the figures in that order."""
     from wallchaos._version import __version__
     from wallchaos.paper.claims import RULES
 
@@ -122,6 +125,8 @@ def write_report(out: Path, *, settings, specs, saved: dict, claim_list, rows, b
                f"![{spec.title}]({png.name})", "", f"*{res['caption']}*", "",
                f"Files: [PNG]({png.name}), {others}, data [{res['data'].name}]({res['data'].name}) "
                f"(`wallchaos redraw {res['data'].name}` rebuilds the figure).", ""]
+    if flow:
+        md += [flow.strip(), ""]    # "## Does it survive Δt → 0?" (wallchaos.paper.survive)
     if beyond:
         md += [beyond.strip(), ""]  # the section brings its own "## Beyond the paper" heading
     text = "\n".join(md)

@@ -29,6 +29,7 @@ from wallchaos.paper import claims
 from wallchaos.paper import figures
 from wallchaos.paper import report
 from wallchaos.paper.beyond import beyond_the_paper
+from wallchaos.paper.survive import survive_section
 from wallchaos.io import atomic_path, write_dataset
 from wallchaos.model.params import DEFAULTS, PAPER_Y0, T_MAX, TRANSIENT, ParameterError, format_phi
 
@@ -300,7 +301,7 @@ def save_figures(out: Path, items: dict[str, FigureData]) -> dict:
 
 
 def reproduce(out_dir="wallchaos-output", *, quick: bool = False, settings: ReproduceSettings | None = None,
-              progress: bool = True, beyond: bool = True) -> dict:
+              progress: bool = True, beyond: bool = True, flow: bool = True) -> dict:
     """Compute every figure of the paper, save figures, data and the report into ``out_dir``.
 
     Parameters
@@ -315,6 +316,9 @@ def reproduce(out_dir="wallchaos-output", *, quick: bool = False, settings: Repr
         Print each stage, and progress bars for the long ones, on stderr.
     beyond : bool, default True
         Include the "beyond the paper" section (:mod:`wallchaos.paper.beyond`).
+    flow : bool, default True
+        Include the "Does it survive Δt → 0?" section (:mod:`wallchaos.paper.survive`): the
+        claims of chaos integrated with both methods at four Δt (quick: three, T = 1000).
 
     Returns
     -------
@@ -327,7 +331,7 @@ def reproduce(out_dir="wallchaos-output", *, quick: bool = False, settings: Repr
     figures.require_matplotlib()  # first: without matplotlib nothing, not even the folder, is made
     out = check_out_dir(out_dir)
     st = settings or (ReproduceSettings.coarse() if quick else ReproduceSettings.full())
-    prog = _Progress(8, enabled=progress)
+    prog = _Progress(9 if flow else 8, enabled=progress)
     items: dict[str, FigureData] = {}
     saved, errors = {}, {}
 
@@ -363,6 +367,14 @@ def reproduce(out_dir="wallchaos-output", *, quick: bool = False, settings: Repr
 
     stage("cobweb, backward path, r = R and r = 0", cobweb_and_more)
     stage("Poincaré plot and the 3-D attractors (square)", lambda: compute_square_attractors(st, items["bif_square"].ds))
+    flow_md = None
+
+    def survive():
+        nonlocal flow_md
+        flow_md = survive_section(out, st.quick, progress=progress)
+
+    if flow:
+        stage("Does it survive Δt → 0? (fixed step and event-located, at each claim's Φ)", survive)
 
     prog.start("claims and report")
     data = {key: item.ds for key, item in items.items() if item.claims}
@@ -372,7 +384,7 @@ def reproduce(out_dir="wallchaos-output", *, quick: bool = False, settings: Repr
     found = claims.evaluate(data, {spec.key: spec.stem for spec in FIGURES})
     beyond_md = beyond_the_paper(out, st.quick) if beyond else None
     md_path, html_path = report.write_report(out, settings=st, specs=FIGURES, saved=saved, claim_list=found,
-                                             rows=claims.summary_rows(data), beyond=beyond_md,
+                                             rows=claims.summary_rows(data), beyond=beyond_md, flow=flow_md,
                                              seconds=time.perf_counter() - t_start)
     with atomic_path(out / "claims.json") as tmp:
         tmp.write_text(json.dumps([c.as_dict() for c in found], indent=2, ensure_ascii=False))

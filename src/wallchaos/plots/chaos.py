@@ -232,6 +232,9 @@ def plot_bifurcation_points(result, ax=None, *, y0_index: int = 0):
     return ax
 
 
+#: |λ⊥| beyond which :func:`plot_convergence` draws an exponent at the edge (1/time).
+LAMBDA_CLIP = 1.0
+
 #: Line style and marker of each integration method in :func:`plot_convergence`.
 METHOD_STYLE = {"rk4": ("--", "s"), "events": ("-", "o")}
 
@@ -239,15 +242,26 @@ METHOD_STYLE = {"rk4": ("--", "s"), "events": ("-", "o")}
 def plot_convergence(ds, ax=None, *, var: str = "spread"):
     """A Δt → 0 table (:func:`~wallchaos.measures.convergence.flow_convergence`): ``var``
     against Δt, one colour per case, the fixed step dashed (squares), events solid (circles).
-    ``spread`` and ``residual`` are drawn log-log, ``lambda_t`` on a linear scale."""
+    ``spread`` and ``residual`` are drawn log-log; ``lambda_t`` on a linear scale, values
+    beyond ±``lambda_clip`` drawn at the edge as open triangles (so that one outlier does
+    not flatten the rest)."""
     ax = _ax(ax, figsize=(5, 3.5))
     dts = ds["dt"].values
+    clip = LAMBDA_CLIP if var == "lambda_t" else math.inf
     for c, case in enumerate(ds["case"].values):
         for method in ds["method"].values:
             ls, mk = METHOD_STYLE.get(str(method), (":", "^"))
-            vals = ds[var].sel(case=case, method=method).values
-            ax.plot(dts, vals, ls=ls, marker=mk, ms=3, lw=1, color=f"C{c % 10}", label=f"{case}, {method}")
+            vals = ds[var].sel({"case": case, "method": method}).values  # not sel(method=): a keyword of sel
+            color = f"C{c % 10}"
+            ax.plot(dts, np.clip(vals, -clip, clip), ls=ls, marker=mk, ms=3, lw=1, color=color,
+                    label=f"{case}, {method}")
+            out = np.abs(vals) > clip
+            if out.any():
+                ax.plot(dts[out], np.sign(vals[out]) * clip, ls="none", marker="^" if vals[out][0] > 0 else "v",
+                        ms=7, mfc="none", color=color)
     ax.set_xscale("log", base=2)
+    ax.set_xticks(dts, [f"{d:g}" for d in dts])
+    ax.minorticks_off()
     if var in ("spread", "residual"):
         ax.set_yscale("log")
     else:
