@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 import pytest
-import xarray as xr
 
 import wallchaos as wc
 from wallchaos.measures import basins_of_attraction, bifurcation, poincare, regime_map, trajectory

@@ -16,12 +16,20 @@ def data():
     return figure_data()
 
 
+def _convergence_table():
+    """A small Δt → 0 table of the shape measures.convergence.flow_convergence returns."""
+    dims = ("case", "method", "dt")
+    spread = np.array([[[1e-2, 5e-3], [1e-4, 6e-6]]])
+    return xr.Dataset({"spread": (dims, spread), "lambda_t": (dims, np.array([[[-0.6, -0.6], [-0.6, 3.4]]]))},
+                      coords={"case": ["sawtooth 19/64pi"], "method": ["rk4", "events"], "dt": [0.1, 0.05]})
+
+
 def test_every_composer_draws_and_saves(data, tmp_path):
     cases = [("walls", data["walls"], {}), ("trajectory", data["traj"], {"kinds": ["xy", "y_theta"]}),
              ("path_and_section", data["traj"], {}), ("backward_path", data["traj"], {}),
              ("r_sweep", data["sweep"], {"panels": True}), ("cobweb", data["cobweb"], {}),
              ("bifurcation", data["bif"], {"color_by_y0": True}), ("poincare", data["poincare"], {}),
-             ("attractors_3d", data["att"], {})]
+             ("attractors_3d", data["att"], {}), ("convergence", _convergence_table(), {})]
     assert {c[0] for c in cases} == set(figures.COMPOSERS)
     for name, ds, opts in cases:
         res = figures.save(ds, name, [tmp_path / f"{name}.png"], caption=f"caption of {name}", **opts)

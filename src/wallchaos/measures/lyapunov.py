@@ -108,6 +108,30 @@ def _renormalise(ref, copy, sep, d0, u):
     return 0.0, 1
 
 
+@njit(_nrt=False, inline="always")
+def _start(s0, d0, u, ref, a, b, out):
+    """The reference at ``s0``, both copies at s0 + d0·u, the sums of ``out`` at zero."""
+    for i in range(N_STATE):
+        ref[i] = s0[i]
+        a[i] = s0[i] + d0 * u[i]
+        b[i] = a[i]
+    for i in range(N_OUT):
+        out[i] = 0.0
+
+
+@njit(_nrt=False, inline="always")
+def _measure(out, hist, la, lb):
+    """One measured interval's logarithms (full, transverse) into the sums of ``out`` and,
+    while it has rows, into ``hist``."""
+    n = int(out[O_INTERVALS])
+    if n < hist.shape[0]:
+        hist[n, 0] = la
+        hist[n, 1] = lb
+    out[O_FLOW] += la
+    out[O_TRANS] += lb
+    out[O_INTERVALS] = n + 1
+
+
 @njit(_nrt=False)
 def _benettin(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, out, w):
     """Two-trajectory Lyapunov sums for one run, written to ``out`` (see O_*).
@@ -125,13 +149,7 @@ def _benettin(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, out, w)
     b1 = w[_W_REF + 5]
     sep = w[_W_REF + 6]
     fl = w[_W_FLOW]
-    for i in range(N_STATE):
-        ref[i] = s0[i]
-        a[i] = s0[i] + d0 * u[i]
-        b[i] = a[i]
-    s_full = 0.0
-    s_tr = 0.0
-    n_meas = 0
+    _start(s0, d0, u, ref, a, b, out)
     n_f = 0
     n_b = 0
     n_col = 0
@@ -173,15 +191,7 @@ def _benettin(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, out, w)
         lb, col = _renormalise(ref, b, sep, d0, u)
         n_col += col
         if measured:
-            if n_meas < hist.shape[0]:
-                hist[n_meas, 0] = la
-                hist[n_meas, 1] = lb
-            s_full += la
-            s_tr += lb
-            n_meas += 1
-    out[O_FLOW] = s_full
-    out[O_TRANS] = s_tr
-    out[O_INTERVALS] = n_meas
+            _measure(out, hist, la, lb)
     out[O_FORWARD] = n_f
     out[O_BACKWARD] = n_b
     out[O_COLLAPSE] = n_col
@@ -253,16 +263,10 @@ def _benettin_events(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, 
     a = w[1]
     b = w[2]
     sep = w[3]
-    for q in range(N_STATE):
-        ref[q] = s0[q]
-        a[q] = s0[q] + d0 * u[q]
-        b[q] = a[q]
+    _start(s0, d0, u, ref, a, b, out)
     _ev_sense(ref, mot_i[_EV_REF], mot_f[_EV_REF], prm, geo)
     _ev_sense(a, mot_i[_EV_A], mot_f[_EV_A], prm, geo)
     _ev_sense(b, mot_i[_EV_B], mot_f[_EV_B], prm, geo)
-    s_full = 0.0
-    s_tr = 0.0
-    n_meas = 0
     n_f = 0
     n_b = 0
     n_col = 0
@@ -292,15 +296,7 @@ def _benettin_events(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, 
         n_col += col
         _ev_sense(b, mot_i[_EV_B], mot_f[_EV_B], prm, geo)
         if measured:
-            if n_meas < hist.shape[0]:
-                hist[n_meas, 0] = la
-                hist[n_meas, 1] = lb
-            s_full += la
-            s_tr += lb
-            n_meas += 1
-    out[O_FLOW] = s_full
-    out[O_TRANS] = s_tr
-    out[O_INTERVALS] = n_meas
+            _measure(out, hist, la, lb)
     out[O_FORWARD] = n_f
     out[O_BACKWARD] = n_b
     out[O_COLLAPSE] = n_col

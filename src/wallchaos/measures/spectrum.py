@@ -1,0 +1,359 @@
+"""The Lyapunov spectrum of the event-located flow from its variational equations.
+
+Between switches the flow is smooth (the held feature F's field f_F), so a tangent vector
+obeys dδ/dt = J_F δ with J_F = ∂f_F/∂z (here by central differences of the held field,
+:func:`wallchaos.model.switching.held_rhs`, integrated with the same RK4 as the state). At a
+switch F → G located on its switching function h (:func:`~wallchaos.model.switching.switching`,
+zero at the switch) the tangent jumps by the saltation matrix (Müller 1995)
+
+    S = I + (f_G − f_F) ∇hᵀ / (∇h · f_F),
+
+whose determinant ∇h·f_G / ∇h·f_F is the jump of phase volume there. Three tangent vectors
+are carried and re-orthonormalised (QR) every ``renorm``; the logarithms of R's diagonal
+give all three exponents. Their sum must equal the mean phase-volume change: the
+divergence tr J_F integrated along the orbit plus Σ log|det S| over its switches, divided by
+the measured time; and one exponent (along the flow) is zero.
+
+The reference trajectory is the event-located method's own (:func:`~wallchaos.integrate.events.event_step`
+advances it; this module locates the switches of each step again, independently, to build
+the tangent map, and counts a *mismatch* where its pieces end elsewhere than the method's
+step). Sliding motion (Filippov) is not covered: a run that slides is refused.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from wallchaos import config
+from wallchaos._numba_cache import njit
+from wallchaos.integrate.events import event_step, no_section_buffers, sense_feature
+from wallchaos.integrate.rk4 import batch_runs, check_method, resolve_steps, run_params
+from wallchaos.measures.lyapunov import method_steps
+from wallchaos.model.laws import get_law
+from wallchaos.model.params import DEFAULTS, TRANSIENT, T_MAX, ParameterError
+from wallchaos.model.rows import P_DT, param_rows
+from wallchaos.model.switching import held_rhs, same_feature, switching
+from wallchaos.model.walls import get_wall
+from wallchaos.sweep.grid import run_length
+
+__all__ = ["lyapunov_spectrum", "SpectrumResult", "finite_difference_spectrum"]
+
+#: Relative step of the central differences (held field's Jacobian, ∇h).
+_FD = 1e-7
+#: Bisection steps of a switch's root (the bracket shrinks to 2^-60 of a step).
+_BISECT = 60
+#: Pieces one grid step may be cut into before the step counts as a mismatch.
+_MAX_PIECES = 32
+#: A reconstructed step that ends farther than this from the method's step is a mismatch.
+_MATCH = 1e-8
+
+# Slots of the kernel's result row.
+_O_LOG = 0        # 0..2: Σ log R_ii
+_O_TRACE = 3      # ∫ tr J_F dt over the measured window
+_O_SALT = 4       # Σ log|det S| over the measured switches
+_O_TIME = 5       # measured time
+_O_SWITCH = 6     # switches located (measured window)
+_O_MISMATCH = 7   # steps whose pieces ended elsewhere than the method's
+_O_SLID = 8       # grid steps at which the reference slid
+_O_OTHER = 9      # steps ending at the method's state through another number of switches
+N_SPEC = 10
+
+
+@njit(error_model="numpy")
+def _field(k, i, m, qx, qy, z, prm, geo, out):
+    a, b, c = held_rhs(k, i, m, qx, qy, z[0], z[1], z[2], prm, geo)
+    out[0], out[1], out[2] = a, b, c
+
+
+@njit(error_model="numpy")
+def _jacobian(k, i, m, qx, qy, z, prm, geo, jac, zp, fp, fm):
+    """J_F at z by central differences of the held field (columns x, y, θ)."""
+    for c in range(3):
+        h = _FD * (1.0 + abs(z[c]))
+        for r in range(3):
+            zp[r] = z[r]
+        zp[c] = z[c] + h
+        _field(k, i, m, qx, qy, zp, prm, geo, fp)
+        zp[c] = z[c] - h
+        _field(k, i, m, qx, qy, zp, prm, geo, fm)
+        for r in range(3):
+            jac[r, c] = (fp[r] - fm[r]) / (2.0 * h)
+
+
+@njit(error_model="numpy")
+def _piece(k, i, m, qx, qy, z, tan, tau, prm, geo, z1, tan1, w):
+    """RK4 of the state and its tangent matrix over τ with F held; returns ∫ tr J_F dt."""
+    ks = w[0:4]          # state stages (4, 3)
+    zs = w[4]            # a stage's state
+    jac = w[5:8]
+    zp, fp, fm = w[8], w[9], w[10]
+    kt = np.empty((4, 3, 3))
+    tr = np.empty(4)
+    weights = (0.0, 0.5, 0.5, 1.0)
+    for s in range(4):
+        for r in range(3):
+            zs[r] = z[r] + (weights[s] * tau * ks[s - 1, r] if s > 0 else 0.0)
+        _field(k, i, m, qx, qy, zs, prm, geo, ks[s])
+        _jacobian(k, i, m, qx, qy, zs, prm, geo, jac, zp, fp, fm)
+        tr[s] = jac[0, 0] + jac[1, 1] + jac[2, 2]
+        for r in range(3):
+            for c in range(3):
+                acc = 0.0
+                for q in range(3):
+                    prev = kt[s - 1, q, c] if s > 0 else 0.0
+                    acc += jac[r, q] * (tan[q, c] + weights[s] * tau * prev)
+                kt[s, r, c] = acc
+    for r in range(3):
+        z1[r] = z[r] + tau / 6.0 * (ks[0, r] + 2.0 * ks[1, r] + 2.0 * ks[2, r] + ks[3, r])
+        for c in range(3):
+            tan1[r, c] = tan[r, c] + tau / 6.0 * (kt[0, r, c] + 2.0 * kt[1, r, c] + 2.0 * kt[2, r, c] + kt[3, r, c])
+    return tau / 6.0 * (tr[0] + 2.0 * tr[1] + 2.0 * tr[2] + tr[3])
+
+
+@njit(error_model="numpy")
+def _state_at(k, i, m, qx, qy, z, tau, prm, geo, out, w):
+    """z_F(τ) (the state part of :func:`_piece`, tangent discarded)."""
+    dummy = np.zeros((3, 3))
+    _piece(k, i, m, qx, qy, z, dummy, tau, prm, geo, out, np.empty((3, 3)), w)
+
+
+@njit(error_model="numpy")
+def _sees(k, i, m, qx, qy, z, prm, geo):
+    nk, ni, nm, nqx, nqy = sense_feature(z[0], z[1], z[2], prm, geo)
+    return same_feature(k, i, m, qx, qy, (0.0, nqx, nqy, ni, nm, nk)), nk, ni, nm, nqx, nqy
+
+
+@njit(error_model="numpy")
+def _saltation(F, G, z, prm, geo, sal, w):
+    """The saltation matrix of F → G at z into ``sal``; returns log|det S|."""
+    fk, fi, fm, fqx, fqy = F
+    gk, gi, gm, gqx, gqy = G
+    grad = np.empty(3)
+    zp = w[8]
+    for c in range(3):
+        h = _FD * (1.0 + abs(z[c]))
+        for r in range(3):
+            zp[r] = z[r]
+        zp[c] = z[c] + h
+        hp = switching(fk, fi, fm, fqx, fqy, gk, gi, gm, gqx, gqy, zp[0], zp[1], zp[2], prm, geo)
+        zp[c] = z[c] - h
+        hm = switching(fk, fi, fm, fqx, fqy, gk, gi, gm, gqx, gqy, zp[0], zp[1], zp[2], prm, geo)
+        grad[c] = (hp - hm) / (2.0 * h)
+    f_minus = np.empty(3)
+    f_plus = np.empty(3)
+    _field(fk, fi, fm, fqx, fqy, z, prm, geo, f_minus)
+    _field(gk, gi, gm, gqx, gqy, z, prm, geo, f_plus)
+    den = grad[0] * f_minus[0] + grad[1] * f_minus[1] + grad[2] * f_minus[2]
+    num = grad[0] * f_plus[0] + grad[1] * f_plus[1] + grad[2] * f_plus[2]
+    for r in range(3):
+        for c in range(3):
+            sal[r, c] = (1.0 if r == c else 0.0) + ((f_plus[r] - f_minus[r]) * grad[c] / den if den != 0.0 else 0.0)
+    return math.log(abs(num / den)) if den != 0.0 and num != 0.0 else 0.0
+
+
+@njit(error_model="numpy")
+def _tangent_step(F, z, tan, h, prm, geo, out, w):
+    """One grid step of length h from z with F held at its start, cut at every switch the
+    sensor shows (sampled at quarter steps, each located by bisection on the sensor and
+    refined on h); the tangent ``tan`` is advanced in place. Returns (trace, log|det S|
+    summed, switches, pieces) and leaves the end state in ``out``."""
+    z0 = z.copy()
+    z1 = np.empty(3)
+    t1 = np.empty((3, 3))
+    zt = np.empty(3)
+    sal = np.empty((3, 3))
+    k, i, m, qx, qy = F
+    done = 0.0
+    trace = 0.0
+    salt = 0.0
+    n_sw = 0
+    pieces = 0
+    while done < h and pieces < _MAX_PIECES:
+        pieces += 1
+        rem = h - done
+        hit = -1.0
+        G = F
+        for q in range(1, 5):
+            _state_at(k, i, m, qx, qy, z0, 0.25 * q * rem, prm, geo, zt, w)
+            ok, nk, ni, nm, nqx, nqy = _sees(k, i, m, qx, qy, zt, prm, geo)
+            if not ok:
+                hit = 0.25 * q * rem
+                G = (nk, ni, nm, nqx, nqy)
+                break
+        if hit < 0.0:
+            trace += _piece(k, i, m, qx, qy, z0, tan, rem, prm, geo, z1, t1, w)
+            z0[:] = z1
+            tan[:, :] = t1
+            break
+        lo = hit - 0.25 * rem
+        hi = hit
+        for _ in range(_BISECT):
+            mid = 0.5 * (lo + hi)
+            _state_at(k, i, m, qx, qy, z0, mid, prm, geo, zt, w)
+            ok, nk, ni, nm, nqx, nqy = _sees(k, i, m, qx, qy, zt, prm, geo)
+            if ok:
+                lo = mid
+            else:
+                hi = mid
+                G = (nk, ni, nm, nqx, nqy)
+        trace += _piece(k, i, m, qx, qy, z0, tan, hi, prm, geo, z1, t1, w)
+        salt += _saltation((k, i, m, qx, qy), G, z1, prm, geo, sal, w)
+        for r in range(3):
+            for c in range(3):
+                tan[r, c] = sal[r, 0] * t1[0, c] + sal[r, 1] * t1[1, c] + sal[r, 2] * t1[2, c]
+        z0[:] = z1
+        k, i, m, qx, qy = G
+        n_sw += 1
+        done += hi
+    out[:] = z0
+    return trace, salt, n_sw, pieces
+
+
+@njit(error_model="numpy")
+def _spectrum(x, y, th, prm, geo, n_renorm, n_skip, n_total, res):
+    h = prm[P_DT]
+    bk, bv, bd = np.empty((1, 0), np.int64), np.empty((1, 0, 3)), np.empty((1, 0), np.int8)
+    w = np.empty((11, 3))
+    z = np.array([x, y, th])
+    zend = np.empty(3)
+    tan = np.eye(3)
+    k, i, m, qx, qy = sense_feature(x, y, th, prm, geo)
+    sg, fk, fi, fm, fqx, fqy = 0, k, i, m, qx, qy
+    n_last = (n_total // n_renorm) * n_renorm
+    for n in range(n_last):
+        # A step is measured when its renormalisation interval starts after the transient.
+        measured = (n // n_renorm) * n_renorm >= n_skip
+        if sg == 0:
+            tr, sl, nsw, pieces = _tangent_step((k, i, m, qx, qy), z, tan, h, prm, geo, zend, w)
+        else:
+            tr, sl, nsw, pieces = 0.0, 0.0, 0, 0
+        (x, y, th, k, i, m, qx, qy, sg2, fk, fi, fm, fqx, fqy, _c, located, _b, slides) = event_step(
+            x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, 0.0, 0.0, bk, bv, bd, 0, 0)
+        if sg != 0 or sg2 != 0 or slides > 0:
+            res[_O_SLID] += 1
+        elif (abs(zend[0] - x) > _MATCH or abs(zend[1] - y) > _MATCH or abs(zend[2] - th) > _MATCH
+              or pieces >= _MAX_PIECES):
+            res[_O_MISMATCH] += 1
+        elif nsw != located:
+            res[_O_OTHER] += 1
+        sg = sg2
+        z[0], z[1], z[2] = x, y, th
+        if measured:
+            res[_O_TRACE] += tr
+            res[_O_SALT] += sl
+            res[_O_SWITCH] += nsw
+            res[_O_TIME] += h
+        if (n + 1) % n_renorm == 0:
+            q, r = np.linalg.qr(tan)
+            for j in range(3):
+                if measured:
+                    res[_O_LOG + j] += math.log(abs(r[j, j]))
+                if r[j, j] < 0.0:       # keep Q's columns pointing the way the vectors did
+                    for c in range(3):
+                        q[c, j] = -q[c, j]
+            tan[:, :] = q
+
+
+@dataclass(frozen=True)
+class SpectrumResult:
+    """The three exponents (largest first, 1/time) and their checks.
+
+    ``divergence``: the mean phase-volume change (∫ tr J dt + Σ log|det S|) / time, which
+    the sum must equal; ``switches``: located in the measured window; ``mismatches``:
+    grid steps whose reconstructed pieces ended farther than 1e-8 from the method's step;
+    ``other_switches``: steps that ended at the method's state through another number of
+    switches than the method located (a tangential switch pair, say).
+    """
+
+    exponents: np.ndarray
+    divergence: float
+    time: float
+    switches: int
+    mismatches: int
+    other_switches: int = 0
+
+    @property
+    def sum(self) -> float:
+        return float(np.sum(self.exponents))
+
+
+def _setup(wall, phi, y0, theta0, v, alpha, R, r, dt, steps, t_max, law, transient, renorm):
+    wall = get_wall(wall)
+    check_method("events", law)
+    steps, t_max = run_length(steps, t_max)
+    p = run_params(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
+    n = resolve_steps(p.dt, steps, t_max)
+    n_renorm, n_skip = method_steps(p.dt, n, renorm=renorm, transient=transient)
+    runs = batch_runs(phi=p.phi, y0=y0, theta0=theta0, v=p.v, alpha=p.alpha, R=p.R, r=p.r, dt=p.dt)
+    prm = param_rows(runs, get_law(law).number)[0]
+    return wall, prm, tuple(wall.geometry(p.R)), n, n_renorm, n_skip
+
+
+def lyapunov_spectrum(wall="sawtooth", *, phi, y0: float = DEFAULTS["y0"], theta0: float = DEFAULTS["theta0"],
+                      v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"], R: float = DEFAULTS["R"],
+                      r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"], steps: int | None = None,
+                      t_max: float | None = T_MAX, law="linear", transient: float = TRANSIENT,
+                      renorm: float = config.LYAP_RENORM) -> SpectrumResult:
+    """All three Lyapunov exponents of the event-located flow (see the module).
+
+    The run starts at (0, y0, θ0); the first ``transient`` fraction aligns the tangent
+    vectors and is not measured; QR every ``renorm`` (time, whole steps). Refused
+    (ParameterError) when the run slides, which the saltation matrices here do not cover.
+    """
+    wall, prm, geo, n, n_renorm, n_skip = _setup(wall, phi, y0, theta0, v, alpha, R, r, dt, steps, t_max, law,
+                                                 transient, renorm)
+    res = np.zeros(N_SPEC)
+    _spectrum(0.0, float(y0), float(theta0), prm, geo, n_renorm, n_skip, n, res)
+    if res[_O_SLID] > 0:
+        raise ParameterError(f"the run slides ({int(res[_O_SLID])} steps): the saltation-matrix spectrum does not "
+                             "cover Filippov sliding yet")
+    t = res[_O_TIME]
+    lam = np.sort(res[_O_LOG:_O_LOG + 3] / t)[::-1]
+    return SpectrumResult(lam, float((res[_O_TRACE] + res[_O_SALT]) / t), float(t), int(res[_O_SWITCH]),
+                          int(res[_O_MISMATCH]), int(res[_O_OTHER]))
+
+
+def finite_difference_spectrum(wall="sawtooth", *, phi, y0: float = DEFAULTS["y0"],
+                               theta0: float = DEFAULTS["theta0"], dt: float = DEFAULTS["dt"],
+                               steps: int | None = None, t_max: float | None = None, law="linear",
+                               transient: float = TRANSIENT, renorm: float = config.LYAP_RENORM,
+                               eps: float = 1e-7) -> np.ndarray:
+    """The naive twin: the same QR on the finite-difference Jacobian of the method's grid
+    step map (each column from two event steps at z ± ε e_c with the reference's held
+    motion), in plain Python. Returns the three exponents, largest first."""
+    wall, prm, geo, n, n_renorm, n_skip = _setup(wall, phi, y0, theta0, DEFAULTS["v"], DEFAULTS["alpha"],
+                                                 DEFAULTS["R"], DEFAULTS["r"], dt, steps, t_max, law, transient,
+                                                 renorm)
+    bk, bv, bd = no_section_buffers()
+    z = np.array([0.0, float(y0), float(theta0)])
+    k, i, m, qx, qy = sense_feature(*z, prm, geo)
+    mot = (k, i, m, qx, qy, 0, k, i, m, qx, qy)
+    tan = np.eye(3)
+    logs = np.zeros(3)
+    t = 0.0
+    for step in range((n // n_renorm) * n_renorm):
+        measured = (step // n_renorm) * n_renorm >= n_skip
+        jac = np.empty((3, 3))
+        for c in range(3):
+            h = eps * (1.0 + abs(z[c]))
+            ends = []
+            for sgn in (1.0, -1.0):
+                zz = z.copy()
+                zz[c] += sgn * h
+                ends.append(np.array(event_step(*zz, *mot, prm, geo, 0.0, 0.0, bk, bv, bd, 0, 0)[:3]))
+            jac[:, c] = (ends[0] - ends[1]) / (2.0 * h)
+        out = event_step(*z, *mot, prm, geo, 0.0, 0.0, bk, bv, bd, 0, 0)
+        z = np.array(out[:3])
+        mot = tuple(out[3:14])
+        tan = jac @ tan
+        if measured:
+            t += prm[P_DT]
+        if (step + 1) % n_renorm == 0:
+            q, r_ = np.linalg.qr(tan)
+            if measured:
+                logs += np.log(np.abs(np.diag(r_)))
+            tan = q * np.sign(np.diag(r_))
+    return np.sort(logs / t)[::-1]
