@@ -45,12 +45,14 @@ def _tail(sec: xr.Dataset, direction: int) -> dict[str, np.ndarray]:
     return {name: _after_transient(sec[name].values[sel]) for name in ("k", "y", "theta")}
 
 
-def regime_of(sec: xr.Dataset):
-    """The regime of one run from its section, as ``wallchaos regimes`` reads it."""
+def regime_of(sec: xr.Dataset, lyapunov=None):
+    """The regime of one run from its section, as ``wallchaos regimes`` reads it: checked
+    against its transverse exponent ``lyapunov`` when given (``disputed`` where they disagree)."""
     fwd, bwd = _tail(sec, FORWARD), _tail(sec, BACKWARD)
     main = fwd if fwd["k"].size >= bwd["k"].size else bwd
     progress = int(main["k"][-1] - main["k"][0]) if main["k"].size else 0
-    return classify(fwd["y"], fwd["theta"], y_back=bwd["y"], theta_back=bwd["theta"], progress=progress)
+    return classify(fwd["y"], fwd["theta"], y_back=bwd["y"], theta_back=bwd["theta"], progress=progress,
+                    lyapunov=lyapunov)
 
 
 def _lyapunov(spec: RunSpec) -> dict:
@@ -75,7 +77,8 @@ def run_payload(spec: RunSpec) -> dict:
     kw = spec.run_kwargs()
     traj = simulate(spec.wall, **kw, steps=min(spec.steps, config.EXPLORE_PATH_STEPS))
     sec = section(spec.wall, **kw, steps=spec.steps)
-    reg = regime_of(sec)
+    ly = _lyapunov(spec)
+    reg = regime_of(sec, ly.get("transverse"))
     p = spec.params
     return {
         "params": {**kw, "phi_text": format_phi(p.phi), "steps": spec.steps, "t_max": spec.steps * p.dt},
@@ -87,7 +90,7 @@ def run_payload(spec: RunSpec) -> dict:
                     "theta": finite_list(sec["theta"].values), "direction": sec["direction"].values.tolist(),
                     "transient": TRANSIENT},
         "cobweb": _cobweb(sec),
-        "lyapunov": _lyapunov(spec),
+        "lyapunov": ly,
         "regime": {"name": reg.name, "period": reg.period, "zero_one": finite_list([reg.zero_one])[0],
                    "n_forward": reg.n_forward, "n_backward": reg.n_backward},
     }
@@ -182,8 +185,8 @@ def run_tables(spec: RunSpec) -> dict:
 def _measures(spec: RunSpec) -> dict:
     """One row: the run's parameters, its regime and its exponents (columns for ``write_table``)."""
     sec = section(spec.wall, **spec.run_kwargs(), steps=spec.steps)
-    reg = regime_of(sec)
     ly = _lyapunov(spec)
+    reg = regime_of(sec, ly.get("transverse"))
     exps = {("lyapunov" if k == "flow" else f"lyapunov_{k}"): [math.nan if ly.get(k) is None else ly[k]]
             for k in ("flow", "transverse", "map")}
     return {**{k: [v] for k, v in spec.run_kwargs().items()}, "steps": [spec.steps], "wall": [spec.wall.name],

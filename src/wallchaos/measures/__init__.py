@@ -13,7 +13,11 @@ Chaos:
 
 - :mod:`~wallchaos.measures.lyapunov`: largest exponents by the two-trajectory (Benettin)
   method, for the flow (:func:`lyapunov_exponent`, :func:`batch_lyapunov`) and the section
-  map (:func:`section_map_lyapunov`, :func:`map_lyapunov` for any map);
+  map (:func:`section_map_lyapunov`, :func:`map_lyapunov` for any map), with either
+  integration method;
+- :mod:`~wallchaos.measures.spectrum`: all three exponents of the event-located flow from
+  the variational equations with saltation matrices (:func:`lyapunov_spectrum`);
+- :mod:`~wallchaos.measures.convergence`: does a claim survive Δt → 0 (both methods);
 - :mod:`~wallchaos.measures.zero_one`: the 0–1 test for chaos (Gottwald–Melbourne);
 - :mod:`~wallchaos.measures.periods`: the period rule (one series, or every run of a
   diagram at once) and regime classification;
@@ -40,12 +44,13 @@ from wallchaos.measures.paths import (PAPER_R_VALUES, PAPER_WALLS, attractor_pat
                                       trajectory, wall_profiles)
 from wallchaos.measures.periods import REGIMES, Regime, classify, detect_period, series_periods
 from wallchaos.measures.regimes import reclassify, regime_map, write_regime_map
+from wallchaos.measures.spectrum import SpectrumResult, lyapunov_spectrum
 from wallchaos.measures.zero_one import zero_one_test
 
 __all__ = [
     "lyapunov_exponent", "batch_lyapunov", "lyapunov_settings", "LyapunovResult",
     "section_map", "SectionMap", "section_map_lyapunov", "map_lyapunov", "MapLyapunovResult",
-    "zero_one_test",
+    "zero_one_test", "lyapunov_spectrum", "SpectrumResult",
     "detect_period", "series_periods", "classify", "Regime", "REGIMES",
     "regime_map", "reclassify", "write_regime_map",
     "bifurcation_points", "write_bifurcation_points", "FEIGENBAUM_DELTA",

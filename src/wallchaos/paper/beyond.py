@@ -344,9 +344,11 @@ def _regimes_md(res: BeyondResults, figs: dict) -> list[str]:
           f"{config.ZERO_ONE_CHAOTIC:g}) whose λ⊥ ≤ {config.LYAP_ZERO:g}, or quasi-periodic (K < "
           f"{config.ZERO_ONE_CHAOTIC:g}) whose λ⊥ > {config.LYAP_ZERO:g}, is *disputed* (magenta in the "
           "figures); both values stay in the data (`zero_one`, `lyapunov_transverse`, and `regime_series`, the "
-          "series' verdict alone). A disputed run is not counted as chaotic: the 0–1 test reads a stable orbit "
-          "whose section points jitter with the fixed step's phase as aperiodic, while λ⊥ < 0 says that nearby "
-          "states converge onto it (the section *Does it survive Δt → 0?* checks this on the flow itself).", "",
+          "series' verdict alone). A disputed run counts neither as chaotic nor as regular. K ≥ 0.5 with λ⊥ ≤ 0 is "
+          "typically a stable orbit whose section points jitter with the fixed step's phase, which the 0–1 test "
+          "reads as aperiodic while nearby states converge (the section *Does it survive Δt → 0?* checks such "
+          "claims on the flow itself); K < 0.5 with λ⊥ > 0 is a series too short or too slowly mixing for the "
+          "test, or an exponent that is a finite-time fluctuation near zero.", "",
           *[f"- {wall}: {nb['disputed']} disputed run(s){nb['disputed_at']}"
             + (f"; median K {nb['disputed_k']:.2f}, median λ⊥ {nb['disputed_lam']:.3f}" if nb["disputed"] else "")
             for wall, nb in res.numbers.items()], ""]
