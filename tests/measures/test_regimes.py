@@ -87,9 +87,9 @@ def test_write_regime_map(tmp_path):
     np.testing.assert_array_equal(back["regime"].values, ds["regime"].values)
     back.close()
     header = (tmp_path / "m.csv").read_text().splitlines()[0].split(",")
-    assert header == Rg.REGIME_COLUMNS
+    assert header == Rg.REGIME_COLUMNS[:-2]        # switches and sliding_segments: events runs only
     table = np.loadtxt(tmp_path / "m.csv", delimiter=",", skiprows=1)
-    assert table.shape == (2, len(Rg.REGIME_COLUMNS))
+    assert table.shape == (2, len(header))
     np.testing.assert_allclose(table[:, header.index("lyapunov")], ds["lyapunov"].values.ravel())
 
 

@@ -45,8 +45,8 @@ __all__ = ["regime_map", "write_regime_map", "reclassify", "regime_table", "regi
 PROGRESS_BLOCKS = 16
 
 #: Columns of the CSV table.
-REGIME_COLUMNS = ["phi", "y0", "regime", "regime_series", "period", "zero_one", "progress", "n_forward", "n_backward",
-                  "lyapunov", "lyapunov_transverse", "lyapunov_map"]
+REGIME_COLUMNS = ["phi", "y0", "regime", "period", "zero_one", "progress", "n_forward", "n_backward",
+                  "lyapunov", "lyapunov_transverse", "lyapunov_map", "regime_series", "switches", "sliding_segments"]
 
 
 def _tails(ctx, j0: int, j1: int):
