@@ -24,7 +24,8 @@ def test_regimes_agree_with_the_exponent_sign(wall):
     """Chaotic by the section series (no period, 0–1 test K >= 0.5) <=> λ⊥ > 0, for three initial states."""
     phis = np.array(CASES[wall]) / 64 * math.pi
     ds = Rg.regime_map(wall, phi=phis, y0=[-2.0, -3.0, -4.0])
-    chaotic = ds["regime"].values == CHAOTIC
+    np.testing.assert_array_equal(ds["regime"].values, ds["regime_series"].values)   # nothing disputed here
+    chaotic = ds["regime_series"].values == CHAOTIC
     assert chaotic.any() and (~chaotic).any()
     np.testing.assert_array_equal(chaotic, ds["lyapunov_transverse"].values > config.LYAP_ZERO)
     np.testing.assert_array_equal(chaotic, ds["lyapunov"].values > config.LYAP_ZERO)
@@ -86,9 +87,9 @@ def test_write_regime_map(tmp_path):
     np.testing.assert_array_equal(back["regime"].values, ds["regime"].values)
     back.close()
     header = (tmp_path / "m.csv").read_text().splitlines()[0].split(",")
-    assert header == Rg.REGIME_COLUMNS
+    assert header == Rg.REGIME_COLUMNS[:-2]        # switches and sliding_segments: events runs only
     table = np.loadtxt(tmp_path / "m.csv", delimiter=",", skiprows=1)
-    assert table.shape == (2, len(Rg.REGIME_COLUMNS))
+    assert table.shape == (2, len(header))
     np.testing.assert_allclose(table[:, header.index("lyapunov")], ds["lyapunov"].values.ravel())
 
 

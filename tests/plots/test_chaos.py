@@ -24,7 +24,7 @@ def regime_ds():
     return xr.Dataset(
         {"y": (("phi", "y0", "point"), rng.normal(size=(8, 2, 5))),
          "y_back": (("phi", "y0", "point"), np.full((8, 2, 5), np.nan)),
-         "regime": (("phi", "y0"), np.tile([2, 3, 3, 4, 5, 5, 1, 0], (2, 1)).T.astype(np.int8)),
+         "regime": (("phi", "y0"), np.tile([2, 3, 3, 4, 5, 7, 1, 0], (2, 1)).T.astype(np.int8)),
          "lyapunov_transverse": (("phi", "y0"), rng.normal(size=(8, 2)) * 0.05)},
         coords={"phi": phi, "y0": y0})
 
@@ -81,7 +81,14 @@ def test_regimes_colour_each_cell_by_its_code(regime_ds):
     np.testing.assert_array_equal(np.asarray(mesh.get_array()).reshape(2, 8), regime_ds["regime"].values.T)
     assert [t.get_text() for t in ax.get_yticklabels()] == ["-2", "-3"] and ax.get_ylabel() == "y0"
     names = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert names == ["left", "backward", "fixed point", "periodic", "quasi-periodic", "chaotic"]
+    assert names == ["left (2)", "backward (2)", "fixed point (2)", "periodic (4)", "quasi-periodic (2)",
+                     "chaotic (2)", "disputed (2)"]
+    # A disputed cell has a colour of its own, drawn where the code says.
+    rgba = mesh.to_rgba(np.asarray(mesh.get_array()).reshape(2, 8))
+    disputed = regime_ds["regime"].values.T == 7
+    colours = {tuple(c) for c in rgba[disputed]}
+    assert colours == {matplotlib.colors.to_rgba(plots.REGIME_COLORS[7])}
+    assert not any(tuple(c) in colours for c in rgba[~disputed])
 
 
 def test_exponents_one_line_per_initial_state_with_the_zero_band(regime_ds):
@@ -164,3 +171,23 @@ def test_lyapunov_history_draws_both_running_estimates():
     np.testing.assert_array_equal(trans.get_ydata(), -1 / t)
     assert (flow.get_label(), trans.get_label()) == ("flow", "transverse")
     assert ax.get_xlabel() == "time after the transient"
+
+
+def test_convergence_one_line_per_case_and_method():
+    dts = np.array([0.1, 0.05, 0.025])
+    spread = np.array([[[1e-2, 5e-3, 2e-3], [1e-4, 6e-6, 4e-7]], [[3e-2, 2e-2, 1e-2], [2e-2, 1e-2, 2e-2]]])
+    ds = xr.Dataset({"spread": (("case", "method", "dt"), spread),
+                     "lambda_t": (("case", "method", "dt"), -spread)},
+                    coords={"case": ["sawtooth 19/64pi", "square 1/4pi"], "method": ["rk4", "events"], "dt": dts})
+    ax = plots.plot_convergence(ds, _bare())
+    assert len(ax.lines) == 4 and ax.get_xscale() == "log" and ax.get_yscale() == "log"
+    for ln, (c, m) in zip(ax.lines, [(0, 0), (0, 1), (1, 0), (1, 1)]):
+        np.testing.assert_array_equal(ln.get_xdata(), dts)
+        np.testing.assert_array_equal(ln.get_ydata(), spread[c, m])
+        assert ln.get_linestyle() == ("--" if m == 0 else "-")
+    assert ax.lines[0].get_color() == ax.lines[1].get_color() != ax.lines[2].get_color()
+    ds["lambda_t"][1, 1, 0] = 3.4                               # off the scale: at the edge, marked
+    lam = plots.plot_convergence(ds, _bare(), var="lambda_t")
+    assert lam.get_yscale() == "linear" and lam.get_ylabel() == "λ⊥ [1/time]"
+    assert lam.lines[3].get_ydata()[0] == plots.LAMBDA_CLIP and lam.lines[4].get_marker() == "^"
+    assert [t.get_text() for t in lam.get_xticklabels()] == ["0.1", "0.05", "0.025"]

@@ -14,10 +14,12 @@ from wallchaos.measures.periods import CHAOTIC, REGIMES, regime_label
 
 __all__ = ["REGIME_COLORS", "plot_bifurcation", "plot_regimes", "plot_exponents", "plot_regime_map",
            "plot_basins", "plot_attractor_clouds", "plot_lyapunov_settings", "plot_lyapunov_history",
-           "plot_bifurcation_points"]
+           "plot_bifurcation_points", "plot_convergence"]
 
 #: One colour per regime code.
-REGIME_COLORS = {0: "#bbbbbb", 1: "#8c564b", 2: "#1f77b4", 3: "#2ca02c", 4: "#ff7f0e", 5: "#d62728", 6: "#000000"}
+#: Disputed runs (the 0–1 test and λ⊥ disagree) are magenta: neither chaotic red nor a regular colour.
+REGIME_COLORS = {0: "#bbbbbb", 1: "#8c564b", 2: "#1f77b4", 3: "#2ca02c", 4: "#ff7f0e", 5: "#d62728", 6: "#000000",
+                 7: "#e040fb"}
 
 KIND_COLORS = {"period doubling": "#2ca02c", "period change": "#1f77b4", "attractor jump": "#9467bd",
                "regime change": "#d62728"}
@@ -67,7 +69,10 @@ def plot_bifurcation(ds, ax=None, *, var: str = "y", backward: bool = True, size
 
 
 def plot_regimes(ds, ax=None, *, legend: bool = True):
-    """Regime of every (Φ, initial state) of a regime map, one colour per regime, y0 upwards."""
+    """Regime of every (Φ, initial state) of a regime map, one colour per regime, y0 upwards.
+
+    Disputed runs (the 0–1 test and λ⊥ disagree) have their own colour; the legend names
+    each regime present with its count of runs."""
     from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.patches import Patch
 
@@ -87,7 +92,8 @@ def plot_regimes(ds, ax=None, *, legend: bool = True):
     _phi_axis(ax)
     if legend:
         present = sorted(set(np.unique(codes).tolist()))
-        ax.legend(handles=[Patch(color=REGIME_COLORS[c], label=REGIMES[c]) for c in present], fontsize=6,
+        ax.legend(handles=[Patch(color=REGIME_COLORS[c], label=f"{REGIMES[c]} ({int((codes == c).sum())})")
+                           for c in present], fontsize=6,
                   ncol=len(present), loc="upper left", bbox_to_anchor=(0, 1.45), frameon=False)
     return ax
 
@@ -223,6 +229,46 @@ def plot_bifurcation_points(result, ax=None, *, y0_index: int = 0):
     ax.set_xlim(0, math.pi)
     _phi_axis(ax)
     ax.legend(fontsize=6, frameon=False, ncol=5, loc="upper left")
+    return ax
+
+
+#: |λ⊥| beyond which :func:`plot_convergence` draws an exponent at the edge (1/time).
+LAMBDA_CLIP = 1.0
+
+#: Line style and marker of each integration method in :func:`plot_convergence`.
+METHOD_STYLE = {"rk4": ("--", "s"), "events": ("-", "o")}
+
+
+def plot_convergence(ds, ax=None, *, var: str = "spread"):
+    """A Δt → 0 table (:func:`~wallchaos.measures.convergence.flow_convergence`): ``var``
+    against Δt, one colour per case, the fixed step dashed (squares), events solid (circles).
+    ``spread`` and ``residual`` are drawn log-log; ``lambda_t`` on a linear scale, values
+    beyond ±``lambda_clip`` drawn at the edge as open triangles (so that one outlier does
+    not flatten the rest)."""
+    ax = _ax(ax, figsize=(5, 3.5))
+    dts = ds["dt"].values
+    clip = LAMBDA_CLIP if var == "lambda_t" else math.inf
+    for c, case in enumerate(ds["case"].values):
+        for method in ds["method"].values:
+            ls, mk = METHOD_STYLE.get(str(method), (":", "^"))
+            vals = ds[var].sel({"case": case, "method": method}).values  # not sel(method=): a keyword of sel
+            color = f"C{c % 10}"
+            ax.plot(dts, np.clip(vals, -clip, clip), ls=ls, marker=mk, ms=3, lw=1, color=color,
+                    label=f"{case}, {method}")
+            out = np.abs(vals) > clip
+            if out.any():
+                ax.plot(dts[out], np.sign(vals[out]) * clip, ls="none", marker="^" if vals[out][0] > 0 else "v",
+                        ms=7, mfc="none", color=color)
+    ax.set_xscale("log", base=2)
+    ax.set_xticks(dts, [f"{d:g}" for d in dts])
+    ax.minorticks_off()
+    if var in ("spread", "residual"):
+        ax.set_yscale("log")
+    else:
+        ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("Δt")
+    ax.set_ylabel({"spread": "section spread (max − min y)", "residual": "periodicity residual",
+                   "lambda_t": "λ⊥ [1/time]"}.get(var, var))
     return ax
 
 
