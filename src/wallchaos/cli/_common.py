@@ -36,7 +36,9 @@ def add_wall_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--n-segments", type=int, default=64, help="segments per period of the sine wall")
 
 
-def add_robot_options(p: argparse.ArgumentParser, *, phi: bool = True) -> None:
+def add_robot_options(p: argparse.ArgumentParser, *, phi: bool = True, method: bool = True) -> None:
+    """The robot's options; ``method=False`` for a command whose ``--method`` means something else
+    (``wallchaos control --method ogy|pyragas`` names its integrator ``--integrator``)."""
     g = p.add_argument_group("robot")
     if phi:
         g.add_argument("--phi", required=True,
@@ -47,9 +49,10 @@ def add_robot_options(p: argparse.ArgumentParser, *, phi: bool = True) -> None:
     g.add_argument("--v", type=float, default=DEFAULTS["v"], help="forward speed v > 0")
     g.add_argument("--dt", type=float, default=DEFAULTS["dt"], help="RK4 step Δt > 0")
     g.add_argument("--law", default="linear", help="control law (linear: ω = α(s − r), bang_bang, saturated)")
-    g.add_argument("--method", choices=METHODS, default="rk4",
-                   help="rk4: MODEL.md's fixed step; events: switches of the seen feature and section crossings "
-                        "located (docs/flow.md; a law smooth in s only)")
+    if method:
+        g.add_argument("--method", choices=METHODS, default="rk4",
+                       help="rk4: MODEL.md's fixed step; events: switches of the seen feature and section crossings "
+                            "located (docs/flow.md; a law smooth in s only)")
 
 
 def add_start_options(p: argparse.ArgumentParser) -> None:

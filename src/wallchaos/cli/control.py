@@ -29,7 +29,7 @@ def register(sub) -> None:
                     "the heading), |δp| <= max_change·p. Writes per start: captured, crossings to capture, "
                     "effort, λ⊥ of the controlled run; prints the capture fraction and effort.")
     add_wall_options(p)
-    add_robot_options(p)
+    add_robot_options(p, method=False)
     g = p.add_argument_group("control")
     g.add_argument("--method", choices=("ogy", "pyragas"), default="ogy", help="control method")
     g.add_argument("--variant", choices=("discrete", "continuous"), default="discrete",
