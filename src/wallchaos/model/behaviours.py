@@ -31,10 +31,11 @@ import numpy as np
 
 from wallchaos._numba_cache import njit
 from wallchaos.model.controllers import P_CTL, S_MEM, Controller, controller
-from wallchaos.model.params import ParameterError
+from wallchaos.model.laws import LAWS
+from wallchaos.model.params import DEFAULTS, ParameterError
 from wallchaos.model.rows import P_ALPHA, P_DT, P_R, P_SET
 
-__all__ = ["BEHAVIOURS", "Behaviour", "ParamRange", "load_weights", "DELAY_BUFFER", "NEURAL_HIDDEN",
+__all__ = ["BEHAVIOURS", "catalogue", "Behaviour", "ParamRange", "load_weights", "DELAY_BUFFER", "NEURAL_HIDDEN",
            "FOLLOW", "CORNER", "SEARCH"]
 
 
@@ -180,9 +181,9 @@ DB_MODE = S_MEM
 
 
 def _dead_band(t, s, r, p, ds):
-    """ω = m·α·e, with the mode m ∈ {0 coast, 1 steer} switched at the end of each step:
+    """ω = m·α·e, with a mode m ∈ {0 coast, 1 steer} switched with hysteresis after each step.
 
-    ::
+    The mode switches on the reading at the end of the step::
 
         steer (m = 1) --|e| < band_off--> coast (m = 0)
         coast (m = 0) --|e| > band_on --> steer (m = 1)
@@ -376,7 +377,7 @@ NN_B2 = P_CTL + 3 * NEURAL_HIDDEN
 
 
 def _neural(t, s, r, p, ds):
-    """ω = α (b2 + Σ_j w2_j·tanh(w1_j·e + b1_j)),  j = 0 … NEURAL_HIDDEN − 1  (e = s − r).
+    """ω = α (b2 + Σ_j w2_j·tanh(w1_j·e + b1_j)),  j = 0 … 7  (e = s − r).
 
     One hidden layer of NEURAL_HIDDEN tanh units on the error. The weights are the
     controller's parameters (w1_j, b1_j, w2_j, b2), so they travel with runs and sweeps
@@ -499,3 +500,25 @@ neural = _behaviour(controller(_neural, name="neural", params=_neural_params(),
 #: The built-in behaviours by name.
 BEHAVIOURS: dict[str, Controller] = {c.name: c for c in (pd, pid, dead_band, delayed, braitenberg, wall_fsm,
                                                           adaptive, neural)}
+
+
+def catalogue() -> list[dict]:
+    """Every built-in law and behaviour as a plain record (what ``wallchaos controllers`` lists).
+
+    Each record: ``name``, ``kind`` ("law": a numbered law compiled into the kernels, whose
+    one gain is the run's α; "behaviour": a controller of :data:`BEHAVIOURS`),
+    ``formula``, ``params`` (name → default), ``ranges`` (name → allowed values, for the
+    constrained ones), ``memory`` and ``discrete`` (slot names, with their initial values in
+    ``memory_init`` and ``discrete_init``), ``sensors`` and ``source`` (how to load it).
+    """
+    out = [dict(name=law.name, kind="law", formula=law.formula, params={"alpha": DEFAULTS["alpha"]},
+                ranges={"alpha": "in (0, inf) (the run's turn gain)"}, memory=[], discrete=[], memory_init=[],
+                discrete_init=[], sensors=1, source=f"law={law.name}") for law in LAWS.values()]
+    for c in BEHAVIOURS.values():
+        ranges = {rng.name: rng.shown for rng in getattr(c, "ranges", ())}
+        for a, b in getattr(c, "ordered", ()):
+            ranges[a] = (ranges[a] + " and " if a in ranges else "") + f"<= {b}"
+        out.append(dict(name=c.name, kind="behaviour", formula=c.formula, params=c.defaults, ranges=ranges,
+                        memory=list(c.memory), discrete=list(c.discrete), memory_init=list(c.memory_init),
+                        discrete_init=list(c.discrete_init), sensors=c.sensors, source=c.source))
+    return out
