@@ -18,13 +18,17 @@ and resumed it to empty its section buffer.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
+import warnings
 
 import numba
 import numpy as np
 import xarray as xr
-from numba import prange
+from numba import prange, types
+from numba.extending import overload
+from numba.core.errors import NumbaExperimentalFeatureWarning
 
 from wallchaos import config
 from wallchaos.labels import label
@@ -32,11 +36,13 @@ from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import NO_CROSSING, crossing_point, section_cell, wrap_angles
 from wallchaos.integrate.events import (N_COUNTS, N_MOTION_F, N_MOTION_I, SMOOTH_LAWS, advance_events,
                                         record_state, trajectory_events)
-from wallchaos.model.dynamics import rhs_kernel
+from wallchaos.model.dynamics import controlled_rhs, rhs_kernel
+from wallchaos.model.brain import get_brain
 from wallchaos.model.laws import get_law
 from wallchaos.model.params import (DEFAULTS, RUN_PARAMETERS, T_MAX, ParameterError, RobotParams, check_finite,
                                     check_positive, check_run_values, check_set_point, check_steps, parse_phi)
-from wallchaos.model.rows import N_STATE, P_COSPHI, P_DT, P_SINPHI, S_THETA, S_X, S_Y, param_rows, state_rows
+from wallchaos.model.sensors import REPORT_WIDTH, REP_STATUS, SENSOR_WORK, W_EFF, take_readings
+from wallchaos.model.rows import N_STATE, P_COSPHI, P_DT, P_SINPHI, P_V, S_THETA, S_X, S_Y, param_rows, state_rows
 from wallchaos.model.walls import Wall, get_wall
 
 __all__ = ["simulate", "batch_section", "batch_runs", "run_section_kernel", "section_dataset", "resolve_steps",
@@ -54,12 +60,19 @@ RUN_WORK = RK4_WORK + 2
 # _nrt=False (numba's reference counting off) on every kernel that loops over steps: see
 # the note in wallchaos.model.dynamics; tests/test_numba_cache.py guards it.
 @njit(_nrt=False, inline="always")
-def rk4_step(s, out, prm, geo, work):
+def rk4_step(s, out, prm, geo, work, ctl=None, n=0, cst=None):
     """One classic RK4 step from state row ``s`` into ``out``; returns the sensor report at ``s``.
 
-    ``work`` is an (RK4_WORK, N_STATE) scratch array (the slopes and the stage state), so
+    ``work`` is an (RK4_WORK, width) scratch array (the slopes and the stage state), so
     a step allocates nothing. ``out`` must not be ``s``.
+
+    With a controller (``ctl`` = (law, update, sensor table, seed), ``cst`` = the run's
+    (sensor work, report row, run key), ``n`` the step's index) the step is
+    :func:`_controlled_step`; without one (``ctl`` None) this compiles to MODEL.md's step
+    with the built-in numbered law, exactly as before controllers existed.
     """
+    if ctl is not None:
+        return _controlled_step(s, out, prm, geo, work, ctl, n, cst)
     dt = prm[P_DT]
     h2 = 0.5 * dt
     h6 = dt / 6.0
@@ -83,46 +96,171 @@ def rk4_step(s, out, prm, geo, work):
     return rep
 
 
+@njit(_nrt=False, inline="always")
+def _finite_row(s):
+    for i in range(s.shape[0]):
+        if not abs(s[i]) < math.inf:
+            return False
+    return True
+
+
+@njit(_nrt=False, inline="always")
+def _controlled_step(s, out, prm, geo, work, ctl, n, cst):
+    """RK4 step n (t_n = nΔt to t_{n+1}) under a controller; the report is the one at ``s``.
+
+    The readings at ``s`` were taken when ``s`` was reached (:func:`prime_runs` or the
+    previous step); stages 2-4 re-read the undelayed sensors. After the step the readings
+    at ``out`` are taken (step n + 1's random numbers) and ``update`` is called with them.
+    A non-finite state stops the run: the report row's status slot is set to n + 1 (the
+    run's last finite state is ``s`` = s_n), and the caller stops before using ``out``.
+    """
+    law, update, tab, seed = ctl
+    w, rep_row, key = cst
+    rep = (rep_row[0], rep_row[1], rep_row[2], int(rep_row[3]), int(rep_row[4]), int(rep_row[5]))
+    m = s.shape[0]
+    dt = prm[P_DT]
+    h2 = 0.5 * dt
+    h6 = dt / 6.0
+    t0 = n * dt
+    th = t0 + h2
+    t1 = (n + 1) * dt
+    k1 = work[0]
+    k2 = work[1]
+    k3 = work[2]
+    k4 = work[3]
+    st = work[4]
+    controlled_rhs(t0, s, prm, geo, k1, law, tab, w, False)
+    for i in range(m):
+        st[i] = s[i] + h2 * k1[i]
+    controlled_rhs(th, st, prm, geo, k2, law, tab, w, True)
+    for i in range(m):
+        st[i] = s[i] + h2 * k2[i]
+    controlled_rhs(th, st, prm, geo, k3, law, tab, w, True)
+    for i in range(m):
+        st[i] = s[i] + dt * k3[i]
+    controlled_rhs(t1, st, prm, geo, k4, law, tab, w, True)
+    for i in range(m):
+        out[i] = s[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    if not _finite_row(out):
+        rep_row[REP_STATUS] = n + 1.0
+        return rep
+    take_readings(n + 1, out, prm, geo, tab, seed, key, w, rep_row)
+    update(t1, out, w[W_EFF], prm)
+    if not _finite_row(out):
+        rep_row[REP_STATUS] = n + 1.0
+    return rep
+
+
 @njit(_nrt=False)
-def _trajectory(s0, n, every, prm, geo, out_f, out_i, work):
+def prime_runs(st, prm, geo, ctl, cws, omega, ds):
+    """Take each run's readings at its initial state and probe the law there once (ω into ``omega``).
+
+    ``st`` (runs, width) are the initial states at step 0, ``cws`` the runs' (sensor work,
+    report rows, run keys). The probe's derivatives go to the scratch row ``ds`` and are discarded.
+    """
+    law, update, tab, seed = ctl
+    w_all, reps, keys = cws
+    for j in range(st.shape[0]):
+        s = st[j]
+        w = w_all[j]
+        take_readings(0, s, prm[j], geo, tab, seed, keys[j], w, reps[j])
+        reps[j, REP_STATUS] = 0.0
+        ds[0] = prm[j, P_V]
+        omega[j] = law(0.0, s, w[W_EFF], prm[j], ds)
+
+
+@njit(_nrt=False)
+def _trajectory(s0, n, every, prm, geo, out_f, out_i, work, ctl=None, cst=None, out_x=None):
     """Fill rows of ``out_f`` (t, x, y, θ, s, qx, qy) and ``out_i`` (segment, copy, kind).
 
-    States 0, every, 2·every, ... <= n are written, one row each; ``work`` is (RUN_WORK, N_STATE).
+    States 0, every, 2·every, ... <= n are written, one row each; ``work`` is (RUN_WORK,
+    width). Returns the rows written. Under a controller (see :func:`rk4_step`) each row
+    of ``out_x`` also gets the state's memory and the readings the controller saw there,
+    and a non-finite state stops the run (its report row's status is set).
     """
     dt = prm[P_DT]
     s = work[RK4_WORK]
     s1 = work[RK4_WORK + 1]
-    for i in range(N_STATE):
+    if ctl is None:
+        m = N_STATE
+    else:
+        m = s0.shape[0]
+    for i in range(m):
         s[i] = s0[i]
     row = 0
     left = 0
     for i in range(n + 1):
         keep = left == 0
+        if ctl is not None:
+            if keep:  # before the step, which re-reads the sensors at its stages
+                _record_memory(out_x, row, s, cst[0])
         if i < n:
-            rep = rk4_step(s, s1, prm, geo, work)
+            rep = rk4_step(s, s1, prm, geo, work, ctl, i, cst)
         elif keep:
-            rep = rhs_kernel(s, prm, geo, work[0])
+            if ctl is None:
+                rep = rhs_kernel(s, prm, geo, work[0])
+            else:
+                rr = cst[1]
+                rep = (rr[0], rr[1], rr[2], int(rr[3]), int(rr[4]), int(rr[5]))
         else:
             break
         if keep:
             record_state(out_f, out_i, row, i * dt, s[S_X], s[S_Y], s[S_THETA], rep)
             row += 1
             left = every
+        if ctl is not None:
+            if cst[1][REP_STATUS] != 0.0:
+                break
         left -= 1
         s, s1 = s1, s
+    if ctl is not None:
+        for i in range(m):  # the last state reached (the last finite one when stopped)
+            s0[i] = s[i]
+    return row
+
+
+@njit(_nrt=False, inline="always")
+def _record_memory(out_x, row, s, w):
+    k = 0
+    for i in range(N_STATE, s.shape[0]):
+        out_x[row, k] = s[i]
+        k += 1
+    for i in range(w.shape[1]):
+        out_x[row, k] = w[W_EFF, i]
+        k += 1
+
+
+def run_state(cws, j):
+    """Run j's (sensor work, report row, key) from every run's ``cws``; None without a controller."""
+
+
+@overload(run_state, inline="always")
+def _run_state(cws, j):
+    # Chosen by type at compile time: a variable that is None on one path and a tuple on
+    # another would be an Optional that numba cannot index.
+    if cws is None or isinstance(cws, (types.NoneType, types.Omitted)):
+        return lambda cws, j: None
+    return lambda cws, j: (cws[0][j], cws[1][j], cws[2][j])
 
 
 @njit(_nrt=False)
-def _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, work):
+def _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, work, ctl=None, cws=None):
     """Advance run j from step[j] towards stop[j], recording section crossings.
 
     Stops early when the run's buffer row is full; the state and step count are written
     back so the driver can resume it exactly. Returns the number of crossings recorded.
+    Under a controller (``cws`` = every run's sensor work, report rows and run keys) a
+    non-finite state stops the run at the last finite one, with its report's status set.
     """
     w = work[j]
     s = w[RK4_WORK]
     s1 = w[RK4_WORK + 1]
-    for i in range(N_STATE):
+    if ctl is None:
+        m = N_STATE
+    else:
+        m = st.shape[1]
+    cst = run_state(cws, j)
+    for i in range(m):
         s[i] = st[j, i]
     n = step[j]
     end = stop[j]
@@ -132,7 +270,10 @@ def _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, work):
     cnt = 0
     c0 = section_cell(s[S_X], lam)
     while n < end and cnt < cap:
-        rk4_step(s, s1, p, geo, w)
+        rk4_step(s, s1, p, geo, w, ctl, n, cst)
+        if ctl is not None:
+            if cst[1][REP_STATUS] != 0.0:
+                break
         c1 = section_cell(s1[S_X], lam)
         k, d, tc, yc, thc = crossing_point(s[S_X], s[S_Y], s[S_THETA], s1[S_X], s1[S_Y], s1[S_THETA],
                                            c0, c1, n, dt, lam)
@@ -146,22 +287,22 @@ def _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, work):
         s, s1 = s1, s
         c0 = c1
         n += 1
-    for i in range(N_STATE):
+    for i in range(m):
         st[j, i] = s[i]
     step[j] = n
     return cnt
 
 
 @njit(parallel=True)
-def _advance_parallel(st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, counts, work):
+def _advance_parallel(st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, counts, work, ctl=None, cws=None):
     for j in prange(st.shape[0]):
-        counts[j] = _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, work)
+        counts[j] = _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, work, ctl, cws)
 
 
 @njit(_nrt=False)
-def _advance_serial(st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, counts, work):
+def _advance_serial(st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, counts, work, ctl=None, cws=None):
     for j in range(st.shape[0]):
-        counts[j] = _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, work)
+        counts[j] = _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, work, ctl, cws)
 
 
 # --- parameter handling ------------------------------------------------------------------
@@ -195,6 +336,11 @@ def check_method(method, law="linear") -> str:
     """``method`` validated: "rk4" (MODEL.md's fixed step) or "events" (event-located)."""
     if method not in METHODS:
         raise ParameterError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    brain = get_brain(law)
+    if method == "events" and brain.controlled:
+        raise ParameterError(f"method 'events' integrates the built-in laws with MODEL.md's sensor only; "
+                             f"{brain.where()} (or other sensors) needs method 'rk4'")
+    law = brain.law
     if method == "events" and get_law(law).name not in SMOOTH_LAWS:
         raise ParameterError(f"method 'events' needs a law smooth in s ({', '.join(SMOOTH_LAWS)}), got "
                              f"{get_law(law).name!r}: its switches on s = r need Filippov sliding")
@@ -202,7 +348,7 @@ def check_method(method, law="linear") -> str:
 
 
 def _attrs(wall: Wall, law, extra: dict, method: str = "rk4") -> dict:
-    a = {"model": "wallchaos (MODEL.md)", "control_law": get_law(law).name, "integrator": METHODS[method],
+    a = {"model": "wallchaos (MODEL.md)", **get_brain(law).describe(), "integrator": METHODS[method],
          "method": method}
     a.update(wall.describe())
     a.update({k: v for k, v in extra.items() if v is not None})
@@ -249,7 +395,8 @@ def simulate(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFA
              theta0: float = DEFAULTS["theta0"], v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"],
              R: float = DEFAULTS["R"], r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"],
              steps: int | None = None, t_max: float | None = None, law="linear", every: int = 1,
-             method: str = "rk4") -> xr.Dataset:
+             method: str = "rk4", law_params: dict | None = None, sensors=None, seed: int | None = None
+             ) -> xr.Dataset:
     """Integrate one trajectory and return its states (all, or every ``every``-th).
 
     Parameters
@@ -266,8 +413,16 @@ def simulate(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFA
         Number of RK4 steps (neither ``steps`` nor ``t_max``: ``t_max = T_MAX``, 3000).
     t_max : float, optional
         Integration time instead of ``steps`` (``ceil(t_max/dt)`` steps).
-    law : str or ControlLaw, default "linear"
-        The control law (``"linear"``: ω = α(s − r)).
+    law : str, ControlLaw or Controller, default "linear"
+        The control law (``"linear"``: ω = α(s − r)), a library behaviour's name, a
+        :class:`~wallchaos.model.controllers.Controller` or its source
+        ``"path/to/file.py:name"`` / ``"package.module:name"`` (docs/controllers.md).
+    law_params : dict, optional
+        The controller's parameters by name (undeclared names are refused).
+    sensors : list of Sensor, dict or str, optional
+        The robot's sensors (:mod:`wallchaos.model.sensors`); default MODEL.md's one exact sensor.
+    seed : int, optional
+        Seed of the sensors' noise (default 0); the run's key in the generator is 0.
     every : int, default 1
         Keep the states n = 0, every, 2·every, ... ≤ steps only (the integration itself
         is unchanged: every RK4 step is taken). A run whose stored states would not fit
@@ -287,28 +442,55 @@ def simulate(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFA
         sensor saw: ``sensed_x``, ``sensed_y``, ``segment``, ``copy``, ``kind`` (see
         :mod:`wallchaos.model.sensor`); every variable has ``units`` and ``long_name``.
         Parameters are in the attributes, each with ``<name>_units``
-        (:func:`wallchaos.labels.label`).
+        (:func:`wallchaos.labels.label`). Under a controller, also each memory slot by
+        its name and ``reading`` (t, sensor): the readings the controller saw at each
+        stored state; a run stopped by a non-finite state ends at its last finite state
+        (attribute ``stopped_at``, and a :class:`RunStopped` warning naming t and the state).
     """
     wall = get_wall(wall)
     p = run_params(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
     n = resolve_steps(p.dt, steps, t_max)
     every = check_steps("every", every)
     x0, y0, theta0 = (check_finite(k, val) for k, val in (("x0", x0), ("y0", y0), ("theta0", theta0)))
-    law = get_law(law)
-    method = check_method(method, law)
+    brain = get_brain(law, law_params=law_params, sensors=sensors, seed=seed)
+    method = check_method(method, brain)
     rows = _check_trajectory_size(n, every)
-    prm = run_rows(p, law)
-    geo = tuple(wall.geometry(p.R))
+    prm = run_rows(p, brain)
+    geo = tuple(wall.geometry(max(p.R, brain.max_range())))
     out_f = np.empty((rows, 7))
     out_i = np.empty((rows, 3), np.int64)
     extra = {}
-    if method == "events":
+    mem = None
+    if brain.controlled:
+        s0 = brain.state_rows({"phi": np.array([p.phi]), "x0": np.array([x0]), "y0": np.array([y0]),
+                               "theta0": np.array([theta0])})
+        cws = probe_runs(brain, s0, prm[None, :], geo, np.zeros(1, np.int64))
+        c = brain.controller
+        out_x = np.full((rows, s0.shape[1] - N_STATE + len(brain.sensors)), np.nan)
+        with _quiet():
+            got = _trajectory(s0[0], n, every, prm, geo, out_f, out_i, np.empty((RUN_WORK, s0.shape[1])),
+                              brain.kernel(), (cws[0][0], cws[1][0], cws[2][0]), out_x)
+        stopped = _stopped(brain, cws, s0, prm[None, :])
+        if stopped.size:
+            extra["stopped_at"] = float(stopped[0, 1])
+            out_f, out_i, out_x = out_f[:got], out_i[:got], out_x[:got]
+        # Memory by its slot's name (prefixed where a name is taken: a slot may be called "x").
+        taken = {"x", "y", "theta", "theta_unwrapped", "s", "sensed_x", "sensed_y", "segment", "copy", "kind",
+                 "reading", "t"}
+        mem = {(f"memory_{name}" if name in taken else name): ("t", out_x[:, k])
+               for k, name in enumerate(c.memory + c.discrete)}
+        mem["reading"] = (("t", "sensor"), out_x[:, len(mem):])
+    elif method == "events":
         cnt = np.zeros(N_COUNTS, np.int64)
         trajectory_events(x0, y0, theta0, n, every, prm, geo, out_f, out_i, cnt)
         extra.update(switches=int(cnt[0]), unlocated_switches=int(cnt[1]), sliding_segments=int(cnt[2]))
     else:
         _trajectory(np.array([x0, y0, theta0]), n, every, prm, geo, out_f, out_i, np.empty((RUN_WORK, N_STATE)))
     th = out_f[:, 3]
+    if mem is not None:
+        extra_vars = mem
+    else:
+        extra_vars = {}
     ds = xr.Dataset(
         {
             "x": ("t", out_f[:, 1]),
@@ -321,6 +503,7 @@ def simulate(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFA
             "segment": ("t", out_i[:, 0]),
             "copy": ("t", out_i[:, 1]),
             "kind": ("t", out_i[:, 2].astype(np.int8)),
+            **extra_vars,
         },
         coords={"t": ("t", out_f[:, 0])},
         attrs=_attrs(wall, law, {**p.as_dict(), "x0": x0, "y0": y0, "theta0": theta0, "steps": n,
@@ -333,11 +516,67 @@ def simulate(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFA
 
 def run_rows(p: RobotParams, law) -> np.ndarray:
     """The parameter row of one validated run (Φ's cos and sin by ``math``, as simulate always has)."""
-    row = param_rows({k: np.array([getattr(p, k)]) for k in ("phi", "v", "alpha", "R", "r", "dt")},
-                     get_law(law).number)[0]
+    brain = get_brain(law)
+    runs = {k: np.array([getattr(p, k)]) for k in ("phi", "v", "alpha", "R", "r", "dt")}
+    row = brain.param_rows(runs)[0]
     # numpy's vectorised cos/sin may differ from libm's in the last bit; one run keeps libm's.
     row[P_COSPHI], row[P_SINPHI] = math.cos(p.phi), math.sin(p.phi)
     return row
+
+
+class RunStopped(RuntimeWarning):
+    """A run stopped early: its state (or its controller's output) became non-finite."""
+
+
+@contextlib.contextmanager
+def _quiet():
+    # numba flags first-class functions (how controllers reach the kernels) as experimental.
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NumbaExperimentalFeatureWarning)
+        yield
+
+
+def controller_work(brain, keys: np.ndarray):
+    """The per-run arrays of the controller path: sensor work, report rows, run keys (global indices)."""
+    keys = np.ascontiguousarray(keys, np.int64)
+    return (np.zeros((keys.size, SENSOR_WORK + brain.ring, len(brain.sensors))),
+            np.zeros((keys.size, REPORT_WIDTH)), keys)
+
+
+def probe_runs(brain, st: np.ndarray, prm: np.ndarray, geo, keys: np.ndarray):
+    """Prime the runs' sensors at their initial states and refuse a controller that returns a non-finite ω there.
+
+    Returns the runs' controller work (:func:`controller_work`), ready for step 0.
+    """
+    cws = controller_work(brain, keys)
+    omega = np.empty(st.shape[0])
+    with _quiet():
+        prime_runs(st, np.ascontiguousarray(prm), geo, brain.kernel(), cws, omega, np.empty(st.shape[1]))
+    bad = np.flatnonzero(~np.isfinite(omega))
+    if bad.size:
+        j = int(bad[0])
+        raise ParameterError(f"{brain.where()} returns omega = {omega[j]!r} at the initial state of run "
+                             f"{int(keys[j])} (state {st[j].tolist()}, readings {cws[0][j][W_EFF].tolist()}, "
+                             f"parameters {prm[j].tolist()}): a controller must return a finite turn rate")
+    return cws
+
+
+def _stopped(brain, cws, states, prm) -> np.ndarray:
+    """Rows (run key, t, *state) of the runs that stopped on a non-finite state, at their last finite
+    state (``states``); warns naming the first."""
+    status = cws[1][:, REP_STATUS]
+    keys = cws[2]
+    bad = np.flatnonzero(status != 0.0)
+    out = np.empty((bad.size, 2 + states.shape[1]))
+    for row, j in enumerate(bad):
+        t = float((status[j] - 1.0) * prm[j, P_DT])
+        out[row, 0], out[row, 1], out[row, 2:] = keys[j], t, states[j]
+    if bad.size:
+        j = int(bad[0])
+        warnings.warn(f"{brain.where()}: {bad.size} run(s) stopped on a non-finite state; first run "
+                      f"{int(keys[j])} at t = {out[0, 1]!r} from state {states[j].tolist()} "
+                      "(the run's results end at that state)", RunStopped, stacklevel=3)
+    return out
 
 
 def batch_runs(*, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], theta0=DEFAULTS["theta0"], v=DEFAULTS["v"],
@@ -386,7 +625,8 @@ def resolve_section_period(wall: Wall, period) -> float:
 
 def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarray, law, lam: float,
                        *, parallel: bool = True, progress=None, geometry_R: float | None = None,
-                       method: str = "rk4", switches: np.ndarray | None = None):
+                       method: str = "rk4", switches: np.ndarray | None = None,
+                       run_keys: np.ndarray | None = None, stopped: list | None = None):
     """Drive the compiled section kernel over validated runs; returns per-run section arrays.
 
     The runs are fed to the kernel in groups whose section buffers fit
@@ -399,18 +639,30 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
     hash is built for; a sweep passes its grid's largest R so that every chunk of it uses
     the same hash. With ``method="events"`` each run's located and unlocated switches and
     its sliding segments are added to the rows of ``switches`` (shape (runs, 3)) when given.
+
+    ``law`` may be anything :func:`wallchaos.model.brain.get_brain` resolves (a
+    :class:`~wallchaos.model.brain.Brain` carries parameters, sensors and seed). Under a
+    controller, ``run_keys`` are the runs' global indices (default 0, 1, ...: a sweep
+    passes each run's index in its grid, so that noise does not depend on chunking), every
+    run's controller is probed at its initial state before any work, and a run whose state
+    becomes non-finite stops there: it is warned about, and its row (key, t, state) is
+    appended to ``stopped`` when given (its final state is its last finite one).
     """
     n_runs = steps.size
-    law = get_law(law)
-    method = check_method(method, law)
-    r_max = float(runs["R"].max())
+    brain = get_brain(law)
+    method = check_method(method, brain)
+    r_max = max(float(runs["R"].max()), brain.max_range())
     if geometry_R is None:
         geometry_R = r_max
     elif not geometry_R >= r_max:
         raise ParameterError(f"geometry_R must be >= every run's R ({r_max!r}), got {geometry_R!r}")
     geo = tuple(wall.geometry(float(geometry_R)))
-    prm = param_rows(runs, law.number)
-    state = state_rows(runs)
+    prm = brain.param_rows(runs)
+    state = brain.state_rows(runs)
+    ctl = brain.kernel()
+    if ctl is not None:
+        keys = np.arange(n_runs, dtype=np.int64) if run_keys is None else np.asarray(run_keys, np.int64)
+        probe_runs(brain, state, prm, geo, keys)  # every run, before any work
     done = np.zeros(n_runs, np.int64)
     # Each run's expected forward crossings, a little headroom, and the memory budget.
     expect = np.ceil(steps * runs["v"] * runs["dt"] / lam).astype(np.int64) + 8
@@ -433,7 +685,9 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
         buf_v = np.empty((idx.size, cap, 3))
         buf_d = np.empty((idx.size, cap), np.int8)
         counts = np.empty(idx.size, np.int64)
-        work = np.empty((idx.size, RUN_WORK, N_STATE))
+        work = np.empty((idx.size, RUN_WORK, state.shape[1]))
+        if ctl is not None:
+            cws = probe_runs(brain, st, p, geo, keys[idx])
         if method == "events":
             mot_i = np.full((idx.size, N_MOTION_I), -1, np.int64)
             mot_f = np.zeros((idx.size, N_MOTION_F))
@@ -445,6 +699,10 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
             before = stp.copy()
             if method == "events":
                 ev_kernel(st, stp, stop, p, geo, lam, buf_k, buf_v, buf_d, counts, mot_i, mot_f, sw)
+            elif ctl is not None:
+                with _quiet():
+                    kernel(st, stp, stop, p, geo, lam, buf_k, buf_v, buf_d, counts, work, ctl, cws)
+                tot = np.where(cws[1][:, REP_STATUS] != 0.0, stp, tot)  # a stopped run is done
             else:
                 kernel(st, stp, stop, p, geo, lam, buf_k, buf_v, buf_d, counts, work)
             for jj in np.flatnonzero(counts):
@@ -454,6 +712,10 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
                 progress.update(int((stp - before).sum()))
         state[idx] = st
         done[idx] = stp
+        if ctl is not None:
+            rows = _stopped(brain, cws, st, p)
+            if stopped is not None:
+                stopped.extend(rows)
         if method == "events":
             switches[idx] += sw
     counts = np.array([sum(len(c[0]) for c in chunks) for chunks in per_run], np.int64)
@@ -470,7 +732,8 @@ def batch_section(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], t
                   v=DEFAULTS["v"], alpha=DEFAULTS["alpha"], R=DEFAULTS["R"], r=DEFAULTS["r"], dt=DEFAULTS["dt"],
                   steps=None, t_max=None, law="linear", outer: bool = False,
                   section_period: float | None = None, parallel: bool = True,
-                  progress: bool = False, method: str = "rk4") -> xr.Dataset:
+                  progress: bool = False, method: str = "rk4", law_params: dict | None = None, sensors=None,
+                  seed: int | None = None, run_keys=None) -> xr.Dataset:
     """Poincaré sections of many runs at once, on all cores, without storing trajectories.
 
     Every parameter may be a scalar or an array; arrays are broadcast together (numpy
@@ -492,6 +755,12 @@ def batch_section(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], t
         method (:mod:`wallchaos.integrate.events`), whose crossings are located on the
         step's own RK4 map; it adds ``switches``, ``unlocated_switches`` and
         ``sliding_segments`` per run.
+    law, law_params, sensors, seed
+        As in :func:`simulate`; a law parameter may be one value per run (an array of the
+        batch's flattened size).
+    run_keys : array of int, optional
+        Each run's key in the noise generator (default its index 0, 1, ...): give a run
+        the same key in another batch to give it the same noise.
 
     Returns
     -------
@@ -501,7 +770,10 @@ def batch_section(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], t
         ``x_final``, ``y_final``, ``theta_final``. Dimension ``crossing``: ``run``, ``k``,
         ``t``, ``y``, ``theta`` (wrapped) and ``direction`` (+1 forward, −1 backward),
         grouped by run in order. Both dimensions have index coordinates ``run`` and
-        ``crossing`` (0, 1, ...); every variable has ``units`` and ``long_name``.
+        ``crossing`` (0, 1, ...); every variable has ``units`` and ``long_name``. Under a
+        controller ``stopped_at`` (run) is the time a run stopped on a non-finite state
+        (NaN: it ran to the end), and each parameter of the controller is a variable
+        ``law_<name>`` (run).
     """
     wall = get_wall(wall)
     runs = batch_runs(phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt, outer=outer)
@@ -511,26 +783,28 @@ def batch_section(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], t
     else:
         n_steps = np.full(dts.size, resolve_steps(dts[0], steps, t_max), np.int64)
     lam = resolve_section_period(wall, section_period)
-    law = get_law(law)
-    method = check_method(method, law)
+    brain = get_brain(law, law_params=law_params, sensors=sensors, seed=seed)
+    method = check_method(method, brain)
     switches = np.zeros((dts.size, N_COUNTS), np.int64) if method == "events" else None
+    stopped = [] if brain.controlled else None
     bar = None
     if progress:
         from tqdm.auto import tqdm
 
         bar = tqdm(total=int(n_steps.sum()), unit="step", unit_scale=True, desc=f"{wall.name} batch")
     try:
-        k, vals, dirs, counts, final = run_section_kernel(wall, runs, n_steps, law, lam, parallel=parallel,
-                                                          progress=bar, method=method, switches=switches)
+        k, vals, dirs, counts, final = run_section_kernel(wall, runs, n_steps, brain, lam, parallel=parallel,
+                                                          progress=bar, method=method, switches=switches,
+                                                          run_keys=run_keys, stopped=stopped)
     finally:
         if bar is not None:
             bar.close()
-    return section_dataset(wall, law, runs, n_steps, lam, k, vals, dirs, counts, final,
-                           method=method, switches=switches)
+    return section_dataset(wall, brain, runs, n_steps, lam, k, vals, dirs, counts, final,
+                           method=method, switches=switches, stopped=stopped, run_keys=run_keys)
 
 
 def section_dataset(wall, law, runs, n_steps, lam, k, vals, dirs, counts, final, *, method="rk4",
-                    switches=None) -> xr.Dataset:
+                    switches=None, stopped=None, run_keys=None) -> xr.Dataset:
     first = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
     run_of = np.repeat(np.arange(counts.size), counts)
     data = {key: ("run", runs[key]) for key in RUN_PARAMETERS}
@@ -551,8 +825,20 @@ def section_dataset(wall, law, runs, n_steps, lam, k, vals, dirs, counts, final,
     if switches is not None:
         data.update(switches=("run", switches[:, 0]), unlocated_switches=("run", switches[:, 1]),
                     sliding_segments=("run", switches[:, 2]))
+    brain = get_brain(law)
+    if brain.controlled:
+        n = counts.size
+        keys = np.arange(n) if run_keys is None else np.asarray(run_keys, np.int64)
+        t_stop = np.full(n, np.nan)
+        pos = {int(key): j for j, key in enumerate(keys)}
+        for row in stopped or ():
+            t_stop[pos[int(row[0])]] = row[1]
+        data["stopped_at"] = ("run", t_stop)
+        for name, value in brain.params().items():
+            data[f"law_{name}"] = ("run", np.broadcast_to(np.asarray(value, np.float64).ravel(), (n,))
+                                   if np.size(value) in (1, n) else value)
     ds = xr.Dataset(data, coords={"run": np.arange(counts.size), "crossing": np.arange(run_of.size)},
-                    attrs=_attrs(wall, law, {"section_period": lam}, method))
+                    attrs=_attrs(wall, brain, {"section_period": lam}, method))
     ds["direction"].attrs["flag_values"] = [-1, 1]
     ds["direction"].attrs["flag_meanings"] = "backward forward"
     return label(ds, t=("time", "time of the section crossing"), y=("length", "y at the section crossing"),

@@ -16,8 +16,9 @@ from wallchaos.model.laws import omega_kernel
 from wallchaos.model.rows import (P_ALPHA, P_COSPHI, P_LAW, P_PHI, P_R, P_SET, P_SINPHI, P_V, S_THETA, S_X,
                                   S_Y)
 from wallchaos.model.sensor import sensor_kernel
+from wallchaos.model.sensors import W_EFF, stage_readings
 
-__all__ = ["rhs_kernel"]
+__all__ = ["rhs_kernel", "controlled_rhs"]
 
 
 # _nrt=False: numba's reference counting off. These kernels allocate nothing, and with it
@@ -36,3 +37,28 @@ def rhs_kernel(s, prm, geo, ds):
     ds[S_Y] = v * sn
     ds[S_THETA] = omega_kernel(int(prm[P_LAW]), rep[0] - prm[P_SET], prm[P_ALPHA])
     return rep
+
+
+@njit(_nrt=False, inline="always")
+def controlled_rhs(t, s, prm, geo, ds, law, tab, w, fresh):
+    """d(state)/dt at stage state ``s`` (time ``t``) under a controller ``law``.
+
+    The readings the law sees are ``w[W_EFF]`` (:mod:`wallchaos.model.sensors`); with
+    ``fresh`` False they are already there (stage 1 of a step: taken at its grid state),
+    otherwise the undelayed sensors are read at ``s`` first. The memory's derivatives are
+    zeroed, then the law fills the continuous ones (discrete memory keeps derivative 0, so
+    RK4 carries it over exactly); ``ds[D_SPEED]`` holds v on entry and the speed on return.
+    """
+    th = s[S_THETA]
+    c = math.cos(th)
+    sn = math.sin(th)
+    if fresh:
+        stage_readings(s[S_X], s[S_Y], c, sn, prm, geo, tab, w)
+    for i in range(S_THETA + 1, s.shape[0]):
+        ds[i] = 0.0
+    ds[S_X] = prm[P_V]
+    om = law(t, s, w[W_EFF], prm, ds)
+    v = ds[S_X]
+    ds[S_X] = v * c
+    ds[S_Y] = v * sn
+    ds[S_THETA] = om
