@@ -1,4 +1,4 @@
-"""The library of behaviours against their naive twins (tests/naive_controllers.py).
+"""The library of behaviours against their naive twins (tests/naive_behaviours.py).
 
 The compiled law and update are called from a small @njit harness, as the integrators
 call them; the twins are plain Python. States, readings, parameters and memories are
@@ -15,7 +15,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from numba import njit
 
-import naive_controllers as naive
+import naive_behaviours as naive
 from wallchaos.model.behaviours import (BEHAVIOURS, DELAY_BUFFER, NEURAL_HIDDEN, Behaviour, load_weights)
 from wallchaos.model.controllers import S_MEM
 from wallchaos.model.laws import LAWS
