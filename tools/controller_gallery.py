@@ -73,36 +73,75 @@ def _law_params(name: str):
     return None
 
 
-def diagram(name: str, wall: str, variant: str) -> xr.Dataset:
-    from wallchaos.measures.bifurcation import bifurcation, phi_grid
+def _sections_diagram(wall, phis, *, y0, t_max, law, law_params=None, sensors=None, seed=None) -> xr.Dataset:
+    """The diagram of :func:`wallchaos.measures.bifurcation` built from ``batch_section``.
 
-    kw = dict(y0=list(Y0), t_max=T_MAX, law=name)
-    params = _law_params(name)
-    if params is not None:
-        kw["law_params"] = params
-    if variant == "noisy":
-        kw["seed"] = SEED
+    For a controller while ``run_grid`` (hence ``bifurcation``) takes only the numbered
+    laws: the same runs, the same transient rule (``transient_drop``), the same measures
+    (``measure_columns``). ``late_drift`` is left NaN (it is a sweep record).
+    """
+    from wallchaos.integrate.rk4 import batch_section
+    from wallchaos.measures.bifurcation import measure_columns
+    from wallchaos.model.params import DEFAULTS, TRANSIENT
+    from wallchaos.sweep.grid import transient_drop
+
+    y0 = np.asarray(y0, dtype=np.float64)
+    sec = batch_section(wall, phi=np.asarray(phis), y0=y0, outer=True, t_max=t_max, law=law, law_params=law_params,
+                        sensors=sensors, seed=seed)
+    first, count = sec["first"].values.ravel(), sec["count"].values.ravel()
+    ys, direction = sec["y"].values, sec["direction"].values
+    kept = {+1: [], -1: []}
+    for j in range(first.size):
+        for d in (+1, -1):
+            v = ys[first[j]:first[j] + count[j]][direction[first[j]:first[j] + count[j]] == d]
+            kept[d].append(v[transient_drop(v.size, TRANSIENT):])
+    width = max(1, max(v.size for vs in kept.values() for v in vs))
+
+    def grid(vs):
+        out = np.full((len(vs), width), np.nan)
+        for j, v in enumerate(vs):
+            out[j, width - v.size:] = v
+        return out.reshape(len(phis), y0.size, width)
+
+    shape = (len(phis), y0.size)
+    steps = int(round(t_max / DEFAULTS["dt"]))
+    ds = xr.Dataset({"y": (("phi", "y0", "point"), grid(kept[+1])), "y_back": (("phi", "y0", "point"), grid(kept[-1])),
+                     "x_final": (("phi", "y0"), sec["x_final"].values.reshape(shape)),
+                     "late_drift": (("phi", "y0"), np.full(shape, np.nan))},
+                    coords={"phi": np.asarray(phis), "y0": y0},
+                    attrs=dict(value="y", direction="forward", steps=steps, dt=DEFAULTS["dt"], x0=DEFAULTS["x0"]))
+    return measure_columns(ds)
+
+
+def diagram(name: str, wall: str, variant: str) -> xr.Dataset:
+    from wallchaos.measures.bifurcation import phi_grid
+
+    phis = phi_grid(PHI_COUNT)
+    kw = dict(y0=list(Y0), t_max=T_MAX, law=name, law_params=_law_params(name), seed=SEED if variant == "noisy" else None)
     if name != "braitenberg":
-        sensors = _sensors(name, variant, None)
-        if sensors is not None:
-            kw["sensors"] = sensors
-        return bifurcation(wall, phi_count=PHI_COUNT, **kw)
+        return _sections_diagram(wall, phis, sensors=_sensors(name, variant, None), **kw)
     # The Braitenberg sectors depend on Φ: one column at a time.
-    cols = [bifurcation(wall, phi=[phi], sensors=_sensors(name, variant, phi), **kw)
-            for phi in phi_grid(PHI_COUNT)]
-    keep = [v for v in cols[0].data_vars if "bin" not in cols[0][v].dims]
-    return xr.concat([c[keep] for c in cols], dim="phi", data_vars="all")
+    cols = [_sections_diagram(wall, [phi], sensors=_sensors(name, variant, phi), **kw) for phi in phis]
+    width = max(c.sizes["point"] for c in cols)
+    cols = [c.pad(point=(width - c.sizes["point"], 0)) for c in cols]
+    return measure_columns(xr.concat([c[["y", "y_back", "x_final", "late_drift"]] for c in cols], dim="phi"))
 
 
 def onset(ds: xr.Dataset) -> dict:
-    """Where aperiodic columns start: the first Φ with a forward-moving run of no period ≤ MAX_PERIOD."""
-    period = ds["period"].values            # (phi, y0); 0: none found
-    moving = ds["n_kept"].values > 0
-    aperiodic = ((period == 0) & moving).any(axis=1)
+    """Where chaos starts: the first Φ with a run classified chaotic (no period ≤ 64 within 0.05, 0–1 test K ≥ 0.5).
+
+    ``measures.periods.classify`` on each run's forward y values after the transient. A
+    noisy sensor makes every series irregular, so for it "chaotic" means irregular.
+    """
+    from wallchaos.measures.periods import BACKWARD, CHAOTIC, classify
+
+    y, yb = ds["y"].values, ds["y_back"].values
+    codes = np.array([[classify(y[i, j], y_back=yb[i, j]).code for j in range(y.shape[1])] for i in range(y.shape[0])])
+    chaotic = (codes == CHAOTIC).any(axis=1)
     phi = ds["phi"].values
-    first = phi[aperiodic][0] / math.pi if aperiodic.any() else math.nan
-    return {"onset_phi_over_pi": first, "aperiodic_columns": int(aperiodic.sum()),
-            "backward_columns": int((ds["n_backward_only"].values > 0).sum()), "columns": int(phi.size)}
+    return {"chaos_from_phi_over_pi": round(float(phi[chaotic][0] / math.pi), 4) if chaotic.any() else math.nan,
+            "chaotic_columns": int(chaotic.sum()), "backward_columns": int((codes == BACKWARD).any(axis=1).sum()),
+            "columns": int(phi.size)}
 
 
 def figure(name: str, panels: dict, path: Path) -> None:
@@ -159,7 +198,7 @@ def main(argv=None) -> int:
                     ds = diagram(name, wall, variant)
                     if cached is not None:
                         cached.parent.mkdir(parents=True, exist_ok=True)
-                        ds.drop_vars([v for v in ds.data_vars if "bin" in ds[v].dims]).drop_attrs().to_netcdf(cached)
+                        ds.to_netcdf(cached)
                 panels[key] = ds
                 rows.append({"law": name, "wall": wall, "sensor": variant, **onset(ds),
                              "seconds": round(time.perf_counter() - t0, 1)})

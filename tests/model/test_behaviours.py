@@ -289,3 +289,34 @@ def test_weights_file_missing_unreadable_or_of_another_kind(tmp_path):
 
 def test_the_numbered_laws_are_not_repeated():
     assert not set(BEHAVIOURS) & set(LAWS)
+
+
+# --- through the integrators ----------------------------------------------------------------
+NEUTRAL = {"pd": dict(kd=0.0), "dead_band": dict(band_on=0.0, band_off=0.0), "delayed": dict(gain=0.0),
+           "adaptive": dict(gamma=0.0)}
+
+
+@pytest.mark.parametrize("wall", ["square", "sawtooth"])
+def test_neutral_behaviours_run_the_linear_law_bit_for_bit(wall):
+    from wallchaos.integrate.rk4 import batch_section
+
+    kw = dict(phi=np.array([0.3, 1.2, 2.9]), y0=-2.0, steps=3000)
+    ref = batch_section(wall, law="linear", **kw)
+    for name, params in NEUTRAL.items():
+        got = batch_section(wall, law=name, law_params=params, **kw)
+        for var in ("y", "theta", "x_final", "y_final"):
+            assert np.array_equal(got[var].values, ref[var].values), (name, var)
+
+
+def test_every_behaviour_runs_finite_and_a_bad_parameter_stops_nothing_but_is_refused():
+    from wallchaos.integrate.rk4 import batch_section
+    from wallchaos.model.sensors import Sensor
+
+    for name in BEHAVIOURS:
+        kw = {}
+        if name == "braitenberg":
+            kw["sensors"] = (Sensor(mount=0.4, phi=0.4), Sensor(mount=-0.4, phi=0.4))
+        ds = batch_section("square", phi=0.8, y0=np.array([-1.0, -4.0]), steps=2000, law=name, **kw)
+        assert np.isfinite(ds["x_final"].values).all() and ds.sizes["crossing"] > 0, name
+    with pytest.raises(ParameterError, match="lag must be an integer in"):
+        batch_section("square", phi=0.8, steps=10, law="delayed", law_params={"lag": 40})

@@ -207,7 +207,9 @@ def _dead_band_update(t, s, r, p):
 
 
 # --- delayed feedback ---------------------------------------------------------------------------
-#: Readings the delayed-feedback ring buffer holds; the largest lag is one less.
+#: Readings the delayed-feedback ring buffer holds; the largest lag is one less. (Here, not
+#: in config.py: the compiled law reads it as a constant, and numba's cache is keyed on
+#: this file, so a size kept elsewhere could change under a cached kernel.)
 DELAY_BUFFER = 32
 DL_GAIN = P_CTL
 DL_LAG = P_CTL + 1
@@ -368,7 +370,8 @@ def _adaptive(t, s, r, p, ds):
 
 
 # --- neural controller --------------------------------------------------------------------------------
-#: Hidden units of the neural controller (a smaller network pads with zero weights).
+#: Hidden units of the neural controller (a smaller network pads with zero weights); kept
+#: here for the same reason as DELAY_BUFFER.
 NEURAL_HIDDEN = 8
 NN_W1 = P_CTL
 NN_B1 = P_CTL + NEURAL_HIDDEN
