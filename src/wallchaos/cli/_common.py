@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from wallchaos.model.brain import get_brain
+from wallchaos.model.laws import LAWS
 from wallchaos.model.params import DEFAULTS, T_MAX, ParameterError, check_positive, check_range, check_steps
 from wallchaos.model.walls import BUILTIN_WALLS, KINDS, get_wall
 
@@ -45,7 +47,18 @@ def add_robot_options(p: argparse.ArgumentParser, *, phi: bool = True) -> None:
     g.add_argument("--alpha", type=float, default=DEFAULTS["alpha"], help="turn gain α > 0")
     g.add_argument("--v", type=float, default=DEFAULTS["v"], help="forward speed v > 0")
     g.add_argument("--dt", type=float, default=DEFAULTS["dt"], help="RK4 step Δt > 0")
-    g.add_argument("--law", default="linear", help="control law (linear: ω = α(s − r), bang_bang, saturated)")
+    g.add_argument("--law", default="linear",
+                   help="control law (linear: ω = α(s − r), bang_bang, saturated) or a library behaviour's name")
+    g = p.add_argument_group("controller and sensors (docs/controllers.md)")
+    g.add_argument("--controller", default=None, metavar="FILE.py:NAME",
+                   help="a controller written by you, 'path/to/file.py:name' or 'package.module:name' "
+                        "(instead of --law)")
+    g.add_argument("--law-param", action="append", default=[], metavar="NAME=VALUE",
+                   help="a parameter of the controller (repeat for several)")
+    g.add_argument("--sensor", action="append", default=[], metavar="KEY=VALUE,...",
+                   help="a sensor, e.g. mount=0.3,phi=0.5pi,R=4,noise=0.01,dropout=0.1,quantum=0.05,delay=3 "
+                        "(repeat for several; default MODEL.md's one exact sensor)")
+    g.add_argument("--seed", type=int, default=None, help="seed of the sensors' noise (default 0)")
 
 
 def add_start_options(p: argparse.ArgumentParser) -> None:
@@ -70,8 +83,29 @@ def wall_from_args(a):
     return get_wall(a.wall, amplitude=a.amplitude, wavelength=a.wavelength, n=a.n_segments, kind=a.wall_kind)
 
 
+def law_from_args(a):
+    """``--law``/``--controller`` with ``--law-param``, ``--sensor`` and ``--seed``: a law name, or a
+    :class:`~wallchaos.model.brain.Brain` when anything beyond a built-in law is asked for."""
+    if a.controller is not None and a.law != "linear":
+        raise ParameterError(f"give --law or --controller, not both (got --law {a.law} --controller {a.controller})")
+    law = a.controller if a.controller is not None else a.law
+    params = {}
+    for item in a.law_param:
+        name, eq, value = item.partition("=")
+        try:
+            params[name.strip()] = float(value)
+        except ValueError:
+            eq = ""
+        if not eq or not name.strip():
+            raise ParameterError(f"--law-param {item!r}: expected NAME=VALUE with a number VALUE")
+    if a.controller is None and not params and not a.sensor and a.seed is None and law in LAWS:
+        return law
+    brain = get_brain(law, law_params=params, sensors=a.sensor or None, seed=a.seed)
+    return brain if brain.controlled else brain.law.name
+
+
 def robot_kwargs(a, *, phi: bool = True) -> dict:
-    kw = dict(v=a.v, alpha=a.alpha, R=a.R, r=a.r, dt=a.dt, law=a.law)
+    kw = dict(v=a.v, alpha=a.alpha, R=a.R, r=a.r, dt=a.dt, law=law_from_args(a))
     if phi:
         kw["phi"] = a.phi
     return kw

@@ -194,9 +194,9 @@ def _lyapunov(a) -> int:
         return 0
     res = lyapunov_exponent(wall, d0=a.d0, renorm=a.renorm, history=True, **run)
     sm = None
-    if a.section_map_count:
+    if a.section_map_count and isinstance(run["law"], str):  # a controller's robot has no (y, θ) map
         sm = section_map_lyapunov(wall, phi=a.phi, y0=a.y0, theta0=a.theta0, v=a.v, alpha=a.alpha, R=a.R, r=a.r,
-                                  dt=a.dt, law=a.law, n=a.section_map_count, transient=run["transient"], d0=a.d0)
+                                  dt=a.dt, law=run["law"], n=a.section_map_count, transient=run["transient"], d0=a.d0)
     row = dict(phi=[parse_phi(a.phi)], x0=[a.x0], y0=[a.y0], theta0=[a.theta0], lyapunov=[res.flow],
                lyapunov_transverse=[res.transverse], lyapunov_map=[res.map],
                section_map=[sm.exponent if sm else math.nan], section_map_per_time=[sm.per_time if sm else math.nan],

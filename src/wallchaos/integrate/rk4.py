@@ -467,7 +467,7 @@ def simulate(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFA
         cws = probe_runs(brain, s0, prm[None, :], geo, np.zeros(1, np.int64))
         c = brain.controller
         out_x = np.full((rows, s0.shape[1] - N_STATE + len(brain.sensors)), np.nan)
-        with _quiet():
+        with quiet():
             got = _trajectory(s0[0], n, every, prm, geo, out_f, out_i, np.empty((RUN_WORK, s0.shape[1])),
                               brain.kernel(), (cws[0][0], cws[1][0], cws[2][0]), out_x)
         stopped = _stopped(brain, cws, s0, prm[None, :])
@@ -506,7 +506,7 @@ def simulate(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFA
             **extra_vars,
         },
         coords={"t": ("t", out_f[:, 0])},
-        attrs=_attrs(wall, law, {**p.as_dict(), "x0": x0, "y0": y0, "theta0": theta0, "steps": n,
+        attrs=_attrs(wall, brain, {**p.as_dict(), "x0": x0, "y0": y0, "theta0": theta0, "steps": n,
                                  **({"every": every} if every != 1 else {}), **extra}, method),
     )
     ds["kind"].attrs["flag_values"] = [0, 1, 2, 3, 4, 5]
@@ -529,7 +529,7 @@ class RunStopped(RuntimeWarning):
 
 
 @contextlib.contextmanager
-def _quiet():
+def quiet():
     # numba flags first-class functions (how controllers reach the kernels) as experimental.
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NumbaExperimentalFeatureWarning)
@@ -550,12 +550,12 @@ def probe_runs(brain, st: np.ndarray, prm: np.ndarray, geo, keys: np.ndarray):
     """
     cws = controller_work(brain, keys)
     omega = np.empty(st.shape[0])
-    with _quiet():
+    with quiet():
         prime_runs(st, np.ascontiguousarray(prm), geo, brain.kernel(), cws, omega, np.empty(st.shape[1]))
     bad = np.flatnonzero(~np.isfinite(omega))
     if bad.size:
         j = int(bad[0])
-        raise ParameterError(f"{brain.where()} returns omega = {omega[j]!r} at the initial state of run "
+        raise ParameterError(f"{brain.where()} returns omega = {float(omega[j])!r} at the initial state of run "
                              f"{int(keys[j])} (state {st[j].tolist()}, readings {cws[0][j][W_EFF].tolist()}, "
                              f"parameters {prm[j].tolist()}): a controller must return a finite turn rate")
     return cws
@@ -571,10 +571,11 @@ def _stopped(brain, cws, states, prm) -> np.ndarray:
     for row, j in enumerate(bad):
         t = float((status[j] - 1.0) * prm[j, P_DT])
         out[row, 0], out[row, 1], out[row, 2:] = keys[j], t, states[j]
+    t_first = float(out[0, 1]) if bad.size else None
     if bad.size:
         j = int(bad[0])
         warnings.warn(f"{brain.where()}: {bad.size} run(s) stopped on a non-finite state; first run "
-                      f"{int(keys[j])} at t = {out[0, 1]!r} from state {states[j].tolist()} "
+                      f"{int(keys[j])} at t = {t_first!r} from state {states[j].tolist()} "
                       "(the run's results end at that state)", RunStopped, stacklevel=3)
     return out
 
@@ -700,7 +701,7 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
             if method == "events":
                 ev_kernel(st, stp, stop, p, geo, lam, buf_k, buf_v, buf_d, counts, mot_i, mot_f, sw)
             elif ctl is not None:
-                with _quiet():
+                with quiet():
                     kernel(st, stp, stop, p, geo, lam, buf_k, buf_v, buf_d, counts, work, ctl, cws)
                 tot = np.where(cws[1][:, REP_STATUS] != 0.0, stp, tot)  # a stopped run is done
             else:

@@ -23,14 +23,16 @@ def section(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFAU
             theta0: float = DEFAULTS["theta0"], v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"],
             R: float = DEFAULTS["R"], r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"],
             steps: int | None = None, t_max: float | None = None, law="linear",
-            section_period: float | None = None, progress: bool = False, method: str = "rk4") -> xr.Dataset:
+            section_period: float | None = None, progress: bool = False, method: str = "rk4",
+            law_params: dict | None = None, sensors=None, seed: int | None = None) -> xr.Dataset:
     """The Poincaré section of one run: every crossing of x = kλ, forward and backward.
 
     Takes the keywords of :func:`wallchaos.simulate` (and ``section_period``, the line
     spacing λ, default the wall's period). The trajectory is not stored, so a run of
     10^8 steps needs memory only for its crossings. ``method`` is "rk4" (MODEL.md) or
     "events" (:mod:`wallchaos.integrate.events`; the count of located switches is in the
-    attributes).
+    attributes). ``law`` may be a controller, with ``law_params``, ``sensors`` and ``seed``
+    (docs/controllers.md).
 
     Returns
     -------
@@ -42,7 +44,8 @@ def section(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFAU
     """
     ds = batch_section(wall, phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt,
                        steps=steps, t_max=t_max, law=law, section_period=section_period,
-                       parallel=False, progress=progress, method=method)
+                       parallel=False, progress=progress, method=method, law_params=law_params, sensors=sensors,
+                       seed=seed)
     return run_section(ds, 0)
 
 
@@ -54,7 +57,7 @@ def run_section(batch: xr.Dataset, i: int) -> xr.Dataset:
     out["crossing"].attrs.update(batch["crossing"].attrs)
     attrs = dict(batch.attrs)
     for name in RUN_PARAMETERS + ("steps", "x_final", "y_final", "theta_final", "switches", "unlocated_switches",
-                                  "sliding_segments"):
+                                  "sliding_segments", "stopped_at"):
         if name not in batch:
             continue
         val = batch[name].values[i]

@@ -45,14 +45,18 @@ from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
-from numba import prange
+from numba import prange, types
+from numba.extending import overload
 
 from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import BACKWARD, FORWARD, crossing, section_cell
-from wallchaos.integrate.rk4 import RK4_WORK, batch_runs, resolve_section_period, resolve_steps, rk4_step, run_params
+from wallchaos.integrate.rk4 import (RK4_WORK, batch_runs, controller_work, probe_runs, quiet, resolve_section_period,
+                                    resolve_steps, rk4_step, run_params, run_state)
 from wallchaos.labels import label
-from wallchaos.model.dynamics import rhs_kernel
+from wallchaos.model.brain import get_brain
+from wallchaos.model.dynamics import controlled_rhs, rhs_kernel
+from wallchaos.model.sensors import REP_STATUS, take_readings
 from wallchaos.model.laws import get_law
 from wallchaos.model.params import (DEFAULTS, TRANSIENT, T_MAX, ParameterError, check_finite, check_positive,
                                     check_range, check_steps, parse_phi)
@@ -85,34 +89,50 @@ MAP_WORK = RK4_WORK + 2
 
 
 @njit(_nrt=False, inline="always")
-def _renormalise(ref, copy, sep, d0, u):
+def _renormalise(ref, copy, sep, d0, u, m):
     """log(d/d0) of the separation ``sep`` and the copy pulled back to ref + d0·sep/d.
 
     A vanished (or non-finite) separation re-seeds the copy at ref + d0·u and counts once
     in the second value returned; its logarithm counts as 0.
     """
     d2 = 0.0
-    for i in range(N_STATE):
+    for i in range(m):
         d2 += sep[i] * sep[i]
     d = math.sqrt(d2)
     if d > 0.0 and d < math.inf:
         f = d0 / d
-        for i in range(N_STATE):
+        for i in range(m):
             copy[i] = ref[i] + sep[i] * f
         return math.log(d / d0), 0
-    for i in range(N_STATE):
+    for i in range(m):
         copy[i] = ref[i] + d0 * u[i]
     return 0.0, 1
 
 
+@njit(_nrt=False, inline="always")
+def _reread(ctl, cst, n, s, prm, geo):
+    """A copy moved by renormalisation takes its readings afresh at its new state (step n's noise)."""
+    law, update, tab, seed = ctl
+    w, rep_row, key = cst
+    take_readings(n, s, prm, geo, tab, seed, key, w, rep_row)
+    rep_row[REP_STATUS] = 0.0
+
+
 @njit(_nrt=False)
-def _benettin(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, out, w):
+def _benettin(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, out, w, ctl=None, cws=None):
     """Two-trajectory Lyapunov sums for one run, written to ``out`` (see O_*).
 
     The reference starts at state row ``s0``, each copy at s0 + d0·u. ``n_total // n_renorm``
     intervals of ``n_renorm`` RK4 steps are integrated; an interval is measured when it
     starts at or after step ``n_skip``. ``hist``, when it has rows, receives each measured
-    interval's two logarithms (full, transverse), in order. ``w`` is (BENETTIN_WORK, N_STATE).
+    interval's two logarithms (full, transverse), in order. ``w`` is (BENETTIN_WORK, width).
+
+    Under a controller (``ctl``, and ``cws`` the three copies' sensor work, report rows and
+    keys, primed at their initial states: reference, full copy, transverse copy) the
+    separations are measured in the whole state row, memory included; all three copies see
+    the same noise (the run's key); a copy moved by renormalisation takes fresh readings
+    (its delayed readings keep their history); a reference that becomes non-finite makes
+    every result NaN.
     """
     ref = w[_W_REF]
     ref1 = w[_W_REF + 1]
@@ -122,10 +142,20 @@ def _benettin(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, out, w)
     b1 = w[_W_REF + 5]
     sep = w[_W_REF + 6]
     fl = w[_W_FLOW]
-    for i in range(N_STATE):
+    if ctl is None:
+        nw = N_STATE
+    else:
+        nw = s0.shape[0]
+    cr = run_state(cws, 0)
+    ca = run_state(cws, 1)
+    cb = run_state(cws, 2)
+    for i in range(nw):
         ref[i] = s0[i]
         a[i] = s0[i] + d0 * u[i]
         b[i] = a[i]
+    if ctl is not None:
+        _reread(ctl, ca, 0, a, prm, geo)
+        _reread(ctl, cb, 0, b, prm, geo)
     s_full = 0.0
     s_tr = 0.0
     n_meas = 0
@@ -136,10 +166,16 @@ def _benettin(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, out, w)
     c0 = section_cell(ref[S_X], lam)
     for m in range(n_int):
         measured = m * n_renorm >= n_skip
-        for _ in range(n_renorm):
-            rk4_step(ref, ref1, prm, geo, w)
-            rk4_step(a, a1, prm, geo, w)
-            rk4_step(b, b1, prm, geo, w)
+        for q in range(n_renorm):
+            n = m * n_renorm + q
+            rk4_step(ref, ref1, prm, geo, w, ctl, n, cr)
+            rk4_step(a, a1, prm, geo, w, ctl, n, ca)
+            rk4_step(b, b1, prm, geo, w, ctl, n, cb)
+            if ctl is not None:
+                if cr[1][REP_STATUS] != 0.0:
+                    for i in range(N_OUT):
+                        out[i] = math.nan
+                    return
             c1 = section_cell(ref1[S_X], lam)
             _k, d, _f = crossing(ref[S_X], ref1[S_X], c0, c1, lam)
             if measured:
@@ -151,24 +187,30 @@ def _benettin(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, out, w)
             a, a1 = a1, a
             b, b1 = b1, b
             c0 = c1
-        for i in range(N_STATE):
+        for i in range(nw):
             sep[i] = a[i] - ref[i]
-        la, col = _renormalise(ref, a, sep, d0, u)
+        la, col = _renormalise(ref, a, sep, d0, u, nw)
         n_col += col
         # Transverse copy: remove the separation's component along the flow vector at the reference.
-        rhs_kernel(ref, prm, geo, fl)
-        for i in range(N_STATE):
+        if ctl is None:
+            rhs_kernel(ref, prm, geo, fl)
+        else:
+            controlled_rhs((m + 1) * n_renorm * prm[P_DT], ref, prm, geo, fl, ctl[0], ctl[2], cr[0], False)
+        for i in range(nw):
             sep[i] = b[i] - ref[i]
         num = sep[0] * fl[0]
         den = fl[0] * fl[0]
-        for i in range(1, N_STATE):
+        for i in range(1, nw):
             num += sep[i] * fl[i]
             den += fl[i] * fl[i]
         c = num / den
-        for i in range(N_STATE):
+        for i in range(nw):
             sep[i] = sep[i] - c * fl[i]
-        lb, col = _renormalise(ref, b, sep, d0, u)
+        lb, col = _renormalise(ref, b, sep, d0, u, nw)
         n_col += col
+        if ctl is not None:
+            _reread(ctl, ca, (m + 1) * n_renorm, a, prm, geo)
+            _reread(ctl, cb, (m + 1) * n_renorm, b, prm, geo)
         if measured:
             if n_meas < hist.shape[0]:
                 hist[n_meas, 0] = la
@@ -185,11 +227,23 @@ def _benettin(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, out, w)
 
 
 @njit(parallel=True)
-def _benettin_batch(state, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, out):
+def _benettin_batch(state, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, out, ctl=None, cws=None):
     hist = np.empty((0, 2))
     for j in prange(state.shape[0]):
-        w = np.empty((BENETTIN_WORK, N_STATE))  # one per run, not per step
-        _benettin(state[j], prm[j], geo, lam, d0, u, n_renorm[j], n_skip[j], n_total[j], hist, out[j], w)
+        w = np.empty((BENETTIN_WORK, state.shape[1]))  # one per run, not per step
+        _benettin(state[j], prm[j], geo, lam, d0, u, n_renorm[j], n_skip[j], n_total[j], hist, out[j], w, ctl,
+                  copies_state(cws, j))
+
+
+def copies_state(cws, j):
+    """Run j's three copies' (sensor work, report rows, keys) from every run's; None without a controller."""
+
+
+@overload(copies_state, inline="always")
+def _copies_state(cws, j):
+    if cws is None or isinstance(cws, (types.NoneType, types.Omitted)):
+        return lambda cws, j: None
+    return lambda cws, j: (cws[0][j], cws[1][j], cws[2][j])
 
 
 @njit(_nrt=False)
@@ -307,11 +361,15 @@ def _exponents(out: np.ndarray, n_renorm: np.ndarray, dt: np.ndarray) -> dict[st
 
 
 def run_benettin(wall, runs: dict, steps: np.ndarray, *, law="linear", section_period=None,
-                 d0=config.LYAP_D0, renorm=config.LYAP_RENORM, transient=TRANSIENT, perturbation=None) -> dict:
+                 d0=config.LYAP_D0, renorm=config.LYAP_RENORM, transient=TRANSIENT, perturbation=None,
+                 run_keys=None) -> dict:
     """The batch kernel on validated flat runs (as ``integrate.batch_runs`` returns them).
 
     Returns ``{"flow", "transverse", "map", "time", "intervals", "crossings_forward",
-    "crossings_backward", "collapsed", "renorm"}``, one value per run.
+    "crossings_backward", "collapsed", "renorm"}``, one value per run. ``law`` may be
+    anything :func:`wallchaos.model.brain.get_brain` resolves; under a controller
+    ``run_keys`` are the runs' noise keys (default 0, 1, ...) and a run whose reference
+    becomes non-finite gives NaN.
     """
     wall = get_wall(wall)
     d0 = _check_d0(d0)
@@ -323,16 +381,39 @@ def run_benettin(wall, runs: dict, steps: np.ndarray, *, law="linear", section_p
     n_skip = np.empty(steps.size, np.int64)
     for j in range(steps.size):
         n_renorm[j], n_skip[j] = method_steps(float(dts[j]), int(steps[j]), renorm=renorm, transient=transient)
-    prm = param_rows(runs, get_law(law).number)
-    geo = tuple(wall.geometry(float(runs["R"].max())))
-    state = state_rows(runs)
+    brain = get_brain(law)
+    prm = brain.param_rows(runs)
+    geo = tuple(wall.geometry(max(float(runs["R"].max()), brain.max_range())))
+    state = brain.state_rows(runs)
     out = np.zeros((steps.size, N_OUT))
-    _benettin_batch(state, prm, geo, lam, d0, u, n_renorm, n_skip, steps, out)
+    if brain.controlled:
+        keys = np.arange(steps.size) if run_keys is None else np.asarray(run_keys, np.int64)
+        with quiet():
+            _benettin_batch(state, prm, geo, lam, d0, _widen(u, state.shape[1]), n_renorm, n_skip, steps, out,
+                            brain.kernel(), _copies(brain, state, prm, geo, keys))
+    else:
+        _benettin_batch(state, prm, geo, lam, d0, u, n_renorm, n_skip, steps, out)
     res = _exponents(out, n_renorm, dts)
     res.update(intervals=out[:, O_INTERVALS].astype(np.int64), crossings_forward=out[:, O_FORWARD].astype(np.int64),
                crossings_backward=out[:, O_BACKWARD].astype(np.int64), collapsed=out[:, O_COLLAPSE].astype(np.int64),
                renorm=n_renorm * dts)
     return res
+
+
+def _widen(u: np.ndarray, width: int) -> np.ndarray:
+    """The perturbation in (x, y, θ), with zeros for a controller's memory."""
+    out = np.zeros(width)
+    out[:N_STATE] = u
+    return out
+
+
+def _copies(brain, state, prm, geo, keys):
+    """The three copies' controller work per run (all primed at the run's initial state; the
+    controller probed there once, refused when it returns a non-finite ω)."""
+    w, reps, keys = probe_runs(brain, state, prm, geo, keys)
+    return (np.ascontiguousarray(np.repeat(w[:, None], 3, axis=1)),
+            np.ascontiguousarray(np.repeat(reps[:, None], 3, axis=1)),
+            np.ascontiguousarray(np.repeat(keys[:, None], 3, axis=1)))
 
 
 def lyapunov_exponent(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFAULTS["y0"],
@@ -341,7 +422,8 @@ def lyapunov_exponent(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: flo
                       steps: int | None = None, t_max: float | None = T_MAX, law="linear",
                       transient: float = TRANSIENT, d0: float = config.LYAP_D0, renorm: float = config.LYAP_RENORM,
                       perturbation=None, section_period: float | None = None,
-                      history: bool = False) -> LyapunovResult:
+                      history: bool = False, law_params: dict | None = None, sensors=None,
+                      seed: int | None = None) -> LyapunovResult:
     """Largest Lyapunov exponents of one run by the two-trajectory method (see the module).
 
     Parameters
@@ -366,6 +448,10 @@ def lyapunov_exponent(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: flo
         Spacing λ of the section lines for the crossing counts (default the wall's period).
     history : bool, default False
         Also return every measured interval's log(d/d0).
+    law_params, sensors, seed
+        A controller's parameters, the sensors and the noise seed (as in
+        :func:`wallchaos.simulate`); under a controller the separations include its
+        memory, and all copies see the same noise.
 
     Returns
     -------
@@ -383,12 +469,21 @@ def lyapunov_exponent(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: flo
     n_renorm, n_skip = method_steps(p.dt, n, renorm=renorm, transient=transient)
     lam = resolve_section_period(wall, section_period)
     runs = batch_runs(phi=p.phi, x0=x0, y0=y0, theta0=theta0, v=p.v, alpha=p.alpha, R=p.R, r=p.r, dt=p.dt)
-    prm = param_rows(runs, get_law(law).number)[0]
+    brain = get_brain(law, law_params=law_params, sensors=sensors, seed=seed)
+    prm = brain.param_rows(runs)[0]
     n_meas = n // n_renorm - (-(-n_skip // n_renorm))
     hist = np.zeros((n_meas if history else 0, 2))
     out = np.zeros(N_OUT)
-    _benettin(state_rows(runs)[0], prm, tuple(wall.geometry(p.R)), lam, d0, u, n_renorm, n_skip, n, hist, out,
-              np.empty((BENETTIN_WORK, N_STATE)))
+    state = brain.state_rows(runs)
+    geo = tuple(wall.geometry(max(p.R, brain.max_range())))
+    if brain.controlled:
+        cws = _copies(brain, state, prm[None, :], geo, np.zeros(1, np.int64))
+        with quiet():
+            _benettin(state[0], prm, geo, lam, d0, _widen(u, state.shape[1]), n_renorm, n_skip, n, hist, out,
+                      np.empty((BENETTIN_WORK, state.shape[1])), brain.kernel(), (cws[0][0], cws[1][0], cws[2][0]))
+    else:
+        _benettin(state[0], prm, geo, lam, d0, u, n_renorm, n_skip, n, hist, out,
+                  np.empty((BENETTIN_WORK, N_STATE)))
     ex = _exponents(out[None, :], np.array([n_renorm]), np.array([p.dt]))
     return LyapunovResult(
         flow=float(ex["flow"][0]), transverse=float(ex["transverse"][0]), map=float(ex["map"][0]),
@@ -401,7 +496,8 @@ def batch_lyapunov(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], 
                    v=DEFAULTS["v"], alpha=DEFAULTS["alpha"], R=DEFAULTS["R"], r=DEFAULTS["r"], dt=DEFAULTS["dt"],
                    steps=None, t_max=T_MAX, law="linear", outer: bool = False, transient: float = TRANSIENT,
                    d0: float = config.LYAP_D0, renorm: float = config.LYAP_RENORM, perturbation=None,
-                   section_period=None) -> xr.Dataset:
+                   section_period=None, law_params: dict | None = None, sensors=None,
+                   seed: int | None = None) -> xr.Dataset:
     """:func:`lyapunov_exponent` for many runs at once, on all cores.
 
     Run parameters may be arrays, broadcast together (or combined as an outer product with
@@ -414,7 +510,8 @@ def batch_lyapunov(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], 
     steps, t_max = run_length(steps, t_max)
     runs = batch_runs(phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt, outer=outer)
     n_steps = np.array([resolve_steps(d, steps, t_max) for d in runs["dt"]], np.int64)
-    res = run_benettin(wall, runs, n_steps, law=law, section_period=section_period, d0=d0, renorm=renorm,
+    brain = get_brain(law, law_params=law_params, sensors=sensors, seed=seed)
+    res = run_benettin(wall, runs, n_steps, law=brain, section_period=section_period, d0=d0, renorm=renorm,
                        transient=transient, perturbation=perturbation)
     data = {k: ("run", val) for k, val in runs.items()}
     data.update(steps=("run", n_steps), lyapunov=("run", res["flow"]),
@@ -423,7 +520,8 @@ def batch_lyapunov(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], 
                 crossings_forward=("run", res["crossings_forward"]),
                 crossings_backward=("run", res["crossings_backward"]), collapsed=("run", res["collapsed"]))
     ds = xr.Dataset(data, attrs={"method": "two-trajectory (Benettin) with renormalisation", "d0": _check_d0(d0),
-                                 "renorm": float(renorm), "transient": float(transient), **wall.describe()})
+                                 "renorm": float(renorm), "transient": float(transient), **wall.describe(),
+                                 **brain.describe()})
     return label(ds)
 
 
@@ -494,6 +592,10 @@ def section_map(wall="square", *, phi, v: float = DEFAULTS["v"], alpha: float = 
         raise ParameterError(f"wall '{wall.name}' is not periodic: the section map needs a periodic wall")
     p = run_params(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
     runs = batch_runs(phi=p.phi, v=p.v, alpha=p.alpha, R=p.R, r=p.r, dt=p.dt)
+    if get_brain(law).controlled:
+        raise ParameterError(f"section_map is the map (y, θ) -> (y, θ) of a built-in law with MODEL.md's sensor; "
+                             f"{get_brain(law).where()} is not supported here (use batch_section, or "
+                             "lyapunov_exponent for its exponents)")
     return SectionMap(param_rows(runs, get_law(law).number)[0], tuple(wall.geometry(p.R)), float(wall.period),
                       check_steps("max_steps", max_steps))
 

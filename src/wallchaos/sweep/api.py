@@ -9,7 +9,10 @@ from __future__ import annotations
 
 import xarray as xr
 
+from wallchaos.model.brain import Brain
+from wallchaos.model.controllers import Controller
 from wallchaos.model.laws import get_law
+from wallchaos.model.params import ParameterError
 from wallchaos.model.params import TRANSIENT
 from wallchaos.model.walls import get_wall
 from wallchaos.sweep.engine import execute
@@ -21,7 +24,8 @@ __all__ = ["run_grid"]
 def run_grid(wall="square", *, axes: dict, fixed: dict | None = None, steps=None, t_max=None, law="linear",
              records=("section", "final"), transient: float = TRANSIENT, max_points: int | None = None,
              section_period=None, progress: bool = False, store=None, scheduler=None, workers: int | None = None,
-             chunk_runs: int | None = None) -> xr.Dataset:
+             chunk_runs: int | None = None, law_params: dict | None = None, sensors=None,
+             seed: int | None = None) -> xr.Dataset:
     """Run the outer product of ``axes`` and return the records labelled by the axes.
 
     Parameters
@@ -59,6 +63,9 @@ def run_grid(wall="square", *, axes: dict, fixed: dict | None = None, steps=None
     chunk_runs : int, optional
         Runs per chunk (default: the whole grid in memory; with a store or Dask, the rule
         of :func:`wallchaos.sweep.plan.auto_chunk_runs`). Results never depend on it.
+    law, law_params, sensors, seed
+        As in :func:`wallchaos.simulate`; a Controller is passed by its source (so Dask
+        workers can load it), and each run's noise key is its index in the grid.
 
     Returns
     -------
@@ -68,7 +75,30 @@ def run_grid(wall="square", *, axes: dict, fixed: dict | None = None, steps=None
         any executor, chunking or number of interruptions.
     """
     spec = SweepSpec(walls=(get_wall(wall),), axes=dict(axes), fixed=dict(fixed or {}), steps=steps,
-                     t_max=t_max, law=law if isinstance(law, str) else get_law(law).name,
+                     t_max=t_max, law=_law_text(law), law_params=dict(law_params or _brain_field(law, "law_params")),
+                     sensors=sensors if sensors is not None else _brain_field(law, "sensors"),
+                     seed=seed if seed is not None else _brain_field(law, "seed"),
                      records=tuple(records), transient=transient, max_points=max_points,
                      section_period=section_period, chunk_runs=chunk_runs)
     return execute(spec, store=store, scheduler=scheduler, workers=workers, progress=progress)
+
+
+def _brain_field(law, name):
+    """A :class:`Brain` given as ``law`` brings its parameters, sensors and seed."""
+    if not isinstance(law, Brain) or not law.controlled:
+        return {} if name == "law_params" else None
+    return {"law_params": dict(law.law_params), "sensors": law.sensors, "seed": law.seed}[name]
+
+
+def _law_text(law) -> str:
+    """A sweep names its law by text: a built-in or library name, or a controller's source."""
+    if isinstance(law, Brain):
+        law = law.controller if law.controlled else law.law
+    if isinstance(law, str):
+        return law
+    if isinstance(law, Controller):
+        if not law.source:
+            raise ParameterError(f"controller {law.name!r} has no source: define it at module level of a file "
+                                 "or module so that a sweep (and its workers) can load it")
+        return law.source
+    return get_law(law).name

@@ -57,7 +57,7 @@ class ChunkTask:
     wall: object
     runs: dict
     steps: np.ndarray
-    law: str
+    law: object            # a Brain (picklable: a controller travels as its source)
     records: tuple
     transient: float
     max_points: int
@@ -89,7 +89,8 @@ def run_chunk(task: ChunkTask, parallel: bool = False, progress=None) -> ChunkRe
     t0 = time.perf_counter()
     out = compute_runs(task.wall, task.runs, task.steps, law=task.law, records=task.records,
                        transient=task.transient, max_points=task.max_points, section_period=task.section_period,
-                       parallel=parallel, progress=progress, geometry_R=task.geometry_R)
+                       parallel=parallel, progress=progress, geometry_R=task.geometry_R,
+                       run_keys=np.arange(task.chunk.start, task.chunk.stop))  # noise keyed on the grid index
     n = task.chunk.stop - task.chunk.start
     for name, (extra, arr) in list(out.items()):
         arr = np.asarray(arr)
@@ -108,7 +109,7 @@ def _task(plan: Plan, chunk: Chunk, store) -> ChunkTask:
     wp = plan.walls[chunk.wall]
     sl = slice(chunk.start, chunk.stop)
     return ChunkTask(chunk, wp.label, wp.wall, {k: np.ascontiguousarray(v[sl]) for k, v in wp.runs.items()},
-                     np.ascontiguousarray(wp.steps[sl]), plan.spec.law, plan.records, plan.spec.transient,
+                     np.ascontiguousarray(wp.steps[sl]), plan.spec.brain, plan.records, plan.spec.transient,
                      plan.max_points, wp.section_period, plan.geometry_R, plan.spec.hash, store)
 
 

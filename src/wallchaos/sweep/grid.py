@@ -29,7 +29,7 @@ import xarray as xr
 from wallchaos.integrate.crossing import wrap_angles
 from wallchaos.integrate.rk4 import batch_runs, resolve_section_period, run_section_kernel
 from wallchaos.labels import SECTION_RECORD, label
-from wallchaos.model.laws import get_law
+from wallchaos.model.brain import get_brain
 from wallchaos.model.params import DEFAULTS as MODEL_DEFAULTS
 from wallchaos.model.params import RUN_PARAMETERS, T_MAX, TRANSIENT, ParameterError, parse_phi
 from wallchaos.model.walls import get_wall
@@ -160,7 +160,7 @@ def grid_runs(axes: dict, fixed: dict | None = None) -> tuple[dict[str, np.ndarr
 
 def compute_runs(wall, runs: dict, steps: np.ndarray, *, law="linear", records=("section", "final"),
                  transient: float = TRANSIENT, max_points: int, section_period=None, parallel: bool = True,
-                 progress=None, geometry_R: float | None = None) -> dict:
+                 progress=None, geometry_R: float | None = None, run_keys=None) -> dict:
     """Integrate flat runs and evaluate the records: ``{name: (extra_dims, array)}``.
 
     ``records`` holds names or :class:`~wallchaos.sweep.records.Record` objects; a sweep's
@@ -169,9 +169,10 @@ def compute_runs(wall, runs: dict, steps: np.ndarray, *, law="linear", records=(
     """
     wall = get_wall(wall)
     lam = resolve_section_period(wall, section_period)
-    k, vals, dirs, counts, final = run_section_kernel(wall, runs, steps, law, lam, parallel=parallel,
-                                                      progress=progress, geometry_R=geometry_R)
-    ctx = RunContext(wall, runs, steps, get_law(law), lam, transient, max_points, k, vals, dirs, counts, final)
+    brain = get_brain(law)
+    k, vals, dirs, counts, final = run_section_kernel(wall, runs, steps, brain, lam, parallel=parallel,
+                                                      progress=progress, geometry_R=geometry_R, run_keys=run_keys)
+    ctx = RunContext(wall, runs, steps, brain, lam, transient, max_points, k, vals, dirs, counts, final)
     out = {}
     for rec in records:
         out.update(get_record(rec).compute(ctx))
@@ -190,6 +191,6 @@ def grid_dataset(wall, law, dims, coords, runs, out, attrs) -> xr.Dataset:
         data[name] = (dims + tuple(extra), arr.reshape(shape + arr.shape[1:]))
     ds = xr.Dataset(data, coords={d: coords[d] for d in dims})
     fixed = {k: float(runs[k][0]) for k in RUN_PARAMETERS if k not in dims}
-    ds.attrs.update({"model": "wallchaos (MODEL.md)", "control_law": get_law(law).name, **wall.describe(),
+    ds.attrs.update({"model": "wallchaos (MODEL.md)", **get_brain(law).describe(), **wall.describe(),
                      **fixed, **attrs})
     return label(ds, **SECTION_RECORD)

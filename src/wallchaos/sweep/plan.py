@@ -196,7 +196,7 @@ def grid_frame(plan: Plan) -> xr.Dataset:
 def _wall_dataset(plan: Plan, wp: WallPlan, full: dict) -> xr.Dataset:
     attrs = dict(steps=int(plan.n_steps), transient=plan.spec.transient, max_points=int(plan.max_points),
                  section_period=wp.section_period, records=",".join(plan.spec.records))
-    return grid_dataset(wp.wall, plan.spec.law, plan.dims, plan.coords, wp.runs, full, attrs)
+    return grid_dataset(wp.wall, plan.spec.brain, plan.dims, plan.coords, wp.runs, full, attrs)
 
 
 def _combine(plan: Plan, per_wall: list) -> xr.Dataset:

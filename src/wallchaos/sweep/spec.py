@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from wallchaos.model.laws import get_law
+from wallchaos.model.brain import get_brain
 from wallchaos.model.params import (TRANSIENT, ParameterError, check_finite, check_range, check_run_values,
                                     check_set_point, check_steps, parse_phi)
 from wallchaos.model.walls import BUILTIN_WALLS, KINDS, Wall, load_wall
@@ -58,7 +58,7 @@ PARAMETERS = tuple(DEFAULTS)
 ANGLES = ("phi", "theta0")
 
 TOP_KEYS = ("description", "imports", "walls", "axes", "fixed", "steps", "t_max", "transient", "records",
-            "max_points", "law", "section_period", "chunk_runs")
+            "max_points", "law", "section_period", "chunk_runs", "law_params", "sensors", "seed")
 BUILTIN_KEYS = ("type", "amplitude", "wavelength", "n", "label")
 FILE_KEYS = ("file", "kind", "label")
 RANGE_KEYS = ("start", "stop", "num", "step", "times", "over")
@@ -201,7 +201,15 @@ class SweepSpec:
         Section values kept per run and direction; default from the whole grid
         (:func:`wallchaos.sweep.grid.default_max_points`).
     law : str, default "linear"
-        Control law name.
+        Control law name, library behaviour name, or controller source
+        (``"path/to/file.py:name"``, resolved against the spec file's folder, or
+        ``"package.module:name"``): Dask workers load it from there.
+    law_params : dict, optional
+        The controller's parameters (TOML table ``[law_params]``), one value each.
+    sensors : tuple, optional
+        The robots' sensors (``[[sensors]]`` tables or ``"mount=...,phi=..."`` strings).
+    seed : int, optional
+        Seed of the sensors' noise; each run's key is its index in the grid.
     section_period : float, optional
         Spacing λ of the section lines (default each wall's period).
     chunk_runs : int, optional
@@ -228,6 +236,9 @@ class SweepSpec:
     max_points: int | None = None
     law: str = "linear"
     section_period: float | None = None
+    law_params: dict = field(default_factory=dict)
+    sensors: tuple | None = None
+    seed: int | None = None
     chunk_runs: int | None = None
     labels: tuple | None = None
     description: str = ""
@@ -312,9 +323,15 @@ class SweepSpec:
         if self.max_points is not None:
             object.__setattr__(self, "max_points", _integer("max_points", self.max_points, minimum=0))
         if not isinstance(self.law, str):
-            _fail("law", f"must be a control law's name, got {self.law!r}")
+            _fail("law", f"must be a control law's name or a controller's source, got {self.law!r}")
+        if not isinstance(self.law_params, dict):
+            _fail("law_params", f"must be a table of parameter values, got {self.law_params!r}")
+        object.__setattr__(self, "law_params", {k: _number(f"law_params.{k}", v) for k, v in
+                                                self.law_params.items()})
+        if self.sensors is not None:
+            object.__setattr__(self, "sensors", tuple(self.sensors))
         try:
-            get_law(self.law)
+            self.brain
         except ParameterError as exc:
             _fail("law", str(exc))
         if self.section_period is not None:
@@ -330,6 +347,11 @@ class SweepSpec:
             _fail("description", f"must be a string, got {self.description!r}")
 
     # --- derived ---------------------------------------------------------------------------
+
+    @property
+    def brain(self):
+        """The resolved law, controller parameters, sensors and seed (:func:`wallchaos.model.brain.get_brain`)."""
+        return get_brain(self.law, law_params=self.law_params, sensors=self.sensors, seed=self.seed)
 
     @property
     def n_runs(self) -> int:
@@ -352,6 +374,8 @@ class SweepSpec:
             "max_points": self.max_points,
             "law": self.law,
             "section_period": self.section_period,
+            # Only under a controller, so that the hash of a built-in-law sweep is what it always was.
+            **(_controller_canonical(self.brain) if self.brain.controlled else {}),
         }
 
     @property
@@ -371,8 +395,20 @@ class SweepSpec:
         return cls(walls=walls, axes=axes, fixed=fixed, steps=data["steps"], t_max=data["t_max"],
                    transient=data["transient"], records=tuple(data["records"]), max_points=data["max_points"],
                    law=data["law"], section_period=data["section_period"], chunk_runs=chunk_runs,
+                   law_params=data.get("law_params", {}), sensors=data.get("sensors"), seed=data.get("seed"),
                    labels=tuple(w["label"] for w in data["walls"]), description=description,
                    imports=tuple(imports))
+
+
+def _controller_canonical(brain) -> dict:
+    """A controlled sweep's settings and the controller's identity: its description and, for a
+    file, a hash of the file's text (so resuming a store after the controller was edited is refused)."""
+    ident = brain.identity()
+    path = brain.controller.source.rsplit(":", 1)[0]
+    if path.endswith(".py") and Path(path).is_file():
+        ident["source_sha256"] = hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    return {"law_params": {k: float(v) for k, v in brain.law_params},
+            "sensors": [s.describe() for s in brain.sensors], "seed": brain.seed, "controller": ident}
 
 
 def _plain(params: dict) -> dict:
@@ -506,7 +542,13 @@ def spec_from_dict(raw: dict, *, base=".", chunk_runs=None) -> SweepSpec:
     if "law" in raw and not isinstance(raw["law"], str):
         _fail("law", f"must be a control law name, got {raw['law']!r}")
     kwargs = {k: raw[k] for k in ("steps", "t_max", "transient", "max_points", "law", "section_period",
-                                  "chunk_runs", "description") if k in raw}
+                                  "chunk_runs", "description", "law_params", "sensors", "seed") if k in raw}
+    if "law" in kwargs and ".py:" in kwargs["law"] and not Path(kwargs["law"].rsplit(":", 1)[0]).is_absolute():
+        # A controller file is named relative to the spec file, like a wall file.
+        where, name = kwargs["law"].rsplit(":", 1)
+        kwargs["law"] = f"{(base / where).resolve()}:{name}"
+    if isinstance(kwargs.get("sensors"), (dict, str)):
+        kwargs["sensors"] = [kwargs["sensors"]]
     if chunk_runs is not None:
         kwargs["chunk_runs"] = chunk_runs
     return SweepSpec(walls=walls, labels=labels, axes=raw["axes"], fixed=raw.get("fixed", {}),
