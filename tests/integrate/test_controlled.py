@@ -207,3 +207,32 @@ def test_a_law_given_by_its_source_string_and_section():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         wc.simulate("square", phi=0.5, steps=10, law=ctl("linear_copy"))  # no numba warning leaks
+
+
+def test_a_second_process_loads_the_controller_path_from_the_cache():
+    import json
+    import os
+    import subprocess
+    import sys
+    import textwrap
+
+    code = textwrap.dedent(f"""
+        import json, numpy as np, wallchaos as wc
+        from wallchaos.integrate import rk4
+        from wallchaos.model.controllers import load_controller
+        c = load_controller({str(EXAMPLES)!r} + ":pi_law")
+        wc.simulate("square", phi=0.5, steps=20, law=c, sensors=["noise=0.1,delay=2"])
+        wc.batch_section("square", phi=[0.5, 1.0], steps=20, law=c, parallel=False)
+        wc.batch_section("square", phi=[0.5, 1.0], steps=20, law=c)
+        ks = [rk4._trajectory, rk4._advance_serial, rk4._advance_parallel, rk4.prime_runs]
+        print(json.dumps([[sum(k.stats.cache_hits.values()), sum(k.stats.cache_misses.values())] for k in ks]))
+    """)
+    src = str(Path(wc.__file__).resolve().parent.parent)
+
+    def run():
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                             env={**os.environ, "PYTHONPATH": src + os.pathsep + str(EXAMPLES.parent)})
+        return json.loads(out.stdout.strip().splitlines()[-1])
+
+    run()  # compiles what is missing, if anything
+    assert run() == [[1, 0], [1, 0], [1, 0], [1, 0]]

@@ -145,7 +145,7 @@ def _controlled_step(s, out, prm, geo, work, ctl, n, cst):
         rep_row[REP_STATUS] = n + 1.0
         return rep
     take_readings(n + 1, out, prm, geo, tab, seed, key, w, rep_row)
-    update(t1, out, w[W_EFF], prm)
+    call_update(update, t1, out, w[W_EFF], prm)
     if not _finite_row(out):
         rep_row[REP_STATUS] = n + 1.0
     return rep
@@ -228,6 +228,18 @@ def _record_memory(out_x, row, s, w):
     for i in range(w.shape[1]):
         out_x[row, k] = w[W_EFF, i]
         k += 1
+
+
+def call_update(update, t, s, r, p):
+    """``update(t, s, r, p)``, or nothing for a controller without one (chosen at compile time)."""
+
+
+@overload(call_update, inline="always")
+def _call_update(update, t, s, r, p):
+    # A controller without update passes None: no indirect call per step (~10-30 ns each).
+    if update is None or isinstance(update, types.NoneType):
+        return lambda update, t, s, r, p: None
+    return lambda update, t, s, r, p: update(t, s, r, p)
 
 
 def run_state(cws, j):

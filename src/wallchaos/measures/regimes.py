@@ -80,7 +80,7 @@ def regime_record(ctx) -> dict:
 def lyapunov_record(ctx) -> dict:
     """The ``lyapunov`` record: the two-trajectory exponents of every run (config defaults)."""
     res = run_benettin(ctx.wall, ctx.runs, ctx.steps, law=ctx.law, section_period=ctx.section_period,
-                       transient=ctx.transient)
+                       transient=ctx.transient, run_keys=ctx.run_keys)
     return {"lyapunov": ((), res["flow"]), "lyapunov_transverse": ((), res["transverse"]),
             "lyapunov_map": ((), res["map"])}
 

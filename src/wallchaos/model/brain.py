@@ -22,10 +22,9 @@ import functools
 import json
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
-from wallchaos.model.controllers import UPDATE_SIGNATURE, Controller, controller, load_controller
+from wallchaos.model.controllers import Controller, controller, load_controller
 from wallchaos.model.laws import BANG_BANG, LAWS, LINEAR, SATURATED, ControlLaw, get_law, omega_kernel
 from wallchaos.model.params import ParameterError
 from wallchaos.model.rows import P_ALPHA, P_LAW, P_SET, param_rows, state_rows
@@ -91,15 +90,6 @@ def __getattr__(name):  # "wallchaos.model.brain:linear" loads in another proces
     if name in LAWS:
         return builtin_controller(name)
     raise AttributeError(name)
-
-
-@functools.lru_cache(maxsize=None)
-def _no_update():
-    return numba.cfunc(UPDATE_SIGNATURE, cache=True)(_pass)
-
-
-def _pass(t, s, r, p):
-    pass
 
 
 def _resolve_law(law) -> tuple[ControlLaw | None, Controller | None]:
@@ -174,12 +164,11 @@ class Brain:
         return out
 
     def kernel(self):
-        """What the kernels take as ``ctl``: None, or (law, update, sensor table, seed)."""
+        """What the kernels take as ``ctl``: None, or (law, update or None, sensor table, seed)."""
         if self.controller is None:
             return None
         c = self.controller
-        return (c.law, c.update if c.update is not None else _no_update(), sensor_table(self.sensors),
-                np.uint64(self.seed))
+        return (c.law, c.update, sensor_table(self.sensors), np.uint64(self.seed))
 
     @property
     def ring(self) -> int:

@@ -300,7 +300,7 @@ def _finite_pose(x, y, c):
     return abs(x) < math.inf and abs(y) < math.inf and abs(c) <= 1.0
 
 
-@njit(_nrt=False)
+@njit(_nrt=False, inline="always")  # once per step: a call would copy the wall's geometry tuple again
 def take_readings(n, s, prm, geo, tab, seed, key, w, rep):
     """Take every sensor's reading at grid state ``s`` = s_n, with step n's random numbers.
 

@@ -59,6 +59,7 @@ class RunContext:
     direction: np.ndarray
     counts: np.ndarray
     final: np.ndarray
+    run_keys: np.ndarray | None = None  # the runs' indices in the grid (their noise keys), None: 0, 1, ...
 
 
 def run_length(steps=None, t_max=None) -> tuple[int | None, float | None]:
@@ -172,7 +173,7 @@ def compute_runs(wall, runs: dict, steps: np.ndarray, *, law="linear", records=(
     brain = get_brain(law)
     k, vals, dirs, counts, final = run_section_kernel(wall, runs, steps, brain, lam, parallel=parallel,
                                                       progress=progress, geometry_R=geometry_R, run_keys=run_keys)
-    ctx = RunContext(wall, runs, steps, brain, lam, transient, max_points, k, vals, dirs, counts, final)
+    ctx = RunContext(wall, runs, steps, brain, lam, transient, max_points, k, vals, dirs, counts, final, run_keys)
     out = {}
     for rec in records:
         out.update(get_record(rec).compute(ctx))
