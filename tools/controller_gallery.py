@@ -28,9 +28,9 @@ ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "docs" / "images" / "controllers"
 WEIGHTS = ROOT / "examples" / "controllers" / "neural_saturating.json"
 
-PHI_COUNT = 96                 # Φ_k = kπ/96
-Y0 = (-1.0, -3.0, -5.0)        # three of the paper's nine initial heights
-T_MAX = 2000.0                 # 20,000 steps at Δt = 0.1
+PHI_COUNT = 128                # Φ_k = kπ/128
+Y0 = (-1.0, -2.0, -3.0, -4.0, -5.0)   # five of the paper's nine initial heights
+T_MAX = 3000.0                 # the paper's T: 30,000 steps at Δt = 0.1
 NOISE = 0.05                   # σ of the noisy sensor (length units; r = 3, R = 4)
 DELAY = 3                      # steps of the delayed sensor (τ = 0.3)
 SEED = 1
@@ -73,58 +73,24 @@ def _law_params(name: str):
     return None
 
 
-def _sections_diagram(wall, phis, *, y0, t_max, law, law_params=None, sensors=None, seed=None) -> xr.Dataset:
-    """The diagram of :func:`wallchaos.measures.bifurcation` built from ``batch_section``.
-
-    For a controller while ``run_grid`` (hence ``bifurcation``) takes only the numbered
-    laws: the same runs, the same transient rule (``transient_drop``), the same measures
-    (``measure_columns``). ``late_drift`` is left NaN (it is a sweep record).
-    """
-    from wallchaos.integrate.rk4 import batch_section
-    from wallchaos.measures.bifurcation import measure_columns
-    from wallchaos.model.params import DEFAULTS, TRANSIENT
-    from wallchaos.sweep.grid import transient_drop
-
-    y0 = np.asarray(y0, dtype=np.float64)
-    sec = batch_section(wall, phi=np.asarray(phis), y0=y0, outer=True, t_max=t_max, law=law, law_params=law_params,
-                        sensors=sensors, seed=seed)
-    first, count = sec["first"].values.ravel(), sec["count"].values.ravel()
-    ys, direction = sec["y"].values, sec["direction"].values
-    kept = {+1: [], -1: []}
-    for j in range(first.size):
-        for d in (+1, -1):
-            v = ys[first[j]:first[j] + count[j]][direction[first[j]:first[j] + count[j]] == d]
-            kept[d].append(v[transient_drop(v.size, TRANSIENT):])
-    width = max(1, max(v.size for vs in kept.values() for v in vs))
-
-    def grid(vs):
-        out = np.full((len(vs), width), np.nan)
-        for j, v in enumerate(vs):
-            out[j, width - v.size:] = v
-        return out.reshape(len(phis), y0.size, width)
-
-    shape = (len(phis), y0.size)
-    steps = int(round(t_max / DEFAULTS["dt"]))
-    ds = xr.Dataset({"y": (("phi", "y0", "point"), grid(kept[+1])), "y_back": (("phi", "y0", "point"), grid(kept[-1])),
-                     "x_final": (("phi", "y0"), sec["x_final"].values.reshape(shape)),
-                     "late_drift": (("phi", "y0"), np.full(shape, np.nan))},
-                    coords={"phi": np.asarray(phis), "y0": y0},
-                    attrs=dict(value="y", direction="forward", steps=steps, dt=DEFAULTS["dt"], x0=DEFAULTS["x0"]))
-    return measure_columns(ds)
-
-
 def diagram(name: str, wall: str, variant: str) -> xr.Dataset:
-    from wallchaos.measures.bifurcation import phi_grid
+    """One bifurcation diagram: ``bifurcation`` with the behaviour, its parameters, sensors and seed as a Brain."""
+    from wallchaos.measures.bifurcation import bifurcation, measure_columns, phi_grid
+    from wallchaos.model.brain import get_brain
 
-    phis = phi_grid(PHI_COUNT)
-    kw = dict(y0=list(Y0), t_max=T_MAX, law=name, law_params=_law_params(name), seed=SEED if variant == "noisy" else None)
+    def brain(phi=None):
+        return get_brain(name, law_params=_law_params(name), sensors=_sensors(name, variant, phi),
+                         seed=SEED if variant == "noisy" else None)
+
+    kw = dict(y0=list(Y0), t_max=T_MAX)
     if name != "braitenberg":
-        return _sections_diagram(wall, phis, sensors=_sensors(name, variant, None), **kw)
-    # The Braitenberg sectors depend on Φ: one column at a time.
-    cols = [_sections_diagram(wall, [phi], sensors=_sensors(name, variant, phi), **kw) for phi in phis]
+        return bifurcation(wall, phi_count=PHI_COUNT, law=brain(), **kw)
+    # The Braitenberg sectors depend on Φ: one column at a time, measured together after.
+    cols = [bifurcation(wall, phi=[phi], law=brain(phi), **kw) for phi in phi_grid(PHI_COUNT)]
     width = max(c.sizes["point"] for c in cols)
-    cols = [c.pad(point=(width - c.sizes["point"], 0)) for c in cols]
-    return measure_columns(xr.concat([c[["y", "y_back", "x_final", "late_drift"]] for c in cols], dim="phi"))
+    keep = ["y", "y_back", "x_final", "late_drift"]
+    cols = [c[keep].pad(point=(0, width - c.sizes["point"])) for c in cols]
+    return measure_columns(xr.concat(cols, dim="phi"))
 
 
 def onset(ds: xr.Dataset) -> dict:
@@ -139,7 +105,7 @@ def onset(ds: xr.Dataset) -> dict:
     codes = np.array([[classify(y[i, j], y_back=yb[i, j]).code for j in range(y.shape[1])] for i in range(y.shape[0])])
     chaotic = (codes == CHAOTIC).any(axis=1)
     phi = ds["phi"].values
-    return {"chaos_from_phi_over_pi": round(float(phi[chaotic][0] / math.pi), 4) if chaotic.any() else math.nan,
+    return {"first_chaotic_phi_over_pi": round(float(phi[chaotic][0] / math.pi), 4) if chaotic.any() else math.nan,
             "chaotic_columns": int(chaotic.sum()), "backward_columns": int((codes == BACKWARD).any(axis=1).sum()),
             "columns": int(phi.size)}
 
@@ -165,6 +131,8 @@ def figure(name: str, panels: dict, path: Path) -> None:
             ax.yaxis.label.set_size(7)
             if j:
                 ax.set_ylabel("")
+            if i < len(WALLS) - 1:
+                ax.set_xlabel("")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=DPI)
@@ -200,16 +168,31 @@ def main(argv=None) -> int:
                         cached.parent.mkdir(parents=True, exist_ok=True)
                         ds.to_netcdf(cached)
                 panels[key] = ds
-                rows.append({"law": name, "wall": wall, "sensor": variant, **onset(ds),
-                             "seconds": round(time.perf_counter() - t0, 1)})
-                print(rows[-1], flush=True)
+                rows.append({"law": name, "wall": wall, "sensor": variant, **onset(ds)})
+                print(rows[-1], f"{time.perf_counter() - t0:.1f} s", flush=True)
     for name in names:
         figure(name, panels, a.out / f"{name}.png")
     with open(a.out / "summary.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
+    print(markdown(rows))
     return 0
+
+
+def markdown(rows) -> str:
+    """The summary as the table of docs/controllers.md: the first chaotic column's Φ/π (chaotic columns)."""
+    head = [f"{w} {v}" for w in WALLS for v in VARIANTS]
+    lines = ["| law | " + " | ".join(head) + " |", "| --- |" + " --- |" * len(head)]
+    for name in dict.fromkeys(r["law"] for r in rows):
+        cells = []
+        for w in WALLS:
+            for v in VARIANTS:
+                r = next(r for r in rows if (r["law"], r["wall"], r["sensor"]) == (name, w, v))
+                first = r["first_chaotic_phi_over_pi"]
+                cells.append("none" if math.isnan(first) else f"{first:.3f} ({r['chaotic_columns']})")
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":
