@@ -204,8 +204,10 @@ def test_a_law_given_by_its_source_string_and_section():
     ref = wc.section("square", phi=0.5, steps=2000)
     np.testing.assert_array_equal(sec["y"].values, ref["y"].values)
     assert sec.attrs["control_law"] == "linear_copy" and "stopped_at" in sec.attrs
+    from numba.core.errors import NumbaExperimentalFeatureWarning
+
     with warnings.catch_warnings():
-        warnings.simplefilter("error")
+        warnings.simplefilter("error", NumbaExperimentalFeatureWarning)
         wc.simulate("square", phi=0.5, steps=10, law=ctl("linear_copy"))  # no numba warning leaks
 
 

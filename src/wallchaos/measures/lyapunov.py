@@ -45,8 +45,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
-from numba import prange, types
-from numba.extending import overload
+from numba import prange
 
 from wallchaos import config
 from wallchaos._numba_cache import njit
@@ -232,18 +231,7 @@ def _benettin_batch(state, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, out,
     for j in prange(state.shape[0]):
         w = np.empty((BENETTIN_WORK, state.shape[1]))  # one per run, not per step
         _benettin(state[j], prm[j], geo, lam, d0, u, n_renorm[j], n_skip[j], n_total[j], hist, out[j], w, ctl,
-                  copies_state(cws, j))
-
-
-def copies_state(cws, j):
-    """Run j's three copies' (sensor work, report rows, keys) from every run's; None without a controller."""
-
-
-@overload(copies_state, inline="always")
-def _copies_state(cws, j):
-    if cws is None or isinstance(cws, (types.NoneType, types.Omitted)):
-        return lambda cws, j: None
-    return lambda cws, j: (cws[0][j], cws[1][j], cws[2][j])
+                  run_state(cws, j))  # run j's three copies
 
 
 @njit(_nrt=False)
