@@ -13,6 +13,7 @@ from wallchaos.integrate.rk4 import batch_section, simulate
 from wallchaos.integrate.section import backward, forward, run_section, section
 from wallchaos.model import walls
 from wallchaos.model.controllers import Controller, controller, load_controller
+from wallchaos.model.sensors import Sensor
 from wallchaos.model.laws import LAWS, ControlLaw
 from wallchaos.model.params import ParameterError, RobotParams, format_phi, parse_phi
 from wallchaos.model.sensor import Reading, sense
@@ -23,7 +24,7 @@ __all__ = [
     "walls", "Wall", "get_wall", "load_wall",
     "RobotParams", "ParameterError", "parse_phi", "format_phi",
     "sense", "Reading",
-    "ControlLaw", "LAWS", "Controller", "controller", "load_controller",
+    "ControlLaw", "LAWS", "Controller", "controller", "load_controller", "Sensor",
     "simulate", "section", "batch_section", "run_section", "forward", "backward",
     "swarm",
 ]

@@ -64,3 +64,11 @@ def test_toml_spec_with_a_controller_and_resume_refuses_an_edited_controller(tmp
     bad.write_text(spec.read_text().replace("ki = 0.4", "kp = 0.4"))
     with pytest.raises(ParameterError, match="law.*no parameter 'kp'"):
         load_spec(bad)
+
+
+def test_lyapunov_record_under_a_noisy_controller_does_not_depend_on_chunking():
+    kw = dict(axes={"phi": [0.5, 2.9]}, steps=3000, law=f"{EXAMPLES}:pi_law", sensors=["noise=0.02,delay=1"],
+              seed=2, records=("final", "lyapunov"))
+    whole = run_grid("square", **kw)
+    assert np.isfinite(whole["lyapunov_transverse"].values).all()
+    assert_bitwise(whole, run_grid("square", chunk_runs=1, **kw))

@@ -42,12 +42,13 @@ from wallchaos.model.laws import get_law
 from wallchaos.model.params import (DEFAULTS, RUN_PARAMETERS, T_MAX, ParameterError, RobotParams, check_finite,
                                     check_positive, check_run_values, check_set_point, check_steps, parse_phi)
 from wallchaos.model.sensors import REPORT_WIDTH, REP_STATUS, SENSOR_WORK, W_EFF, take_readings
-from wallchaos.model.rows import N_STATE, P_COSPHI, P_DT, P_SINPHI, P_V, S_THETA, S_X, S_Y, param_rows, state_rows
+from wallchaos.model.rows import N_STATE, P_COSPHI, P_DT, P_SINPHI, P_V, S_THETA, S_X, S_Y
 from wallchaos.model.walls import Wall, get_wall
 
 __all__ = ["simulate", "batch_section", "batch_runs", "run_section_kernel", "section_dataset", "resolve_steps",
            "resolve_section_period", "run_params", "run_rows", "rk4_step", "check_method", "RK4_WORK", "RUN_WORK",
-           "METHODS"]
+           "METHODS", "RunStopped", "controller_work", "probe_runs", "prime_runs", "run_state", "call_update",
+           "quiet"]
 
 # --- kernels -----------------------------------------------------------------------------
 

@@ -50,7 +50,7 @@ from numba import prange
 from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import BACKWARD, FORWARD, crossing, section_cell
-from wallchaos.integrate.rk4 import (RK4_WORK, batch_runs, controller_work, probe_runs, quiet, resolve_section_period,
+from wallchaos.integrate.rk4 import (RK4_WORK, batch_runs, probe_runs, quiet, resolve_section_period,
                                     resolve_steps, rk4_step, run_params, run_state)
 from wallchaos.labels import label
 from wallchaos.model.brain import get_brain
@@ -59,7 +59,7 @@ from wallchaos.model.sensors import REP_STATUS, take_readings
 from wallchaos.model.laws import get_law
 from wallchaos.model.params import (DEFAULTS, TRANSIENT, T_MAX, ParameterError, check_finite, check_positive,
                                     check_range, check_steps, parse_phi)
-from wallchaos.model.rows import N_STATE, P_DT, S_THETA, S_X, S_Y, param_rows, state_rows
+from wallchaos.model.rows import N_STATE, P_DT, S_THETA, S_X, S_Y, param_rows
 from wallchaos.model.walls import get_wall
 from wallchaos.sweep.grid import run_length, transient_drop
 
