@@ -45,13 +45,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
-from numba import prange, types
-from numba.extending import overload
+from numba import prange
 
 from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import BACKWARD, FORWARD, crossing, section_cell
-from wallchaos.integrate.rk4 import (RK4_WORK, batch_runs, controller_work, probe_runs, quiet, resolve_section_period,
+from wallchaos.integrate.rk4 import (RK4_WORK, batch_runs, probe_runs, quiet, resolve_section_period,
                                     resolve_steps, rk4_step, run_params, run_state)
 from wallchaos.labels import label
 from wallchaos.model.brain import get_brain
@@ -60,7 +59,7 @@ from wallchaos.model.sensors import REP_STATUS, take_readings
 from wallchaos.model.laws import get_law
 from wallchaos.model.params import (DEFAULTS, TRANSIENT, T_MAX, ParameterError, check_finite, check_positive,
                                     check_range, check_steps, parse_phi)
-from wallchaos.model.rows import N_STATE, P_DT, S_THETA, S_X, S_Y, param_rows, state_rows
+from wallchaos.model.rows import N_STATE, P_DT, S_THETA, S_X, S_Y, param_rows
 from wallchaos.model.walls import get_wall
 from wallchaos.sweep.grid import run_length, transient_drop
 
@@ -232,18 +231,7 @@ def _benettin_batch(state, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, out,
     for j in prange(state.shape[0]):
         w = np.empty((BENETTIN_WORK, state.shape[1]))  # one per run, not per step
         _benettin(state[j], prm[j], geo, lam, d0, u, n_renorm[j], n_skip[j], n_total[j], hist, out[j], w, ctl,
-                  copies_state(cws, j))
-
-
-def copies_state(cws, j):
-    """Run j's three copies' (sensor work, report rows, keys) from every run's; None without a controller."""
-
-
-@overload(copies_state, inline="always")
-def _copies_state(cws, j):
-    if cws is None or isinstance(cws, (types.NoneType, types.Omitted)):
-        return lambda cws, j: None
-    return lambda cws, j: (cws[0][j], cws[1][j], cws[2][j])
+                  run_state(cws, j))  # run j's three copies
 
 
 @njit(_nrt=False)
