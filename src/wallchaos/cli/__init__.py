@@ -21,8 +21,8 @@ SUBCOMMANDS = (
     "wallchaos.cli.explore",
     "wallchaos.cli.swarm",
     "wallchaos.cli.hybrid",
-
     "wallchaos.cli.control",
+    "wallchaos.cli.controllers",
 )
 
 

@@ -30,7 +30,7 @@ from wallchaos.integrate.crossing import wrap_angles
 from wallchaos.integrate.events import N_COUNTS
 from wallchaos.integrate.rk4 import batch_runs, resolve_section_period, run_section_kernel
 from wallchaos.labels import SECTION_RECORD, label
-from wallchaos.model.laws import get_law
+from wallchaos.model.brain import get_brain
 from wallchaos.model.params import DEFAULTS as MODEL_DEFAULTS
 from wallchaos.model.params import RUN_PARAMETERS, T_MAX, TRANSIENT, ParameterError, parse_phi
 from wallchaos.model.walls import get_wall
@@ -62,6 +62,7 @@ class RunContext:
     final: np.ndarray
     method: str = "rk4"           # the integration method of the runs (records that integrate use it)
     switches: np.ndarray | None = None   # (runs, 3) located, unlocated switches, sliding segments (events)
+    run_keys: np.ndarray | None = None  # the runs' indices in the grid (their noise keys), None: 0, 1, ...
 
 
 def run_length(steps=None, t_max=None) -> tuple[int | None, float | None]:
@@ -163,7 +164,7 @@ def grid_runs(axes: dict, fixed: dict | None = None) -> tuple[dict[str, np.ndarr
 
 def compute_runs(wall, runs: dict, steps: np.ndarray, *, law="linear", records=("section", "final"),
                  transient: float = TRANSIENT, max_points: int, section_period=None, parallel: bool = True,
-                 progress=None, geometry_R: float | None = None, method: str = "rk4") -> dict:
+                 progress=None, geometry_R: float | None = None, method: str = "rk4", run_keys=None) -> dict:
     """Integrate flat runs and evaluate the records: ``{name: (extra_dims, array)}``.
 
     ``records`` holds names or :class:`~wallchaos.sweep.records.Record` objects; a sweep's
@@ -173,12 +174,13 @@ def compute_runs(wall, runs: dict, steps: np.ndarray, *, law="linear", records=(
     """
     wall = get_wall(wall)
     lam = resolve_section_period(wall, section_period)
+    brain = get_brain(law)
     sw = np.zeros((steps.size, N_COUNTS), np.int64) if method == "events" else None
-    k, vals, dirs, counts, final = run_section_kernel(wall, runs, steps, law, lam, parallel=parallel,
+    k, vals, dirs, counts, final = run_section_kernel(wall, runs, steps, brain, lam, parallel=parallel,
                                                       progress=progress, geometry_R=geometry_R, method=method,
-                                                      switches=sw)
-    ctx = RunContext(wall, runs, steps, get_law(law), lam, transient, max_points, k, vals, dirs, counts, final,
-                     method, sw)
+                                                      switches=sw, run_keys=run_keys)
+    ctx = RunContext(wall, runs, steps, brain, lam, transient, max_points, k, vals, dirs, counts, final,
+                     method, sw, run_keys)
     out = {}
     if sw is not None:
         out.update(switches=((), sw[:, 0]), unlocated_switches=((), sw[:, 1]), sliding_segments=((), sw[:, 2]))
@@ -199,6 +201,6 @@ def grid_dataset(wall, law, dims, coords, runs, out, attrs) -> xr.Dataset:
         data[name] = (dims + tuple(extra), arr.reshape(shape + arr.shape[1:]))
     ds = xr.Dataset(data, coords={d: coords[d] for d in dims})
     fixed = {k: float(runs[k][0]) for k in RUN_PARAMETERS if k not in dims}
-    ds.attrs.update({"model": "wallchaos (MODEL.md)", "control_law": get_law(law).name, **wall.describe(),
+    ds.attrs.update({"model": "wallchaos (MODEL.md)", **get_brain(law).describe(), **wall.describe(),
                      **fixed, **attrs})
     return label(ds, **SECTION_RECORD)
