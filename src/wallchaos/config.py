@@ -270,3 +270,12 @@ SWARM_PARALLEL_MIN = 512
 #: ray (|h| <= ρ + SWARM_RAY_SLACK·b) touches it: a point disc lying on an edge ray in exact
 #: arithmetic is then seen whatever the rounding, as ANGLE_SLACK does for wall points.
 SWARM_RAY_SLACK = 4e-15
+
+
+# --- the swarm's chaos (swarm.lyapunov, swarm.order, measures.swarm, paper.swarm_study) --------------
+
+#: At each renormalisation of the swarm's exponent, a robot's part of the separation is kept
+#: at least this fraction of d0 (its weight at least the square, 1e-6): robots out of each
+#: other's range evolve apart, and a part that decayed into the rounding of the positions
+#: could not grow back when that robot becomes the most unstable one.
+SWARM_LYAP_FLOOR = 1e-3

@@ -29,7 +29,7 @@ from wallchaos.swarm.cells import GRID_SIZE
 from wallchaos.swarm.setup import PER_ROBOT, SwarmSetup, build_setup
 from wallchaos.swarm.step import SEEN_NONE, SEEN_WALL, run_chunk, sense_all
 
-__all__ = ["swarm", "run_setup", "robot_section", "SWARM_SUFFIXES", "CSV_COLUMNS"]
+__all__ = ["swarm", "run_setup", "robot_section", "engine_constants", "SWARM_SUFFIXES", "CSV_COLUMNS"]
 
 SWARM_SUFFIXES = (".nc", ".csv")
 CSV_COLUMNS = ("t", "robot", "x", "y", "theta", "s", "seen")
@@ -59,6 +59,23 @@ def _param_rows(setup: SwarmSetup) -> np.ndarray:
     rows = np.array([run_rows(RobotParams(phi=u[0], v=u[1], alpha=u[2], R=u[3], r=u[4], dt=setup.dt), setup.law)
                      for u in uniq])
     return np.ascontiguousarray(rows[np.asarray(inv).ravel()])
+
+
+def engine_constants(setup: SwarmSetup, cell_list: bool = True):
+    """What the compiled step needs besides scratch: ``(prm, rho, geo, reach, side, max_cells)``.
+
+    Parameter rows, body radii, wall geometry, the search radius R_max + ρ_max, the cell
+    side (one list serves the four stages of a step) and the cell budget.
+    """
+    rb = setup.robots
+    prm = _param_rows(setup)
+    rho = np.ascontiguousarray(rb["radius"])
+    r_max = float(rb["R"].max())
+    geo = tuple(setup.wall.geometry(r_max))
+    reach = r_max + float(rho.max())
+    C = (reach + 2.0 * float(rb["v"].max()) * setup.dt) * (1.0 + config.SWARM_SKIN_REL) if cell_list else math.inf
+    side = C / config.SWARM_CELL_SPLIT  # cell side: the search visits SWARM_CELL_SPLIT cells either way
+    return prm, rho, geo, reach, side, 2 * setup.n + 16
 
 
 # --- sinks ---------------------------------------------------------------------------------
@@ -199,15 +216,8 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
     n = setup.n
     rb = setup.robots
     sink = _MemorySink(setup) if sink is None else sink
-    prm = _param_rows(setup)
+    prm, rho, geo, reach, side, max_cells = engine_constants(setup, cell_list)
     work = prm.copy()
-    rho = np.ascontiguousarray(rb["radius"])
-    r_max = float(rb["R"].max())
-    geo = tuple(setup.wall.geometry(r_max))
-    reach = r_max + float(rho.max())
-    C = (reach + 2.0 * float(rb["v"].max()) * setup.dt) * (1.0 + config.SWARM_SKIN_REL) if cell_list else math.inf
-    side = C / config.SWARM_CELL_SPLIT  # cell side: the search visits SWARM_CELL_SPLIT cells either way
-    max_cells = 2 * n + 16
     X = state_rows({k: rb[k] for k in ("phi", "x0", "y0", "theta0")})
     g = np.zeros(GRID_SIZE)
     cell_of = np.empty(n, np.int64)
