@@ -279,3 +279,9 @@ SWARM_RAY_SLACK = 4e-15
 #: other's range evolve apart, and a part that decayed into the rounding of the positions
 #: could not grow back when that robot becomes the most unstable one.
 SWARM_LYAP_FLOOR = 1e-3
+
+#: The swarm record's and study's default swarm: robots, ring periods (density n/periods per
+#: period), and the recording interval (steps) of the order parameters.
+SWARM_STUDY_N = 16
+SWARM_STUDY_PERIODS = 4
+SWARM_STUDY_EVERY = 10

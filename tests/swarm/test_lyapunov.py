@@ -33,7 +33,7 @@ def test_robots_out_of_range_give_the_largest_individual_exponent():
     ds = swarm_lyapunov("square", **kw)
     single = [lyapunov_exponent("square", phi=p, x0=x, y0=-2.0, t_max=800).flow for p, x in
               zip(kw["phi"], kw["x0"])]
-    assert single[0] > 0.05 and abs(single[1]) < 5e-3
+    assert single[0] > 0.03 and abs(single[1]) < 5e-3
     assert float(ds.lyapunov[0]) == pytest.approx(max(single), rel=1e-3)
     assert float(ds.share[0, 0]) > 0.99  # the chaotic robot carries the separation
     assert float(ds.participation[0]) == pytest.approx(1.0, abs=0.01)

@@ -20,6 +20,7 @@ SUBCOMMANDS = (
     "wallchaos.cli.figures",
     "wallchaos.cli.explore",
     "wallchaos.cli.swarm",
+    "wallchaos.cli.swarm_study",
 )
 
 

@@ -183,7 +183,9 @@ def order_parameters(ds: xr.Dataset, *, transient: float = TRANSIENT) -> xr.Data
     out = out.assign_coords(size=np.arange(n + 1))
     out.attrs.update(n_robots=n, ring_length=L, transient=transient)
     for k in ORDER_PARAMETERS:
-        out.attrs[f"mean_{k}"] = float(np.nanmean(out[k].values[skip:])) if T > skip else math.nan
+        tail = out[k].values[skip:].astype(np.float64)
+        tail = tail[np.isfinite(tail)]  # spacing of a lone robot is NaN
+        out.attrs[f"mean_{k}"] = float(tail.mean()) if tail.size else math.nan
     units = {"clusters": "1", "largest_cluster": "robots", "spacing_cv": "1", "robot_readings": "1",
              "polarisation": "1", "heading": "rad", "backwards": "1", "overlapping": "1", "overlap_pairs": "1",
              "cluster_size": "platoons"}

@@ -1,0 +1,56 @@
+"""Swarms as sweep records: the record against a direct computation, maps by run_grid, resuming a store."""
+
+import math
+
+import numpy as np
+import pytest
+
+from wallchaos.measures.swarm import DEFAULT_SWARM, SWARM_OUTPUTS, SwarmRecord, swarm_map, swarm_record
+from wallchaos.model.params import ParameterError
+from wallchaos.swarm.lyapunov import swarm_lyapunov
+from wallchaos.sweep import run_grid
+from wallchaos.sweep.records import BUILTIN_RECORDS, RECORDS
+
+PHI = [0.5 * math.pi, 60 * math.pi / 64]
+
+
+def test_builtin_swarm_record_is_listed_and_loads():
+    assert "swarm" in BUILTIN_RECORDS
+    assert RECORDS["swarm"].compute is DEFAULT_SWARM
+
+
+def test_record_matches_a_direct_computation():
+    name = swarm_record(n=3, periods=1, members=2, seed=4)
+    ds = run_grid("square", axes={"phi": PHI}, t_max=60, records=("lyapunov", name))
+    assert set(SWARM_OUTPUTS) <= set(ds.data_vars)
+    for j, phi in enumerate(PHI):
+        direct = swarm_lyapunov("square", n=3, periods=1, phi=phi, t_max=60, placement="random", seed=4, members=2)
+        assert float(ds.swarm_lyapunov[j]) == direct.attrs["lyapunov_mean"]
+        assert 1 / 3 - 1e-12 <= float(ds.participation[j]) <= 1 + 1e-12
+    assert np.isfinite(ds.lyapunov).all()  # the lone robot at the same parameters
+
+
+def test_map_resumes_from_its_store(tmp_path):
+    kw = dict(phi=PHI, n=(1, 2), spread=(0.0, 0.2), periods=1, t_max=40, store=tmp_path / "maps")
+    first = swarm_map("square", **kw)
+    assert first.swarm_lyapunov.dims == ("n", "spread", "phi")
+    assert list(first["density"].values) == [1.0, 2.0]
+    # a lone robot's "swarm" exponent is its own: the n = 1 row at spread 0 is finite; spreads move only n > 1
+    again = swarm_map("square", **kw)  # every chunk is in the store: read back, bitwise the same
+    for v in SWARM_OUTPUTS:
+        np.testing.assert_array_equal(first[v].values, again[v].values)
+
+
+def test_spread_draws_around_the_run_value():
+    rec = SwarmRecord(n=50, spread=0.4, spread_of="r", seed=1)
+    r = np.array(rec.robots({"phi": 1.0, "v": 1.0, "alpha": 1.0, "R": 4.0, "r": 3.0})["r"])
+    assert r.min() >= 2.8 and r.max() <= 3.2 and r.std() > 0.05
+
+
+def test_bad_settings_are_refused():
+    with pytest.raises(ParameterError, match="spread_of"):
+        SwarmRecord(spread_of="alpha")
+    with pytest.raises(ParameterError, match="n"):
+        SwarmRecord(n=0)
+    with pytest.raises(ParameterError, match="spread"):
+        swarm_map("square", phi=PHI, spread=(-1.0,))
