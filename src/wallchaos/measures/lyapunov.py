@@ -58,6 +58,7 @@ from wallchaos.model.params import (DEFAULTS, TRANSIENT, T_MAX, ParameterError, 
                                     check_range, check_steps, parse_phi)
 from wallchaos.model.rows import N_STATE, P_DT, S_THETA, S_X, S_Y, param_rows, state_rows
 from wallchaos.model.walls import get_wall
+from wallchaos.swarm.lyapunov import interval_steps
 from wallchaos.sweep.grid import run_length, transient_drop
 
 __all__ = ["lyapunov_exponent", "batch_lyapunov", "lyapunov_settings", "LyapunovResult", "SectionMap", "section_map",
@@ -264,18 +265,7 @@ def method_steps(dt: float, steps: int, *, renorm=config.LYAP_RENORM, transient=
     ``renorm`` (time) is rounded to whole steps, at least one; ``n_skip`` is the transient
     fraction of the run. Refuses a run too short to leave a measured interval.
     """
-    renorm = check_positive("renorm", renorm)
-    transient = check_range("transient", transient, 0.0, 1.0, lo_open=False, hi_open=True)
-    n_renorm = int(round(renorm / dt))
-    if n_renorm < 1:
-        raise ParameterError(f"renorm must be >= dt/2 = {dt / 2:g} (one RK4 step), got {renorm!r}")
-    n_skip = transient_drop(steps, transient)
-    n_int = steps // n_renorm
-    first = -(-n_skip // n_renorm)
-    if n_int - first < 1:
-        raise ParameterError(
-            f"the run ({steps} steps) is too short to measure an exponent: with renorm = {renorm:g} "
-            f"({n_renorm} steps) and transient = {transient:g} it leaves no interval after the transient")
+    n_renorm, n_skip, _ = interval_steps(dt, steps, renorm=renorm, transient=transient)
     return n_renorm, n_skip
 
 

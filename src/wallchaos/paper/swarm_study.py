@@ -178,48 +178,52 @@ def _answers(scan: xr.Dataset, s: StudySettings) -> dict:
     parts = []
     for a, (nm, _) in enumerate(_CASES):
         lo0, hi0 = float(scan.spread_lyapunov_low[a, 0]), float(scan.spread_lyapunov_high[a, 0])
-        ch = [f"{sp:g}π" for b, sp in enumerate(s.spreads[1:], start=1)
+        ch = [f"{sp:g}π ({'higher' if float(scan.spread_lyapunov_low[a, b]) > hi0 else 'lower'})"
+              for b, sp in enumerate(s.spreads[1:], start=1)
               if float(scan.spread_lyapunov_low[a, b]) > hi0 or float(scan.spread_lyapunov_high[a, b]) < lo0]
         parts.append(f"{nm}: changed by spreads {', '.join(ch) if ch else 'none'}")
     res["q4"] = ("; ".join(parts), f"at density {max(s.n) / s.periods:g} (n = {max(s.n)})")
     return res
 
 
-def _fig_scan(scan, out, saved):
+def _pair(out, saved, stem: str, draw):
+    """A figure of two panels, one per Φ of the study: ``draw(ax, a, name)`` fills panel a."""
     fig = new_figure(10, 4)
-    axs = fig.subplots(1, 2)
-    for a, (name, _) in enumerate(_CASES):
-        sel = slice(1, None)
-        d = scan["density"].values[sel]
+    for a, (ax, (name, _)) in enumerate(zip(fig.subplots(1, 2), _CASES)):
+        draw(ax, a, name)
+    _save(fig, out, stem, saved)
+
+
+def _fig_scan(scan, out, saved):
+    def draw(ax, a, name):
+        d = scan["density"].values[1:]
         lone = tuple(float(scan[f"swarm_lyapunov_{k}"][a, 0]) for k in ("mean", "low", "high"))
-        plot_exponent_scan(d, scan.swarm_lyapunov_mean.values[a, sel], scan.swarm_lyapunov_low.values[a, sel],
-                           scan.swarm_lyapunov_high.values[a, sel], ax=axs[a], lone=lone,
-                           label=f"swarm, Φ = {name}", xlabel="robots per period")
-        axs[a].set_xscale("log", base=2)
-        axs[a].set_title(f"square wall, Φ = {name}")
-    _save(fig, out, "exponent_density", saved)
+        plot_exponent_scan(d, scan.swarm_lyapunov_mean.values[a, 1:], scan.swarm_lyapunov_low.values[a, 1:],
+                           scan.swarm_lyapunov_high.values[a, 1:], ax=ax, lone=lone, label=f"swarm, Φ = {name}",
+                           xlabel="robots per period")
+        ax.set_xscale("log", base=2)
+        ax.set_title(f"square wall, Φ = {name}")
+
+    _pair(out, saved, "exponent_density", draw)
 
 
 def _fig_spread(scan, s, out, saved):
-    fig = new_figure(10, 4)
-    axs = fig.subplots(1, 2)
-    for a, (name, _) in enumerate(_CASES):
+    def draw(ax, a, name):
         plot_exponent_scan(scan["spread"].values, scan.spread_lyapunov_mean.values[a],
-                           scan.spread_lyapunov_low.values[a], scan.spread_lyapunov_high.values[a], ax=axs[a],
+                           scan.spread_lyapunov_low.values[a], scan.spread_lyapunov_high.values[a], ax=ax,
                            label=f"swarm of {max(s.n)}", xlabel="spread of Φ across the robots (units of π)")
-        axs[a].set_title(f"Φ = {name} ± spread/2, density {max(s.n) / s.periods:g}")
-    _save(fig, out, "exponent_spread", saved)
+        ax.set_title(f"Φ = {name} ± spread/2, density {max(s.n) / s.periods:g}")
+
+    _pair(out, saved, "exponent_spread", draw)
 
 
 def _fig_finite(scan, out, saved):
-    fig = new_figure(10, 4)
-    axs = fig.subplots(1, 2)
-    for a, (name, _) in enumerate(_CASES):
-        samples = {lab: scan[f"finite_time_{tag}_{a}"].values for tag, lab in (("lone", "lone robot"),
-                                                                               ("swarm", "swarm"))}
-        plot_finite_time(samples, ax=axs[a])
-        axs[a].set_title(f"finite-time exponents, Φ = {name}, window {scan.attrs['window']:g}")
-    _save(fig, out, "finite_time", saved)
+    def draw(ax, a, name):
+        plot_finite_time({"lone robot": scan[f"finite_time_lone_{a}"].values,
+                          "swarm": scan[f"finite_time_swarm_{a}"].values}, ax=ax)
+        ax.set_title(f"finite-time exponents, Φ = {name}, window {scan.attrs['window']:g}")
+
+    _pair(out, saved, "finite_time", draw)
 
 
 def _fig_participation(scan, out, saved):
@@ -227,7 +231,8 @@ def _fig_participation(scan, out, saved):
     axs = fig.subplots(1, 2)
     for a, (name, _) in enumerate(_CASES):
         axs[0].plot(scan["density"].values, scan.participation.values[a], "o-", label=f"Φ = {name}")
-        plot_share(scan[f"share_{a}"].values, ax=axs[1], label=f"Φ = {name}")
+        plot_share(scan[f"share_{a}"].values, ax=axs[1], label=f"Φ = {name}", offset=0.4 * a - 0.2, width=0.4,
+                   even=a == 0)
     axs[0].set_xscale("log", base=2)
     axs[0].set_xlabel("robots per period")
     axs[0].set_ylabel("participation ratio / n")

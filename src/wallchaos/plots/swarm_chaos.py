@@ -32,12 +32,14 @@ def plot_exponent_scan(x, mean, low, high, ax=None, *, lone=None, label="swarm",
 
 def plot_swarm_map(phi, y, values, ax=None, *, ylabel="robots per period", cmap="magma", vmin=None, vmax=None,
                    colorbar_label="swarm exponent (1/time)"):
-    """A map of ``values`` (len(y) × len(phi)) over Φ (in units of π) and ``y``."""
+    """A map of ``values`` (len(y) × len(phi)) over Φ (in units of π) and ``y``, one row per y value
+    (rows of equal height, labelled with the values: densities and spreads are not evenly spaced)."""
     ax = _axes(ax)
     phi = np.asarray(phi, float) / np.pi
     y = np.asarray(y, float)
-    mesh = ax.pcolormesh(_edges(phi), _edges(y), np.asarray(values), cmap=cmap, vmin=vmin, vmax=vmax,
-                         shading="flat")
+    rows = np.arange(y.size + 1) - 0.5
+    mesh = ax.pcolormesh(_edges(phi), rows, np.asarray(values), cmap=cmap, vmin=vmin, vmax=vmax, shading="flat")
+    ax.set_yticks(np.arange(y.size), [f"{q:g}" for q in y])
     ax.figure.colorbar(mesh, ax=ax, label=colorbar_label)
     ax.set_xlabel("Φ / π")
     ax.set_ylabel(ylabel)
@@ -75,12 +77,13 @@ def plot_order_series(t, series: dict, ax=None):
     return ax
 
 
-def plot_share(share, ax=None, *, label=None):
-    """Each robot's mean weight of the separation vector (bars)."""
+def plot_share(share, ax=None, *, label=None, offset: float = 0.0, width: float = 0.8, even: bool = True):
+    """Each robot's mean weight of the separation vector (bars, shifted by ``offset`` to set several side by side)."""
     ax = _axes(ax)
     share = np.asarray(share, float)
-    ax.bar(np.arange(share.size), share, label=label)
-    ax.axhline(1.0 / share.size, color="k", lw=0.7, ls=":", label="even share 1/n")
+    ax.bar(np.arange(share.size) + offset, share, width=width, label=label)
+    if even:
+        ax.axhline(1.0 / share.size, color="k", lw=0.7, ls=":", label="even share 1/n")
     ax.set_xlabel("robot")
     ax.set_ylabel("weight of the separation")
     ax.legend(fontsize=8)

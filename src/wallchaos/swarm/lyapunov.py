@@ -43,10 +43,10 @@ from wallchaos._numba_cache import njit
 from wallchaos.labels import label
 from wallchaos.model.params import TRANSIENT, ParameterError, check_positive, check_range, check_steps
 from wallchaos.model.rows import N_STATE, S_THETA, S_X, S_Y, state_rows
-from wallchaos.swarm.cells import GRID_SIZE, build_cells
+from wallchaos.swarm.cells import build_cells
 from wallchaos.swarm.run import _threads, engine_constants
 from wallchaos.swarm.setup import SwarmSetup, build_setup
-from wallchaos.swarm.step import _stage_block, run_chunk
+from wallchaos.swarm.step import _stage_block, run_chunk, step_scratch
 
 __all__ = ["swarm_lyapunov", "setup_lyapunov", "member_states", "finite_time", "participation_ratio",
            "confidence_interval", "interval_steps"]
@@ -125,18 +125,7 @@ def _member(X, u, uhat, floor, d0, n_renorm, n_skip, n_int, prm, rho, geo, L, si
     """
     n = X.shape[0]
     work = prm.copy()
-    g = np.zeros(GRID_SIZE)
-    cell_of = np.empty(n, np.int64)
-    cstart = np.empty(max_cells + 1, np.int64)
-    items = np.empty(n, np.int64)
-    K = np.empty((4, n, N_STATE))
-    P1 = np.empty((n, N_STATE))
-    P2 = np.empty((n, N_STATE))
-    rep_s = np.empty(n)
-    rep_seen = np.empty(n, np.int64)
-    rep_kind = np.empty(n, np.int64)
-    rep_seg = np.empty(n, np.int64)
-    rep_ov = np.empty(n, np.int64)
+    g, cell_of, cstart, items, K, P1, P2, rep_s, rep_seen, rep_kind, rep_seg, rep_ov = step_scratch(n, max_cells)
     rec_f = np.empty((1, n, 4))
     rec_i = np.empty((1, n, 4), np.int64)
     cross_n = np.zeros(n, np.int64)
@@ -237,7 +226,9 @@ def _members_serial(X0, u, uhat, floor, d0, n_renorm, n_skip, n_int, prm, rho, g
 
 
 def interval_steps(dt: float, steps: int, *, renorm=config.LYAP_RENORM, transient=TRANSIENT) -> tuple[int, int, int]:
-    """``(n_renorm, n_skip, n_intervals)`` in RK4 steps, validated (the single robot's rule)."""
+    """``(n_renorm, n_skip, n_intervals)`` in RK4 steps, validated: the one rule of every two-trajectory
+    exponent (:func:`wallchaos.measures.lyapunov.method_steps` is this); n_skip is
+    ``sweep.grid.transient_drop``'s ceil(transient·steps)."""
     renorm = check_positive("renorm", renorm)
     transient = check_range("transient", transient, 0.0, 1.0, lo_open=False, hi_open=True)
     n_renorm = int(round(renorm / dt))

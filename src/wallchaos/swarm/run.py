@@ -23,11 +23,10 @@ from wallchaos.io import atomic_path, check_output
 from wallchaos.labels import VARIABLES, label
 from wallchaos.model.discs import ROBOT_KIND_NAMES
 from wallchaos.model.params import ParameterError, RobotParams
-from wallchaos.model.rows import N_STATE, state_rows
+from wallchaos.model.rows import state_rows
 from wallchaos.model.sensor import KIND_NAMES
-from wallchaos.swarm.cells import GRID_SIZE
 from wallchaos.swarm.setup import PER_ROBOT, SwarmSetup, build_setup
-from wallchaos.swarm.step import SEEN_NONE, SEEN_WALL, run_chunk, sense_all
+from wallchaos.swarm.step import SEEN_NONE, SEEN_WALL, run_chunk, sense_all, step_scratch
 
 __all__ = ["swarm", "run_setup", "robot_section", "engine_constants", "SWARM_SUFFIXES", "CSV_COLUMNS"]
 
@@ -219,18 +218,7 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
     prm, rho, geo, reach, side, max_cells = engine_constants(setup, cell_list)
     work = prm.copy()
     X = state_rows({k: rb[k] for k in ("phi", "x0", "y0", "theta0")})
-    g = np.zeros(GRID_SIZE)
-    cell_of = np.empty(n, np.int64)
-    cstart = np.empty(max_cells + 1, np.int64)
-    items = np.empty(n, np.int64)
-    K = np.empty((4, n, N_STATE))
-    P1 = np.empty((n, N_STATE))
-    P2 = np.empty((n, N_STATE))
-    rep_s = np.empty(n)
-    rep_seen = np.empty(n, np.int64)
-    rep_kind = np.empty(n, np.int64)
-    rep_seg = np.empty(n, np.int64)
-    rep_ov = np.empty(n, np.int64)
+    g, cell_of, cstart, items, K, P1, P2, rep_s, rep_seen, rep_kind, rep_seg, rep_ov = step_scratch(n, max_cells)
     rows_cap = max(1, config.SWARM_RECORD_VALUES // n)
     rec_f = np.empty((rows_cap, n, 4))
     rec_i = np.empty((rows_cap, n, 4), np.int64)

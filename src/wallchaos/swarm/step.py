@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import prange
 
 from wallchaos import config
@@ -37,9 +38,9 @@ from wallchaos.model.discs import disc_kernel
 from wallchaos.model.dynamics import rhs_kernel
 from wallchaos.model.rows import N_STATE, P_COSPHI, P_DT, P_PHI, P_R, P_SINPHI, S_THETA, S_X, S_Y
 from wallchaos.model.sensor import NONE
-from wallchaos.swarm.cells import build_cells
+from wallchaos.swarm.cells import GRID_SIZE, build_cells
 
-__all__ = ["SEEN_NONE", "SEEN_WALL", "run_chunk", "sense_all"]
+__all__ = ["SEEN_NONE", "SEEN_WALL", "run_chunk", "sense_all", "step_scratch"]
 
 #: ``seen`` values: a robot index (>= 0), the wall, or nothing within R.
 SEEN_NONE = -1
@@ -309,3 +310,12 @@ def _widen(stage, stiff, reach, X, src, L, max_cells, g, cell_of, cstart, items)
         need = (reach + 2.0 * _max_shift(X, src) * (1.0 + config.SWARM_SKIN_REL)) / _SPLIT
         if need > g[7]:
             build_cells(X, L, need, max_cells, g, cell_of, cstart, items)
+
+
+@njit
+def step_scratch(n, max_cells):
+    """The scratch a step of n robots rebuilds every step, in run_chunk's argument order:
+    ``(g, cell_of, cstart, items, K, P1, P2, rep_s, rep_seen, rep_kind, rep_seg, rep_ov)``."""
+    return (np.zeros(GRID_SIZE), np.empty(n, np.int64), np.empty(max_cells + 1, np.int64), np.empty(n, np.int64),
+            np.empty((4, n, N_STATE)), np.empty((n, N_STATE)), np.empty((n, N_STATE)), np.empty(n),
+            np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64))

@@ -1,0 +1,43 @@
+"""``wallchaos swarm-study``: a tiny study end to end (files, report verdicts), and bad input."""
+
+import pytest
+
+from wallchaos.cli import main
+from wallchaos.paper import swarm_study
+
+#: A study small enough for a test (the presets' shape, far fewer runs and frames).
+TINY = swarm_study.StudySettings(t_max=30.0, members=3, n=(1, 2, 4), periods=2, spreads=(0.0, 0.2), map_phi=2,
+                                 map_n=(1, 2), map_t_max=20.0, map_members=1, window=5.0, anim_t=5.0)
+
+
+def test_tiny_study_writes_figures_data_and_report(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(swarm_study, "QUICK", TINY)
+    out = tmp_path / "study"
+    rc = main(["swarm-study", "--quick", "--out", str(out), "--members", "2", "--no-progress"])
+    assert rc == 0
+    names = {p.name for p in out.iterdir()}
+    for stem in ("exponent_density", "exponent_spread", "finite_time", "participation", "regime_maps",
+                 "order_parameters"):
+        assert {stem + ".png", stem + ".svg"} <= names
+    assert {"exponent_scan.nc", "map_density.nc", "map_spread.nc", "swarm_study.md", "swarm_study.html",
+            "swarm_pi_2.gif", "swarm_60pi_64.gif"} <= names
+    text = (out / "swarm_study.md").read_text()
+    assert "## Rules" in text and "| question | answer | numbers |" in text
+    html = (out / "swarm_study.html").read_text()
+    assert "data:image/png;base64," in html and 'src="exponent_density.png"' not in html
+    printed = capsys.readouterr().out
+    assert "q1:" in printed and "q4:" in printed
+
+
+@pytest.mark.parametrize("args, match", [(["--t-max", "-1"], "t_max"), (["--members", "0"], "members")])
+def test_bad_input_exits_2(tmp_path, capsys, args, match):
+    assert main(["swarm-study", "--quick", "--out", str(tmp_path / "x"), *args]) == 2
+    assert match in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+
+
+def test_out_must_be_a_folder(tmp_path, capsys):
+    f = tmp_path / "file.txt"
+    f.write_text("")
+    assert main(["swarm-study", "--quick", "--out", str(f), "--t-max", "30", "--members", "2"]) == 2
+    assert "folder" in capsys.readouterr().err
