@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from wallchaos.measures.swarm import DEFAULT_SWARM, SWARM_OUTPUTS, SwarmRecord, swarm_map, swarm_record
+from wallchaos.measures.swarm import SWARM_OUTPUTS, default_swarm_record, SwarmRecord, swarm_map, swarm_record
 from wallchaos.model.params import ParameterError
 from wallchaos.swarm.lyapunov import swarm_lyapunov
 from wallchaos.sweep import run_grid
@@ -16,7 +16,7 @@ PHI = [0.5 * math.pi, 60 * math.pi / 64]
 
 def test_builtin_swarm_record_is_listed_and_loads():
     assert "swarm" in BUILTIN_RECORDS
-    assert RECORDS["swarm"].compute is DEFAULT_SWARM
+    assert RECORDS["swarm"].compute is default_swarm_record
 
 
 def test_record_matches_a_direct_computation():

@@ -68,4 +68,4 @@ def test_register_record_is_explicit_and_cannot_take_a_builtin_name(monkeypatch)
     with pytest.raises(ParameterError, match="compute must be a function"):
         R.register_record("mine", 3)
     rec = R.register_record("mine", R.get_record("final").compute, "the final state again")
-    assert R.RECORDS["mine"] is rec and R.record_names()[-1] == "mine" and len(R.RECORDS) == 6
+    assert R.RECORDS["mine"] is rec and R.record_names()[-1] == "mine" and len(R.RECORDS) == len(R.BUILTIN_RECORDS) + 1

@@ -19,7 +19,7 @@ order parameters
 With the built-in ``lyapunov`` record in the same grid each cell also holds the lone
 robot's exponent at the same parameters. The record is a frozen, picklable object, so it
 runs unchanged embedded or on a Dask worker, and a store resumes it like any grid.
-``"swarm"`` (in :data:`~wallchaos.sweep.records.BUILTIN_RECORDS`) is :data:`DEFAULT_SWARM`;
+``"swarm"`` (in :data:`~wallchaos.sweep.records.BUILTIN_RECORDS`) is :data:`DEFAULT_SWARM`'s;
 :func:`swarm_record` registers one with other settings under a name that spells them.
 """
 
@@ -42,7 +42,7 @@ from wallchaos.swarm.setup import build_setup
 from wallchaos.sweep import run_grid
 from wallchaos.sweep.records import RECORDS, register_record
 
-__all__ = ["SwarmRecord", "DEFAULT_SWARM", "swarm_record", "swarm_map", "SWARM_OUTPUTS", "SPREADS"]
+__all__ = ["SwarmRecord", "DEFAULT_SWARM", "default_swarm_record", "swarm_record", "swarm_map", "SWARM_OUTPUTS", "SPREADS"]
 
 #: Parameters whose spread across the robots a map can vary.
 SPREADS = ("phi", "r", "v")
@@ -124,8 +124,13 @@ class SwarmRecord:
         return {k: ((), v) for k, v in vals.items()}
 
 
-#: The built-in ``swarm`` record (config's study settings: 16 robots on 4 periods, one member).
+#: The built-in ``swarm`` record's settings (config's study settings: 16 robots on 4 periods, one member).
 DEFAULT_SWARM = SwarmRecord()
+
+
+def default_swarm_record(ctx) -> dict:
+    """The built-in ``swarm`` record: :data:`DEFAULT_SWARM` on the chunk's runs."""
+    return DEFAULT_SWARM(ctx)
 
 
 def swarm_record(**settings) -> str:

@@ -47,7 +47,7 @@ BUILTIN_RECORDS: dict[str, tuple[str, str]] = {
                "regime code, period, 0-1 test K and progress of each run"),
     "lyapunov": ("wallchaos.measures.regimes:lyapunov_record",
                  "largest Lyapunov exponents (flow, transverse, map) of each run"),
-    "swarm": ("wallchaos.measures.swarm:DEFAULT_SWARM",
+    "swarm": ("wallchaos.measures.swarm:default_swarm_record",
               "a swarm of 16 robots on 4 periods at each run's parameters: its exponent and order parameters"),
 }
 
@@ -63,7 +63,7 @@ def _load(reference: str, name: str, description: str) -> Record:
         fn = getattr(importlib.import_module(module), attr)
     except (ImportError, AttributeError) as exc:
         raise ParameterError(f"record {name!r}: cannot load {reference!r}: {exc}") from None
-    if not callable(fn):  # a function, or a callable object such as a record's settings
+    if not callable(fn):
         raise ParameterError(f"record {name!r}: {reference!r} is not a function")
     return Record(name, fn, description)
 
