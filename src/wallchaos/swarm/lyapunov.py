@@ -141,11 +141,9 @@ def _member(X, u, uhat, floor, d0, n_renorm, n_skip, n_int, prm, rho, geo, L, si
         for c in range(N_STATE):
             Y[i, c] = X[i, c] + d0 * u[i, c]
             Z[i, c] = Y[i, c]
-    s_full = 0.0
-    s_tr = 0.0
-    s_pr = 0.0
-    n_meas = 0
-    n_col = 0
+    for k in range(N_OUT):
+        out[k] = 0.0
+    n_meas = 0  # the sums accumulate in out, divided once at the end
     for m in range(n_int):
         n0 = m * n_renorm
         # lam = 0: no section crossings, so every chunk runs its n_renorm steps; the
@@ -161,7 +159,7 @@ def _member(X, u, uhat, floor, d0, n_renorm, n_skip, n_int, prm, rho, geo, L, si
                 sep[i, c] = Y[i, c] - X[i, c]
         pr, d = participation_ratio(sep, wgt)
         la, col = _pull_back(X, Y, sep, d, d0, u, uhat, floor)
-        n_col += col
+        out[O_COLLAPSE] += col
         lb = 0.0
         if transverse:
             # The swarm's flow vector at the reference: stage-0 derivatives of every robot.
@@ -182,26 +180,23 @@ def _member(X, u, uhat, floor, d0, n_renorm, n_skip, n_int, prm, rho, geo, L, si
                     sep[i, c] -= f * K[0, i, c]
                     d2 += sep[i, c] * sep[i, c]
             lb, col = _pull_back(X, Z, sep, math.sqrt(d2), d0, u, uhat, floor)
-            n_col += col
-        if measured:
-            if n_meas < hist.shape[0]:
-                hist[n_meas, 0] = la
-                hist[n_meas, 1] = pr
-                hist[n_meas, 2] = lb
-            for i in range(n):
-                share[i] += wgt[i]
-            s_full += la
-            s_tr += lb
-            s_pr += pr
-            n_meas += 1
-    out[O_FLOW] = s_full
-    out[O_TRANS] = s_tr
-    out[O_INTERVALS] = n_meas
-    out[O_COLLAPSE] = n_col
-    out[O_PR] = s_pr / n_meas if n_meas > 0 else math.nan
-    if n_meas > 0:
+            out[O_COLLAPSE] += col
+        if not measured:
+            continue
+        if n_meas < hist.shape[0]:
+            hist[n_meas, 0] = la
+            hist[n_meas, 1] = pr
+            hist[n_meas, 2] = lb
         for i in range(n):
-            share[i] /= n_meas
+            share[i] += wgt[i]
+        out[O_FLOW] += la
+        out[O_TRANS] += lb
+        out[O_PR] += pr
+        n_meas += 1
+    out[O_INTERVALS] = n_meas
+    out[O_PR] = out[O_PR] / n_meas if n_meas > 0 else math.nan
+    for i in range(n):
+        share[i] = share[i] / n_meas if n_meas > 0 else math.nan
 
 
 @njit(parallel=True)
