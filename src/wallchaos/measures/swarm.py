@@ -104,8 +104,9 @@ class SwarmRecord:
                             radius=self.radius, placement="random", seed=self.seed, theta0=p["theta0"],
                             dt=p["dt"], steps=steps, every=self.every, law=law, **self.robots(p))
         X0 = member_states(setup, self.members, seed=self.seed)
-        ly = setup_lyapunov(setup, initial=X0, transient=transient, seed=self.seed, parallel=False)
-        op = order_parameters(run_setup(setup, parallel=False), transient=transient)
+        # members run one per thread (a record computes its chunk's runs one after another)
+        ly = setup_lyapunov(setup, initial=X0, transient=transient, seed=self.seed)
+        op = order_parameters(run_setup(setup), transient=transient)
         half = ly.attrs["lyapunov_ci_high"] - ly.attrs["lyapunov_mean"]
         out = {"swarm_lyapunov": ly.attrs["lyapunov_mean"], "swarm_lyapunov_ci": half,
                "participation": float(ly["participation"].mean()) / self.n}
