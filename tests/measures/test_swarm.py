@@ -54,3 +54,12 @@ def test_bad_settings_are_refused():
         SwarmRecord(n=0)
     with pytest.raises(ParameterError, match="spread"):
         swarm_map("square", phi=PHI, spread=(-1.0,))
+
+
+def test_map_on_dask_is_the_embedded_map():
+    pytest.importorskip("distributed")
+    kw = dict(phi=PHI, n=(2,), periods=1, t_max=30)
+    dask = swarm_map("square", workers=1, **kw)
+    here = swarm_map("square", **kw)
+    for v in SWARM_OUTPUTS + ("lyapunov",):
+        np.testing.assert_array_equal(dask[v].values, here[v].values)
