@@ -362,3 +362,17 @@ CONTROL_CONTINUOUS_GAIN = 0.5
 #: 21 % captured; 1 crossing ahead 99 % (median 71 crossings); 2: 98 % (101); 3: 76 % (186).
 CONTROL_TARGETING = 1
 CONTROL_TARGETING_MAX = 8
+
+# --- the swarm's chaos (swarm.lyapunov, swarm.order, measures.swarm, paper.swarm_study) --------------
+
+#: At each renormalisation of the swarm's exponent, a robot's part of the separation is kept
+#: at least this fraction of d0 (its weight at least the square, 1e-6): robots out of each
+#: other's range evolve apart, and a part that decayed into the rounding of the positions
+#: could not grow back when that robot becomes the most unstable one.
+SWARM_LYAP_FLOOR = 1e-3
+
+#: The swarm record's and study's default swarm: robots, ring periods (density n/periods per
+#: period), and the recording interval (steps) of the order parameters.
+SWARM_STUDY_N = 16
+SWARM_STUDY_PERIODS = 4
+SWARM_STUDY_EVERY = 10

@@ -23,6 +23,7 @@ SUBCOMMANDS = (
     "wallchaos.cli.hybrid",
     "wallchaos.cli.control",
     "wallchaos.cli.controllers",
+    "wallchaos.cli.swarm_study",
 )
 
 

@@ -47,6 +47,8 @@ BUILTIN_RECORDS: dict[str, tuple[str, str]] = {
                "regime code, period, 0-1 test K and progress of each run"),
     "lyapunov": ("wallchaos.measures.regimes:lyapunov_record",
                  "largest Lyapunov exponents (flow, transverse, map) of each run"),
+    "swarm": ("wallchaos.measures.swarm:default_swarm_record",
+              "a swarm of 16 robots on 4 periods at each run's parameters: its exponent and order parameters"),
 }
 
 _USER: dict[str, Record] = {}
