@@ -130,8 +130,8 @@ def _benettin(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, out, w,
     keys, primed at their initial states: reference, full copy, transverse copy) the
     separations are measured in the whole state row, memory included; all three copies see
     the same noise (the run's key); a copy moved by renormalisation takes fresh readings
-    (its delayed readings keep their history); a reference that becomes non-finite makes
-    every result NaN.
+    (its delayed readings keep their history); a reference that becomes non-finite stops
+    the run with NaN exponents.
     """
     ref = w[_W_REF]
     ref1 = w[_W_REF + 1]
@@ -171,9 +171,13 @@ def _benettin(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, out, w,
             rk4_step(a, a1, prm, geo, w, ctl, n, ca)
             rk4_step(b, b1, prm, geo, w, ctl, n, cb)
             if ctl is not None:
-                if cr[1][REP_STATUS] != 0.0:
-                    for i in range(N_OUT):
-                        out[i] = math.nan
+                if cr[1][REP_STATUS] != 0.0:  # the reference stopped: no exponent (the counts so far stay)
+                    out[O_FLOW] = math.nan
+                    out[O_TRANS] = math.nan
+                    out[O_INTERVALS] = n_meas
+                    out[O_FORWARD] = n_f
+                    out[O_BACKWARD] = n_b
+                    out[O_COLLAPSE] = n_col
                     return
             c1 = section_cell(ref1[S_X], lam)
             _k, d, _f = crossing(ref[S_X], ref1[S_X], c0, c1, lam)
