@@ -77,5 +77,5 @@ ENTRY_POINTS = {
 def test_every_entry_point_refuses_a_law_it_cannot_run(entry):
     with pytest.raises(ParameterError, match="is not a built-in control law"):
         ENTRY_POINTS[entry](ControlLaw("mine", 7, ""))
-    with pytest.raises(ParameterError, match="unknown control law 'pid'"):
-        ENTRY_POINTS[entry]("pid")
+    with pytest.raises(ParameterError, match="unknown control law 'no_such_law'"):
+        ENTRY_POINTS[entry]("no_such_law")

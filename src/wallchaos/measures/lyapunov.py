@@ -195,7 +195,6 @@ def _benettin(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, out, w,
                 if cr[1][REP_STATUS] != 0.0:  # the reference stopped: no exponent (the counts so far stay)
                     out[O_FLOW] = math.nan
                     out[O_TRANS] = math.nan
-                    out[O_INTERVALS] = n_meas
                     out[O_FORWARD] = n_f
                     out[O_BACKWARD] = n_b
                     out[O_COLLAPSE] = n_col
