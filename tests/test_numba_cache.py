@@ -21,6 +21,8 @@ from numba.core import caching
 
 import wallchaos
 from wallchaos import _numba_cache
+from wallchaos.control import events as control_events
+from wallchaos.control import kernel as control_kernel
 from wallchaos.integrate import events, rk4
 from wallchaos.measures import lyapunov
 from wallchaos.model import sensor
@@ -29,7 +31,8 @@ SRC = Path(wallchaos.__file__).resolve().parent.parent
 STEP_LOOPS = [rk4._trajectory, rk4._advance_one, rk4._advance_serial, lyapunov._benettin,
               lyapunov._next_forward_crossing, sensor.sensor_kernel, sensor._sense_many,
               events._trajectory_events, events._advance_one, events._advance_serial, events.event_step,
-              lyapunov._benettin_events, lyapunov._ev_advance]
+              lyapunov._benettin_events, lyapunov._ev_advance, control_kernel._controlled_run,
+              control_events._event_run]
 
 
 def _python(code: str, **env) -> str:
