@@ -35,3 +35,22 @@ def test_swarm_errors_exit_2(tmp_path, capsys):
     assert main(["animate", "--out", str(tmp_path / "a.gif")]) == 2
     assert "--phi is required" in capsys.readouterr().err
     assert not list(tmp_path.iterdir())
+
+
+def test_swarm_controller_and_law_params(tmp_path, capsys):
+    from pathlib import Path
+
+    examples = Path(__file__).resolve().parent.parent / "controller_examples.py"
+    out = tmp_path / "c.nc"
+    assert main(["swarm", "--n", "2", "--periods", "2", "--phi", "0.75pi", "--steps", "20",
+                 "--controller", f"{examples}:pi_law", "--law-param", "ki=0.1,0.3", "--out", str(out)]) == 0
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        assert ds["z"].dims == ("t", "robot") and ds.attrs["controller"] == "pi_law"
+        assert ds.attrs["law_params"] == '{"ki": [0.1, 0.3]}'
+    assert main(["swarm", "--n", "2", "--periods", "2", "--phi", "1", "--steps", "5", "--law", "pid",
+                 "--law-param", "kq=1", "--out", str(tmp_path / "b.nc")]) == 2
+    assert "kq" in capsys.readouterr().err
+    assert main(["swarm", "--n", "2", "--periods", "2", "--phi", "1", "--steps", "5", "--law", "pid",
+                 "--controller", f"{examples}:pi_law", "--out", str(tmp_path / "b.nc")]) == 2
+    assert "not both" in capsys.readouterr().err
+    assert not (tmp_path / "b.nc").exists()

@@ -67,7 +67,7 @@ def register(sub) -> None:
     g.add_argument("--radius", type=float, default=None, help="body radius ρ >= 0 of every robot (default 0.25)")
     g.add_argument("--placement", default=None, help="virtual robots' placement: even, random or explicit")
     g.add_argument("--seed", type=int, default=None, help="seed for random placement")
-    add_robot_options(p)
+    add_robot_options(p, controller=False)  # the hybrid swarm runs the built-in laws (and has its own --seed)
     g.add_argument("--x0", default=None, help="virtual robots' starting x (one value or a list)")
     g.add_argument("--y0", default=None, help="virtual robots' starting y")
     g.add_argument("--theta0", default=None, help="virtual robots' starting θ")

@@ -37,7 +37,13 @@ def register(sub) -> None:
                        ("x0", "starting x"), ("y0", "starting y (default -2)"), ("theta0", "starting θ (default 0)")):
         r.add_argument(f"--{name.replace('_', '-')}", dest=name, default=None, help=text)
     r.add_argument("--dt", type=float, default=None, help="RK4 step Δt > 0, shared (default 0.1)")
-    r.add_argument("--law", default="linear", help="control law (linear: ω = α(s − r), bang_bang, saturated)")
+    r.add_argument("--law", default="linear",
+                   help="control law (linear: ω = α(s − r), bang_bang, saturated) or a library behaviour's name")
+    r.add_argument("--controller", default=None, metavar="FILE.py:NAME",
+                   help="one controller for the swarm, 'path/to/file.py:name' or 'package.module:name' "
+                        "(instead of --law; docs/controllers.md); it reads min(R, wall, discs)")
+    r.add_argument("--law-param", action="append", default=[], metavar="NAME=VALUE",
+                   help="a parameter of the controller, one value or a comma-separated list of n (repeat for several)")
     add_time_options(p)
     p.add_argument("--out", required=True, help="output file: .nc (streamed, with section crossings) or .csv")
     p.add_argument("--progress", action="store_true", help="show a progress bar")
@@ -59,9 +65,17 @@ def _value(name: str, text):
 def _swarm(a) -> int:
     out = check_output(a.out, SWARM_SUFFIXES)
     kw = {name: _value(name, getattr(a, name)) for name in _LISTS}
+    if a.controller is not None and a.law != "linear":
+        raise ParameterError(f"give --law or --controller, not both (got --law {a.law} --controller {a.controller})")
+    law_params = {}
+    for item in a.law_param:
+        name, eq, value = (q.strip() for q in item.partition("="))
+        if not eq or not name:
+            raise ParameterError(f"--law-param {item!r}: expected NAME=VALUE")
+        law_params[name] = _value(f"law-param {name}", value)
     ds = swarm(wall_from_args(a), n=a.n, periods=a.periods, placement=a.placement, seed=a.seed, params=a.params,
-               repulsion=a.repulsion, every=a.every, dt=a.dt, law=a.law, out=out, progress=a.progress,
-               **kw, **time_kwargs(a))
+               repulsion=a.repulsion, every=a.every, dt=a.dt, law=a.controller or a.law,
+               law_params=law_params or None, out=out, progress=a.progress, **kw, **time_kwargs(a))
     if hasattr(ds, "close"):
         ds.close()
     return 0

@@ -150,6 +150,8 @@ def build_hybrid(wall="square", *, phi, virtual: int = 0, real=None, periods=Non
                      x0=np.concatenate([xs, np.zeros(nr)]).tolist(),
                      y0=np.concatenate([ys, np.full(nr, lo - config.HYBRID_PARK_DEPTH)]).tolist(),
                      theta0=np.concatenate([ths, np.zeros(nr)]).tolist(), **common)
+    if sw.law.controlled:
+        raise ParameterError(f"a hybrid swarm runs the built-in laws only; law = {sw.law.where()} is not supported")
     return HybridSetup(swarm=sw, n_virtual=nv, real_ids=ids, mode=mode, timeout=float(timeout),
                        lost_after=int(lost_after), run=run, pace=bool(pace) or mode == "realtime")
 

@@ -18,7 +18,7 @@ from wallchaos.model.rows import (P_ALPHA, P_COSPHI, P_LAW, P_PHI, P_R, P_SET, P
 from wallchaos.model.sensor import sensor_kernel
 from wallchaos.model.sensors import W_EFF, stage_readings
 
-__all__ = ["rhs_kernel", "controlled_rhs"]
+__all__ = ["rhs_kernel", "controlled_rhs", "controlled_motion"]
 
 
 # _nrt=False: numba's reference counting off. These kernels allocate nothing, and with it
@@ -54,10 +54,19 @@ def controlled_rhs(t, s, prm, geo, ds, law, tab, w, fresh):
     sn = math.sin(th)
     if fresh:
         stage_readings(s[S_X], s[S_Y], c, sn, prm, geo, tab, w)
+    controlled_motion(t, s, prm, ds, law, w[W_EFF], c, sn)
+
+
+@njit(_nrt=False, inline="always")
+def controlled_motion(t, s, prm, ds, law, r, c, sn):
+    """The law's part of :func:`controlled_rhs`: derivatives at ``s`` given the readings ``r``.
+
+    ``c``, ``sn`` are cos θ and sin θ. Shared with the swarm, whose readings are the discs' and the wall's.
+    """
     for i in range(S_THETA + 1, s.shape[0]):
         ds[i] = 0.0
     ds[S_X] = prm[P_V]
-    om = law(t, s, w[W_EFF], prm, ds)
+    om = law(t, s, r, prm, ds)
     v = ds[S_X]
     ds[S_X] = v * c
     ds[S_Y] = v * sn

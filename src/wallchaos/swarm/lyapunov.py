@@ -310,6 +310,9 @@ def setup_lyapunov(setup: SwarmSetup, *, initial=None, d0: float = config.LYAP_D
                    parallel: bool = True, progress: bool = False) -> xr.Dataset:
     """The exponent of a validated swarm (see :func:`swarm_lyapunov`); ``initial`` (members, n, N_STATE)
     gives the ensemble's starting states (default the setup's own, one member)."""
+    if setup.law.controlled:
+        raise ParameterError(f"the swarm exponent runs the built-in laws only; law = {setup.law.where()} "
+                             "is not supported here")
     d0 = check_range("d0", d0, 0.0, 1.0, lo_open=True, hi_open=True)
     n_renorm, n_skip, n_int = interval_steps(setup.dt, setup.steps, renorm=renorm, transient=transient)
     X0 = (member_states(setup, 1) if initial is None else np.array(initial, dtype=np.float64))

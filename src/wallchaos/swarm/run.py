@@ -18,12 +18,12 @@ import xarray as xr
 
 from wallchaos import config
 from wallchaos.integrate.crossing import wrap_angles
-from wallchaos.integrate.rk4 import run_rows
+from wallchaos.integrate.rk4 import quiet, run_rows
 from wallchaos.io import atomic_path, check_output
 from wallchaos.labels import VARIABLES, label
 from wallchaos.model.discs import ROBOT_KIND_NAMES
 from wallchaos.model.params import ParameterError, RobotParams
-from wallchaos.model.rows import state_rows
+from wallchaos.model.rows import N_STATE
 from wallchaos.model.sensor import KIND_NAMES
 from wallchaos.swarm.setup import PER_ROBOT, SwarmSetup, build_setup
 from wallchaos.swarm.step import SEEN_NONE, SEEN_WALL, run_chunk, sense_all, step_scratch
@@ -50,14 +50,41 @@ _VAR_ATTRS = {
 }
 
 
+def _memory_names(ctl) -> list[str]:
+    """The (t, robot) variable of each memory slot: its name, prefixed where a name is taken."""
+    taken = {name for name, _ in _FIELDS} | set(PER_ROBOT) | {"t", "robot", "crossing", "crossings", "x_final",
+                                                              "y_final", "theta_final"} | {n for n, _ in _CROSS}
+    return [f"memory_{name}" if name in taken else name for name in ctl.memory + ctl.discrete]
+
+
+def _fields(setup: SwarmSetup) -> tuple:
+    """(name, dtype) of every (t, robot) variable: _FIELDS, then a controller's memory slots."""
+    if not setup.law.controlled:
+        return _FIELDS
+    return _FIELDS + tuple((name, np.float64) for name in _memory_names(setup.law.controller))
+
+
+def _var_attrs(setup: SwarmSetup) -> dict:
+    out = dict(_VAR_ATTRS)
+    if setup.law.controlled:
+        c = setup.law.controller
+        for name, slot in zip(_memory_names(c), c.memory + c.discrete):
+            out[name] = {"units": "1", "long_name": f"controller {c.name!r} memory slot {slot!r}"}
+    return out
+
+
 def _param_rows(setup: SwarmSetup) -> np.ndarray:
     """Each robot's kernel parameter row, built by the single robot's ``run_rows`` (bit for bit)."""
     rb = setup.robots
     keys = np.column_stack([rb["phi"], rb["v"], rb["alpha"], rb["R"], rb["r"]])
     uniq, inv = np.unique(keys, axis=0, return_inverse=True)
-    rows = np.array([run_rows(RobotParams(phi=u[0], v=u[1], alpha=u[2], R=u[3], r=u[4], dt=setup.dt), setup.law)
+    brain = setup.law
+    # A controller's rows: the model's (as a single robot's, libm's cos/sin), then its per-robot parameters.
+    law = brain if not brain.controlled else "linear"
+    rows = np.array([run_rows(RobotParams(phi=u[0], v=u[1], alpha=u[2], R=u[3], r=u[4], dt=setup.dt), law)
                      for u in uniq])
-    return np.ascontiguousarray(rows[np.asarray(inv).ravel()])
+    rows = np.ascontiguousarray(rows[np.asarray(inv).ravel()])
+    return rows if not brain.controlled else np.ascontiguousarray(brain.param_rows({}, rows))
 
 
 def engine_constants(setup: SwarmSetup, cell_list: bool = True):
@@ -82,7 +109,8 @@ def engine_constants(setup: SwarmSetup, cell_list: bool = True):
 
 class _MemorySink:
     def __init__(self, setup):
-        self.rows = {name: [] for name, _ in _FIELDS}
+        self.fields = _fields(setup)
+        self.rows = {name: [] for name, _ in self.fields}
         self.t = []
         self.cross = {name: [] for name, _ in _CROSS}
 
@@ -98,15 +126,16 @@ class _MemorySink:
 
     def finish(self, setup, per_robot, attrs):
         data = {k: (("t", "robot"), np.concatenate(v) if v else np.zeros((0, setup.n), dt))
-                for (k, dt), v in zip(_FIELDS, self.rows.values())}
+                for (k, dt), v in zip(self.fields, self.rows.values())}
         data.update({k: ("robot", v) for k, v in per_robot.items()})
         data.update({k: ("crossing", np.concatenate(self.cross[k]) if self.cross[k] else np.zeros(0, dt))
                      for k, dt in _CROSS})
         n_cross = data["crossing_robot"][1].size
         ds = xr.Dataset(data, coords={"t": np.concatenate(self.t), "robot": np.arange(setup.n),
                                       "crossing": np.arange(n_cross)}, attrs=attrs)
+        extra = _var_attrs(setup)
         for name, var in ds.variables.items():
-            var.attrs.update(_VAR_ATTRS.get(name, {}))
+            var.attrs.update(extra.get(name, {}))
         return label(ds)
 
 
@@ -122,7 +151,7 @@ class _NetCDFSink:
         rows = max(1, min(2 ** 16 // n, 256))  # chunks of at most 64k values (HDF5 allocates whole chunks)
         self.v = {"t": self.f.create_variable("t", ("t",), np.float64, chunks=(1024,)),
                   "crossing": self.f.create_variable("crossing", ("crossing",), np.int64, chunks=(4096,))}
-        for name, dt in _FIELDS:
+        for name, dt in _fields(setup):
             self.v[name] = self.f.create_variable(name, ("t", "robot"), dt, chunks=(rows, n))
         for name, dt in _CROSS:
             self.v[name] = self.f.create_variable(name, ("crossing",), dt, chunks=(4096,))
@@ -153,9 +182,10 @@ class _NetCDFSink:
         for k, v in per_robot.items():
             self.f.create_variable(k, ("robot",), v.dtype, data=v)
         # The attributes label() gives the in-memory Dataset, written the same way.
+        extra = _var_attrs(setup)
         for name, var in self.f.variables.items():
             for k, val in {**dict(zip(("units", "long_name"), VARIABLES.get(name, ()))),
-                           **_VAR_ATTRS.get(name, {})}.items():
+                           **extra.get(name, {})}.items():
                 var.attrs[k] = val
         for k, val in label(xr.Dataset(attrs=dict(attrs))).attrs.items():
             self.f.attrs[k] = int(val) if isinstance(val, bool) else val
@@ -217,9 +247,17 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
     sink = _MemorySink(setup) if sink is None else sink
     prm, rho, geo, reach, side, max_cells = engine_constants(setup, cell_list)
     work = prm.copy()
-    X = state_rows({k: rb[k] for k in ("phi", "x0", "y0", "theta0")})
-    g, cell_of, cstart, items, K, P1, P2, rep_s, rep_seen, rep_kind, rep_seg, rep_ov = step_scratch(n, max_cells)
+    brain = setup.law
+    X = brain.state_rows({k: rb[k] for k in ("phi", "x0", "y0", "theta0")})
+    g, cell_of, cstart, items, K, P1, P2, rep_s, rep_seen, rep_kind, rep_seg, rep_ov = step_scratch(
+        n, max_cells, X.shape[1])
     rows_cap = max(1, config.SWARM_RECORD_VALUES // n)
+    n_mem = X.shape[1] - N_STATE
+    # Controller path only: its (law, update), the robots' readings, the recorded memory.
+    ctl = None if not brain.controlled else (brain.controller.law, brain.controller.update)
+    rd = np.zeros((n, 1))
+    rec_m = np.empty((rows_cap, n, n_mem))
+    mem_names = [] if not brain.controlled else _memory_names(brain.controller)
     rec_f = np.empty((rows_cap, n, 4))
     rec_i = np.empty((rows_cap, n, 4), np.int64)
     cap = config.SWARM_CROSS_CAP
@@ -235,25 +273,25 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
 
         bar = tqdm(total=setup.steps, unit="step", desc=f"swarm of {n}")
 
-    def emit(steps_recorded, f, i):
-        cols = {"x": f[:, :, 0], "y": f[:, :, 1], "theta": wrap_angles(f[:, :, 2]), "theta_unwrapped": f[:, :, 2],
+    def emit(steps_recorded, f, i, m):
+        cols = {**{name: m[:, :, k] for k, name in enumerate(mem_names)},"x": f[:, :, 0], "y": f[:, :, 1], "theta": wrap_angles(f[:, :, 2]), "theta_unwrapped": f[:, :, 2],
                 "s": f[:, :, 3], "seen": i[:, :, 0].astype(np.int32), "kind": i[:, :, 1].astype(np.int8),
                 "segment": i[:, :, 2].astype(np.int32), "overlaps": i[:, :, 3].astype(np.int32)}
         sink.add_rows(steps_recorded * setup.dt, cols)
 
     counts = np.zeros(n, np.int64)
     try:
-        with _threads(parallel):
+        with _threads(parallel), quiet():
             step = 0
             while step < setup.steps:
                 todo = min(setup.steps - step, rows_cap * every)
                 done, rows = run_chunk(X, step, todo, every, prm, work, rho, geo, setup.ring_length, side, reach,
                                        max_cells, lam, setup.repulsion, g, cell_of, cstart, items, K, P1, P2,
                                        rep_s, rep_seen, rep_kind, rep_seg, rep_ov, rec_f, rec_i,
-                                       cross_n, cross_k, cross_v, cross_d)
+                                       cross_n, cross_k, cross_v, cross_d, ctl, rd, rec_m)
                 if rows:
                     recorded = np.arange(step, step + done)
-                    emit(recorded[recorded % every == 0], rec_f[:rows], rec_i[:rows])
+                    emit(recorded[recorded % every == 0], rec_f[:rows], rec_i[:rows], rec_m[:rows])
                 if cross_n.any():
                     robot = np.repeat(np.arange(n), cross_n)
                     sel = np.arange(cap)[None, :] < cross_n[:, None]
@@ -266,12 +304,14 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
                     bar.update(done)
             if setup.steps % every == 0:
                 sense_all(X, prm, work, rho, geo, setup.ring_length, side, max_cells, g, cell_of, cstart, items,
-                          setup.repulsion, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov, P1)
-                rec_f[0, :, :3] = X
+                          setup.repulsion, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov, P1, ctl, rd,
+                          setup.steps * setup.dt, setup.steps > 0)
+                rec_m[0] = X[:, N_STATE:]
+                rec_f[0, :, :3] = X[:, :N_STATE]
                 rec_f[0, :, 3] = rep_s
                 for c, arr in enumerate((rep_seen, rep_kind, rep_seg, rep_ov)):
                     rec_i[0, :, c] = arr
-                emit(np.array([setup.steps]), rec_f[:1], rec_i[:1])
+                emit(np.array([setup.steps]), rec_f[:1], rec_i[:1], rec_m[:1])
     except BaseException:
         if hasattr(sink, "abort"):
             sink.abort()
@@ -282,9 +322,11 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
     per_robot = {k: np.asarray(rb[k], np.float64) for k in PER_ROBOT}
     per_robot.update(x_final=X[:, 0].copy(), y_final=X[:, 1].copy(), theta_final=wrap_angles(X[:, 2]),
                      crossings=counts)
-    attrs = {"model": "wallchaos swarm (MODEL.md, A swarm)", "control_law": setup.law.name,
+    attrs = {"model": "wallchaos swarm (MODEL.md, A swarm)", **brain.describe(),
              "integrator": "RK4 fixed step, synchronous over the swarm", "neighbour_search":
              "cell list" if cell_list else "all pairs"}
+    attrs.pop("sensors", None)  # a swarm robot has the one exact sensor plus the discs
+    attrs.pop("seed", None)     # the sensors' noise seed (none here); the swarm's seed is setup.attrs()
     attrs.update(setup.wall.describe())
     attrs["wall_json"] = setup.wall.to_json()  # so that figures can redraw any wall, arenas included
     attrs.update(setup.attrs())
@@ -293,8 +335,8 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
 
 def swarm(wall="square", *, n=None, periods=None, radius=None, phi=None, placement=None, x0=None, y0=None,
           theta0=None, v=None, alpha=None, R=None, r=None, dt=None, steps=None, t_max=None, every: int = 1,
-          seed=None, band=None, params=None, repulsion=None, law="linear", section_period=None, out=None,
-          parallel: bool = True, progress: bool = False):
+          seed=None, band=None, params=None, repulsion=None, law="linear", law_params=None, section_period=None,
+          out=None, parallel: bool = True, progress: bool = False):
     """Integrate a swarm of N robots that see the wall and each other (MODEL.md, "A swarm").
 
     Parameters
@@ -329,6 +371,13 @@ def swarm(wall="square", *, n=None, periods=None, radius=None, phi=None, placeme
         CSV with one row per robot and columns among x0, y0, theta0, phi, v, alpha, R, r, radius.
     repulsion : float, optional
         Soft-repulsion stiffness k > 0 (default none: discs may overlap).
+    law : str, ControlLaw or Controller, default "linear"
+        One law for the swarm: a built-in law, a library behaviour's name, a
+        :class:`~wallchaos.model.controllers.Controller` or ``"path/to/file.py:name"``
+        (docs/controllers.md). A controller reads one sensor: the robot's reading
+        min(R, wall, discs); its ``update`` runs once per robot after each step.
+    law_params : dict, optional
+        The controller's parameters by name, each a scalar or a list of n (one per robot).
     section_period : float, optional
         λ of the section lines x = kλ (default the wall's period; none in an arena).
     out : path, optional
@@ -343,7 +392,8 @@ def swarm(wall="square", *, n=None, periods=None, radius=None, phi=None, placeme
         Dimensions (t, robot): ``x``, ``y``, ``theta`` (wrapped), ``theta_unwrapped``,
         ``s``, ``seen`` (robot index, −2 wall, −1 nothing), ``kind``, ``segment``,
         ``overlaps``; coordinates ``t`` (= nΔt), ``robot`` and ``crossing`` (an index),
-        every variable with ``units`` and ``long_name``. Per robot: its parameters, start and final state
+        every variable with ``units`` and ``long_name``; under a controller also each
+        memory slot by its name (``memory_<name>`` where the name is taken). Per robot: its parameters, start and final state
         and number of section crossings. Dimension ``crossing``: ``crossing_robot``,
         ``crossing_k``, ``crossing_t``, ``crossing_y``, ``crossing_theta`` and
         ``direction`` (+1 forward, −1 backward), chunk by chunk in time, robots in order
@@ -352,7 +402,7 @@ def swarm(wall="square", *, n=None, periods=None, radius=None, phi=None, placeme
     path = None if out is None else check_output(out, SWARM_SUFFIXES)
     setup = build_setup(wall, n=n, periods=periods, radius=radius, phi=phi, placement=placement, x0=x0, y0=y0,
                         theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt, steps=steps, t_max=t_max, every=every,
-                        seed=seed, band=band, params=params, repulsion=repulsion, law=law,
+                        seed=seed, band=band, params=params, repulsion=repulsion, law=law, law_params=law_params,
                         section_period=section_period)
     if path is None:
         return run_setup(setup, parallel=parallel, progress=progress)

@@ -17,7 +17,7 @@ import numpy as np
 
 from wallchaos import config
 from wallchaos.integrate.rk4 import resolve_steps
-from wallchaos.model.laws import get_law
+from wallchaos.model.brain import get_brain
 from wallchaos.model.params import DEFAULTS, ParameterError, check_positive, check_steps, parse_phi
 from wallchaos.model.walls import Wall, get_wall
 
@@ -43,7 +43,7 @@ class SwarmSetup:
     dt: float
     steps: int
     every: int
-    law: object
+    law: object               #: the robots' Brain (a built-in law, or one controller for the swarm)
     repulsion: float          #: soft-repulsion stiffness k (0: none)
     section_period: float     #: λ of the section lines x = kλ (0: no section)
     placement: str
@@ -186,10 +186,12 @@ def _place(wall, placement, n, L, given, rng, band):
 def build_setup(wall="square", *, n=None, periods=None, radius=None, phi=None, placement=None,
                 x0=None, y0=None, theta0=None, v=None, alpha=None, R=None, r=None, dt=None,
                 steps=None, t_max=None, every=1, seed=None, band=None, params=None,
-                repulsion=None, law="linear", section_period=None) -> SwarmSetup:
+                repulsion=None, law="linear", law_params=None, section_period=None) -> SwarmSetup:
     """Validate everything a swarm run needs (see :func:`wallchaos.swarm.swarm`)."""
     wall = get_wall(wall)
-    law = get_law(law)
+    # One law or controller for the swarm, read by MODEL.md's one exact sensor plus the discs
+    # (get_brain refuses a controller that reads another number of sensors).
+    law = get_brain(law, law_params=law_params)
     given = dict(phi=phi, v=v, alpha=alpha, R=R, r=r, radius=radius, x0=x0, y0=y0, theta0=theta0)
     if params is not None:
         table = _read_csv(params)
@@ -267,6 +269,10 @@ def build_setup(wall="square", *, n=None, periods=None, radius=None, phi=None, p
             i = int(np.flatnonzero(out)[0])
             raise ParameterError(f"x0, y0: robot {i} at ({xs[i]:g}, {ys[i]:g}) is outside arena '{wall.name}'; "
                                  f"every robot must start inside the polygon")
+    for name, value in law.params().items():
+        if value.size not in (1, n):
+            raise ParameterError(f"law parameter {name} must be one value or a list of n = {n} values, "
+                                 f"got {value.size}")
     robots["x0"] = np.asarray(xs, np.float64)
     robots["y0"] = np.asarray(ys, np.float64)
     if section_period is not None:

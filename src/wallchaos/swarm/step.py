@@ -34,10 +34,11 @@ from numba import prange
 from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import NO_CROSSING, crossing_point, section_cell
+from wallchaos.integrate.rk4 import call_update
 from wallchaos.model.discs import disc_kernel
-from wallchaos.model.dynamics import rhs_kernel
+from wallchaos.model.dynamics import controlled_motion, rhs_kernel
 from wallchaos.model.rows import N_STATE, P_COSPHI, P_DT, P_PHI, P_R, P_SINPHI, S_THETA, S_X, S_Y
-from wallchaos.model.sensor import NONE
+from wallchaos.model.sensor import NONE, sensor_kernel
 from wallchaos.swarm.cells import GRID_SIZE, build_cells
 
 __all__ = ["SEEN_NONE", "SEEN_WALL", "run_chunk", "sense_all", "step_scratch"]
@@ -59,8 +60,15 @@ def _fixed(v):
 
 @njit(_nrt=False, inline="always")
 def _eval_robot(i, pos, prm, work, rho, geo, g, cell_of, cstart, items, stiff, out_k, stage,
-                rep_s, rep_seen, rep_kind, rep_seg, rep_ov):
-    """Derivatives of robot i at positions ``pos`` into ``out_k[stage, i]``; at stage 0 also its report."""
+                rep_s, rep_seen, rep_kind, rep_seg, rep_ov, ctl, rd, t, upd):
+    """Derivatives of robot i at positions ``pos`` into ``out_k[stage, i]``; at stage 0 also its report.
+
+    ``ctl`` None: the built-in numbered law (:func:`rhs_kernel`, compiled as before
+    controllers existed). Otherwise ``ctl`` = (law, update) of a controller, ``rd`` the
+    robots' readings rows, ``t`` the stage's time; with ``upd`` (stage 0 of a step after
+    the first) the controller's update for the previous step is called first, with the
+    readings at this state, as the single robot's step calls it when it reaches a state.
+    """
     x = pos[i, S_X]
     y = pos[i, S_Y]
     th = pos[i, S_THETA]
@@ -142,7 +150,17 @@ def _eval_robot(i, pos, prm, work, rho, geo, g, cell_of, cstart, items, stiff, o
     w = work[i]
     w[P_R] = best  # the discs' reading becomes the wall sensor's range: s = min(best, wall)
     ds = out_k[stage, i]
-    rep = rhs_kernel(pos[i], w, geo, ds)
+    if ctl is None:
+        rep = rhs_kernel(pos[i], w, geo, ds)
+    else:
+        s = pos[i]
+        rep = sensor_kernel(x, y, hx, hy, cphi, sphi, full, best, geo)
+        ri = rd[i]
+        ri[0] = rep[0]
+        if upd:
+            call_update(ctl[1], t, s, ri, p)
+        # The law sees the robot's own parameter row (its P_R is R, not the discs' reading).
+        controlled_motion(t, s, p, ds, ctl[0], ri, hx, hy)
     if stiff > 0.0:
         ds[S_X] += fx / _SCALE
         ds[S_Y] += fy / _SCALE
@@ -174,21 +192,22 @@ _BLOCK = 64
 
 @njit(_nrt=False)
 def _stage_block(lo, hi, stage, src, dst, a, X, prm, work, rho, geo, g, cell_of, cstart, items, stiff, K,
-                 rep_s, rep_seen, rep_kind, rep_seg, rep_ov):
+                 rep_s, rep_seen, rep_kind, rep_seg, rep_ov, ctl=None, rd=None, t=0.0, upd=False):
     """Stage ``stage`` for robots lo..hi−1 at positions src; their next-stage positions into dst."""
     for i in range(lo, hi):
         _eval_robot(i, src, prm, work, rho, geo, g, cell_of, cstart, items, stiff, K, stage,
-                    rep_s, rep_seen, rep_kind, rep_seg, rep_ov)
-        for c in range(N_STATE):
+                    rep_s, rep_seen, rep_kind, rep_seg, rep_ov, ctl, rd, t, upd)
+        for c in range(X.shape[1]):
             dst[i, c] = X[i, c] + a * K[stage, i, c]
 
 
 @njit(_nrt=False)
 def _last_block(lo, hi, src, X, prm, work, rho, geo, g, cell_of, cstart, items, stiff, K,
                 rep_s, rep_seen, rep_kind, rep_seg, rep_ov, step, record, row, lam, rec_f, rec_i,
-                cross_n, cross_k, cross_v, cross_d):
+                cross_n, cross_k, cross_v, cross_d, ctl=None, rd=None, rec_m=None):
     """Stage 4 for robots lo..hi−1, then the RK4 combination, recording and section crossings.
 
+    Under a controller each recorded row of ``rec_m`` gets the robots' memory slots.
     Returns how many of these robots filled their crossing buffer.
     """
     dt = prm[0, P_DT]
@@ -197,12 +216,16 @@ def _last_block(lo, hi, src, X, prm, work, rho, geo, g, cell_of, cstart, items, 
     full = 0
     for i in range(lo, hi):
         _eval_robot(i, src, prm, work, rho, geo, g, cell_of, cstart, items, stiff, K, 3,
-                    rep_s, rep_seen, rep_kind, rep_seg, rep_ov)
+                    rep_s, rep_seen, rep_kind, rep_seg, rep_ov, ctl, rd, (step + 1) * dt, False)
         x = X[i, S_X]
         y = X[i, S_Y]
         th = X[i, S_THETA]
+        if ctl is not None:
+            if record:
+                for c in range(N_STATE, X.shape[1]):
+                    rec_m[row, i, c - N_STATE] = X[i, c]
         # rk4_step's combination, slot by slot in the same order (bit for bit)
-        for c in range(N_STATE):
+        for c in range(X.shape[1]):
             X[i, c] = X[i, c] + h6 * (K[0, i, c] + 2.0 * K[1, i, c] + 2.0 * K[2, i, c] + K[3, i, c])
         x1 = X[i, S_X]
         y1 = X[i, S_Y]
@@ -234,25 +257,31 @@ def _last_block(lo, hi, src, X, prm, work, rho, geo, g, cell_of, cstart, items, 
 
 @njit(parallel=True)
 def sense_all(X, prm, work, rho, geo, L, C, max_cells, g, cell_of, cstart, items, stiff, K,
-              rep_s, rep_seen, rep_kind, rep_seg, rep_ov, scratch):
-    """Stage-0 derivatives and reports of every robot at positions X (builds the cell list)."""
+              rep_s, rep_seen, rep_kind, rep_seg, rep_ov, scratch, ctl=None, rd=None, t=0.0, upd=False):
+    """Stage-0 derivatives and reports of every robot at positions X (builds the cell list).
+
+    Under a controller with ``upd``, each robot's update for the step that reached X runs first.
+    """
     build_cells(X, L, C, max_cells, g, cell_of, cstart, items)
     n = X.shape[0]
     for b in prange((n + _BLOCK - 1) // _BLOCK):
         _stage_block(b * _BLOCK, min(n, (b + 1) * _BLOCK), 0, X, scratch, 0.0, X, prm, work, rho, geo, g,
-                     cell_of, cstart, items, stiff, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov)
+                     cell_of, cstart, items, stiff, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov, ctl, rd, t, upd)
 
 
 @njit(parallel=True)
 def run_chunk(X, n0, n_steps, every, prm, work, rho, geo, L, C, reach, max_cells, lam, stiff,
               g, cell_of, cstart, items, K, P1, P2, rep_s, rep_seen, rep_kind, rep_seg, rep_ov,
-              rec_f, rec_i, cross_n, cross_k, cross_v, cross_d):
-    """Advance the swarm X (N × N_STATE state rows, θ unwrapped) from step n0 by up to n_steps steps.
+              rec_f, rec_i, cross_n, cross_k, cross_v, cross_d, ctl=None, rd=None, rec_m=None):
+    """Advance the swarm X (N state rows: x, y, θ unwrapped, then any controller memory) from step n0 by up to n_steps steps.
 
     Records every state n with n % every == 0 before stepping from it: rows of ``rec_f``
     (x, y, θ, s) and ``rec_i`` (seen, kind, segment, overlaps). Section crossings go to
     ``cross_*`` per robot (``lam`` = 0: none). Stops early when a robot's crossing buffer
     is full. Returns (steps done, rows recorded).
+
+    ``ctl`` = (law, update) runs a controller (readings rows ``rd``, memory into ``rec_m``);
+    None compiles the built-in law's step, unchanged.
     """
     n = X.shape[0]
     nb = (n + _BLOCK - 1) // _BLOCK
@@ -269,6 +298,9 @@ def run_chunk(X, n0, n_steps, every, prm, work, rho, geo, L, C, reach, max_cells
         step = n0 + done
         build_cells(X, L, C, max_cells, g, cell_of, cstart, items)
         record = step % every == 0
+        upd = step > 0
+        t0 = step * dt
+        th = t0 + h2
         # Stage s reads the positions of stage s and writes each robot's position for stage
         # s + 1 into the other buffer (X → P1 → P2 → P1), so one parallel pass per stage
         # suffices; the last pass combines the stages, moves X and records.
@@ -276,25 +308,28 @@ def run_chunk(X, n0, n_steps, every, prm, work, rho, geo, L, C, reach, max_cells
             src = X if stage == 0 else (P2 if stage == 2 else P1)
             dst = P2 if stage == 1 else P1
             a = h2 if stage < 2 else dt
+            ts = t0 if stage == 0 else th
             _widen(stage, stiff, reach, X, src, L, max_cells, g, cell_of, cstart, items)
             if serial:
                 _stage_block(0, n, stage, src, dst, a, X, prm, work, rho, geo, g, cell_of, cstart, items, stiff,
-                             K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov)
+                             K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov, ctl, rd, ts, upd and stage == 0)
                 continue
             for b in prange(nb):
                 _stage_block(b * _BLOCK, min(n, (b + 1) * _BLOCK), stage, src, dst, a, X, prm, work, rho, geo,
-                             g, cell_of, cstart, items, stiff, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov)
+                             g, cell_of, cstart, items, stiff, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov,
+                             ctl, rd, ts, upd and stage == 0)
         _widen(3, stiff, reach, X, P1, L, max_cells, g, cell_of, cstart, items)
         full = 0
         if serial:
             full = _last_block(0, n, P1, X, prm, work, rho, geo, g, cell_of, cstart, items, stiff, K, rep_s,
                                rep_seen, rep_kind, rep_seg, rep_ov, step, record, rows, lam, rec_f, rec_i,
-                               cross_n, cross_k, cross_v, cross_d)
+                               cross_n, cross_k, cross_v, cross_d, ctl, rd, rec_m)
         else:
             for b in prange(nb):
                 full += _last_block(b * _BLOCK, min(n, (b + 1) * _BLOCK), P1, X, prm, work, rho, geo, g, cell_of,
                                     cstart, items, stiff, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov, step,
-                                    record, rows, lam, rec_f, rec_i, cross_n, cross_k, cross_v, cross_d)
+                                    record, rows, lam, rec_f, rec_i, cross_n, cross_k, cross_v, cross_d,
+                                    ctl, rd, rec_m)
         if record:
             rows += 1
         done += 1
@@ -313,9 +348,9 @@ def _widen(stage, stiff, reach, X, src, L, max_cells, g, cell_of, cstart, items)
 
 
 @njit
-def step_scratch(n, max_cells):
+def step_scratch(n, max_cells, width=N_STATE):
     """The scratch a step of n robots rebuilds every step, in run_chunk's argument order:
     ``(g, cell_of, cstart, items, K, P1, P2, rep_s, rep_seen, rep_kind, rep_seg, rep_ov)``."""
     return (np.zeros(GRID_SIZE), np.empty(n, np.int64), np.empty(max_cells + 1, np.int64), np.empty(n, np.int64),
-            np.empty((4, n, N_STATE)), np.empty((n, N_STATE)), np.empty((n, N_STATE)), np.empty(n),
+            np.empty((4, n, width)), np.empty((n, width)), np.empty((n, width)), np.empty(n),
             np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64))
