@@ -33,9 +33,9 @@ def test_one_robot_is_the_single_robot_controller_path(law, law_params, memory, 
     assert np.array_equal(ds["t"].values, ref["t"].values)
     for k in ("x", "y", "theta", "theta_unwrapped", "s", "segment") + memory:
         assert np.array_equal(ds[k].values[:, 0], ref[k].values), k
-    assert ds[memory[0]].dims == ("t", "robot") if memory else True
+    assert all(ds[k].dims == ("t", "robot") for k in memory)
     assert ds.attrs["controller"] == ref.attrs["controller"] and ds.attrs["law_params"] == ref.attrs["law_params"]
-    assert float(ds["x_final"][0]) == float(ref["x"][-1]) or every != 1
+    assert float(ds["x_final"][0]) == float(ref["x"][-1])  # 1200 steps: the last state is on every grid
 
 
 def test_robots_out_of_range_are_single_robots_with_their_own_parameters():
