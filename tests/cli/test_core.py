@@ -70,7 +70,7 @@ def test_wall_file_from_cli(tmp_path):
     (["--phi", "1", "--y0", "inf"], "y0 must be a finite number, got inf"),
     (["--phi", "1", "--wall", "hexagon"], "unknown wall 'hexagon'"),
     (["--phi", "1", "--amplitude", "0"], "amplitude must be > 0"),
-    (["--phi", "1", "--law", "pid"], "unknown control law 'pid'"),
+    (["--phi", "1", "--law", "no_such_law"], "unknown control law 'no_such_law'"),
 ])
 def test_bad_input_exits_nonzero_and_writes_nothing(tmp_path, capsys, args, message):
     out = tmp_path / "out.csv"

@@ -161,7 +161,7 @@ def test_t_max_and_steps():
 
 @pytest.mark.parametrize("kw, pattern", [
     (dict(phi=0), "phi must be in"), (dict(phi=1, y0=np.nan), "y0 must be a finite number"),
-    (dict(phi=1, r=5), r"r must be in \[0, R\]"), (dict(phi=1, law="pid"), "unknown control law 'pid'"),
+    (dict(phi=1, r=5), r"r must be in \[0, R\]"), (dict(phi=1, law="no_such_law"), "unknown control law 'no_such_law'"),
 ])
 def test_simulate_rejects_bad_input(kw, pattern):
     with pytest.raises(ParameterError, match=pattern):

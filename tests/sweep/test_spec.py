@@ -68,7 +68,7 @@ BAD = [
     (edit({'type = "sawtooth"': 'type = "square"\nn = 8'}), "walls[0].n: only the sine wall"),
     (edit({'type = "sawtooth"': 'type = "flat"\namplitude = 1.0'}), "walls[0].amplitude: the flat wall has no"),
     (edit({'type = "sawtooth"': 'type = "sine"\nn = 0'}), "walls[0].n: must be an integer >= 1"),
-    (edit(add_top='law = "pid"\n'), "law: unknown control law 'pid'"),
+    (edit(add_top='law = "no_such_law"\n'), "law: unknown control law 'no_such_law'"),
     (edit(add_top='method = "euler"\n'), "method must be one of rk4, events, got 'euler'"),
     (edit(add_top='method = 4\n'), "method: must be rk4 or events, got 4"),
     (edit(add_top='method = "events"\nlaw = "bang_bang"\n'), "method 'events' needs a law smooth in s"),
