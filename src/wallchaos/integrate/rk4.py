@@ -378,9 +378,10 @@ _BYTES_PER_STATE = 10 * 8 + 4 * 8 + 1
 def _available_memory() -> int:
     """Bytes of memory the system can give now (MemAvailable), or its total as a fallback."""
     try:
-        for line in open("/proc/meminfo"):
-            if line.startswith("MemAvailable:"):
-                return int(line.split()[1]) * 1024
+        with open("/proc/meminfo") as f:  # closed at once: no ResourceWarning per simulate()
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
     except OSError:
         pass
     try:
