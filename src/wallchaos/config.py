@@ -275,13 +275,17 @@ SWARM_RAY_SLACK = 4e-15
 # --- Hybrid runs: real and virtual robots over MQTT (wallchaos.hybrid, docs/hybrid.md) ----
 
 #: Version of the JSON payloads; a message with any other "schema" is rejected.
-HYBRID_SCHEMA = 1
+#: 2: the batched topics (``batch/pose``, ``batch/scan``, ``batch/live``) and ``batch`` in ``register``.
+HYBRID_SCHEMA = 2
 
 #: Topic prefix: every topic of a run is <prefix>/<run>/...
 HYBRID_PREFIX = "wallchaos"
 
 #: Largest accepted payload in bytes (a pose is ~150): anything bigger is rejected unread.
 HYBRID_MAX_PAYLOAD = 4096
+#: A batched message (poses or heartbeats of many robots) may add this many bytes per real
+#: robot of the run (a pose entry is ~60) to HYBRID_MAX_PAYLOAD.
+HYBRID_BATCH_BYTES = 256
 
 #: Largest |x|, |y| (m) and |θ| (rad) a pose may report; beyond it the pose is out of range.
 HYBRID_POSE_BOUND = 1.0e6
@@ -306,6 +310,13 @@ HYBRID_REJECT_LOG = 1000
 #: Where a real robot with no pose yet (or ever) is parked: this far below the wall's lowest
 #: point, out of every sensor's range, not moving.
 HYBRID_PARK_DEPTH = 1.0e3
+
+#: A record written to a file is streamed: at most this many (tick, robot) values of each
+#: variable (and as many messages and events) are held in memory before a chunk is appended.
+HYBRID_RECORD_CHUNK = 2 ** 16
+
+#: Ticks whose clock time the bridge keeps to measure a late pose's latency (older: NaN).
+HYBRID_CLOCKS_KEPT = 4096
 
 # --- Chaos control (wallchaos.control) ---------------------------------------------------
 

@@ -31,7 +31,7 @@ from wallchaos.hybrid import (
 )
 from wallchaos.hybrid.core import LIVE, LOST, STALE
 from wallchaos.hybrid.loop import EVENTS
-from wallchaos.hybrid.schema import REASONS, Topics, encode
+from wallchaos.hybrid.schema import REASONS, SCHEMA, Topics, encode
 from wallchaos.model.params import ParameterError
 
 pytestmark = pytest.mark.timeout(120)
@@ -118,6 +118,55 @@ def test_lockstep_over_mqtt_equals_pure_simulation_and_replay_bit_for_bit(broker
     _same(ds, again, SIMULATED)
 
 
+PID = {"kp": [0.8, 1.0, 1.2, 1.4, 0.9, 1.3], "ki": 0.3}
+
+
+def _bad_batches(address, run):
+    """Bad batch/pose messages; none carries a good entry. Returns the expected count of each reason."""
+    import paho.mqtt.client as mqtt
+
+    def pose(**kw):
+        msg = {"schema": SCHEMA, "type": "pose", "tick": 0, "stamp": 0.0, "id": ["a"], "x": [1.0], "y": [-2.0],
+               "theta": [0.0], **kw}
+        return json.dumps(msg).encode()
+
+    msgs = [b"[1]", pose(id=["zz", "a"], x=[1.0, math.nan], y=[0.0, 0.0], theta=[0.0, 0.0]),
+            pose(tick=10 ** 6, id=["a", "b"], x=[1.0, 2.0], y=[0.0, 0.0], theta=[0.0, 0.0]),
+            b" " * (4096 + 256 * 2 + 1), pose(schema=SCHEMA + 1), pose(id=["a"], x=[]),
+            json.dumps({"schema": SCHEMA, "type": "live", "id": ["nobody"], "alive": False}).encode()]
+    c = mqtt.Client(mqtt.CallbackAPIVersion.VERSION2, client_id="batch-fuzzer")
+    host, port = address.split(":")
+    c.connect(host, int(port))
+    c.loop_start()
+    t = Topics(run)
+    for info in [c.publish(t.batch("live" if b'"live"' in m else "pose"), m, qos=1) for m in msgs]:
+        info.wait_for_publish(10)
+    c.disconnect()
+    c.loop_stop()
+    return {"malformed": 2, "unknown_robot": 2, "non_finite": 1, "out_of_range": 2, "oversized": 1, "schema": 1}
+
+
+def test_batched_gateway_with_a_controller_equals_pure_simulation_and_replay(broker, tmp_path):
+    """One connection for both robots (batch/pose in, batch/scan out), a PID controller with per-robot gains."""
+    stop = _emulators(broker.address, ["a", "b"], "gw", batch=True)
+    sent = {}
+    try:
+        ds = hybrid(broker.address, **RUN, real="a,b", steps=150, timeout=5.0, run="gw", law="pid", law_params=PID,
+                    out=tmp_path / "gw.nc",
+                    on_tick=lambda n: sent.update(_bad_batches(broker.address, "gw")) if n == 2 else None)
+    finally:
+        stop.set()
+    assert (ds["status"].values[:, 4:] == LIVE).all() and ds.sizes["message"] == 300
+    got = {k: v for k, v in zip(REASONS, ds["rejected"].values.tolist()) if v}
+    assert got == sent
+    local = _local(build_hybrid(**RUN, real="a,b", steps=150, law="pid", law_params=PID))
+    _same(ds, local, SIMULATED + ("status", "q", "z"))
+    assert (ds["q"].values[-1] != 0).all() and (ds["seen"].values[:, 4:] >= 0).any()
+    again, bad = replay_file(tmp_path / "gw.nc")
+    assert bad == []
+    ds.close()
+
+
 def test_killed_emulator_is_lost_after_the_timeout_and_the_run_goes_on(broker):
     stop = _emulators(broker.address, ["a"], "kill")
     x0, y0, th0 = STARTS["b"]
@@ -187,12 +236,12 @@ def _fuzz(address, run):
     msgs += [("a", "pose", json.dumps({**good, "tick": 10 ** 9}).encode(), "out_of_range"),
              ("a", "pose", json.dumps({**good, "tick": -1}).encode(), "out_of_range"),
              ("a", "pose", json.dumps({**good, "tick": 1.5}).encode(), "malformed"),
-             ("a", "pose", json.dumps({**good, "schema": 2}).encode(), "schema"),
+             ("a", "pose", json.dumps({**good, "schema": SCHEMA - 1}).encode(), "schema"),
              ("a", "pose", json.dumps({**good, "id": "b"}).encode(), "malformed"),
              ("a", "pose", json.dumps({**good, "type": "cmd"}).encode(), "malformed"),
              ("a", "pose", b"[1, 2, 3]", "malformed"), ("a", "pose", b"", "malformed"),
              ("a", "pose", b"{" * 5000, "oversized"), ("a", "pose", b" " * 5000, "oversized"),
-             ("a", "live", json.dumps({"schema": 1, "type": "live", "id": "a", "alive": "no"}).encode(), "malformed"),
+             ("a", "live", json.dumps({"schema": SCHEMA, "type": "live", "id": "a", "alive": "no"}).encode(), "malformed"),
              ("zz", "pose", json.dumps({**good, "id": "zz"}).encode(), "unknown_robot"),
              ("v0", "register", encode("register", id="v0"), "unknown_robot"),
              ("c", "pose", json.dumps({**good, "id": "c"}).encode(), "unregistered")]

@@ -67,7 +67,13 @@ def register(sub) -> None:
     g.add_argument("--radius", type=float, default=None, help="body radius ρ >= 0 of every robot (default 0.25)")
     g.add_argument("--placement", default=None, help="virtual robots' placement: even, random or explicit")
     g.add_argument("--seed", type=int, default=None, help="seed for random placement")
-    add_robot_options(p, method=False, controller=False)  # the swarm engine: fixed-step RK4, built-in laws
+    add_robot_options(p, method=False, controller=False)  # the swarm engine: fixed-step RK4, one law
+    g.add_argument("--controller", default=None, metavar="FILE.py:NAME",
+                   help="one controller for every robot, virtual and real, 'path/to/file.py:name' or "
+                        "'package.module:name' (instead of --law; docs/controllers.md)")
+    g.add_argument("--law-param", action="append", default=[], metavar="NAME=VALUE",
+                   help="a parameter of the controller: one value, or a comma-separated list of one per robot "
+                        "(virtual robots first, then the real ones in --real's order); repeat for several")
     g.add_argument("--x0", default=None, help="virtual robots' starting x (one value or a list)")
     g.add_argument("--y0", default=None, help="virtual robots' starting y")
     g.add_argument("--theta0", default=None, help="virtual robots' starting θ")
@@ -103,6 +109,8 @@ def register(sub) -> None:
     e.add_argument("--clock-skew", type=float, default=0.0, help="s added to the robot's stamps")
     e.add_argument("--seed", type=int, default=None, help="seed of the drops, jitter and noise")
     e.add_argument("--max-time", type=float, default=None, help="exit after this many seconds")
+    e.add_argument("--batch", action="store_true",
+                   help="one connection for all ids (a gateway): batched poses, scans and commands (batch/* topics)")
     e.set_defaults(func=_emulate)
 
     r = add_command(sub, "replay", "re-run a hybrid record in pure simulation and compare it bit for bit",
@@ -119,8 +127,17 @@ def _hybrid(a) -> int:
     from wallchaos.hybrid import hybrid
 
     kw = {k: (None if getattr(a, k) is None else _floats(k, getattr(a, k))) for k in ("x0", "y0", "theta0")}
+    if a.controller is not None and a.law != "linear":
+        raise ParameterError(f"give --law or --controller, not both (got --law {a.law} --controller {a.controller})")
+    law_params = {}
+    for item in a.law_param:
+        name, eq, value = (q.strip() for q in item.partition("="))
+        if not eq or not name:
+            raise ParameterError(f"--law-param {item!r}: expected NAME=VALUE")
+        law_params[name] = _floats(f"law-param {name}", value)
     ds = hybrid(_broker(a), wall_from_args(a), phi=a.phi, virtual=a.virtual, real=a.real, periods=a.periods,
-                mode=a.mode, v=a.v, alpha=a.alpha, R=a.R, r=a.r, dt=a.dt, law=a.law, radius=a.radius,
+                mode=a.mode, v=a.v, alpha=a.alpha, R=a.R, r=a.r, dt=a.dt, law=a.controller or a.law,
+                law_params=law_params or None, radius=a.radius,
                 placement=a.placement, seed=a.seed, pace=a.pace, timeout=a.timeout, lost_after=a.lost_after, run=a.run,
                 register_timeout=a.register_timeout, out=a.out, progress=a.progress, **kw, **time_kwargs(a))
     lat = ds["latency"].values
@@ -138,7 +155,8 @@ def _emulate(a) -> int:
     ids = [q.strip() for q in a.id.split(",") if q.strip()]
     counts = emulate(_broker(a), ids, run=a.run, x0=_floats("x0", a.x0), y0=_floats("y0", a.y0),
                      theta0=_floats("theta0", a.theta0), latency=a.latency, jitter=a.jitter, drop=a.drop,
-                     pose_noise=a.pose_noise, clock_skew=a.clock_skew, seed=a.seed, max_time=a.max_time)
+                     pose_noise=a.pose_noise, clock_skew=a.clock_skew, seed=a.seed, max_time=a.max_time,
+                     batch=a.batch)
     for rid, c in counts.items():
         print(f"emulate-robot {rid}: {c['clocks']} clocks, {c['poses']} poses, {c['cmds']} commands")
     return 0

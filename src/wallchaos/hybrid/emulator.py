@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from wallchaos import config
-from wallchaos.hybrid.schema import Topics, check_robot_id, encode
+from wallchaos.hybrid.schema import BATCH_QOS, QOS, SCHEMA, Topics, check_robot_id, encode
 from wallchaos.model.params import ParameterError, check_finite
 
 __all__ = ["EmulatedRobot", "advance", "emulate"]
@@ -62,8 +62,8 @@ class EmulatedRobot:
     def live(self, alive: bool = True) -> bytes:
         return encode("live", id=self.id, alive=alive, stamp=self.now() + self.skew)
 
-    def on_clock(self, msg: dict):
-        """The pose answering clock ``msg`` (None: dropped, or a clock from the past)."""
+    def answer(self, msg: dict):
+        """The reported pose (tick, stamp, x, y, θ) answering clock ``msg``; None: dropped, or a clock from the past."""
         with self.lock:
             tick, dt = int(msg["tick"]), float(msg["dt"])
             if tick in self.answered:
@@ -83,15 +83,29 @@ class EmulatedRobot:
             if self.noise:
                 dx, dy, dth = self.rng.normal(0.0, self.noise, 3)
                 x, y, th = x + dx, y + dy, th + dth
-            out = encode("pose", id=self.id, tick=tick, stamp=self.now() + self.skew, x=x, y=y, theta=th)
+            out = (tick, float(self.now() + self.skew), float(x), float(y), float(th))
             self.answered = {tick: out}
             return out
 
+    def on_clock(self, msg: dict):
+        """The pose payload answering clock ``msg`` (None: dropped, or a clock from the past)."""
+        got = self.answer(msg)
+        if got is None:
+            return None
+        tick, stamp, x, y, th = got
+        return encode("pose", id=self.id, tick=tick, stamp=stamp, x=x, y=y, theta=th)
+
+    def set_cmd(self, tick: int, omega, v, dt: float):
+        """Drive (ω, v) from tick ``tick`` on (a command for a past tick, or None, is ignored)."""
+        if omega is None or v is None:
+            return
+        with self.lock:
+            if tick >= self.tick:
+                self.cmds[int(tick)] = (float(omega), float(v), float(dt))
+
     def on_cmd(self, payload: bytes):
         msg = json.loads(payload)
-        with self.lock:
-            if msg.get("tick", -1) >= self.tick:
-                self.cmds[int(msg["tick"])] = (float(msg["omega"]), float(msg["v"]), float(msg["dt"]))
+        self.set_cmd(msg.get("tick", -1), msg.get("omega"), msg.get("v"), msg.get("dt"))
 
 
 class _Later:
@@ -133,14 +147,15 @@ class _Later:
 def emulate(broker, ids, *, run: str = "run", x0=0.0, y0=-2.0, theta0=0.0, latency: float = 0.0,
             jitter: float = 0.0, drop: float = 0.0, pose_noise: float = 0.0, clock_skew: float = 0.0,
             seed=None, stop: threading.Event | None = None, max_time: float | None = None,
-            ready: threading.Event | None = None) -> dict:
+            ready: threading.Event | None = None, batch: bool = False) -> dict:
     """Emulate robots ``ids`` (one MQTT connection each) until the bridge finishes, ``stop`` or ``max_time``.
 
     ``x0, y0, theta0``: one value or one per robot. Returns per-robot counts of the
-    clocks answered and commands received.
+    clocks answered and commands received. ``batch``: one connection for all of them
+    instead (a gateway): one ``batch/pose`` message answers each clock for every robot
+    not dropped, and the scans and commands come in the bridge's one ``batch/scan``.
     """
     from wallchaos.hybrid.mqtt import connect, make_client, status_of
-    from wallchaos.hybrid.schema import QOS
 
     ids = [check_robot_id(q) for q in ids]
     if not ids:
@@ -158,9 +173,12 @@ def emulate(broker, ids, *, run: str = "run", x0=0.0, y0=-2.0, theta0=0.0, laten
     counts = {rid: {"clocks": 0, "poses": 0, "cmds": 0} for rid in ids}
     finished = threading.Event()
     clients = []
-    for k, rid in enumerate(ids):
-        robot = EmulatedRobot(rid, starts[0][k], starts[1][k], starts[2][k], drop=drop, pose_noise=pose_noise,
-                              clock_skew=clock_skew, seed=seeds[k])
+    robots = [EmulatedRobot(rid, starts[0][k], starts[1][k], starts[2][k], drop=drop, pose_noise=pose_noise,
+                            clock_skew=clock_skew, seed=seeds[k]) for k, rid in enumerate(ids)]
+    if batch:
+        clients.append((_gateway(broker, robots, topics, counts, finished, later, latency, jitter, jit), None))
+    for k, rid in enumerate(ids if not batch else ()):
+        robot = robots[k]
         c = make_client(broker, f"wallchaos-robot-{run}-{rid}",
                         will=(topics.robot(rid, "live"), encode("live", id=rid, alive=False), 1, False))
         seen_running = threading.Event()
@@ -212,7 +230,10 @@ def emulate(broker, ids, *, run: str = "run", x0=0.0, y0=-2.0, theta0=0.0, laten
             if time.monotonic() >= next_beat:
                 next_beat += config.HYBRID_HEARTBEAT
                 for c, robot in clients:
-                    c.publish(topics.robot(robot.id, "live"), robot.live(), qos=qos["live"])
+                    if robot is None:  # the gateway: one heartbeat for all its robots
+                        c.publish(topics.batch("live"), _batch_live(ids, True), qos=BATCH_QOS["live"])
+                    else:
+                        c.publish(topics.robot(robot.id, "live"), robot.live(), qos=qos["live"])
     finally:
         if later is not None:
             later.stop()
@@ -220,3 +241,75 @@ def emulate(broker, ids, *, run: str = "run", x0=0.0, y0=-2.0, theta0=0.0, laten
             c.disconnect()
             c.loop_stop()
     return counts
+
+
+def _batch_live(ids, alive: bool) -> bytes:
+    return encode("live", id=list(ids), alive=alive)
+
+
+def _gateway(broker, robots, topics: Topics, counts, finished, later, latency, jitter, jit):
+    """One MQTT connection speaking for ``robots``: batched poses in, batched scans and commands out."""
+    from wallchaos.hybrid.mqtt import connect, make_client, status_of
+
+    ids = [r.id for r in robots]
+    mine = {r.id: r for r in robots}
+    pose_topic = topics.batch("pose")
+    c = make_client(broker, f"wallchaos-gateway-{topics.run}-{ids[0]}",
+                    will=(topics.batch("live"), _batch_live(ids, False), BATCH_QOS["live"], False))
+    seen_running = threading.Event()
+    head = f'{{"schema":{SCHEMA},"type":"pose","tick":'
+
+    def register(client):
+        for r in robots:
+            client.publish(topics.robot(r.id, "register"),
+                           encode("register", id=r.id, stamp=r.now() + r.skew, batch=True), qos=QOS["register"])
+
+    def on_connect(client, userdata, flags, reason_code, properties):
+        if reason_code.is_failure:
+            return
+        client.subscribe([(topics.clock, QOS["clock"]), (topics.batch("scan"), BATCH_QOS["scan"]),
+                          (topics.status, 1)])
+        register(client)
+
+    def on_message(client, userdata, msg):
+        if msg.topic == topics.clock:
+            clock = json.loads(msg.payload)
+            got = []
+            for r in robots:
+                counts[r.id]["clocks"] += 1
+                a = r.answer(clock)
+                if a is not None:
+                    counts[r.id]["poses"] += 1
+                    got.append((r.id, a))
+            if not got:
+                return
+            # One tracker frame: one tick and one stamp (the first robot's clock) for all.
+            tick, stamp = got[0][1][0], got[0][1][1]
+            out = (f'{head}{tick},"stamp":{stamp!r},"id":{json.dumps([g[0] for g in got], separators=(",", ":"))}'
+                   f',"x":[{",".join(repr(g[1][2]) for g in got)}],"y":[{",".join(repr(g[1][3]) for g in got)}]'
+                   f',"theta":[{",".join(repr(g[1][4]) for g in got)}]}}').encode()
+            if later is None:
+                client.publish(pose_topic, out, qos=BATCH_QOS["pose"])
+            else:
+                later.put(time.monotonic() + latency + jitter * jit.random(), client, pose_topic, out,
+                          BATCH_QOS["pose"])
+        elif msg.topic == topics.status:
+            state = status_of(msg.payload)
+            if state == "running":
+                seen_running.set()
+                register(client)
+            elif state == "finished" and seen_running.is_set():
+                finished.set()
+        else:
+            m = json.loads(msg.payload)
+            tick, dt = m["tick"], m["dt"]
+            for rid, om, v in zip(m["id"], m["omega"], m["v"]):
+                r = mine.get(rid)
+                if r is not None and om is not None:
+                    counts[rid]["cmds"] += 1
+                    r.set_cmd(tick, om, v, dt)
+
+    c.on_connect = on_connect
+    c.on_message = on_message
+    connect(c, broker)
+    return c

@@ -38,7 +38,7 @@ from wallchaos.hybrid.core import (
     HybridSetup,
     Stepper,
 )
-from wallchaos.hybrid.schema import REASONS, Rejected, decode, encode
+from wallchaos.hybrid.schema import REASONS, FastPayloads, Rejected, decode, decode_batch, encode
 
 __all__ = ["EVENTS", "Inbox", "LocalTransport", "TickRecord", "run_loop"]
 
@@ -57,6 +57,8 @@ class Inbox:
         self.cond = threading.Condition()
         self.ids = set(setup.real_ids)
         self.registered: set = set()
+        self.batched: set = set()       # robots registered with "batch": their scans and commands go on batch/scan
+        self.batch_limit = config.HYBRID_MAX_PAYLOAD + config.HYBRID_BATCH_BYTES * len(self.ids)
         self.rejoined: set = set()
         self.latest: dict = {}          # id -> (msg, recv) the newest accepted pose
         self.tick = 0                   # the tick being computed (a pose from a later tick is out of range)
@@ -100,6 +102,10 @@ class Inbox:
                     if robot_id in self.registered:
                         self.rejoined.add(robot_id)  # after a reconnection: waited for again even if lost
                     self.registered.add(robot_id)
+                    if msg.get("batch", False):
+                        self.batched.add(robot_id)
+                    else:
+                        self.batched.discard(robot_id)
                     self.events.append((recv, self.tick, row, EVENTS.index("registered")))
                 elif robot_id not in self.registered:
                     raise Rejected("unregistered", f"{leaf} from {robot_id!r} before it registered")
@@ -115,6 +121,42 @@ class Inbox:
                 self.reject(exc.reason, robot_id, exc.detail)
                 return
             self.cond.notify_all()
+
+    def deliver_batch(self, leaf: str, payload: bytes, recv: float | None = None):
+        """One message on the shared topic ``batch/<leaf>`` (many robots' poses or heartbeats); never raises.
+
+        Each entry is checked and counted as if its robot had sent it on its own topic.
+        """
+        recv = self.elapsed() if recv is None else recv
+        with self.cond:
+            try:
+                msg, entries, bad = decode_batch(payload, leaf, self.batch_limit)
+            except Rejected as exc:
+                self.reject(exc.reason, "batch", exc.detail)
+                return
+            for rid, exc in bad:
+                self.reject(exc.reason, rid or "batch", exc.detail)
+            woke = False
+            for entry in entries:
+                rid = entry[0]
+                try:
+                    if rid not in self.ids:
+                        raise Rejected("unknown_robot", f"{rid!r} is not a real robot of this run")
+                    if rid not in self.registered:
+                        raise Rejected("unregistered", f"batch {leaf} for {rid!r} before it registered")
+                    row = self.setup.real_index(rid)
+                    if leaf == "live":
+                        if msg.get("alive") is False:
+                            self.events.append((recv, self.tick, row, EVENTS.index("offline")))
+                            woke = True
+                        continue
+                    self._pose(rid, row, {"tick": msg["tick"], "stamp": msg["stamp"], "x": entry[1],
+                                          "y": entry[2], "theta": entry[3]}, recv)
+                    woke = True
+                except Rejected as exc:
+                    self.reject(exc.reason, rid, exc.detail)
+            if woke and (self.need is None or self.need <= self.fresh_ids):
+                self.cond.notify_all()
 
     def _pose(self, robot_id, row, msg, recv):
         k = msg["tick"]
@@ -173,17 +215,34 @@ class LocalTransport:
 
 
 class TickRecord:
-    """Everything the loop computes, tick by tick (copied out of the stepper's buffers)."""
+    """Everything the loop computes, tick by tick (copied out of the stepper's buffers).
 
-    def __init__(self, n):
+    Held in memory; with a ``sink`` (a file the record streams to) every ``sink.chunk``
+    ticks are handed to ``sink.add(rows)`` and dropped here, so at most one chunk is held.
+    """
+
+    KEYS = ("state", "reading", "info", "omega", "v_cmd", "status", "age", "latency", "memory", "tick_time",
+            "tick_cost")
+
+    def __init__(self, n, sink=None):
         self.n = n
+        self.sink = sink
+        self.ticks = 0  # ticks added so far (held or handed on)
         # tick_time: wall time of each tick's clock (s since the start); tick_cost: of its step and publishing
-        self.rows = {k: [] for k in ("state", "reading", "info", "omega", "v_cmd", "status", "age", "latency",
-                                     "tick_time", "tick_cost")}
+        self.rows = {k: [] for k in self.KEYS}
 
     def add(self, **cols):
         for k, v in cols.items():
             self.rows[k].append(np.array(v))
+        self.ticks += 1
+        if self.sink is not None and len(self.rows["reading"]) >= self.sink.chunk:
+            self.flush()
+
+    def flush(self):
+        """Hand the held ticks to the sink (nothing without one)."""
+        if self.sink is not None and self.rows["reading"]:
+            self.sink.add(self.rows)
+            self.rows = {k: [] for k in self.KEYS}
 
 
 def _wait_registration(inbox: Inbox, transport, timeout: float):
@@ -194,14 +253,17 @@ def _wait_registration(inbox: Inbox, transport, timeout: float):
 
 
 def run_loop(setup: HybridSetup, transport, *, register_timeout: float | None = None, on_tick=None,
-             progress: bool = False, now=time.monotonic, sleep=time.sleep):
+             progress: bool = False, now=time.monotonic, sleep=time.sleep, sink=None):
     """Run ``setup`` over ``transport``; returns (record, inbox, stepper) for :mod:`wallchaos.hybrid.record`.
 
-    ``on_tick(n)`` is called after each tick (tests use it to inject faults).
+    ``on_tick(n)`` is called after each tick (tests use it to inject faults). ``sink``: a
+    streamed record (:class:`wallchaos.hybrid.record.RecordFile`), bound to the inbox here.
     """
     sw = setup.swarm
     st = Stepper(setup)
     inbox = Inbox(setup, now)
+    if sink is not None:
+        sink.bind(inbox)
     transport.start(inbox)
     _wait_registration(inbox, transport, config.HYBRID_REGISTER_TIMEOUT if register_timeout is None
                        else register_timeout)
@@ -211,9 +273,11 @@ def run_loop(setup: HybridSetup, transport, *, register_timeout: float | None = 
     status = np.full(nr, ABSENT, np.int8)
     held = st.park()
     used_recv = np.full(nr, -np.inf)
-    rec = TickRecord(n)
+    rec = TickRecord(n, sink)
     realtime = setup.mode == "realtime"
     dt = sw.dt
+    phi = float(sw.robots["phi"][0])
+    fast = FastPayloads(ids, float(sw.robots["R"][0]), -phi, phi, dt)
     bar = None
     if progress:
         from tqdm.auto import tqdm
@@ -229,6 +293,7 @@ def run_loop(setup: HybridSetup, transport, *, register_timeout: float | None = 
                     sleep(wait)
             t_clock = inbox.elapsed()
             inbox.clock_sent[tick] = t_clock
+            inbox.clock_sent.pop(tick - config.HYBRID_CLOCKS_KEPT, None)  # bounded: a pose that late has no latency
             clock = encode("clock", run=setup.run, tick=tick, t=tick * dt, dt=dt, mode=setup.mode)
             transport.publish("clock", clock)
             if not realtime:
@@ -267,23 +332,10 @@ def run_loop(setup: HybridSetup, transport, *, register_timeout: float | None = 
                             inbox.events.append((t_used, tick, row, EVENTS.index(name)))
             res = st.tick(held, moving)
             omega, v_cmd, cmds = st.outputs(res, moving)
-            for k, rid in enumerate(ids):
-                row = nv + k
-                if status[k] == ABSENT:
-                    continue
-                s = float(res.reading[row])
-                transport.publish("scan", encode("scan", id=rid, tick=tick, t=tick * dt, range=s,
-                                                 range_max=float(sw.robots["R"][0]),
-                                                 angle_min=-float(sw.robots["phi"][0]),
-                                                 angle_max=float(sw.robots["phi"][0]),
-                                                 seen=int(res.info[row, 0])), rid)
-                if moving[k]:
-                    cmd = cmds[k]
-                    transport.publish("cmd", encode("cmd", id=rid, tick=tick, t=tick * dt, omega=cmd.omega,
-                                                    v=cmd.v, dt=dt), rid)
+            _publish_tick(transport, fast, inbox, ids, nv, tick, tick * dt, status, res, cmds)
             full_status = np.concatenate([np.full(nv, VIRTUAL, np.int8), status])
             rec.add(state=res.state, reading=res.reading, info=res.info, omega=omega, v_cmd=v_cmd,
-                    status=full_status, age=age, latency=latency, tick_time=t_clock,
+                    status=full_status, age=age, latency=latency, memory=res.memory, tick_time=t_clock,
                     tick_cost=inbox.elapsed() - t_used)
             if bar is not None:
                 bar.update(1)
@@ -294,6 +346,35 @@ def run_loop(setup: HybridSetup, transport, *, register_timeout: float | None = 
             bar.close()
         transport.close()
     return rec, inbox, st
+
+
+def _publish_tick(transport, fast: FastPayloads, inbox: Inbox, ids, nv: int, tick: int, t: float, status, res,
+                  cmds: dict):
+    """Each present real robot's reading and, when its pose was fresh, its command.
+
+    A robot registered with ``batch`` gets both in the tick's one ``batch/scan`` message;
+    the others one ``scan`` and one ``cmd`` on their own topics.
+    """
+    batched = inbox.batched.copy()  # (a set the network thread may change)
+    reading = res.reading[nv:].tolist()
+    seen = res.info[nv:, 0].tolist()
+    b_id, b_s, b_seen, b_om, b_v = [], [], [], [], []
+    for k, rid in enumerate(ids):
+        if status[k] == ABSENT:
+            continue
+        cmd = cmds.get(k)
+        if rid in batched:
+            b_id.append(rid)
+            b_s.append(reading[k])
+            b_seen.append(seen[k])
+            b_om.append(None if cmd is None else cmd.omega)
+            b_v.append(None if cmd is None else cmd.v)
+            continue
+        transport.publish("scan", fast.scan_payload(rid, tick, t, reading[k], seen[k]), rid)
+        if cmd is not None:
+            transport.publish("cmd", fast.cmd_payload(rid, tick, t, cmd.omega, cmd.v), rid)
+    if b_id:
+        transport.publish("batch_scan", fast.batch_scan(tick, t, b_id, b_s, b_seen, b_om, b_v))
 
 
 def _wait_lockstep(inbox: Inbox, transport, clock: bytes, tick: int, status, timeout: float):

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from wallchaos import config
-from wallchaos.hybrid.schema import QOS, Topics, encode
+from wallchaos.hybrid.schema import BATCH_LEAVES, BATCH_QOS, QOS, Topics, encode
 from wallchaos.model.params import ParameterError
 
 __all__ = ["BrokerOptions", "MqttTransport", "make_client", "parse_broker"]
@@ -117,6 +117,7 @@ class MqttTransport:
         self.inbox = None
         self.connected = 0
         self.refused = None
+        self._topic = {}  # (kind, robot id) -> (topic, QoS): formatted once
 
     def _status(self, state: str) -> bytes:
         s = self.setup
@@ -139,6 +140,8 @@ class MqttTransport:
                 return
             for leaf in ("register", "pose", "live"):
                 client.subscribe(t.robot("+", leaf), qos=self.qos[leaf])
+            for leaf in BATCH_LEAVES:
+                client.subscribe(t.batch(leaf), qos=BATCH_QOS[leaf])
             client.publish(t.status, self._status("running"), qos=1, retain=True)
             if self.connected:
                 inbox.event("reconnected")
@@ -153,12 +156,17 @@ class MqttTransport:
                 ready.set()
 
         def on_message(client, userdata, msg):
-            parsed = t.parse(msg.topic)
-            if parsed is None:
-                with inbox.cond:
-                    inbox.reject("unknown_topic", "", msg.topic)
+            topic = msg.topic
+            parsed = t.parse(topic)
+            if parsed is not None:
+                inbox.deliver(parsed[0], parsed[1], msg.payload)
                 return
-            inbox.deliver(parsed[0], parsed[1], msg.payload)
+            leaf = t.parse_batch(topic)
+            if leaf is not None:
+                inbox.deliver_batch(leaf, msg.payload)
+                return
+            with inbox.cond:
+                inbox.reject("unknown_topic", "", topic)
 
         c = self.client
         c.on_connect = on_connect
@@ -171,8 +179,15 @@ class MqttTransport:
                                  f"{self.refused or 'no answer within 10 s'}")
 
     def publish(self, kind: str, payload: bytes, robot_id: str | None = None):
-        topic = self.topics.clock if kind == "clock" else self.topics.robot(robot_id, kind)
-        self.client.publish(topic, payload, qos=self.qos[kind])
+        """``kind``: clock, scan or cmd (robot ``robot_id``'s topic), or batch_scan."""
+        key = (kind, robot_id)
+        got = self._topic.get(key)
+        if got is None:
+            t = self.topics
+            got = ((t.clock, QOS["clock"]) if kind == "clock" else (t.batch("scan"), BATCH_QOS["scan"])
+                   if kind == "batch_scan" else (t.robot(robot_id, kind), QOS[kind]))
+            self._topic[key] = got
+        self.client.publish(got[0], payload, qos=got[1])
 
     def close(self):
         if self.client is None:

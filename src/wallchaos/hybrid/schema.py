@@ -16,7 +16,8 @@ from dataclasses import dataclass
 from wallchaos import config
 from wallchaos.model.params import ParameterError
 
-__all__ = ["QOS", "REASONS", "SCHEMA", "Rejected", "Topics", "check_robot_id", "decode", "encode"]
+__all__ = ["BATCH_LEAVES", "BATCH_QOS", "FastPayloads", "QOS", "REASONS", "SCHEMA", "Rejected", "Topics", "check_robot_id", "decode",
+           "decode_batch", "encode"]
 
 SCHEMA = config.HYBRID_SCHEMA
 
@@ -32,6 +33,9 @@ _FROM_ROBOT = {
 }
 #: Integer fields (a JSON float such as 3.0 is refused: a tick is a count).
 _INTEGER = ("tick",)
+#: Leaves of the shared batch topics ``<run>/batch/<leaf>`` robots send on (a gateway or a
+#: tracker speaking for many robots): one message per tick for all of them.
+BATCH_LEAVES = ("pose", "live")
 _ID = re.compile(r"^[A-Za-z0-9_-]{1,32}$")
 
 #: MQTT QoS per topic. Clients use clean sessions, so the broker keeps nothing for a client
@@ -41,6 +45,8 @@ _ID = re.compile(r"^[A-Za-z0-9_-]{1,32}$")
 #: again, the robot answers again, a missing command repeats the last). Registration and
 #: liveness are QoS 1 (rare, and they change whom a tick waits for); the status is retained.
 QOS = {"clock": 0, "pose": 0, "scan": 0, "cmd": 0, "register": 1, "live": 1, "status": 1}
+#: The batch topics: the same QoS as their per-robot leaves.
+BATCH_QOS = {"pose": 0, "scan": 0, "live": 1}
 
 
 class Rejected(Exception):
@@ -81,6 +87,17 @@ class Topics:
     def robot(self, robot_id: str, leaf: str) -> str:
         return f"{self.root}/robot/{robot_id}/{leaf}"
 
+    def batch(self, leaf: str) -> str:
+        """A shared topic carrying one message per tick for many robots: ``<root>/batch/<leaf>``."""
+        return f"{self.root}/batch/{leaf}"
+
+    def parse_batch(self, topic: str):
+        """The leaf of a batch topic of this run, or None."""
+        head = f"{self.root}/batch/"
+        if not topic.startswith(head) or "/" in topic[len(head):]:
+            return None
+        return topic[len(head):]
+
     def parse(self, topic: str):
         """(robot id, leaf) of a robot topic of this run, or None."""
         head = f"{self.root}/robot/"
@@ -95,6 +112,46 @@ class Topics:
 def encode(kind: str, **fields) -> bytes:
     """A payload: ``{"schema": SCHEMA, "type": kind, ...}`` as compact JSON (floats round-trip exactly)."""
     return json.dumps({"schema": SCHEMA, "type": kind, **fields}, separators=(",", ":"), allow_nan=False).encode()
+
+
+def _num(x: float) -> str:
+    # json.dumps writes a float as repr(); a non-finite value (a controller's NaN) becomes null.
+    return repr(x) if math.isfinite(x) else "null"
+
+
+class FastPayloads:
+    """The bridge's per-tick payloads from precomputed text: what :func:`encode` writes, 3-4 times faster.
+
+    Every robot id is checked (letters, digits, '_', '-'), so it needs no JSON escaping;
+    floats are written as ``repr`` (json's own float format, exact), non-finite ones as null.
+    """
+
+    def __init__(self, ids, range_max: float, angle_min: float, angle_max: float, dt: float):
+        head = f'{{"schema":{SCHEMA},"type":'
+        self.scan = {rid: f'{head}"scan","id":"{check_robot_id(rid)}","tick":' for rid in ids}
+        self.cmd = {rid: f'{head}"cmd","id":"{rid}","tick":' for rid in ids}
+        self.scan_tail = f',"range_max":{_num(range_max)},"angle_min":{_num(angle_min)},' \
+                         f'"angle_max":{_num(angle_max)},"seen":'
+        self.dt = _num(dt)
+        self.batch_head = f'{head}"scan","tick":'
+        self.batch_mid = f',"dt":{self.dt},"range_max":{_num(range_max)},"angle_min":{_num(angle_min)},' \
+                         f'"angle_max":{_num(angle_max)},"id":'
+
+    def scan_payload(self, rid: str, tick: int, t: float, reading: float, seen: int) -> bytes:
+        return f'{self.scan[rid]}{tick},"t":{_num(t)},"range":{_num(reading)}{self.scan_tail}{seen}}}'.encode()
+
+    def cmd_payload(self, rid: str, tick: int, t: float, omega: float, v: float) -> bytes:
+        return f'{self.cmd[rid]}{tick},"t":{_num(t)},"omega":{_num(omega)},"v":{_num(v)},"dt":{self.dt}}}'.encode()
+
+    def batch_scan(self, tick: int, t: float, ids, reading, seen, omega, v) -> bytes:
+        """One message with the scans (and commands: null where none) of robots ``ids``, columnar."""
+        return (f'{self.batch_head}{tick},"t":{_num(t)}{self.batch_mid}{json.dumps(ids, separators=(",", ":"))}'
+                f',"range":[{",".join(map(_num, reading))}],"seen":[{",".join(map(str, seen))}]'
+                f',"omega":[{",".join(map(_opt, omega))}],"v":[{",".join(map(_opt, v))}]}}').encode()
+
+
+def _opt(x) -> str:
+    return "null" if x is None else _num(x)
 
 
 def _finite(name, value):
@@ -139,4 +196,78 @@ def decode(payload: bytes, leaf: str, topic_id: str) -> dict:
             raise Rejected("out_of_range", f"|{name}| = {abs(value):g} > {config.HYBRID_POSE_BOUND:g}")
     if leaf == "live" and not isinstance(msg.get("alive", True), bool):
         raise Rejected("malformed", "alive must be true or false")
+    if leaf == "register" and not isinstance(msg.get("batch", False), bool):
+        raise Rejected("malformed", "batch must be true or false")
     return msg
+
+
+def _load(payload: bytes, limit: int):
+    if len(payload) > limit:
+        raise Rejected("oversized", f"{len(payload)} bytes > {limit}")
+    try:
+        msg = json.loads(payload)
+    except (UnicodeDecodeError, ValueError, RecursionError) as exc:
+        raise Rejected("malformed", f"not JSON: {exc.__class__.__name__}") from None
+    if not isinstance(msg, dict):
+        raise Rejected("malformed", f"not a JSON object but {type(msg).__name__}")
+    if msg.get("schema") != SCHEMA:
+        raise Rejected("schema", f"schema {msg.get('schema')!r}, expected {SCHEMA}")
+    return msg
+
+
+def decode_batch(payload: bytes, leaf: str, limit: int):
+    """A checked batch message from ``<root>/batch/<leaf>``: (message, entries, rejections).
+
+    A batch is columnar: ``id`` a list of robot ids and, for ``pose``, ``x``, ``y``,
+    ``theta`` lists of the same length, with one ``tick`` and ``stamp`` for all (one
+    tracker frame, or one gateway's answer to one clock); for ``live``, one ``alive``.
+    What is wrong with the whole message (size over ``limit``, not JSON, schema, type,
+    shape, the tick or stamp) raises :class:`Rejected`; an entry with a bad id or a
+    non-finite or out-of-range coordinate is refused alone: ``entries`` are the accepted
+    (id, x, y, theta) (``live``: (id,)), ``rejections`` (id or "", Rejected) the others.
+    """
+    if leaf not in BATCH_LEAVES:
+        raise Rejected("unknown_topic", f"batch topic leaf {leaf!r}")
+    msg = _load(payload, limit)
+    if msg.get("type") != leaf:
+        raise Rejected("malformed", f"type {msg.get('type')!r} on a batch {leaf!r} topic")
+    ids = msg.get("id")
+    if not isinstance(ids, list):
+        raise Rejected("malformed", f"batch {leaf}: id must be a list of robot ids")
+    if leaf == "live":
+        if not isinstance(msg.get("alive", True), bool):
+            raise Rejected("malformed", "alive must be true or false")
+        cols = ()
+    else:
+        for name in ("tick", "stamp"):
+            if name not in msg:
+                raise Rejected("malformed", f"batch pose without {name!r}")
+            _finite(name, msg[name])
+        tick = msg["tick"]
+        if not isinstance(tick, int) or tick < 0:
+            raise Rejected("out_of_range" if isinstance(tick, int) else "malformed", f"tick = {tick!r}")
+        cols = ("x", "y", "theta")
+        for name in cols:
+            col = msg.get(name)
+            if not isinstance(col, list) or len(col) != len(ids):
+                raise Rejected("malformed", f"batch pose: {name} must be a list as long as id ({len(ids)})")
+    entries, bad, seen = [], [], set()
+    bound = config.HYBRID_POSE_BOUND
+    for k, rid in enumerate(ids):
+        if not isinstance(rid, str) or not _ID.match(rid):
+            bad.append(("", Rejected("malformed", f"batch {leaf}: id {str(rid)[:40]!r}")))
+            continue
+        if rid in seen:
+            bad.append((rid, Rejected("malformed", f"batch {leaf}: robot {rid!r} twice")))
+            continue
+        seen.add(rid)
+        try:
+            vals = tuple(_finite(name, msg[name][k]) for name in cols)
+            for name, value in zip(cols, vals):
+                if abs(value) > bound:
+                    raise Rejected("out_of_range", f"|{name}| = {abs(value):g} > {bound:g}")
+        except Rejected as exc:
+            bad.append((rid, exc))
+            continue
+        entries.append((rid, *vals))
+    return msg, entries, bad
