@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from wallchaos import config
-from wallchaos.hybrid.schema import BATCH_QOS, QOS, SCHEMA, Topics, check_robot_id, encode
+from wallchaos.hybrid.schema import BATCH_QOS, QOS, SCHEMA, Topics, check_robot_id, encode, json_list
 from wallchaos.model.params import ParameterError, check_finite
 
 __all__ = ["EmulatedRobot", "advance", "emulate"]
@@ -285,9 +285,9 @@ def _gateway(broker, robots, topics: Topics, counts, finished, later, latency, j
                 return
             # One tracker frame: one tick and one stamp (the first robot's clock) for all.
             tick, stamp = got[0][1][0], got[0][1][1]
-            out = (f'{head}{tick},"stamp":{stamp!r},"id":{json.dumps([g[0] for g in got], separators=(",", ":"))}'
-                   f',"x":[{",".join(repr(g[1][2]) for g in got)}],"y":[{",".join(repr(g[1][3]) for g in got)}]'
-                   f',"theta":[{",".join(repr(g[1][4]) for g in got)}]}}').encode()
+            out = (f'{head}{tick},"stamp":{stamp!r},"id":{json_list([g[0] for g in got])}'
+                   f',"x":{json_list([g[1][2] for g in got])},"y":{json_list([g[1][3] for g in got])}'
+                   f',"theta":{json_list([g[1][4] for g in got])}}}').encode()
             if later is None:
                 client.publish(pose_topic, out, qos=BATCH_QOS["pose"])
             else:

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 from wallchaos import config
 from wallchaos.model.params import ParameterError
 
-__all__ = ["BATCH_LEAVES", "BATCH_QOS", "FastPayloads", "QOS", "REASONS", "SCHEMA", "Rejected", "Topics", "check_robot_id", "decode",
-           "decode_batch", "encode"]
+__all__ = ["BATCH_LEAVES", "BATCH_QOS", "FastPayloads", "QOS", "REASONS", "SCHEMA", "Rejected", "Topics",
+           "check_robot_id", "decode", "decode_batch", "encode", "json_list"]
 
 SCHEMA = config.HYBRID_SCHEMA
 
@@ -145,13 +145,17 @@ class FastPayloads:
 
     def batch_scan(self, tick: int, t: float, ids, reading, seen, omega, v) -> bytes:
         """One message with the scans (and commands: null where none) of robots ``ids``, columnar."""
-        return (f'{self.batch_head}{tick},"t":{_num(t)}{self.batch_mid}{json.dumps(ids, separators=(",", ":"))}'
-                f',"range":[{",".join(map(_num, reading))}],"seen":[{",".join(map(str, seen))}]'
-                f',"omega":[{",".join(map(_opt, omega))}],"v":[{",".join(map(_opt, v))}]}}').encode()
+        return (f'{self.batch_head}{tick},"t":{_num(t)}{self.batch_mid}{json_list(ids)},"range":{json_list(reading)}'
+                f',"seen":{json_list(seen)},"omega":{json_list(omega)},"v":{json_list(v)}}}').encode()
 
 
-def _opt(x) -> str:
-    return "null" if x is None else _num(x)
+def json_list(xs: list) -> str:
+    """A list of numbers, None or ids as compact JSON, floats exact, non-finite ones as null (json's C encoder)."""
+    out = json.dumps(xs, separators=(",", ":"))
+    if "N" in out or "I" in out:  # NaN, Infinity: never sent (a repr of a float has neither letter)
+        out = "[" + ",".join("null" if x is None else _num(x) if isinstance(x, float) else json.dumps(x)
+                             for x in xs) + "]"
+    return out
 
 
 def _finite(name, value):
@@ -215,6 +219,32 @@ def _load(payload: bytes, limit: int):
     return msg
 
 
+_NUMBER = {float, int}
+
+
+def _plain(ids: list, cols: list) -> bool:
+    """Whether a batch is all good (the common case), checked a column at a time at C speed.
+
+    Distinct valid ids; every value a float or a (non-bool) int, finite, within the bound.
+    False sends the batch through the entry-by-entry checks, which say what is wrong.
+    """
+    if set(map(type, ids)) - {str} or len(set(ids)) != len(ids) or not all(map(_ID.match, ids)):
+        return False
+    bound = config.HYBRID_POSE_BOUND
+    for col in cols:
+        if not col:
+            continue
+        if set(map(type, col)) - _NUMBER:
+            return False
+        try:
+            # A finite exact sum means no NaN or ±inf (and no int beyond a float); then the bound.
+            if not math.isfinite(math.fsum(col)) or max(map(abs, col)) > bound:
+                return False
+        except (OverflowError, ValueError):
+            return False
+    return True
+
+
 def decode_batch(payload: bytes, leaf: str, limit: int):
     """A checked batch message from ``<root>/batch/<leaf>``: (message, entries, rejections).
 
@@ -251,6 +281,8 @@ def decode_batch(payload: bytes, leaf: str, limit: int):
             col = msg.get(name)
             if not isinstance(col, list) or len(col) != len(ids):
                 raise Rejected("malformed", f"batch pose: {name} must be a list as long as id ({len(ids)})")
+    if _plain(ids, [msg[name] for name in cols]):
+        return msg, list(zip(ids, *(msg[name] for name in cols))), []
     entries, bad, seen = [], [], set()
     bound = config.HYBRID_POSE_BOUND
     for k, rid in enumerate(ids):
