@@ -56,6 +56,7 @@ class Inbox:
         self.epoch = time.time()        # the Unix time of t0: relates the robots' stamps to the bridge's times
         self.cond = threading.Condition()
         self.ids = set(setup.real_ids)
+        self.row_of = {rid: setup.real_index(rid) for rid in setup.real_ids}
         self.registered: set = set()
         self.batched: set = set()       # robots registered with "batch": their scans and commands go on batch/scan
         self.batch_limit = config.HYBRID_MAX_PAYLOAD + config.HYBRID_BATCH_BYTES * len(self.ids)
@@ -96,7 +97,7 @@ class Inbox:
                 if robot_id not in self.ids:
                     raise Rejected("unknown_robot", f"{robot_id!r} is not a real robot of this run")
                 msg = decode(payload, leaf, robot_id)
-                row = self.setup.real_index(robot_id)
+                row = self.row_of[robot_id]
                 if leaf == "register":
                     self.connections += 1  # a robot (re)connected: it may have missed the clock
                     if robot_id in self.registered:
@@ -137,24 +138,44 @@ class Inbox:
             for rid, exc in bad:
                 self.reject(exc.reason, rid or "batch", exc.detail)
             woke = False
-            for entry in entries:
-                rid = entry[0]
-                try:
-                    if rid not in self.ids:
-                        raise Rejected("unknown_robot", f"{rid!r} is not a real robot of this run")
-                    if rid not in self.registered:
-                        raise Rejected("unregistered", f"batch {leaf} for {rid!r} before it registered")
-                    row = self.setup.real_index(rid)
-                    if leaf == "live":
-                        if msg.get("alive") is False:
-                            self.events.append((recv, self.tick, row, EVENTS.index("offline")))
-                            woke = True
+            known, registered, row_of = self.ids, self.registered, self.row_of
+            if leaf == "pose":
+                k, stamp = msg["tick"], float(msg["stamp"])
+                future = k > self.tick
+                sent = self.clock_sent.get(k)
+                latency = recv - sent if sent is not None else np.nan
+                late = k < self.tick and self.setup.mode == "lockstep"
+                # _pose, inlined for a whole tracker frame (one tick, one stamp, one receive time)
+                for rid, x, y, th in entries:
+                    if rid not in known:
+                        self.reject("unknown_robot", rid, f"{rid!r} is not a real robot of this run")
                         continue
-                    self._pose(rid, row, {"tick": msg["tick"], "stamp": msg["stamp"], "x": entry[1],
-                                          "y": entry[2], "theta": entry[3]}, recv)
+                    if rid not in registered:
+                        self.reject("unregistered", rid, f"batch pose for {rid!r} before it registered")
+                        continue
+                    if future:
+                        self.reject("out_of_range", rid, f"pose for tick {k} while at tick {self.tick}")
+                        continue
+                    row = row_of[rid]
+                    self.messages.append((row, k, recv, stamp, float(x), float(y), float(th), latency))
+                    if late:
+                        self.events.append((recv, self.tick, row, EVENTS.index("late")))
                     woke = True
-                except Rejected as exc:
-                    self.reject(exc.reason, rid, exc.detail)
+                    old = self.latest.get(rid)
+                    if old is not None and old[0]["tick"] > k:
+                        continue
+                    self.latest[rid] = ({"tick": k, "stamp": stamp, "x": x, "y": y, "theta": th}, recv)
+                    if k == self.tick:
+                        self.fresh_ids.add(rid)
+            else:
+                for (rid,) in entries:
+                    if rid not in known:
+                        self.reject("unknown_robot", rid, f"{rid!r} is not a real robot of this run")
+                    elif rid not in registered:
+                        self.reject("unregistered", rid, f"batch live for {rid!r} before it registered")
+                    elif msg.get("alive") is False:
+                        self.events.append((recv, self.tick, row_of[rid], EVENTS.index("offline")))
+                        woke = True
             if woke and (self.need is None or self.need <= self.fresh_ids):
                 self.cond.notify_all()
 
