@@ -170,3 +170,19 @@ def test_the_built_in_law_path_is_unchanged():
     omega, v, cmds = st.outputs(res, np.array([True, False]))
     assert np.array_equal(omega, res.omega) and v.tolist() == [1.0] * 5 + [0.0] and list(cmds) == [0]
     assert math.isfinite(cmds[0].omega) and res.memory.shape == (6, 0)
+
+
+@pytest.mark.parametrize("law", ["linear", "bang_bang", "saturated"])
+def test_robot_commands_is_robot_command_row_by_row(law):
+    from wallchaos.hybrid.command import robot_command, robot_commands
+
+    st = Stepper(build_hybrid(**RUN, virtual=3, real="a,b,c", steps=5, law=law))
+    rng = np.random.default_rng(5)
+    reading = np.concatenate([rng.uniform(0, 4, 5), [0.0, 3.0, 4.0]])  # the set point and the range included
+    prm = np.tile(st.prm[0], (8, 1))
+    rows = np.array([7, 0, 5, 2, 6])
+    om, v = robot_commands(reading, prm, rows)
+    for q, i in enumerate(rows):
+        cmd = robot_command(float(reading[i]), prm[i])
+        assert (om[q], v[q]) == (cmd.omega, cmd.v)
+    assert robot_commands(reading, prm, np.array([], np.int64))[0].size == 0

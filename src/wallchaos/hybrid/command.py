@@ -18,7 +18,7 @@ from wallchaos.integrate.rk4 import quiet
 from wallchaos.model.laws import omega_kernel
 from wallchaos.model.rows import P_ALPHA, P_LAW, P_SET, P_V, S_X
 
-__all__ = ["Command", "controller_commands", "robot_command"]
+__all__ = ["Command", "controller_commands", "robot_command", "robot_commands"]
 
 
 @dataclass(frozen=True)
@@ -42,6 +42,23 @@ def robot_command(reading: float, row: np.ndarray) -> Command:
     speed. A controller's commands are :func:`controller_commands`.
     """
     return Command(float(_omega(int(row[P_LAW]), reading, row[P_SET], row[P_ALPHA])), float(row[P_V]))
+
+
+@njit
+def _builtin_commands(reading, prm, rows, omega, speed):
+    for q in range(rows.size):
+        i = rows[q]
+        p = prm[i]
+        omega[q] = omega_kernel(int(p[P_LAW]), reading[i] - p[P_SET], p[P_ALPHA])
+        speed[q] = p[P_V]
+
+
+def robot_commands(reading: np.ndarray, prm: np.ndarray, rows: np.ndarray):
+    """(ω, v) arrays of robot rows ``rows`` under the built-in law: :func:`robot_command` for many in one call."""
+    rows = np.ascontiguousarray(rows, np.int64)
+    omega, speed = np.empty(rows.size), np.empty(rows.size)
+    _builtin_commands(np.ascontiguousarray(reading, np.float64), np.ascontiguousarray(prm), rows, omega, speed)
+    return omega, speed
 
 
 @njit

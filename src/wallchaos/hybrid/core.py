@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from wallchaos import config
-from wallchaos.hybrid.command import Command, controller_commands, robot_command
+from wallchaos.hybrid.command import Command, controller_commands, robot_command, robot_commands
 from wallchaos.hybrid.schema import check_robot_id
 from wallchaos.integrate.rk4 import quiet
 from wallchaos.model.params import ParameterError, check_positive, check_steps
@@ -248,9 +248,9 @@ class Stepper:
         """(ω, v) of every robot at this tick and the commands of the moving real robots ({k: Command}).
 
         Built-in law: ω is the engine's for virtual and held robots and a moving real robot's
-        command (:func:`robot_command`, equal to the engine's). Controller: every robot's
-        (ω, v) is the law at its state, memory and reading (:func:`controller_commands`), the
-        engine's first-stage call. A command with a non-finite ω or v is not sent (it is recorded).
+        command (:func:`robot_command`, all at once by ``robot_commands``; equal to the
+        engine's). Controller: every robot's (ω, v) is the law at its state, memory and
+        reading (:func:`controller_commands`), the engine's first-stage call. A command with a non-finite ω or v is not sent (it is recorded).
         """
         nv = self.setup.n_virtual
         cmds = {}
@@ -266,10 +266,11 @@ class Stepper:
         omega = res.omega.copy()
         v = self.v.copy()
         v[nv:] = np.where(moving, self.v[nv:], 0.0)
-        for k in np.flatnonzero(moving):
-            cmd = robot_command(float(res.reading[nv + k]), self.prm[nv + k])
-            omega[nv + k], v[nv + k] = cmd.omega, cmd.v
-            cmds[int(k)] = cmd
+        ks = np.flatnonzero(moving)
+        om, sp = robot_commands(res.reading, self.prm, nv + ks)
+        omega[nv + ks], v[nv + ks] = om, sp
+        for k, a, b in zip(ks.tolist(), om.tolist(), sp.tolist()):
+            cmds[k] = Command(a, b)
         return omega, v, cmds
 
     def park(self) -> np.ndarray:
