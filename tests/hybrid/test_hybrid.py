@@ -415,6 +415,36 @@ def test_cli_hybrid_then_replay(broker, tmp_path, capsys):
     assert not (tmp_path / "x.nc").exists()
 
 
+def test_cli_gateway_emulator_and_a_controller_with_per_robot_gains(broker, tmp_path, capsys):
+    from wallchaos.cli import main
+
+    proc = subprocess.Popen([sys.executable, "-m", "wallchaos", "emulate-robot", "--broker", broker.address,
+                             "--run", "cligw", "--id", "a,b", "--x0", "5,15", "--y0=-2.5", "--batch"],
+                            env={**os.environ, "PYTHONPATH": SRC}, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    out = tmp_path / "gw.nc"
+    try:
+        rc = main(["hybrid", "--broker", broker.address, "--run", "cligw", "--phi", "0.75pi", "--virtual", "4",
+                   "--real", "a,b", "--periods", "3", "--steps", "40", "--timeout", "5", "--register-timeout", "60",
+                   "--law", "pid", "--law-param", "kp=0.8,1,1.2,1,0.9,1.1", "--law-param", "ki=0.2",
+                   "--out", str(out)])
+        stdout, _ = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert rc == 0 and proc.returncode == 0 and b"40 commands" in stdout
+    import xarray as xr
+
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        assert (ds["status"].values[:, 4:] == LIVE).all() and ds.attrs["controller"] == "pid"
+        assert json.loads(ds.attrs["law_params"])["kp"] == [0.8, 1, 1.2, 1, 0.9, 1.1]
+    assert main(["replay", str(out)]) == 0
+    bad = ["hybrid", "--broker", broker.address, "--phi", "0.75pi", "--virtual", "2", "--steps", "2",
+           "--out", str(tmp_path / "x.nc")]
+    assert main(bad + ["--law-param", "kp"]) == 2 and main(bad + ["--law", "pid", "--controller", "a.py:b"]) == 2
+    assert main(bad + ["--law", "pid", "--law-param", "kp=1,2,3"]) == 2  # 3 values for 2 robots
+    assert not (tmp_path / "x.nc").exists()
+
+
 def test_figures_draw_a_record(tmp_path):
     pytest.importorskip("matplotlib")
     from wallchaos.hybrid.figures import (
