@@ -241,7 +241,8 @@ def _fuzz(address, run):
              ("a", "pose", json.dumps({**good, "type": "cmd"}).encode(), "malformed"),
              ("a", "pose", b"[1, 2, 3]", "malformed"), ("a", "pose", b"", "malformed"),
              ("a", "pose", b"{" * 5000, "oversized"), ("a", "pose", b" " * 5000, "oversized"),
-             ("a", "live", json.dumps({"schema": SCHEMA, "type": "live", "id": "a", "alive": "no"}).encode(), "malformed"),
+             ("a", "live", json.dumps({"schema": SCHEMA, "type": "live", "id": "a", "alive": "no"}).encode(),
+              "malformed"),
              ("zz", "pose", json.dumps({**good, "id": "zz"}).encode(), "unknown_robot"),
              ("v0", "register", encode("register", id="v0"), "unknown_robot"),
              ("c", "pose", json.dumps({**good, "id": "c"}).encode(), "unregistered")]

@@ -14,7 +14,8 @@ from wallchaos.model.params import ParameterError
 
 _values = st.one_of(st.none(), st.booleans(), st.integers(-2 ** 70, 2 ** 70), st.floats(allow_nan=True),
                     st.text(max_size=5), st.lists(st.integers(), max_size=2))
-_GOOD = {"schema": config.HYBRID_SCHEMA, "type": "pose", "id": "a", "tick": 3, "stamp": 1.5, "x": 1.0, "y": -2.0, "theta": 0.1}
+_GOOD = {"schema": config.HYBRID_SCHEMA, "type": "pose", "id": "a", "tick": 3, "stamp": 1.5, "x": 1.0, "y": -2.0,
+         "theta": 0.1}
 
 
 @given(st.dictionaries(st.sampled_from(sorted(_GOOD) + ["extra"]), _values, max_size=9), st.booleans())

@@ -250,7 +250,8 @@ class Stepper:
         Built-in law: ω is the engine's for virtual and held robots and a moving real robot's
         command (:func:`robot_command`, all at once by ``robot_commands``; equal to the
         engine's). Controller: every robot's (ω, v) is the law at its state, memory and
-        reading (:func:`controller_commands`), the engine's first-stage call. A command with a non-finite ω or v is not sent (it is recorded).
+        reading (:func:`controller_commands`), the engine's first-stage call. A command with a
+        non-finite ω or v is not sent (it is recorded).
         """
         nv = self.setup.n_virtual
         cmds = {}

@@ -63,7 +63,7 @@ class EmulatedRobot:
         return encode("live", id=self.id, alive=alive, stamp=self.now() + self.skew)
 
     def answer(self, msg: dict):
-        """The reported pose (tick, stamp, x, y, θ) answering clock ``msg``; None: dropped, or a clock from the past."""
+        """The reported pose (tick, stamp, x, y, θ) answering clock ``msg``; None: dropped, or a past clock."""
         with self.lock:
             tick, dt = int(msg["tick"]), float(msg["dt"])
             if tick in self.answered:
