@@ -198,8 +198,11 @@ EXPLORE_MAX_WALL_POINTS = 2_000
 
 #: Sub-steps allowed in one grid step before the rest of the step is taken whole (and
 #: counted as unlocated): a guard against a switch that the sensor's slack keeps
-#: re-detecting, never reached on the built-in walls.
-EVENT_MAX_PIECES = 64
+#: re-detecting. Reached at corners where two switching surfaces meet (the triangle at
+#: 3π/16: its valley vertex on the left edge ray while that ray grazes the next segment),
+#: where a step is crossed by cycles of relabelling, an escape and a short piece; 64 left
+#: the last 0.08 of such a step to one unlocated piece there.
+EVENT_MAX_PIECES = 256
 
 #: Iterations of the root finder (Illinois with a bisection whenever a step fails to halve
 #: the bracket): enough to shrink any bracket to ulps.
@@ -227,6 +230,22 @@ EVENT_ESCAPE = 1e-9
 #: that no RK4 stage saw.
 EVENT_PROBES = 3
 EVENT_PROBE_GAP = 1e-7
+
+#: Largest τ·|∂θ̇/∂θ| of one sub-step on a stiff piece, at Δt = EVENT_STIFF_DT and in
+#: proportion to Δt below it (at most EVENT_STIFF_MAX). Where an edge ray grazes the
+#: segment's line the reading's θ-derivative is s·|cot β| (β the angle between them), so the
+#: held field is stiff (|∂θ̇/∂θ| ≈ 94 at the sawtooth's Φ = π/64): beyond hλ ≈ −2.8 an RK4
+#: sub-step is unstable, and already at Δt = 0.05 it overshoots θ and loses the wall. The
+#: sliding field (the bearing rate of a vertex at distance r) has |∂θ̇/∂θ| ≈ v/r. Such
+#: pieces are cut; the bound shrinks with Δt so that the cut pieces, too, have a length in
+#: proportion to Δt and the method stays fourth order.
+EVENT_STIFF = 0.25
+EVENT_STIFF_DT = 0.1
+EVENT_STIFF_MAX = 1.0
+#: At most this many stiff pieces per step (stable up to |∂θ̇/∂θ|·Δt ≈ 2.8·16).
+EVENT_STIFF_PIECES = 16
+#: Relative step of the forward difference that estimates ∂θ̇/∂θ there.
+EVENT_STIFF_FD = 1e-7
 
 # --- Swarms (wallchaos.swarm, wallchaos.model.discs) -------------------------------------
 

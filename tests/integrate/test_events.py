@@ -30,10 +30,14 @@ def _final_errors(wall, phi, method, dts, *, y0=-2.0):
 
 
 # Non-chaotic runs with a switch every few steps (located switches at Δt/64 over T = 100):
-# sawtooth 19π/64 (19), square π/4 (46, 9 sliding segments), triangle 0.3π (39), triangle
-# 3π/16 (66, 7 sliding segments, 27 corners stepped over). Square 19π/64 is not here: at
-# Δt = 0.05 it meets corners it steps over and reaches order 4.2 only from Δt = 0.025.
-ORDER_CASES = [("sawtooth", "19/64pi"), ("square", "1/4pi"), ("triangle", "0.3pi"), ("triangle", "3/16pi")]
+# sawtooth 19π/64 (19), square π/4 (46, 9 sliding segments), triangle 0.3π (39), sawtooth
+# π/64 (55, 9 sliding segments; its edge-ray pieces graze the wall and are stiff). Not here:
+# square 19π/64, which at Δt = 0.05 meets corners it steps over; and triangle 3π/16, whose
+# orbit passes a corner each period (the valley vertex on the left edge ray while that ray
+# grazes the next segment: two switching surfaces meet), resolved there by escapes with the
+# exact sensor (88 unlocated switches at Δt/64), so it converges at about first order
+# (2.4e-3, 1.2e-3, 3.6e-4 for Δt = 0.05, 0.025, 0.0125; docs/flow.md).
+ORDER_CASES = [("sawtooth", "19/64pi"), ("square", "1/4pi"), ("triangle", "0.3pi"), ("sawtooth", "1/64pi")]
 
 
 @pytest.mark.parametrize("wall, phi", ORDER_CASES)
@@ -170,3 +174,23 @@ def test_events_every_keeps_the_same_states_as_all_of_them():
     for name in ("t", "x", "y", "theta_unwrapped", "s", "segment", "kind"):
         np.testing.assert_array_equal(kept[name].values, full[name].values[::7])
     assert kept.attrs["switches"] == full.attrs["switches"] and kept.attrs["every"] == 7
+
+
+def test_coarse_steps_follow_the_flow_at_a_narrow_sector():
+    """Sawtooth, Φ = π/64 (the paper's "narrow channel"): the sector is 0.098 rad wide, so the
+    left edge ray meets the wall at a grazing angle right after "nothing in range" gives way
+    to it, and the held field there is stiff (|∂θ̇/∂θ| ≈ 94: Δt·λ ≈ −4.7 at Δt = 0.05, outside
+    RK4's stability interval); past the teeth the robot slides within 0.1 of a vertex. Before
+    those pieces were cut (``EVENT_STIFF``) the robot turned back at Δt = 0.05 and 0.1. Now
+    the runs at Δt = 0.1 and 0.05 agree with the one at Δt = 0.1/64 on the whole grid of T = 100
+    (measured 3.0e-5 and 1.4e-6; rk4 is off by ~1e-2 there) and x grows at every step."""
+    ref = wc.simulate("sawtooth", phi="1/64pi", y0=-2.0, dt=0.1 / 64, t_max=T_ORDER, method="events")
+    for dt, tol in ((0.1, 1e-4), (0.05, 1e-5)):
+        ds = wc.simulate("sawtooth", phi="1/64pi", y0=-2.0, dt=dt, t_max=T_ORDER, method="events")
+        st = round(dt / (0.1 / 64))
+        err = max(float(np.abs(ds[c].values - ref[c].values[::st]).max()) for c in ("x", "y", "theta_unwrapped"))
+        assert err <= tol, (dt, err)
+        assert (np.diff(ds["x"].values) > 0.0).all(), dt
+        assert ds.attrs["unlocated_switches"] == 0
+    sec = wc.section("sawtooth", phi="1/64pi", y0=-2.0, dt=0.1, t_max=1000.0, method="events")
+    assert (sec["direction"].values == 1).sum() >= 90 and (sec["direction"].values == -1).sum() == 0

@@ -79,7 +79,7 @@ def _naive(wall, phi, y0, d0, n_renorm, n_skip, n_total):
 @pytest.mark.parametrize("name, phi, y0, slides", [
     ("sawtooth", 19 / 64 * math.pi, -2.0, False), ("triangle", 0.3 * math.pi, -2.0, False),
     ("sine", 0.4 * math.pi, -2.0, False), ("flat", math.pi / 4, -2.0, False),
-    ("sine", 0.6 * math.pi, -2.5, True), ("square", 0.7 * math.pi, -3.0, True), ("square", 0.55 * math.pi, -2.0, True)])
+    ("sine", 0.6 * math.pi, -2.5, True), ("square", 0.7 * math.pi, -3.0, False), ("square", 0.55 * math.pi, -2.0, True)])
 def test_events_kernel_matches_a_naive_driver(name, phi, y0, slides):
     wall = wc.get_wall(name)
     out, sw = _kernel(wall, phi, y0, 1e-6, 5, 20, 300)
@@ -118,3 +118,21 @@ def test_batch_records_method_and_switches():
     res = L.lyapunov_exponent("triangle", phi=1.0, t_max=300, method="events", history=True)
     t, flow, trans = res.running()
     assert t.size == res.intervals and flow[-1] == pytest.approx(res.flow) and trans[-1] == pytest.approx(res.transverse)
+
+
+def test_triangle_first_chaos_point_is_attracting_with_events():
+    """Triangle, Φ = 3π/16 (the paper's "first chaos"): its event-located section repeats, and
+    λ⊥ with events is negative at every Δt (measured −0.545, −0.546, −0.546, −0.546 for Δt = 0.1,
+    0.05, 0.025, 0.0125), as with the fixed step (about −0.55), with the flow exponent zero.
+
+    It used to be +3.4: while sliding on the valley vertex, the reference could keep a far
+    side ("nothing in range") that the sensor no longer saw, once the robot had crossed the
+    next segment's line without a stage seeing it; a copy 1e-8 away, sensing afresh, did not
+    slide, and the two separated by O(1) once a period. And where switching surfaces meet,
+    relabellings of a few ulps of Δt escaped the stall counter until the step's 64 pieces
+    were used up and its last 0.08 was taken as one first-order piece."""
+    for dt in (0.1, 0.05):
+        r = L.lyapunov_exponent("triangle", phi="3/16pi", dt=dt, t_max=1000.0, method="events", history=True)
+        assert -0.6 < r.transverse < -0.5, (dt, r.transverse)
+        assert abs(r.flow) < 1e-3, (dt, r.flow)
+        assert r.history[:, 1].max() < 0.0  # no interval in which the copies separate

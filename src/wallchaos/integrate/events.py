@@ -37,11 +37,11 @@ from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import NO_CROSSING, crossing, section_cell, wrap_angle
 from wallchaos.model.rows import P_COSPHI, P_DT, P_PHI, P_R, P_SINPHI, P_V
-from wallchaos.model.sensor import EDGE_RIGHT, INTERIOR, VERTEX, sensor_kernel
+from wallchaos.model.sensor import EDGE_LEFT, EDGE_RIGHT, INTERIOR, VERTEX, sensor_kernel
 from wallchaos.model.switching import (SLIDE, adjacent_segment, bearing_rate, feature_point, held_reading, held_rhs, law_omega, margin,
                                        same_feature, switching)
 
-__all__ = ["event_step", "sense_feature", "locate_switch", "record_state", "trajectory_events", "advance_events",
+__all__ = ["event_step", "sense_feature", "locate_switch", "piece_length", "record_state", "trajectory_events", "advance_events",
            "no_section_buffers", "SMOOTH_LAWS"]
 
 #: The control laws this method integrates to full order.
@@ -56,7 +56,15 @@ _STALL = config.EVENT_STALL
 _ESCAPE = config.EVENT_ESCAPE
 _PROBES = config.EVENT_PROBES
 _PROBE_GAP = config.EVENT_PROBE_GAP
+_STIFF = config.EVENT_STIFF / config.EVENT_STIFF_DT
+_STIFF_MAX = config.EVENT_STIFF_MAX
+_STIFF_PIECES = config.EVENT_STIFF_PIECES
+_STIFF_FD = config.EVENT_STIFF_FD
 _EPS = 2.220446049250313e-16
+#: A sub-step this short (relative to Δt) makes no progress: at a corner where switching
+#: surfaces meet, relabelling cycles through features with τ = 0 or a few ulps (up to
+#: ~1e-14 Δt seen on the triangle at 3π/16); the stall counter must see them all.
+_NO_PROGRESS = 1e-12
 
 
 @njit(error_model="numpy", _nrt=False, inline="always")
@@ -84,6 +92,34 @@ def _sub(x, y, th, tau, k, i, m, qx, qy, prm, geo):
     return (x + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
             y + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4),
             th + h6 * (c1 + 2.0 * c2 + 2.0 * c3 + c4))
+
+
+@njit(error_model="numpy", _nrt=False)
+def piece_length(x, y, th, rem, k, i, m, qx, qy, prm, geo):
+    """The sub-step to try with F held: ``rem``, cut where F's field is stiff.
+
+    Two fields can be: an edge-ray crossing, whose reading's θ-derivative, s·|cot β| with β
+    the angle between the ray and the segment's line, is unbounded as the ray grazes the
+    line; and the sliding motion, θ̇ = the bearing rate of q, whose derivatives grow as
+    v/r^k close to the vertex (r = |q − p|; the sawtooth at π/64 slides past its tips at
+    r ≈ 0.1). A segment, vertex or nothing in range gives |∂θ̇/∂θ| = 0, and the other
+    Jacobian entries are bounded by α and v. Such a piece is cut so that τ·|∂θ̇/∂θ| <=
+    EVENT_STIFF·Δt/EVENT_STIFF_DT (at most EVENT_STIFF_MAX): well inside RK4's stability
+    interval, and in proportion to Δt, so that the method's error stays fourth order in Δt.
+    ∂θ̇/∂θ is a forward difference at the start; a step is cut into at most
+    EVENT_STIFF_PIECES such pieces.
+    """
+    if k != EDGE_LEFT and k != EDGE_RIGHT and k != SLIDE:
+        return rem
+    e = _STIFF_FD * (1.0 + abs(th))
+    w0 = held_rhs(k, i, m, qx, qy, x, y, th, prm, geo)[2]
+    w1 = held_rhs(k, i, m, qx, qy, x, y, th + e, prm, geo)[2]
+    rho = abs(w1 - w0) / e
+    bound = min(_STIFF * prm[P_DT], _STIFF_MAX)
+    if rho * rem > bound:
+        # At most EVENT_STIFF_PIECES pieces a step go to this (the rest to switches).
+        return max(bound / rho, min(rem, prm[P_DT] / _STIFF_PIECES))
+    return rem
 
 
 @njit(error_model="numpy", _nrt=False)
@@ -243,6 +279,13 @@ def _side_heading(x, y, qx, qy, sigma, side, prm):
 def _side_feature(x, y, qx, qy, sigma, side, prm, geo):
     """The feature seen on one side of the sliding surface (see :func:`_side_heading`)."""
     return sense_feature(x, y, _side_heading(x, y, qx, qy, sigma, side, prm), prm, geo)
+
+
+@njit(error_model="numpy", _nrt=False)
+def _side_report(x, y, qx, qy, sigma, prm, geo):
+    """The far side's feature (see :func:`_side_feature`) as a sensor report, for :func:`same_feature`."""
+    k, i, m, fqx, fqy = _side_feature(x, y, qx, qy, sigma, -1, prm, geo)
+    return 0.0, fqx, fqy, i, m, k
 
 
 @njit(error_model="numpy", _nrt=False)
@@ -406,16 +449,23 @@ def _first_switch(x, y, th, rem, x1, y1, t1, k, i, m, qx, qy, gk, gi, gm, gqx, g
                 fk, fi, fm, fqx, fqy = INTERIOR, jj, mm, 0.0, 0.0
     # A change that no stage saw can still come first: ask the sensor at τ/2 and just
     # before τ, and locate any change seen there on [0, that point] (a few times over).
+    moved = False
     for probe in range(2 * _PROBES):
         if tau <= 0.0:
             break
+        if probe % 2 == 0:
+            if probe > 0 and not moved:
+                break  # the last pair left τ where it was: the next would probe the same points
+            moved = False
         tp = 0.5 * tau if probe % 2 == 0 else tau * (1.0 - _PROBE_GAP)
         xm, ym, tm = _sub(x, y, th, tp, k, i, m, qx, qy, prm, geo)
         hk, hi_, hm, hqx, hqy = sense_feature(xm, ym, tm, prm, geo)
         if not same_feature(k, i, m, qx, qy, (0.0, hqx, hqy, hi_, hm, hk)):
             g0h, tauh = _bracket(x, y, th, tp, xm, ym, tm, k, i, m, qx, qy, hk, hi_, hm, hqx, hqy, prm, geo)
             if g0h <= 0.0 or tauh >= 0.0:
-                tau = 0.0 if g0h <= 0.0 else tauh
+                tau_new = 0.0 if g0h <= 0.0 else tauh
+                moved = moved or tau_new != tau
+                tau = tau_new
                 fk, fi, fm, fqx, fqy = hk, hi_, hm, hqx, hqy
     if tau < 0.0 and g0 <= 0.0:
         tau = 0.0
@@ -509,16 +559,18 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
             stall = 0
         elif sg != 0:
             # --- sliding on "vertex q on an edge ray" -------------------------------------
-            x1, y1, t1, ok, hk, hi_, hm, hqx, hqy = _trial_slide(x, y, th, rem, qx, qy, i, fk, fi, fm, fqx, fqy,
+            piece = piece_length(x, y, th, rem, k, i, m, qx, qy, prm, geo)
+            tau = piece
+            x1, y1, t1, ok, hk, hi_, hm, hqx, hqy = _trial_slide(x, y, th, piece, qx, qy, i, fk, fi, fm, fqx, fqy,
                                                                  prm, geo)
             event = 0  # 1: the slide ends (λ leaves [0, 1]), 3: a nearer feature, 4: the far side changes
             e0 = _piece_fn(2, sg, 0.0, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy, fk, fi, fm, fqx, fqy, prm, geo)
-            e1 = _piece_fn(2, sg, rem, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy, fk, fi, fm, fqx, fqy, prm, geo)
+            e1 = _piece_fn(2, sg, piece, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy, fk, fi, fm, fqx, fqy, prm, geo)
             if e0 <= 0.0 or pieces > _MAX_PIECES:
                 tau = 0.0
                 event = 1
             elif e1 <= 0.0:
-                tau = _locate(2, sg, 0.0, e0, rem, e1, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy,
+                tau = _locate(2, sg, 0.0, e0, piece, e1, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy,
                               fk, fi, fm, fqx, fqy, prm, geo)
                 event = 1
             if not ok and (event == 0 or tau > 0.0):
@@ -537,6 +589,13 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                                hk, hi_, hm, hqx, hqy, prm, geo)
                 g1 = _piece_fn(mode, arg, tau, x, y, th, k, i, m, qx, qy, fk, fi, fm, fqx, fqy,
                                hk, hi_, hm, hqx, hqy, prm, geo)
+                if mode == 5 and same_feature(hk, hi_, hm, hqx, hqy, _side_report(x, y, qx, qy, i, prm, geo)):
+                    # The far side sees H already at the piece's start: the robot crossed H's
+                    # line at an earlier piece without any stage seeing it (the far side is
+                    # sensed 1e-10 rad off q, where H's crossing is within the sensor's slack
+                    # of q). The change is here; left alone, the slide would go on with a
+                    # far side that is no longer seen (and a reading that no longer jumps).
+                    g0 = 0.0
                 if g0 <= 0.0:
                     tau = 0.0
                     event = 3 if near else 4
@@ -545,7 +604,7 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                                   hk, hi_, hm, hqx, hqy, prm, geo)
                     event = 3 if near else 4
                 # else: H's function touches zero without crossing it: nothing switches.
-            if tau < rem:
+            if tau < piece:
                 x1, y1, t1 = _sub(x, y, th, tau, k, i, m, qx, qy, prm, geo)
             nxt = (k, i, m, qx, qy)
             if event == 1:
@@ -570,7 +629,9 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                 fk, fi, fm, fqx, fqy = hk, hi_, hm, hqx, hqy
                 located += 1
         else:
-            x1, y1, t1, ok, gk, gi, gm, gqx, gqy, sk, si, sm, sqx, sqy = _trial(x, y, th, rem, k, i, m, qx, qy,
+            piece = piece_length(x, y, th, rem, k, i, m, qx, qy, prm, geo)
+            tau = piece
+            x1, y1, t1, ok, gk, gi, gm, gqx, gqy, sk, si, sm, sqx, sqy = _trial(x, y, th, piece, k, i, m, qx, qy,
                                                                                  prm, geo)
             # The feature after the piece: unchanged when accepted as is.
             nxt = (k, i, m, qx, qy)
@@ -579,13 +640,13 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                     unlocated += 1
                     nxt = sense_feature(x1, y1, t1, prm, geo)
                 else:
-                    tau, gk, gi, gm, gqx, gqy = _first_switch(x, y, th, rem, x1, y1, t1, k, i, m, qx, qy,
+                    tau, gk, gi, gm, gqx, gqy = _first_switch(x, y, th, piece, x1, y1, t1, k, i, m, qx, qy,
                                                               gk, gi, gm, gqx, gqy, sk, si, sm, sqx, sqy, prm, geo)
                     if tau < 0.0:
                         # No sign change: only a stage point (off the solution) saw G, or a
                         # switch there and back within the piece, or one the switching function
                         # does not describe. Take the piece whole; count it when the end differs.
-                        tau = rem
+                        tau = piece
                         nxt = sense_feature(x1, y1, t1, prm, geo)
                         if not same_feature(k, i, m, qx, qy, (0.0, nxt[3], nxt[4], nxt[1], nxt[2], nxt[0])):
                             unlocated += 1
@@ -606,7 +667,7 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                         elif tau == 0.0:
                             nxt = (gk, gi, gm, gqx, gqy)
                         else:
-                            nxt = _after(x, y, th, tau, rem, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo)
+                            nxt = _after(x, y, th, tau, piece, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo)
         if lam > 0.0 and cnt < cap and tau > 0.0:
             kk, d, tc, yc, tcr = _crossing(x, y, th, x1, tau, k, i, m, qx, qy, prm, geo, lam)
             if d != 0:
@@ -618,7 +679,7 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                 cnt += 1
         x, y, th = x1, y1, t1
         k, i, m, qx, qy = nxt
-        stall = stall + 1 if tau <= _EPS * h else 0
+        stall = stall + 1 if tau <= _NO_PROGRESS * h else 0
         done = h if tau >= rem else done + tau
     return x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, cnt, located, unlocated, slides
 

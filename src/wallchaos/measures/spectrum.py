@@ -29,7 +29,7 @@ import numpy as np
 
 from wallchaos import config
 from wallchaos._numba_cache import njit
-from wallchaos.integrate.events import event_step, no_section_buffers, sense_feature
+from wallchaos.integrate.events import event_step, no_section_buffers, piece_length, sense_feature
 from wallchaos.integrate.rk4 import batch_runs, check_method, resolve_steps, run_params
 from wallchaos.measures.lyapunov import method_steps
 from wallchaos.model.laws import get_law
@@ -46,7 +46,7 @@ _FD = 1e-7
 #: Bisection steps of a switch's root (the bracket shrinks to 2^-60 of a step).
 _BISECT = 60
 #: Pieces one grid step may be cut into before the step counts as a mismatch.
-_MAX_PIECES = 32
+_MAX_PIECES = 64
 #: A reconstructed step that ends farther than this from the method's step is a mismatch.
 _MATCH = 1e-8
 
@@ -174,21 +174,27 @@ def _tangent_step(F, z, tan, h, prm, geo, out, w):
     while done < h and pieces < _MAX_PIECES:
         pieces += 1
         rem = h - done
+        # The method's own cut of a stiff piece (integrate.events.piece_length), so that the
+        # pieces, and the RK4 maps on them, are the method's.
+        cut = piece_length(z0[0], z0[1], z0[2], rem, k, i, m, qx, qy, prm, geo)
         hit = -1.0
         G = F
         for q in range(1, 5):
-            _state_at(k, i, m, qx, qy, z0, 0.25 * q * rem, prm, geo, zt, w)
+            _state_at(k, i, m, qx, qy, z0, 0.25 * q * cut, prm, geo, zt, w)
             ok, nk, ni, nm, nqx, nqy = _sees(k, i, m, qx, qy, zt, prm, geo)
             if not ok:
-                hit = 0.25 * q * rem
+                hit = 0.25 * q * cut
                 G = (nk, ni, nm, nqx, nqy)
                 break
         if hit < 0.0:
-            trace += _piece(k, i, m, qx, qy, z0, tan, rem, prm, geo, z1, t1, w)
+            trace += _piece(k, i, m, qx, qy, z0, tan, cut, prm, geo, z1, t1, w)
             z0[:] = z1
             tan[:, :] = t1
-            break
-        lo = hit - 0.25 * rem
+            if cut >= rem:
+                break
+            done += cut
+            continue
+        lo = hit - 0.25 * cut
         hi = hit
         for _ in range(_BISECT):
             mid = 0.5 * (lo + hi)
