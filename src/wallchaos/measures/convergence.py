@@ -156,8 +156,8 @@ def flow_verdicts(table: xr.Dataset, *, lambda_zero: float = config.LYAP_ZERO) -
             text = (f"collapses onto a periodic orbit: period {period}, section repeats to "
                     f"{float(f['residual']):.1e}")
             if np.isfinite(lam) and lam > lambda_zero:
-                text += (f" (the two-trajectory λ⊥ = {lam:.3f} > 0 contradicts the repeating section: copies "
-                         "straddling a singular switch separate by more than d0)")
+                text += (f" (but the two-trajectory λ⊥ = {lam:.3f} > 0 at Δt = {float(f['dt']):g} contradicts the "
+                         "repeating section: a flagged measurement, not a property of the flow)")
         elif np.isfinite(lams).all() and (lams > lambda_zero).all():
             verdict = CHAOS_SURVIVES
             text = f"chaos survives: no period, λ⊥ = {lam:.3f} > 0 at every Δt"

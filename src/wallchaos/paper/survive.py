@@ -100,18 +100,18 @@ def _lam(x) -> str:
 
 def _lost_runs(ds: xr.Dataset) -> list[str]:
     """A warning for each event-located run with fewer than half the fixed step's forward
-    crossings at the same Δt: it did not follow the wall forward (seen at Φ = π/64 with
-    Δt ≥ 0.05, where several switches fall inside one coarse step; docs/flow.md)."""
+    crossings at the same Δt: it did not follow the wall forward, so that column is not
+    converged. (Sawtooth π/64 turned back at Δt >= 0.05 until stiff edge-ray pieces were
+    cut, docs/flow.md; no case of the study does now.) The warning states the counts."""
     lines = []
     for case in ds["case"].values:
         c = ds.sel(case=case)
         ev, rk = c.sel({"method": "events"})["crossings"].values, c.sel({"method": "rk4"})["crossings"].values
-        bad = [f"{d:g}" for d, e, r in zip(ds["dt"].values, ev, rk) if e < 0.5 * r]
+        bad = [f"Δt = {d:g} ({int(e)} against {int(r)})" for d, e, r in zip(ds["dt"].values, ev, rk) if e < 0.5 * r]
         if bad:
-            lines.append(f"⚠ {str(case).replace('pi', 'π')}: with events at Δt = {', '.join(bad)} the robot does not "
-                         "keep following the wall forward (under half the fixed step's forward crossings): "
-                         "several switches fell inside one step and the method took another sequence than the "
-                         "flow's, which its finer steps do not; read those columns as not converged.")
+            lines.append(f"⚠ {str(case).replace('pi', 'π')}: with events the robot does not keep following the wall "
+                         f"forward at {', '.join(bad)} (forward crossings, events against the fixed step): read "
+                         "those columns as not converged.")
     return lines + ([""] if lines else [])
 
 
