@@ -59,7 +59,11 @@ VARIABLES = {
     # the event-located method (integrate.events)
     "switches": ("1", "switches of the seen feature located in the run"),
     "unlocated_switches": ("1", "switches stepped over unlocated (singular corners)"),
-    "sliding_segments": ("1", "sliding segments followed (a vertex held on an edge ray)"),
+    "sliding_segments": ("1", "sliding segments followed (Filippov: a vertex held on an edge ray, or s = r)"),
+    "sliding_exits": ("1", "sliding segments left (Filippov, bang_bang)"),
+    "ray_sliding_segments": ("1", "sliding segments on a vertex held on an edge ray (bang_bang)"),
+    "sliding_time": ("time", "time spent sliding (Filippov, bang_bang)"),
+    "sliding": ("1", "Filippov sliding at the state (0 no, 1 on s = r, 2 vertex on an edge ray)"),
     "x_final": ("length", "final x"),
     "y_final": ("length", "final y"),
     "theta_final": ("rad", "final heading, wrapped to (-pi, pi]"),

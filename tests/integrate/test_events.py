@@ -155,9 +155,10 @@ def test_events_agree_with_rk4_where_nothing_switches():
     np.testing.assert_array_equal(a["x"].values, b["x"].values)
 
 
-@pytest.mark.parametrize("kw, word", [({"method": "euler"}, "method"), ({"method": "events", "law": "bang_bang"}, "law")])
+# bang_bang runs with Filippov sliding (tests/integrate/test_sliding.py); a controller does not.
+@pytest.mark.parametrize("kw, word", [({"method": "euler"}, "method"), ({"method": "events", "law": "dead_band"}, "dead_band")])
 def test_bad_method_is_a_parameter_error(kw, word):
-    with pytest.raises(ParameterError, match=word if word == "method" else "bang_bang"):
+    with pytest.raises(ParameterError, match=word):
         wc.simulate("square", phi=1.0, steps=5, **kw)
     with pytest.raises(ParameterError):
         wc.batch_section("square", phi=1.0, steps=5, **kw)

@@ -36,6 +36,8 @@ from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import NO_CROSSING, crossing_point, section_cell, wrap_angles
 from wallchaos.integrate.events import (N_COUNTS, N_MOTION_F, N_MOTION_I, SMOOTH_LAWS, advance_events,
                                         record_state, trajectory_events)
+from wallchaos.integrate.sliding import (N_MOT_F, N_MOT_I, N_SCOUNT_F, N_SCOUNT_I, SLIDING_RAY, advance_sliding,
+                                         trajectory_sliding)
 from wallchaos.model.dynamics import controlled_rhs, rhs_kernel
 from wallchaos.model.brain import get_brain
 from wallchaos.model.laws import get_law
@@ -46,7 +48,8 @@ from wallchaos.model.rows import N_STATE, P_COSPHI, P_DT, P_SINPHI, P_V, S_THETA
 from wallchaos.model.walls import Wall, get_wall
 
 __all__ = ["simulate", "batch_section", "batch_runs", "run_section_kernel", "section_dataset", "resolve_steps",
-           "resolve_section_period", "run_params", "run_rows", "rk4_step", "check_method", "RK4_WORK", "RUN_WORK",
+           "resolve_section_period", "run_params", "run_rows", "rk4_step", "check_method", "is_filippov",
+           "FILIPPOV_LAWS", "RK4_WORK", "RUN_WORK",
            "METHODS", "RunStopped", "controller_work", "probe_runs", "prime_runs", "run_state", "call_update",
            "quiet"]
 
@@ -345,8 +348,17 @@ def run_params(*, phi, v=DEFAULTS["v"], alpha=DEFAULTS["alpha"], R=DEFAULTS["R"]
 METHODS = {"rk4": "RK4 fixed step", "events": "RK4, switches and section crossings located"}
 
 
-def check_method(method, law="linear") -> str:
-    """``method`` validated: "rk4" (MODEL.md's fixed step) or "events" (event-located)."""
+#: Laws the event-located method integrates with Filippov sliding on s = r (integrate/sliding.py).
+FILIPPOV_LAWS = ("bang_bang",)
+
+
+def check_method(method, law="linear", *, filippov: bool = True) -> str:
+    """``method`` validated: "rk4" (MODEL.md's fixed step) or "events" (event-located).
+
+    With events a law smooth in s runs on :mod:`wallchaos.integrate.events`, ``bang_bang``
+    on :mod:`wallchaos.integrate.sliding` (Filippov sliding on s = r); a caller whose
+    kernel has no bang-bang variant passes ``filippov=False`` and refuses it by name.
+    """
     if method not in METHODS:
         raise ParameterError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     brain = get_brain(law)
@@ -354,10 +366,22 @@ def check_method(method, law="linear") -> str:
         raise ParameterError(f"method 'events' integrates the built-in laws with MODEL.md's sensor only; "
                              f"{brain.where()} (or other sensors) needs method 'rk4'")
     law = brain.law
-    if method == "events" and get_law(law).name not in SMOOTH_LAWS:
-        raise ParameterError(f"method 'events' needs a law smooth in s ({', '.join(SMOOTH_LAWS)}), got "
-                             f"{get_law(law).name!r}: its switches on s = r need Filippov sliding")
+    name = get_law(law).name
+    allowed = SMOOTH_LAWS + (FILIPPOV_LAWS if filippov else ())
+    if method == "events" and name not in allowed:
+        if name in FILIPPOV_LAWS:
+            raise ParameterError(f"method 'events' with law {name!r} (Filippov sliding on s = r) runs in simulate, "
+                                 "section, batch_section and run_grid; this computation's kernel steps the smooth "
+                                 f"laws only ({', '.join(SMOOTH_LAWS)}): use method 'rk4' or one of those laws")
+        raise ParameterError(f"method 'events' needs a law smooth in s ({', '.join(SMOOTH_LAWS)}) or one with "
+                             f"Filippov sliding ({', '.join(FILIPPOV_LAWS)}), got {name!r}")
     return method
+
+
+def is_filippov(law) -> bool:
+    """Does ``law`` run on the Filippov-sliding kernels under method 'events'?"""
+    brain = get_brain(law)
+    return not brain.controlled and get_law(brain.law).name in FILIPPOV_LAWS
 
 
 def _attrs(wall: Wall, law, extra: dict, method: str = "rk4") -> dict:
@@ -444,7 +468,11 @@ def simulate(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFA
     method : {"rk4", "events"}, default "rk4"
         MODEL.md's fixed-step RK4, or the event-located RK4 of
         :mod:`wallchaos.integrate.events` (same grid; switches of the seen feature
-        located; a law smooth in s only). Both methods store only the kept states.
+        located; ``bang_bang`` with Filippov sliding on s = r,
+        :mod:`wallchaos.integrate.sliding`). Both methods store only the kept states;
+        with events the Dataset has ``sliding`` (t): 0, 1 on s = r, 2 vertex on an edge
+        ray, and the attributes ``switches``, ``unlocated_switches``, ``sliding_segments``
+        (and, for bang_bang, ``sliding_exits``, ``sliding_time``).
 
     Returns
     -------
@@ -494,10 +522,19 @@ def simulate(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFA
         mem = {(f"memory_{name}" if name in taken else name): ("t", out_x[:, k])
                for k, name in enumerate(c.memory + c.discrete)}
         mem["reading"] = (("t", "sensor"), out_x[:, len(mem):])
+    elif method == "events" and is_filippov(brain):
+        ci = np.zeros(N_SCOUNT_I, np.int64)
+        cf = np.zeros(N_SCOUNT_F)
+        flags = np.zeros(rows, np.int8)
+        trajectory_sliding(x0, y0, theta0, n, every, prm, geo, out_f, out_i, flags, ci, cf)
+        extra.update(switches=int(ci[0]), unlocated_switches=int(ci[1]), sliding_segments=int(ci[2]),
+                     sliding_exits=int(ci[3]), sliding_time=float(cf[0]), ray_sliding_segments=int(ci[4]))
+        mem = {"sliding": ("t", flags)}
     elif method == "events":
         cnt = np.zeros(N_COUNTS, np.int64)
         trajectory_events(x0, y0, theta0, n, every, prm, geo, out_f, out_i, cnt)
         extra.update(switches=int(cnt[0]), unlocated_switches=int(cnt[1]), sliding_segments=int(cnt[2]))
+        mem = {"sliding": ("t", np.where(out_i[:, 2] == 5, SLIDING_RAY, 0).astype(np.int8))}
     else:
         _trajectory(np.array([x0, y0, theta0]), n, every, prm, geo, out_f, out_i, np.empty((RUN_WORK, N_STATE)))
     th = out_f[:, 3]
@@ -525,6 +562,9 @@ def simulate(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: float = DEFA
     )
     ds["kind"].attrs["flag_values"] = [0, 1, 2, 3, 4, 5]
     ds["kind"].attrs["flag_meanings"] = "none interior vertex edge_left edge_right sliding"
+    if "sliding" in ds:
+        ds["sliding"].attrs.update(flag_values=[0, 1, 2], flag_meanings="no on_s_equals_r on_vertex_on_edge_ray",
+                                   long_name="Filippov sliding motion at the stored state", units="1")
     return label(ds)
 
 
@@ -641,7 +681,8 @@ def resolve_section_period(wall: Wall, period) -> float:
 def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarray, law, lam: float,
                        *, parallel: bool = True, progress=None, geometry_R: float | None = None,
                        method: str = "rk4", switches: np.ndarray | None = None,
-                       run_keys: np.ndarray | None = None, stopped: list | None = None):
+                       run_keys: np.ndarray | None = None, stopped: list | None = None,
+                       sliding: np.ndarray | None = None):
     """Drive the compiled section kernel over validated runs; returns per-run section arrays.
 
     The runs are fed to the kernel in groups whose section buffers fit
@@ -653,7 +694,9 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
     ``geometry_R`` (default the runs' largest R) is the sensor range the wall's spatial
     hash is built for; a sweep passes its grid's largest R so that every chunk of it uses
     the same hash. With ``method="events"`` each run's located and unlocated switches and
-    its sliding segments are added to the rows of ``switches`` (shape (runs, 3)) when given.
+    its sliding segments are added to the rows of ``switches`` (shape (runs, 3)) when given,
+    and under the bang-bang law (Filippov sliding, :mod:`wallchaos.integrate.sliding`) its
+    slide exits and sliding time to the rows of ``sliding`` (shape (runs, 2)).
 
     ``law`` may be anything :func:`wallchaos.model.brain.get_brain` resolves (a
     :class:`~wallchaos.model.brain.Brain` carries parameters, sensors and seed). Under a
@@ -684,10 +727,13 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
     cap = int(min(max(expect.max(), 16), config.SECTION_BUFFER))
     group = max(1, min(n_runs, config.BUFFER_POINTS // cap))
     kernel = _advance_parallel if parallel else _advance_serial
+    filippov = method == "events" and is_filippov(brain)
     if method == "events":
-        ev_kernel = advance_events(parallel)
+        ev_kernel = advance_sliding(parallel) if filippov else advance_events(parallel)
         if switches is None:
             switches = np.zeros((n_runs, N_COUNTS), np.int64)
+        if sliding is None:
+            sliding = np.zeros((n_runs, 2))
     per_run = [[] for _ in range(n_runs)]
     threads = numba.get_num_threads() if parallel else 1
     for g0 in range(0, n_runs, group):
@@ -703,7 +749,12 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
         work = np.empty((idx.size, RUN_WORK, state.shape[1]))
         if ctl is not None:
             cws = probe_runs(brain, st, p, geo, keys[idx])
-        if method == "events":
+        if filippov:
+            mot_i = np.full((idx.size, N_MOT_I), -1, np.int64)
+            mot_f = np.zeros((idx.size, N_MOT_F))
+            sw = np.zeros((idx.size, N_SCOUNT_I), np.int64)
+            swf = np.zeros((idx.size, N_SCOUNT_F))
+        elif method == "events":
             mot_i = np.full((idx.size, N_MOTION_I), -1, np.int64)
             mot_f = np.zeros((idx.size, N_MOTION_F))
             sw = np.zeros((idx.size, N_COUNTS), np.int64)
@@ -712,7 +763,9 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
         while (stp < tot).any():
             stop = np.minimum(tot, stp + chunk)
             before = stp.copy()
-            if method == "events":
+            if filippov:
+                ev_kernel(st, stp, stop, p, geo, lam, buf_k, buf_v, buf_d, counts, mot_i, mot_f, sw, swf)
+            elif method == "events":
                 ev_kernel(st, stp, stop, p, geo, lam, buf_k, buf_v, buf_d, counts, mot_i, mot_f, sw)
             elif ctl is not None:
                 with quiet():
@@ -731,7 +784,11 @@ def run_section_kernel(wall: Wall, runs: dict[str, np.ndarray], steps: np.ndarra
             rows = _stopped(brain, cws, st, p)
             if stopped is not None:
                 stopped.extend(rows)
-        if method == "events":
+        if filippov:
+            switches[idx] += sw[:, :N_COUNTS]
+            sliding[idx, 0] += sw[:, 3]
+            sliding[idx, 1] += swf[:, 0]
+        elif method == "events":
             switches[idx] += sw
     counts = np.array([sum(len(c[0]) for c in chunks) for chunks in per_run], np.int64)
     if counts.sum():
@@ -769,7 +826,8 @@ def batch_section(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], t
         Fixed-step RK4 with crossings interpolated linearly (MODEL.md), or the event-located
         method (:mod:`wallchaos.integrate.events`), whose crossings are located on the
         step's own RK4 map; it adds ``switches``, ``unlocated_switches`` and
-        ``sliding_segments`` per run.
+        ``sliding_segments`` per run, and with ``law="bang_bang"`` (Filippov sliding on
+        s = r, :mod:`wallchaos.integrate.sliding`) also ``sliding_exits`` and ``sliding_time``.
     law, law_params, sensors, seed
         As in :func:`simulate`; a law parameter may be one value per run (an array of the
         batch's flattened size).
@@ -801,6 +859,7 @@ def batch_section(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], t
     brain = get_brain(law, law_params=law_params, sensors=sensors, seed=seed)
     method = check_method(method, brain)
     switches = np.zeros((dts.size, N_COUNTS), np.int64) if method == "events" else None
+    sliding = np.zeros((dts.size, 2)) if method == "events" and is_filippov(brain) else None
     stopped = [] if brain.controlled else None
     bar = None
     if progress:
@@ -810,16 +869,16 @@ def batch_section(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], t
     try:
         k, vals, dirs, counts, final = run_section_kernel(wall, runs, n_steps, brain, lam, parallel=parallel,
                                                           progress=bar, method=method, switches=switches,
-                                                          run_keys=run_keys, stopped=stopped)
+                                                          run_keys=run_keys, stopped=stopped, sliding=sliding)
     finally:
         if bar is not None:
             bar.close()
     return section_dataset(wall, brain, runs, n_steps, lam, k, vals, dirs, counts, final,
-                           method=method, switches=switches, stopped=stopped, run_keys=run_keys)
+                           method=method, switches=switches, stopped=stopped, run_keys=run_keys, sliding=sliding)
 
 
 def section_dataset(wall, law, runs, n_steps, lam, k, vals, dirs, counts, final, *, method="rk4",
-                    switches=None, stopped=None, run_keys=None) -> xr.Dataset:
+                    switches=None, stopped=None, run_keys=None, sliding=None) -> xr.Dataset:
     first = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
     run_of = np.repeat(np.arange(counts.size), counts)
     data = {key: ("run", runs[key]) for key in RUN_PARAMETERS}
@@ -840,6 +899,8 @@ def section_dataset(wall, law, runs, n_steps, lam, k, vals, dirs, counts, final,
     if switches is not None:
         data.update(switches=("run", switches[:, 0]), unlocated_switches=("run", switches[:, 1]),
                     sliding_segments=("run", switches[:, 2]))
+    if sliding is not None:
+        data.update(sliding_exits=("run", sliding[:, 0].astype(np.int64)), sliding_time=("run", sliding[:, 1]))
     brain = get_brain(law)
     if brain.controlled:
         n = counts.size

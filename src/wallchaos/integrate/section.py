@@ -57,7 +57,7 @@ def run_section(batch: xr.Dataset, i: int) -> xr.Dataset:
     out["crossing"].attrs.update(batch["crossing"].attrs)
     attrs = dict(batch.attrs)
     for name in RUN_PARAMETERS + ("steps", "x_final", "y_final", "theta_final", "switches", "unlocated_switches",
-                                  "sliding_segments", "stopped_at"):
+                                  "sliding_segments", "sliding_exits", "sliding_time", "stopped_at"):
         if name not in batch:
             continue
         val = batch[name].values[i]

@@ -498,7 +498,7 @@ def run_benettin(wall, runs: dict, steps: np.ndarray, *, law="linear", section_p
     ``run_keys`` are the runs' noise keys (default 0, 1, ...) and a run whose reference
     becomes non-finite gives NaN.
     """
-    method = check_method(method, law)
+    method = check_method(method, law, filippov=False)
     wall = get_wall(wall)
     d0 = _check_d0(d0)
     u = _perturbation(perturbation)
@@ -602,7 +602,7 @@ def lyapunov_exponent(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: flo
     lam = resolve_section_period(wall, section_period)
     runs = batch_runs(phi=p.phi, x0=x0, y0=y0, theta0=theta0, v=p.v, alpha=p.alpha, R=p.R, r=p.r, dt=p.dt)
     brain = get_brain(law, law_params=law_params, sensors=sensors, seed=seed)
-    method = check_method(method, brain)
+    method = check_method(method, brain, filippov=False)
     prm = brain.param_rows(runs)[0]
     n_meas = n // n_renorm - (-(-n_skip // n_renorm))
     hist = np.zeros((n_meas if history else 0, 2))
@@ -660,7 +660,7 @@ def batch_lyapunov(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], 
                 time=("run", res["time"]), intervals=("run", res["intervals"]),
                 crossings_forward=("run", res["crossings_forward"]),
                 crossings_backward=("run", res["crossings_backward"]), collapsed=("run", res["collapsed"]))
-    ds = xr.Dataset(data, attrs={"method": check_method(method, brain), "integrator": METHODS[method],
+    ds = xr.Dataset(data, attrs={"method": check_method(method, brain, filippov=False), "integrator": METHODS[method],
                                  "lyapunov_method": "two-trajectory (Benettin) with renormalisation", "d0": _check_d0(d0),
                                  "renorm": float(renorm), "transient": float(transient), **wall.describe(),
                                  **brain.describe()})
@@ -736,7 +736,7 @@ def section_map(wall="square", *, phi, v: float = DEFAULTS["v"], alpha: float = 
     Parameters are those of :func:`wallchaos.simulate` (``method`` included); ``max_steps``
     (default 100 000) bounds the steps of one iterate.
     """
-    method = check_method(method, law)
+    method = check_method(method, law, filippov=False)
     wall = get_wall(wall)
     if wall.period is None:
         raise ParameterError(f"wall '{wall.name}' is not periodic: the section map needs a periodic wall")

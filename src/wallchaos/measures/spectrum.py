@@ -282,7 +282,7 @@ class SpectrumResult:
 
 def _setup(wall, phi, y0, theta0, v, alpha, R, r, dt, steps, t_max, law, transient, renorm):
     wall = get_wall(wall)
-    check_method("events", law)
+    check_method("events", law, filippov=False)
     steps, t_max = run_length(steps, t_max)
     p = run_params(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
     n = resolve_steps(p.dt, steps, t_max)
