@@ -139,6 +139,12 @@ def run(wall, x0, y0, theta0, steps, *, phi, dt, v=1.0, alpha=1.0, R=4.0, r=3.0)
                     sigma = -sigma if s2 in (0, sigma) and mode == "free" and sigma != 0 else s2
             else:
                 f = naive_events.feature(wall, *z, phi, R)
+                if lie(wall, f, z, phi, R, v)[1] == 0.0:
+                    # a point label (the vertex between collinear segments): the slide's feature
+                    # is the one just ahead
+                    hair = 1e-9 * dt * v
+                    f = naive_events.feature(wall, z[0] + hair * math.cos(z[2]), z[1] + hair * math.sin(z[2]),
+                                             z[2], phi, R)
 
                 def rate(s, f=f):
                     a, b = lie(wall, f, s, phi, R, v)
@@ -159,6 +165,13 @@ def run(wall, x0, y0, theta0, steps, *, phi, dt, v=1.0, alpha=1.0, R=4.0, r=3.0)
                 t_slide += tau
                 done += tau
                 g = naive_events.feature(wall, *z, phi, R)
+                # The feature a hair further (1e-9 Δt): a label held only at one point (the
+                # vertex between two collinear segments) does not end the slide.
+                hair = 1e-9 * dt * v
+                g2 = naive_events.feature(wall, z[0] + hair * math.cos(z[2]), z[1] + hair * math.sin(z[2]), z[2],
+                                          phi, R)
+                if not naive_events.same(f, g2):
+                    g = g2
                 a, b = lie(wall, f, z, phi, R, v)
                 if naive_events.same(f, g):       # λ left [0, 1]: leave to the side of ω_eq
                     mode, sigma = "free", (1 if -a / b > 0 else -1)

@@ -75,15 +75,18 @@ def _compare_with_naive(wall, phi, y0, theta0, steps, dt, tol):
 
 # Windows that end before the first vertex the robot meets while sliding where a ray slide
 # starts (the naive twin follows the law surface only): square 0.2π (75 steps), triangle
-# 0.22π (110), sine 0.2π (100; 64 segments make the naive sensor slow).
-SEEDED = [("flat", 0.25 * math.pi, -2.0, 0.3, 300), ("flat", 0.1 * math.pi, -1.0, -0.4, 300),
-          ("flat", 0.4 * math.pi, -3.5, 0.6, 300), ("square", 0.2 * math.pi, -2.0, 0.0, 75),
-          ("triangle", 0.22 * math.pi, -2.5, 0.0, 110), ("sine", 0.2 * math.pi, -2.0, 0.0, 100)]
+# 0.22π (110), sine 0.2π (100; 64 segments make the naive sensor slow). The square's window
+# passes a corner of the visible set (the slide's ray crossing reaches the top's end while
+# the far bottom vertex, 1e-9 beyond r, takes over): the two resolve its ~1e-6-long chatter
+# differently and differ by 4e-6 after it, hence its tolerance.
+SEEDED = [("flat", 0.25 * math.pi, -2.0, 0.3, 300, 1e-7), ("flat", 0.1 * math.pi, -1.0, -0.4, 300, 1e-7),
+          ("flat", 0.4 * math.pi, -3.5, 0.6, 300, 1e-7), ("square", 0.2 * math.pi, -2.0, 0.0, 75, 1e-5),
+          ("triangle", 0.22 * math.pi, -2.5, 0.0, 110, 1e-7), ("sine", 0.2 * math.pi, -2.0, 0.0, 100, 1e-7)]
 
 
-@pytest.mark.parametrize("wall, phi, y0, theta0, steps", SEEDED)
-def test_matches_the_naive_filippov_integrator(wall, phi, y0, theta0, steps):
-    ds = _compare_with_naive(wall, phi, y0, theta0, steps, 0.1, 1e-7)
+@pytest.mark.parametrize("wall, phi, y0, theta0, steps, tol", SEEDED)
+def test_matches_the_naive_filippov_integrator(wall, phi, y0, theta0, steps, tol):
+    ds = _compare_with_naive(wall, phi, y0, theta0, steps, 0.1, tol)
     assert ds.attrs["sliding_segments"] >= 1
     if wall in ("square", "triangle"):
         assert ds.attrs["sliding_exits"] >= 1  # entry and exit both compared
@@ -110,16 +113,18 @@ def test_entry_and_exit_are_counted_and_located():
 
 
 def test_rk4_chatters_where_events_slide():
-    """The flat-wall slide: the fixed step flips ω nearly every step, the sliding motion
-    never, and its heading settles where the fixed step's keeps oscillating."""
+    """The flat-wall slide: the fixed step flips sign(s − r) (hence ω) at nearly every step
+    and its stages turn back and forth, so that θ returns to 0 at the grid times while y
+    drifts; the sliding motion never flips and keeps its distance."""
     kw = dict(phi=0.25 * math.pi, y0=-2.0, theta0=0.3, t_max=60.0, law="bang_bang")
     ev = wc.simulate("flat", method="events", **kw)
     fx = wc.simulate("flat", **kw)
     late = ev["t"].values > 30.0
     flips_fx = int(np.sum(np.diff(np.sign(fx["s"].values[late] - 3.0)) != 0))
     flips_ev = int(np.sum(np.diff(np.sign(ev["s"].values[late] - 3.0)) != 0))
-    assert flips_fx > 100 and flips_ev <= 2 * late.sum() // 10
-    assert np.ptp(ev["theta"].values[late]) < 1e-6 < 1e-3 < np.ptp(fx["theta"].values[late])
+    assert flips_fx > 250 and flips_ev == 0
+    assert np.ptp(ev["y"].values[late]) < 1e-6 < 1e-4 < np.ptp(fx["y"].values[late])
+    assert (ev["sliding"].values[late] == SLIDING_LAW).all()
 
 
 def test_analytic_gradient_matches_differences():

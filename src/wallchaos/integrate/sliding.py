@@ -310,6 +310,10 @@ def _first_event(fn, par, target, rem, mp, w, k, i, m, qx, qy, fk, fi, fm, fqx, 
     """The first τ in (0, rem] where the event function turns <= 0, from samples at rem/4 ..
     rem (−1 when none does; 0 when it is <= 0 at the start already)."""
     f0 = _fn(fn, par, target, mp, w, k, i, m, qx, qy, fk, fi, fm, fqx, fqy, x, y, th, prm, geo)
+    if fn == _FN_LAW and f0 < 0.0 and f0 >= -_LEAVE * prm[P_R]:
+        # On Σ to rounding (a switch located onto it, or a nearer feature at distance r):
+        # the branch's own field decides, at the samples.
+        f0 = 0.0
     if f0 < 0.0 or (f0 == 0.0 and fn != _FN_LAW):
         return 0.0
     lo = 0.0
