@@ -31,9 +31,13 @@ def test_run_grid_events_equals_batch_section_and_records_switches():
     assert rk.attrs["method"] == "rk4" and "switches" not in rk
 
 
-def test_events_is_refused_with_a_non_smooth_law_naming_it():
-    with pytest.raises(ParameterError, match="method 'events' needs a law smooth in s.*'bang_bang'"):
-        run_grid("square", axes={"phi": [1.0]}, steps=10, law="bang_bang", method="events")
+def test_bang_bang_with_events_runs_on_grids_and_is_refused_by_the_exponents_naming_it():
+    # run_grid's runs go through the Filippov-sliding kernel (docs/flow.md) ...
+    g = run_grid("square", axes={"phi": [0.6, 1.0]}, t_max=100, law="bang_bang", method="events")
+    b = wc.batch_section("square", phi=[0.6, 1.0], t_max=100, law="bang_bang", method="events")
+    np.testing.assert_array_equal(g["switches"].values.ravel(), b["switches"].values)
+    np.testing.assert_array_equal(g["y_final"].values.ravel(), b["y_final"].values)
+    # ... the regime map's λ⊥ steps the smooth laws' kernel only, and says so.
     with pytest.raises(ParameterError, match="bang_bang"):
         regime_map("square", phi=[1.0], y0=[-2.0], steps=10, law="bang_bang", method="events")
 

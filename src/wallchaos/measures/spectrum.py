@@ -308,8 +308,11 @@ def lyapunov_spectrum(wall="sawtooth", *, phi, y0: float = DEFAULTS["y0"], theta
     res = np.zeros(N_SPEC)
     _spectrum(0.0, float(y0), float(theta0), prm, geo, n_renorm, n_skip, n, res)
     if res[_O_SLID] > 0:
-        raise ParameterError(f"the run slides ({int(res[_O_SLID])} steps): the saltation-matrix spectrum does not "
-                             "cover Filippov sliding yet")
+        raise ParameterError(f"the run slides ({int(res[_O_SLID])} steps): at a slide's entry the saltation matrix "
+                             "S = I + (f_s - f_F) grad(h)^T / (grad(h).f_F) has det S = grad(h).f_s / grad(h).f_F = 0 "
+                             "(the sliding field is tangent to the surface), so one exponent is -inf and the other "
+                             "two are those of the flow on the surface, whose tangent map this kernel does not "
+                             "integrate (docs/flow.md); use lyapunov_exponent for the two-trajectory estimate")
     t = res[_O_TIME]
     lam = np.sort(res[_O_LOG:_O_LOG + 3] / t)[::-1]
     return SpectrumResult(lam, float((res[_O_TRACE] + res[_O_SALT]) / t), float(t), int(res[_O_SWITCH]),
