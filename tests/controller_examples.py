@@ -61,3 +61,14 @@ def blows_up(t, s, r, p, ds):
 def nan_at_start(t, s, r, p, ds):
     """Returns NaN at once."""
     return math.inf * 0.0
+
+
+def _poison(t, s, r, p):
+    if t >= p[P_CTL]:
+        s[S_MEM] = math.nan
+
+
+@controller(params={"t_bad": 5.0}, discrete=["flag"], update=_poison)
+def update_blows_up(t, s, r, p, ds):
+    """Its update makes its memory NaN from t_bad on (the state goes non-finite, not ω)."""
+    return p[P_ALPHA] * (r[0] - p[P_SET])

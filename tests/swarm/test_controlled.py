@@ -7,6 +7,8 @@ import numpy as np
 import pytest
 
 import wallchaos as wc
+from wallchaos import config
+from wallchaos.integrate.rk4 import RunStopped
 from wallchaos.model.params import ParameterError
 from wallchaos.swarm import build_setup
 from wallchaos.swarm.lyapunov import setup_lyapunov
@@ -99,3 +101,35 @@ def test_swarm_exponent_refuses_a_controller():
     setup = build_setup("square", n=2, periods=2, phi=1.0, steps=50, law="pid")
     with pytest.raises(ParameterError, match="built-in laws only"):
         setup_lyapunov(setup)
+
+
+@pytest.mark.parametrize("law", ["blows_up", "update_blows_up"])
+@pytest.mark.parametrize("chunk_values", [None, 200])
+def test_a_nan_mid_run_stops_the_swarm_naming_time_robot_and_state(law, chunk_values, monkeypatch):
+    # Robot 1's controller fails at t = 5 (ω NaN at stage 4 of step 49, or its update at the state t = 5
+    # makes its memory NaN): the swarm stops at t = 4.9, every robot at its last finite state.
+    if chunk_values:  # 4 robots: chunks of 50 steps, so the failing update is the end of the first chunk's
+        monkeypatch.setattr(config, "SWARM_RECORD_VALUES", chunk_values)
+    kw = dict(phi=0.5, steps=300, law=ctl(law))
+    t_bad = [1e9, 5.0, 1e9, 1e9]
+    with pytest.warns(RunStopped, match=r"swarm stopped at t = 4\.9 .*robot 1's state became non-finite, \[.*nan"):
+        ds = wc.swarm("square", n=4, periods=12, y0=-2.0, law_params={"t_bad": t_bad}, **kw)
+    assert ds.attrs["stopped_at"] == pytest.approx(4.9) and ds.attrs["stopped_robot"] == 1
+    assert ds["t"].values[-1] == pytest.approx(4.9) and ds.sizes["t"] == 50
+    for k in FIELDS:
+        assert np.isfinite(ds[k].values).all(), k
+    assert np.isfinite(ds["x_final"].values).all() and (ds["crossing_t"].values <= 4.9 + 1e-12).all()
+    # Robots out of range: robot 1 is the single robot, which stops at the same state.
+    with pytest.warns(RunStopped):
+        ref = wc.simulate("square", x0=float(ds["x0"][1]), y0=-2.0, law_params={"t_bad": 5.0}, **kw)
+    for k in ("x", "y", "theta", "s"):
+        assert np.array_equal(ds[k].values[:, 1], ref[k].values), k
+    assert float(ds["x_final"][1]) == float(ref["x"][-1])
+    # The robot is named by its index whatever the order it is given in (old robot 1 is now 3).
+    order = [2, 3, 0, 1]
+    with pytest.warns(RunStopped, match="robot 3's state"):
+        ds2 = wc.swarm("square", n=4, periods=12, y0=-2.0, x0=list(ds["x0"].values[order]),
+                       law_params={"t_bad": [t_bad[i] for i in order]}, **kw)
+    assert ds2.attrs["stopped_robot"] == 3
+    for k in FIELDS:
+        assert np.array_equal(ds2[k].values, ds[k].values[:, order]), k

@@ -209,7 +209,6 @@ class Stepper:
                                    R=float(rb["R"][0]), r=float(rb["r"][0]), dt=sw.dt), sw.law)
         self.row = row
         self.prm = np.ascontiguousarray(np.tile(row, (n, 1)))
-        self.work = self.prm.copy()
         self.rho = np.ascontiguousarray(rb["radius"])
         r_max = float(rb["R"].max())
         self.geo = tuple(sw.wall.geometry(r_max))
@@ -236,9 +235,8 @@ class Stepper:
         X[self.real] = real_state
         v = np.where(moving, self.row[P_V], 0.0)
         self.prm[self.real, P_V] = v
-        self.work[self.real, P_V] = v
         b = self.buf
-        done, rows = run_chunk(X, self.step_no, 1, 1, self.prm, self.work, self.rho, self.geo,
+        done, rows = run_chunk(X, self.step_no, 1, 1, self.prm, self.rho, self.geo,
                                self.setup.swarm.ring_length, self.side, self.reach, self.max_cells, 0.0, 0.0,
                                b["g"], b["cell_of"], b["cstart"], b["items"], b["K"], b["P1"], b["P2"],
                                b["rep_s"], b["rep_seen"], b["rep_kind"], b["rep_seg"], b["rep_ov"],

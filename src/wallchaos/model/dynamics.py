@@ -18,7 +18,7 @@ from wallchaos.model.rows import (P_ALPHA, P_COSPHI, P_LAW, P_PHI, P_R, P_SET, P
 from wallchaos.model.sensor import sensor_kernel
 from wallchaos.model.sensors import W_EFF, stage_readings
 
-__all__ = ["rhs_kernel", "controlled_rhs", "controlled_motion"]
+__all__ = ["rhs_kernel", "rhs_at", "controlled_rhs", "controlled_motion"]
 
 
 # _nrt=False: numba's reference counting off. These kernels allocate nothing, and with it
@@ -29,9 +29,17 @@ __all__ = ["rhs_kernel", "controlled_rhs", "controlled_motion"]
 def rhs_kernel(s, prm, geo, ds):
     """Write d(state)/dt at state row ``s`` into ``ds``; return the sensor report there."""
     th = s[S_THETA]
-    c = math.cos(th)
-    sn = math.sin(th)
-    rep = sensor_kernel(s[S_X], s[S_Y], c, sn, prm[P_COSPHI], prm[P_SINPHI], prm[P_PHI] >= math.pi, prm[P_R], geo)
+    return rhs_at(s[S_X], s[S_Y], math.cos(th), math.sin(th), prm[P_R], prm, geo, ds)
+
+
+@njit(_nrt=False, inline="always")
+def rhs_at(x, y, c, sn, R, prm, geo, ds):
+    """:func:`rhs_kernel` at pose (x, y), heading (c, sn) = (cos θ, sin θ), with sensor range R.
+
+    A swarm robot calls it with the discs' reading as R (so the sensor returns
+    min(discs, wall)) and the heading's cos and sin it already took for the discs.
+    """
+    rep = sensor_kernel(x, y, c, sn, prm[P_COSPHI], prm[P_SINPHI], prm[P_PHI] >= math.pi, R, geo)
     v = prm[P_V]
     ds[S_X] = v * c
     ds[S_Y] = v * sn

@@ -6,7 +6,10 @@ in the (2m + 1) × (2m + 1) cells around it (on a ring too short for 2m + 1 dist
 columns, in every column). The grid spans the robots' current extent (one ring length in x on a ring) and
 has at most ``max_cells`` cells, widened when the robots are spread thinner than that;
 robots are placed by a stable counting sort, so the build costs O(N + cells) and
-allocates nothing. A search radius of inf gives one cell holding every robot: brute force
+allocates nothing. Cells are numbered column by column (c = ix·ny + iy), so the rows
+iy − m … iy + m of one column are one contiguous run of ``items``: a search reads 2m + 1
+runs instead of (2m + 1)² cells, and robots sorted by cell are sorted along x, so equal
+slices of them are equal stretches of the ring (balanced threads). A search radius of inf gives one cell holding every robot: brute force
 over all pairs through the same code.
 
 The grid only chooses which robots are looked at, never what is computed for them, so a
@@ -86,7 +89,7 @@ def build_cells(pos, L, C, max_cells, g, cell_of, cstart, items):
         cstart[c] = 0
     for i in range(n):
         ix, iy = cell_index(pos[i, 0], pos[i, 1], g)
-        c = iy * nx + ix
+        c = ix * ny + iy
         cell_of[i] = c
         cstart[c + 1] += 1
     for c in range(nc):
@@ -99,3 +102,4 @@ def build_cells(pos, L, C, max_cells, g, cell_of, cstart, items):
     for c in range(nc, 0, -1):
         cstart[c] = cstart[c - 1]
     cstart[0] = 0
+

@@ -43,10 +43,9 @@ from wallchaos._numba_cache import njit
 from wallchaos.labels import label
 from wallchaos.model.params import TRANSIENT, ParameterError, check_positive, check_range, check_steps
 from wallchaos.model.rows import N_STATE, S_THETA, S_X, S_Y, state_rows
-from wallchaos.swarm.cells import build_cells
 from wallchaos.swarm.run import _threads, engine_constants
 from wallchaos.swarm.setup import SwarmSetup, build_setup
-from wallchaos.swarm.step import _stage_block, run_chunk, step_scratch
+from wallchaos.swarm.step import run_chunk, sense_serial, step_scratch
 
 __all__ = ["swarm_lyapunov", "setup_lyapunov", "member_states", "finite_time", "participation_ratio",
            "confidence_interval", "interval_steps"]
@@ -124,7 +123,6 @@ def _member(X, u, uhat, floor, d0, n_renorm, n_skip, n_int, prm, rho, geo, L, si
     log(d/d0) of the transverse copy; ``share`` (n,): summed weights; ``out``: O_* slots.
     """
     n = X.shape[0]
-    work = prm.copy()
     g, cell_of, cstart, items, K, P1, P2, rep_s, rep_seen, rep_kind, rep_seg, rep_ov = step_scratch(n, max_cells)
     rec_f = np.empty((1, n, 4))
     rec_i = np.empty((1, n, 4), np.int64)
@@ -150,7 +148,7 @@ def _member(X, u, uhat, floor, d0, n_renorm, n_skip, n_int, prm, rho, geo, L, si
         # scratch is rebuilt at every step, so the trajectories share it.
         for which in range(3 if transverse else 2):
             S = X if which == 0 else (Y if which == 1 else Z)
-            run_chunk(S, n0, n_renorm, _NEVER, prm, work, rho, geo, L, side,
+            run_chunk(S, n0, n_renorm, _NEVER, prm, rho, geo, L, side,
                       reach, max_cells, 0.0, stiff, g, cell_of, cstart, items, K, P1, P2, rep_s, rep_seen, rep_kind,
                       rep_seg, rep_ov, rec_f, rec_i, cross_n, cross_k, cross_v, cross_d)
         measured = n0 >= n_skip
@@ -163,9 +161,8 @@ def _member(X, u, uhat, floor, d0, n_renorm, n_skip, n_int, prm, rho, geo, L, si
         lb = 0.0
         if transverse:
             # The swarm's flow vector at the reference: stage-0 derivatives of every robot.
-            build_cells(X, L, side, max_cells, g, cell_of, cstart, items)
-            _stage_block(0, n, 0, X, P1, 0.0, X, prm, work, rho, geo, g, cell_of, cstart, items, stiff, K,
-                         rep_s, rep_seen, rep_kind, rep_seg, rep_ov)
+            sense_serial(X, prm, rho, geo, L, side, max_cells, g, cell_of, cstart, items, stiff, K,
+                         rep_s, rep_seen, rep_kind, rep_seg, rep_ov, P1)
             num = 0.0
             den = 0.0
             for i in range(n):

@@ -12,13 +12,14 @@ from __future__ import annotations
 
 import contextlib
 import math
+import warnings
 
 import numpy as np
 import xarray as xr
 
 from wallchaos import config
 from wallchaos.integrate.crossing import wrap_angles
-from wallchaos.integrate.rk4 import quiet, run_rows
+from wallchaos.integrate.rk4 import RunStopped, quiet, run_rows
 from wallchaos.io import atomic_path, check_output
 from wallchaos.labels import VARIABLES, label
 from wallchaos.model.discs import ROBOT_KIND_NAMES
@@ -246,7 +247,6 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
     rb = setup.robots
     sink = _MemorySink(setup) if sink is None else sink
     prm, rho, geo, reach, side, max_cells = engine_constants(setup, cell_list)
-    work = prm.copy()
     brain = setup.law
     X = brain.state_rows({k: rb[k] for k in ("phi", "x0", "y0", "theta0")})
     g, cell_of, cstart, items, K, P1, P2, rep_s, rep_seen, rep_kind, rep_seg, rep_ov = step_scratch(
@@ -280,18 +280,19 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
         sink.add_rows(steps_recorded * setup.dt, cols)
 
     counts = np.zeros(n, np.int64)
+    status = np.full(X.shape[1] + 2, -1.0)  # robot, step, row of a state that became non-finite
     try:
         with _threads(parallel), quiet():
             step = 0
             while step < setup.steps:
                 todo = min(setup.steps - step, rows_cap * every)
-                done, rows = run_chunk(X, step, todo, every, prm, work, rho, geo, setup.ring_length, side, reach,
+                done, rows = run_chunk(X, step, todo, every, prm, rho, geo, setup.ring_length, side, reach,
                                        max_cells, lam, setup.repulsion, g, cell_of, cstart, items, K, P1, P2,
                                        rep_s, rep_seen, rep_kind, rep_seg, rep_ov, rec_f, rec_i,
-                                       cross_n, cross_k, cross_v, cross_d, ctl, rd, rec_m)
-                if rows:
-                    recorded = np.arange(step, step + done)
-                    emit(recorded[recorded % every == 0], rec_f[:rows], rec_i[:rows], rec_m[:rows])
+                                       cross_n, cross_k, cross_v, cross_d, ctl, rd, rec_m, status)
+                if rows:  # the grid states from step on (a stopped run's last one may be past its last step)
+                    first = -(-step // every) * every
+                    emit(first + every * np.arange(rows), rec_f[:rows], rec_i[:rows], rec_m[:rows])
                 if cross_n.any():
                     robot = np.repeat(np.arange(n), cross_n)
                     sel = np.arange(cap)[None, :] < cross_n[:, None]
@@ -302,10 +303,13 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
                 step += done
                 if bar is not None:
                     bar.update(done)
-            if setup.steps % every == 0:
-                sense_all(X, prm, work, rho, geo, setup.ring_length, side, max_cells, g, cell_of, cstart, items,
+                if status[0] >= 0:
+                    break
+            if status[0] < 0 and setup.steps % every == 0:
+                # (a controller's update at this state ran at the end of the last chunk)
+                sense_all(X, prm, rho, geo, setup.ring_length, side, max_cells, g, cell_of, cstart, items,
                           setup.repulsion, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov, P1, ctl, rd,
-                          setup.steps * setup.dt, setup.steps > 0)
+                          setup.steps * setup.dt, False)
                 rec_m[0] = X[:, N_STATE:]
                 rec_f[0, :, :3] = X[:, :N_STATE]
                 rec_f[0, :, 3] = rep_s
@@ -327,10 +331,24 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
              "cell list" if cell_list else "all pairs"}
     attrs.pop("sensors", None)  # a swarm robot has the one exact sensor plus the discs
     attrs.pop("seed", None)     # the sensors' noise seed (none here); the swarm's seed is setup.attrs()
+    if status[0] >= 0:
+        attrs.update(_stopped(setup, brain, status, X))
     attrs.update(setup.wall.describe())
     attrs["wall_json"] = setup.wall.to_json()  # so that figures can redraw any wall, arenas included
     attrs.update(setup.attrs())
     return sink.finish(setup, per_robot, attrs)
+
+
+def _stopped(setup: SwarmSetup, brain, status: np.ndarray, X: np.ndarray) -> dict:
+    """Warn that the run stopped on a non-finite state (naming time, robot and state); its attributes."""
+    i, step = int(status[0]), int(status[1])
+    t = step * setup.dt
+    what = brain.where() if brain.controlled else f"the built-in law {brain.name!r}"
+    warnings.warn(f"swarm stopped at t = {t!r} (step {step}): robot {i}'s state became non-finite, "
+                  f"{status[2:].tolist()} (x, y, theta{', memory' if X.shape[1] > N_STATE else ''}), under {what}; "
+                  f"its last finite state was {X[i].tolist()}. The results end at t = {t!r}, every robot at its "
+                  "state there", RunStopped, stacklevel=3)
+    return {"stopped_at": t, "stopped_robot": i}
 
 
 def swarm(wall="square", *, n=None, periods=None, radius=None, phi=None, placement=None, x0=None, y0=None,

@@ -9,9 +9,10 @@ one per stage, each reading only that stage's positions of all robots (so no rob
 another in range follows the single-robot trajectory bit for bit.
 
 A robot's reading is MODEL.md's ``min(R, wall, discs)``. The discs are looked at first;
-their least distance ``s_disc`` (or R) then becomes the wall sensor's range, i.e. the row's
-``P_R`` slot handed to :func:`~wallchaos.model.dynamics.rhs_kernel`, whose sensor returns
-``min(s_disc, wall)`` and applies the control law to it. So the swarm drives the very
+their least distance ``s_disc`` (or R) then becomes the wall sensor's range handed to
+:func:`~wallchaos.model.dynamics.rhs_at` (the single robot's ``rhs_kernel`` with the range
+and the heading's cos and sin given), whose sensor returns ``min(s_disc, wall)`` and
+applies the control law to it. So the swarm drives the very
 right-hand side of one robot, and any law added there drives swarms too. On a tie the
 disc is reported (the wall sensor replaces its range only by a strictly nearer point);
 between discs at one distance the one with the nearer centre, then the lower index, is
@@ -22,6 +23,13 @@ With soft repulsion (stiffness k > 0), each overlap δ = ρ_i + ρ_j − |c_i �
 is taken in fixed point (``config.SWARM_REPULSION_SCALE``) so that it is exact and free
 of order; the stage displacements are then checked against the cell list's skin and the
 list rebuilt wider in the rare step that needs it.
+
+Memory order. Within :func:`run_chunk` the robots are stored in the cell list's order,
+re-sorted at every step (a stable counting sort, then one pass that moves each robot's
+state, parameters and radius to its slot): a pass then walks every array it touches in
+memory order, and a robot's candidates are its neighbours in memory. Each slot keeps its
+robot's index (``ids``), which the tie rule, the records and the crossings use, so the
+numbers are those of any other order; the caller's arrays stay in robot order.
 """
 
 from __future__ import annotations
@@ -36,12 +44,12 @@ from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import NO_CROSSING, crossing_point, section_cell
 from wallchaos.integrate.rk4 import call_update
 from wallchaos.model.discs import disc_kernel
-from wallchaos.model.dynamics import controlled_motion, rhs_kernel
+from wallchaos.model.dynamics import controlled_motion, rhs_at
 from wallchaos.model.rows import N_STATE, P_COSPHI, P_DT, P_PHI, P_R, P_SINPHI, S_THETA, S_X, S_Y
 from wallchaos.model.sensor import NONE, sensor_kernel
 from wallchaos.swarm.cells import GRID_SIZE, build_cells
 
-__all__ = ["SEEN_NONE", "SEEN_WALL", "run_chunk", "sense_all", "step_scratch"]
+__all__ = ["SEEN_NONE", "SEEN_WALL", "run_chunk", "sense_all", "sense_serial", "step_scratch"]
 
 #: ``seen`` values: a robot index (>= 0), the wall, or nothing within R.
 SEEN_NONE = -1
@@ -59,11 +67,25 @@ def _fixed(v):
 
 
 @njit(_nrt=False, inline="always")
-def _eval_robot(i, pos, prm, work, rho, geo, g, cell_of, cstart, items, stiff, out_k, stage,
-                rep_s, rep_seen, rep_kind, rep_seg, rep_ov, ctl, rd, t, upd):
-    """Derivatives of robot i at positions ``pos`` into ``out_k[stage, i]``; at stage 0 also its report.
+def _finite_row(s):
+    for c in range(s.shape[0]):
+        if not abs(s[c]) < math.inf:
+            return False
+    return True
 
-    ``ctl`` None: the built-in numbered law (:func:`rhs_kernel`, compiled as before
+
+@njit(_nrt=False, inline="always")
+def _eval_robot(i, pos, ids, rho, items, prm, geo, g, cell_of, cstart, stiff, out_k, stage,
+                rep_s, rep_seen, rep_kind, rep_seg, rep_ov, ctl, rd, t, upd, nbr, nbn):
+    """Derivatives of the robot in slot i at positions ``pos`` into ``out_k[stage, i]``; at stage 0 also its report.
+
+    ``ids`` are the slots' robot indices (what ``seen`` reports and ties compare).
+    ``nbr``, ``nbn`` (rows of ``_NBR`` slots, or empty): at stage 0 the robots within the
+    cell list's search radius are listed there, and stages 1–3 look at that list instead
+    of the cells (a robot farther at the step's start cannot come within range of the
+    robot during the step, which is why one list serves the four stages); a robot with
+    more than ``_NBR`` of them (count −1) scans the cells at every stage.
+    ``ctl`` None: the built-in numbered law (:func:`rhs_at`, compiled as before
     controllers existed). Otherwise ``ctl`` = (law, update) of a controller, ``rd`` the
     robots' readings rows, ``t`` the stage's time; with ``upd`` (stage 0 of a step after
     the first) the controller's update for the previous step is called first, with the
@@ -96,65 +118,92 @@ def _eval_robot(i, pos, prm, work, rho, geo, g, cell_of, cstart, items, stiff, o
     fx = 0
     fy = 0
     c = cell_of[i]
-    ix = c % nx
-    iy = c // nx
+    ix = c // ny
+    iy = c - ix * ny
     inv_L = 1.0 / L if L > 0.0 else 0.0
     # Cells are at least C / _SPLIT wide: visit _SPLIT columns and rows either side (mod nx
     # on a ring), or every column of a ring too short for that (none is visited twice).
+    # Cells are numbered column by column, so a column's rows are one run of ``items``.
     if L > 0.0 and nx < 2 * _SPLIT + 1:
-        x_first = 0
+        jx = 0
         x_count = nx
     elif L > 0.0:
-        x_first = ix - _SPLIT
+        jx = ix - _SPLIT
+        if jx < 0:
+            jx += nx
         x_count = 2 * _SPLIT + 1
     else:
-        x_first = max(ix - _SPLIT, 0)
-        x_count = min(ix + _SPLIT, nx - 1) - x_first + 1
-    for jy in range(max(iy - _SPLIT, 0), min(iy + _SPLIT, ny - 1) + 1):
-        for a in range(x_count):
-            jx = (x_first + a) % nx
-            cell = jy * nx + jx
-            for q in range(cstart[cell], cstart[cell + 1]):
-                j = items[q]
-                if j == i:
-                    continue
-                wx = pos[j, S_X] - x
-                if L > 0.0:
-                    # Nearest image, in [−L/2, L/2) (a multiplication by 1/L can only move
-                    # the choice at |wx| ≈ L/2, far out of range: L > 2(R + ρ)).
-                    wx -= L * math.floor(wx * inv_L + 0.5)
-                wy = pos[j, S_Y] - y
-                d2 = wx * wx + wy * wy
-                rj = rho[j]
-                if count or stiff > 0.0:
-                    sr = rho_i + rj
-                    if d2 < sr * sr:
-                        ov += 1
-                        if stiff > 0.0 and d2 > 0.0:
-                            d = math.sqrt(d2)
-                            f = stiff * (sr - d) / d
-                            fx -= _fixed(f * wx)
-                            fy -= _fixed(f * wy)
-                lim = best + rj
-                if d2 > lim * lim * _CULL:
-                    continue  # every point of j's disc is farther than the best so far
-                t, k = disc_kernel(wx, wy, hx, hy, lx, ly, rx, ry, cphi, sphi, full, R, rj)
-                # Ties (two discs one distance away, typically 0 from inside both) go to the
-                # nearer centre, then the lower index: an order-free rule, and one that a
-                # permutation of the robots only changes in exact coincidences.
-                if t < best or (t == best and bj >= 0 and (d2 < bd2 or (d2 == bd2 and j < bj))):
-                    best = t
-                    bj = j
+        jx = max(ix - _SPLIT, 0)
+        x_count = min(ix + _SPLIT, nx - 1) - jx + 1
+    y_lo = max(iy - _SPLIT, 0)
+    y_end = min(iy + _SPLIT, ny - 1) + 1
+    # The list needs each stage within v·Δt of the step's start: the built-in law, no repulsion.
+    listing = nbr.shape[0] > 0 and ctl is None and stiff == 0.0
+    from_list = listing and stage > 0 and nbn[i] >= 0
+    if from_list:
+        x_count = 1
+    m = 0
+    r2 = (g[7] * _SPLIT) ** 2 * _LIST_SLACK
+    for _ in range(x_count):
+        base = jx * ny
+        lo = 0 if from_list else cstart[base + y_lo]
+        hi = nbn[i] if from_list else cstart[base + y_end]
+        for qq in range(lo, hi):
+            j = nbr[i, qq] if from_list else items[qq]
+            if j == i:
+                continue
+            wx = pos[j, S_X] - x
+            if L > 0.0:
+                # Nearest image, in [−L/2, L/2) (a multiplication by 1/L can only move
+                # the choice at |wx| ≈ L/2, far out of range: L > 2(R + ρ)).
+                wx -= L * math.floor(wx * inv_L + 0.5)
+            wy = pos[j, S_Y] - y
+            d2 = wx * wx + wy * wy
+            if listing and stage == 0 and d2 <= r2:
+                if m < _NBR:
+                    nbr[i, m] = j
+                m += 1
+            rj = rho[j]
+            if count or stiff > 0.0:
+                sr = rho_i + rj
+                if d2 < sr * sr:
+                    ov += 1
+                    if stiff > 0.0 and d2 > 0.0:
+                        d = math.sqrt(d2)
+                        f = stiff * (sr - d) / d
+                        fx -= _fixed(f * wx)
+                        fy -= _fixed(f * wy)
+            lim = best + rj
+            if d2 > lim * lim * _CULL:
+                continue  # every point of j's disc is farther than the best so far
+            tt, k = disc_kernel(wx, wy, hx, hy, lx, ly, rx, ry, cphi, sphi, full, R, rj)
+            # Ties (two discs one distance away, typically 0 from inside both) go to the
+            # nearer centre, then the lower index: an order-free rule, and one that a
+            # permutation of the robots only changes in exact coincidences.
+            if tt <= best:
+                oj = ids[j]
+                if tt < best or (bj >= 0 and (d2 < bd2 or (d2 == bd2 and oj < bj))):
+                    best = tt
+                    bj = oj
                     bk = k
                     bd2 = d2
-    w = work[i]
-    w[P_R] = best  # the discs' reading becomes the wall sensor's range: s = min(best, wall)
+        jx += 1
+        if jx == nx:
+            jx = 0
+    if listing and stage == 0:
+        nbn[i] = m if m <= _NBR else -1
     ds = out_k[stage, i]
     if ctl is None:
-        rep = rhs_kernel(pos[i], w, geo, ds)
+        # The discs' reading becomes the wall sensor's range: s = min(best, wall).
+        rep = rhs_at(x, y, hx, hy, best, p, geo, ds)
     else:
         s = pos[i]
-        rep = sensor_kernel(x, y, hx, hy, cphi, sphi, full, best, geo)
+        if abs(x) < math.inf and abs(y) < math.inf and abs(hx) <= 1.0:
+            rep = sensor_kernel(x, y, hx, hy, cphi, sphi, full, best, geo)
+        else:
+            # A stage a controller made non-finite (the run stops after this step): a
+            # non-finite pose would index the wall's spatial hash with garbage.
+            rep = (math.nan, math.nan, math.nan, -1, 0, 0)
         ri = rd[i]
         ri[0] = rep[0]
         if upd:
@@ -185,105 +234,210 @@ def _max_shift(a, b):
     return m
 
 
+#: Neighbours listed per robot at stage 0 for the other three stages (more: it scans cells).
+_NBR = 24
+#: The list takes every robot within the search radius, with room for the rounding of d².
+_LIST_SLACK = 1.0 + 1e-9
+
+
 #: Robots per block of a parallel pass: each block is one call of a compiled function
 #: without reference counting, so the per-robot work is inlined and pays no call overhead.
+#: Blocks are slices of the cell order: equal stretches of the ring, neighbours in memory.
 _BLOCK = 64
 
 
 @njit(_nrt=False)
-def _stage_block(lo, hi, stage, src, dst, a, X, prm, work, rho, geo, g, cell_of, cstart, items, stiff, K,
-                 rep_s, rep_seen, rep_kind, rep_seg, rep_ov, ctl=None, rd=None, t=0.0, upd=False):
-    """Stage ``stage`` for robots lo..hi−1 at positions src; their next-stage positions into dst."""
-    for i in range(lo, hi):
-        _eval_robot(i, src, prm, work, rho, geo, g, cell_of, cstart, items, stiff, K, stage,
-                    rep_s, rep_seen, rep_kind, rep_seg, rep_ov, ctl, rd, t, upd)
+def _stage_block(lo, hi, stage, src, dst, a, X, ids, prm, rho, geo, g, cell_of, cstart, items, stiff, K,
+                 rep_s, rep_seen, rep_kind, rep_seg, rep_ov, nbr, nbn, ctl=None, rd=None, t=0.0, upd=False):
+    """Stage ``stage`` for the robots items[lo..hi−1] at positions src; their next-stage positions into dst.
+
+    Returns how many of these robots a controller's update (``upd``) left non-finite.
+    """
+    bad = 0
+    for q in range(lo, hi):
+        i = items[q]
+        _eval_robot(i, src, ids, rho, items, prm, geo, g, cell_of, cstart, stiff, K, stage,
+                    rep_s, rep_seen, rep_kind, rep_seg, rep_ov, ctl, rd, t, upd, nbr, nbn)
+        if ctl is not None:
+            if upd and not _finite_row(src[i]):
+                bad += 1  # the controller's update made this state non-finite
         for c in range(X.shape[1]):
             dst[i, c] = X[i, c] + a * K[stage, i, c]
+    return bad
+
+
+#: Added to a block's count of full crossing buffers for each robot whose state is not finite.
+_BAD = 1 << 32
 
 
 @njit(_nrt=False)
-def _last_block(lo, hi, src, X, prm, work, rho, geo, g, cell_of, cstart, items, stiff, K,
+def _last_block(lo, hi, src, X, ids, prm, rho, geo, g, cell_of, cstart, items, stiff, K,
                 rep_s, rep_seen, rep_kind, rep_seg, rep_ov, step, record, row, lam, rec_f, rec_i,
-                cross_n, cross_k, cross_v, cross_d, ctl=None, rd=None, rec_m=None):
-    """Stage 4 for robots lo..hi−1, then the RK4 combination, recording and section crossings.
+                cross_n, cross_k, cross_v, cross_d, bak, cstep, nbr, nbn, ctl=None, rd=None, rec_m=None):
+    """Stage 4 for the robots items[lo..hi−1], then the RK4 combination, recording and section crossings.
 
-    Under a controller each recorded row of ``rec_m`` gets the robots' memory slots.
-    Returns how many of these robots filled their crossing buffer.
+    Records and crossings go to each robot's index (``ids``). Each robot's state before the
+    step is kept in ``bak`` and the step of its last crossing in ``cstep``, so that a step
+    that makes any state non-finite can be undone. Under a controller each recorded row of
+    ``rec_m`` gets the robots' memory slots. Returns how many of these robots filled their
+    crossing buffer, plus ``_BAD`` for each whose new state is not finite.
     """
     dt = prm[0, P_DT]
     h6 = dt / 6.0
     cap = cross_k.shape[1]
     full = 0
-    for i in range(lo, hi):
-        _eval_robot(i, src, prm, work, rho, geo, g, cell_of, cstart, items, stiff, K, 3,
-                    rep_s, rep_seen, rep_kind, rep_seg, rep_ov, ctl, rd, (step + 1) * dt, False)
+    for q in range(lo, hi):
+        i = items[q]
+        _eval_robot(i, src, ids, rho, items, prm, geo, g, cell_of, cstart, stiff, K, 3,
+                    rep_s, rep_seen, rep_kind, rep_seg, rep_ov, ctl, rd, (step + 1) * dt, False, nbr, nbn)
+        oi = ids[i]
         x = X[i, S_X]
         y = X[i, S_Y]
         th = X[i, S_THETA]
         if ctl is not None:
             if record:
                 for c in range(N_STATE, X.shape[1]):
-                    rec_m[row, i, c - N_STATE] = X[i, c]
+                    rec_m[row, oi, c - N_STATE] = X[i, c]
         # rk4_step's combination, slot by slot in the same order (bit for bit)
         for c in range(X.shape[1]):
+            bak[i, c] = X[i, c]
             X[i, c] = X[i, c] + h6 * (K[0, i, c] + 2.0 * K[1, i, c] + 2.0 * K[2, i, c] + K[3, i, c])
+        if not _finite_row(X[i]):
+            full += _BAD
         x1 = X[i, S_X]
         y1 = X[i, S_Y]
         th1 = X[i, S_THETA]
         if record:
-            rec_f[row, i, 0] = x
-            rec_f[row, i, 1] = y
-            rec_f[row, i, 2] = th
-            rec_f[row, i, 3] = rep_s[i]
-            rec_i[row, i, 0] = rep_seen[i]
-            rec_i[row, i, 1] = rep_kind[i]
-            rec_i[row, i, 2] = rep_seg[i]
-            rec_i[row, i, 3] = rep_ov[i]
+            rec_f[row, oi, 0] = x
+            rec_f[row, oi, 1] = y
+            rec_f[row, oi, 2] = th
+            rec_f[row, oi, 3] = rep_s[i]
+            rec_i[row, oi, 0] = rep_seen[i]
+            rec_i[row, oi, 1] = rep_kind[i]
+            rec_i[row, oi, 2] = rep_seg[i]
+            rec_i[row, oi, 3] = rep_ov[i]
         if lam > 0.0:
             k, d, tc, yc, thc = crossing_point(x, y, th, x1, y1, th1, section_cell(x, lam), section_cell(x1, lam),
                                                step, dt, lam)
             if d != NO_CROSSING:
-                m = cross_n[i]
-                cross_k[i, m] = k
-                cross_v[i, m, 0] = tc
-                cross_v[i, m, 1] = yc
-                cross_v[i, m, 2] = thc
-                cross_d[i, m] = d
-                cross_n[i] = m + 1
+                m = cross_n[oi]
+                cross_k[oi, m] = k
+                cross_v[oi, m, 0] = tc
+                cross_v[oi, m, 1] = yc
+                cross_v[oi, m, 2] = thc
+                cross_d[oi, m] = d
+                cross_n[oi] = m + 1
+                cstep[oi] = step
                 if m + 1 >= cap:
                     full += 1
     return full
 
 
 @njit(parallel=True)
-def sense_all(X, prm, work, rho, geo, L, C, max_cells, g, cell_of, cstart, items, stiff, K,
+def sense_all(X, prm, rho, geo, L, C, max_cells, g, cell_of, cstart, items, stiff, K,
               rep_s, rep_seen, rep_kind, rep_seg, rep_ov, scratch, ctl=None, rd=None, t=0.0, upd=False):
     """Stage-0 derivatives and reports of every robot at positions X (builds the cell list).
 
     Under a controller with ``upd``, each robot's update for the step that reached X runs first.
     """
-    build_cells(X, L, C, max_cells, g, cell_of, cstart, items)
     n = X.shape[0]
+    ids = np.arange(n)
+    nbr = np.empty((0, 1), np.int64)
+    nbn = np.empty(0, np.int64)
+    build_cells(X, L, C, max_cells, g, cell_of, cstart, items)
     for b in prange((n + _BLOCK - 1) // _BLOCK):
-        _stage_block(b * _BLOCK, min(n, (b + 1) * _BLOCK), 0, X, scratch, 0.0, X, prm, work, rho, geo, g,
-                     cell_of, cstart, items, stiff, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov, ctl, rd, t, upd)
+        _stage_block(b * _BLOCK, min(n, (b + 1) * _BLOCK), 0, X, scratch, 0.0, X, ids, prm, rho, geo, g,
+                     cell_of, cstart, items, stiff, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov, nbr, nbn,
+                     ctl, rd, t, upd)
+
+
+@njit
+def sense_serial(X, prm, rho, geo, L, C, max_cells, g, cell_of, cstart, items, stiff, K,
+                 rep_s, rep_seen, rep_kind, rep_seg, rep_ov, scratch):
+    """:func:`sense_all` on this thread (for callers that are themselves one of many threads)."""
+    n = X.shape[0]
+    build_cells(X, L, C, max_cells, g, cell_of, cstart, items)
+    _stage_block(0, n, 0, X, scratch, 0.0, X, np.arange(n), prm, rho, geo, g, cell_of, cstart, items, stiff, K,
+                 rep_s, rep_seen, rep_kind, rep_seg, rep_ov, np.empty((0, 1), np.int64), np.empty(0, np.int64))
+
+
+@njit(_nrt=False)
+def _sort(X, prm, rho, ids, Xt, Pt, Rt, It, Ct, L, C, max_cells, g, cell_of, cstart, items):
+    """Build the cell list on X and move every robot to its slot in the cell order, into Xt, Pt, Rt, It.
+
+    Afterwards slot q of the new arrays is the q-th robot of the order: ``items`` is the
+    identity and ``cell_of`` follows the slots.
+    """
+    build_cells(X, L, C, max_cells, g, cell_of, cstart, items)
+    w = X.shape[1]
+    pw = prm.shape[1]
+    for q in range(X.shape[0]):
+        j = items[q]
+        for c in range(w):
+            Xt[q, c] = X[j, c]
+        for c in range(pw):
+            Pt[q, c] = prm[j, c]
+        Rt[q] = rho[j]
+        It[q] = ids[j]
+        Ct[q] = cell_of[j]
+    for q in range(X.shape[0]):
+        items[q] = q
+        cell_of[q] = Ct[q]
+
+
+@njit(_nrt=False)
+def _undo(X, bak, bak_ids, ids, out, cross_n, cstep, step, status):
+    """Stop on a non-finite state: every robot back at the state before step ``step``.
+
+    ``bak`` holds that state, its slots' robots ``bak_ids``; it goes to ``out`` in robot
+    order and that step's crossings are dropped. ``status`` (when given) gets the lowest
+    robot index whose row of X (slots ``ids``) is not finite, the step of the state the
+    run goes back to, and that robot's non-finite row.
+    """
+    n = X.shape[0]
+    first = -1
+    at = 0
+    for i in range(n):
+        if not _finite_row(X[i]) and (first < 0 or ids[i] < first):
+            first = ids[i]
+            at = i
+    if status is not None:
+        status[0] = first
+        status[1] = step
+        for c in range(X.shape[1]):
+            status[2 + c] = X[at, c]
+    for i in range(n):
+        oi = bak_ids[i]
+        for c in range(X.shape[1]):
+            out[oi, c] = bak[i, c]
+        if cstep[oi] == step:
+            cross_n[oi] -= 1
 
 
 @njit(parallel=True)
-def run_chunk(X, n0, n_steps, every, prm, work, rho, geo, L, C, reach, max_cells, lam, stiff,
+def run_chunk(X, n0, n_steps, every, prm, rho, geo, L, C, reach, max_cells, lam, stiff,
               g, cell_of, cstart, items, K, P1, P2, rep_s, rep_seen, rep_kind, rep_seg, rep_ov,
-              rec_f, rec_i, cross_n, cross_k, cross_v, cross_d, ctl=None, rd=None, rec_m=None):
+              rec_f, rec_i, cross_n, cross_k, cross_v, cross_d, ctl=None, rd=None, rec_m=None, status=None):
     """Advance the swarm X (N state rows: x, y, θ unwrapped, then any controller memory) from step n0 by up to n_steps steps.
 
     Records every state n with n % every == 0 before stepping from it: rows of ``rec_f``
     (x, y, θ, s) and ``rec_i`` (seen, kind, segment, overlaps). Section crossings go to
     ``cross_*`` per robot (``lam`` = 0: none). Stops early when a robot's crossing buffer
-    is full. Returns (steps done, rows recorded).
+    is full. Returns (steps done, rows recorded). X, K and the ``rep_*`` arrays are left in
+    robot order, as the caller gave them (the chunk works in the cell order).
 
     ``ctl`` = (law, update) runs a controller (readings rows ``rd``, memory into ``rec_m``);
-    None compiles the built-in law's step, unchanged.
+    None compiles the built-in law's step, unchanged. Under a controller the chunk ends with
+    each robot's update at the state it reached (so its first step calls none: the
+    previous chunk did, and the first chunk starts at step 0, which has none).
+
+    A state that becomes non-finite (after a step, or after a controller's update) stops the
+    run at the last state before it, for every robot: X is put back there, the crossings of
+    the step undone are dropped, and ``status`` (width + 2) gets the robot (lowest index),
+    the last finite state's step and the non-finite row; ``status[0]`` stays −1 otherwise.
     """
     n = X.shape[0]
+    w = X.shape[1]
     nb = (n + _BLOCK - 1) // _BLOCK
     # A small swarm's step costs less than four parallel regions' start and barrier
     # (far more on a shared machine): run it on this thread. The numbers are the same.
@@ -292,55 +446,129 @@ def run_chunk(X, n0, n_steps, every, prm, work, rho, geo, L, C, reach, max_cells
     h2 = 0.5 * dt
     rows = 0
     done = 0
+    # The robots in cell order (two copies of each, swapped at every re-sort); allocated per
+    # chunk, never in the step loop.
+    Xs = X.copy()
+    Xt = np.empty((n, w))
+    Ps = prm.copy()
+    Pt = np.empty((n, prm.shape[1]))
+    Rs = rho.copy()
+    Rt = np.empty(n)
+    ids = np.arange(n)
+    It = np.arange(n)
+    Ct = np.empty(n, np.int64)
+    Ks = np.empty((4, n, w))
+    rs = np.empty(n)
+    rseen = np.empty(n, np.int64)
+    rkind = np.empty(n, np.int64)
+    rseg = np.empty(n, np.int64)
+    rov = np.empty(n, np.int64)
+    cstep = np.full(n, -1, np.int64)
+    nbr = np.empty((n, _NBR), np.int64)
+    nbn = np.zeros(n, np.int64)
     for i in range(n):
         cross_n[i] = 0
+    stopped = False
+    bad = 0
     while done < n_steps:
         step = n0 + done
-        build_cells(X, L, C, max_cells, g, cell_of, cstart, items)
+        _sort(Xs, Ps, Rs, ids, Xt, Pt, Rt, It, Ct, L, C, max_cells, g, cell_of, cstart, items)
+        Xs, Xt = Xt, Xs
+        Ps, Pt = Pt, Ps
+        Rs, Rt = Rt, Rs
+        ids, It = It, ids  # It: the previous order, whose slots the backup in P2 is in
         record = step % every == 0
-        upd = step > 0
+        upd = step > n0
         t0 = step * dt
         th = t0 + h2
         # Stage s reads the positions of stage s and writes each robot's position for stage
-        # s + 1 into the other buffer (X → P1 → P2 → P1), so one parallel pass per stage
-        # suffices; the last pass combines the stages, moves X and records.
+        # s + 1 into the other buffer (Xs → P1 → P2 → P1), so one parallel pass per stage
+        # suffices; the last pass combines the stages, moves Xs and records.
         for stage in range(3):
-            src = X if stage == 0 else (P2 if stage == 2 else P1)
+            src = Xs if stage == 0 else (P2 if stage == 2 else P1)
             dst = P2 if stage == 1 else P1
             a = h2 if stage < 2 else dt
             ts = t0 if stage == 0 else th
-            _widen(stage, stiff, reach, X, src, L, max_cells, g, cell_of, cstart, items)
+            _widen(stage, stiff, reach, Xs, src, L, max_cells, g, cell_of, cstart, items)
             if serial:
-                _stage_block(0, n, stage, src, dst, a, X, prm, work, rho, geo, g, cell_of, cstart, items, stiff,
-                             K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov, ctl, rd, ts, upd and stage == 0)
-                continue
-            for b in prange(nb):
-                _stage_block(b * _BLOCK, min(n, (b + 1) * _BLOCK), stage, src, dst, a, X, prm, work, rho, geo,
-                             g, cell_of, cstart, items, stiff, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov,
-                             ctl, rd, ts, upd and stage == 0)
-        _widen(3, stiff, reach, X, P1, L, max_cells, g, cell_of, cstart, items)
+                bad = _stage_block(0, n, stage, src, dst, a, Xs, ids, Ps, Rs, geo, g, cell_of, cstart, items,
+                                   stiff, Ks, rs, rseen, rkind, rseg, rov, nbr, nbn, ctl, rd, ts, upd and stage == 0)
+            else:
+                for b in prange(nb):
+                    bad += _stage_block(b * _BLOCK, min(n, (b + 1) * _BLOCK), stage, src, dst, a, Xs, ids, Ps,
+                                        Rs, geo, g, cell_of, cstart, items, stiff, Ks, rs, rseen, rkind, rseg,
+                                        rov, nbr, nbn, ctl, rd, ts, upd and stage == 0)
+            if bad > 0:
+                break
+        if bad > 0:
+            # The update at this state (reached by the previous step) made it non-finite.
+            _undo(Xs, P2, It, ids, X, cross_n, cstep, step - 1, status)
+            done -= 1
+            stopped = True
+            break
+        _widen(3, stiff, reach, Xs, P1, L, max_cells, g, cell_of, cstart, items)
         full = 0
         if serial:
-            full = _last_block(0, n, P1, X, prm, work, rho, geo, g, cell_of, cstart, items, stiff, K, rep_s,
-                               rep_seen, rep_kind, rep_seg, rep_ov, step, record, rows, lam, rec_f, rec_i,
-                               cross_n, cross_k, cross_v, cross_d, ctl, rd, rec_m)
+            full = _last_block(0, n, P1, Xs, ids, Ps, Rs, geo, g, cell_of, cstart, items, stiff, Ks, rs,
+                               rseen, rkind, rseg, rov, step, record, rows, lam, rec_f, rec_i,
+                               cross_n, cross_k, cross_v, cross_d, P2, cstep, nbr, nbn, ctl, rd, rec_m)
         else:
             for b in prange(nb):
-                full += _last_block(b * _BLOCK, min(n, (b + 1) * _BLOCK), P1, X, prm, work, rho, geo, g, cell_of,
-                                    cstart, items, stiff, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov, step,
-                                    record, rows, lam, rec_f, rec_i, cross_n, cross_k, cross_v, cross_d,
-                                    ctl, rd, rec_m)
+                full += _last_block(b * _BLOCK, min(n, (b + 1) * _BLOCK), P1, Xs, ids, Ps, Rs, geo, g, cell_of,
+                                    cstart, items, stiff, Ks, rs, rseen, rkind, rseg, rov,
+                                    step, record, rows, lam, rec_f, rec_i, cross_n, cross_k, cross_v, cross_d,
+                                    P2, cstep, nbr, nbn, ctl, rd, rec_m)
         if record:
             rows += 1
+        if full >= _BAD:
+            _undo(Xs, P2, ids, ids, X, cross_n, cstep, step, status)
+            stopped = True
+            break
         done += 1
         if full > 0:
             break
+    if ctl is not None and not stopped and done > 0:
+        # Each robot's update at the state reached, where the next chunk would have called it.
+        _sort(Xs, Ps, Rs, ids, Xt, Pt, Rt, It, Ct, L, C, max_cells, g, cell_of, cstart, items)
+        Xs, Xt = Xt, Xs
+        Ps, Pt = Pt, Ps
+        Rs, Rt = Rt, Rs
+        ids, It = It, ids
+        t0 = (n0 + done) * dt
+        if serial:
+            bad = _stage_block(0, n, 0, Xs, P1, 0.0, Xs, ids, Ps, Rs, geo, g, cell_of, cstart, items, stiff, Ks,
+                               rs, rseen, rkind, rseg, rov, nbr, nbn, ctl, rd, t0, True)
+        else:
+            for b in prange(nb):
+                bad += _stage_block(b * _BLOCK, min(n, (b + 1) * _BLOCK), 0, Xs, P1, 0.0, Xs, ids, Ps, Rs, geo,
+                                    g, cell_of, cstart, items, stiff, Ks, rs, rseen, rkind, rseg, rov, nbr, nbn,
+                                    ctl, rd, t0, True)
+        if bad > 0:
+            _undo(Xs, P2, It, ids, X, cross_n, cstep, n0 + done - 1, status)
+            done -= 1
+            stopped = True
+    if not stopped:
+        # Back to robot order: the state, and the last stage-0 slopes and reports.
+        for q in range(n):
+            oi = ids[q]
+            for c in range(w):
+                X[oi, c] = Xs[q, c]
+                for s in range(4):
+                    K[s, oi, c] = Ks[s, q, c]
+            rep_s[oi] = rs[q]
+            rep_seen[oi] = rseen[q]
+            rep_kind[oi] = rkind[q]
+            rep_seg[oi] = rseg[q]
+            rep_ov[oi] = rov[q]
     return done, rows
 
 
 @njit(_nrt=False)
 def _widen(stage, stiff, reach, X, src, L, max_cells, g, cell_of, cstart, items):
-    """With repulsion a robot can move farther than v·Δt within a step: widen the cell list if one did."""
+    """With repulsion a robot can move farther than v·Δt within a step: widen the cell list if one did.
+
+    (The robots stay in their slots: the wider list's ``items`` orders them anew.)
+    """
     if stiff > 0.0 and stage > 0:
         need = (reach + 2.0 * _max_shift(X, src) * (1.0 + config.SWARM_SKIN_REL)) / _SPLIT
         if need > g[7]:
