@@ -138,7 +138,8 @@ def _eval_robot(i, pos, ids, rho, items, prm, geo, g, cell_of, cstart, stiff, ou
     y_lo = max(iy - _SPLIT, 0)
     y_end = min(iy + _SPLIT, ny - 1) + 1
     # The list needs each stage within v·Δt of the step's start: the built-in law, no repulsion.
-    listing = nbr.shape[0] > 0 and ctl is None and stiff == 0.0
+    # Brute force (one cell, an infinite search radius) looks at every pair at every stage.
+    listing = nbr.shape[0] > 0 and ctl is None and stiff == 0.0 and g[7] < math.inf
     from_list = listing and stage > 0 and nbn[i] >= 0
     if from_list:
         x_count = 1
