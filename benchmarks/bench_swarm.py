@@ -147,7 +147,7 @@ def main(argv=None) -> int:
     print("robot-steps per second of wall-clock time (in brackets: per CPU-second of the worker)")
     head = f"{'N':>7} {'threads':>7} {'cells':>22} {'brute':>22} {'cells/brute':>11}"
     if a.baseline:
-        head += f" {'baseline cells':>22} {'new/base (cpu)':>14}"
+        head += f" {'baseline cells':>22} {'new/base cpu (wall)':>19}"
     print(head + "  load")
     rows = []
     try:
