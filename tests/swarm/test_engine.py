@@ -216,3 +216,18 @@ def test_heterogeneous_inputs(tmp_path):
     assert np.array_equal(even["x0"].values, [0.0, 5.0, 10.0, 15.0])
     rnd = wc.swarm(ARENA, n=40, phi=1.0, seed=1, steps=1)
     assert (np.abs(rnd["x0"].values) < 8).all() and (np.abs(rnd["y0"].values) < 6).all()
+
+
+def test_crowded_robots_beyond_the_neighbour_list_match_brute_force_and_naive():
+    # 30 robots on one period: each has more neighbours than a step's list holds (config: 24),
+    # so it scans the cells at every stage; a sparse tail of robots uses the list.
+    x0 = list(np.linspace(0.0, 9.5, 30)) + list(np.linspace(12.0, 38.0, 6))
+    y0 = list(np.where(np.arange(30) % 2, -2.2, -3.4)) + [-2.5] * 6
+    setup = build_setup("square", n=36, periods=4, phi=0.75 * math.pi, x0=x0, y0=y0, radius=0.3, steps=60)
+    cells = run_setup(setup)
+    brute = run_setup(setup, cell_list=False)
+    for k in VARS:
+        assert np.array_equal(cells[k].values, brute[k].values), k
+    assert (cells["seen"].values >= 0).mean() > 0.3
+    _compare(build_setup("square", n=36, periods=4, phi=0.75 * math.pi, x0=x0, y0=y0, radius=0.3, steps=25),
+             25, 1e-12)
