@@ -202,7 +202,6 @@ class Stepper:
         self.prm = np.ascontiguousarray(prm)
         self.v = self.prm[:, P_V].copy()   # each robot's speed v (a held real robot's is 0 in its step)
         self.row = self.prm[0].copy()
-        self.work = self.prm.copy()
         self.rho, self.geo, self.reach, self.side, self.max_cells = rho, geo, reach, side, max_cells
         self.X = brain.state_rows({k: rb[k] for k in ("phi", "x0", "y0", "theta0")})
         width = self.X.shape[1]
@@ -228,10 +227,9 @@ class Stepper:
         X[self.real, :N_STATE] = real_state
         v = np.where(moving, self.v[self.real], 0.0)
         self.prm[self.real, P_V] = v
-        self.work[self.real, P_V] = v
         b = self.buf
         with quiet():
-            done, rows = run_chunk(X, self.step_no, 1, 1, self.prm, self.work, self.rho, self.geo,
+            done, rows = run_chunk(X, self.step_no, 1, 1, self.prm, self.rho, self.geo,
                                    self.setup.swarm.ring_length, self.side, self.reach, self.max_cells, 0.0, 0.0,
                                    b["g"], b["cell_of"], b["cstart"], b["items"], b["K"], b["P1"], b["P2"],
                                    b["rep_s"], b["rep_seen"], b["rep_kind"], b["rep_seg"], b["rep_ov"],
