@@ -365,6 +365,8 @@ def check_method(method, law="linear", *, filippov: bool = True) -> str:
     if method == "events" and brain.controlled:
         raise ParameterError(f"method 'events' integrates the built-in laws with MODEL.md's sensor only; "
                              f"{brain.where()} (or other sensors) needs method 'rk4'")
+    if brain.controlled:  # a controller under rk4: no built-in law to check
+        return method
     law = brain.law
     name = get_law(law).name
     allowed = SMOOTH_LAWS + (FILIPPOV_LAWS if filippov else ())
