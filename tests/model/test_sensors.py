@@ -70,3 +70,97 @@ def test_brain_resolution():
         get_brain("linear", seed=1.5)
     with pytest.raises(ParameterError, match="unknown control law 'nope'"):
         get_brain("nope")
+
+
+# --- the multi-sensor reading against its naive twin, on hypothesis-drawn degenerate poses ------------
+
+_FINITE = dict(allow_nan=False, allow_infinity=False)
+
+
+@st.composite
+def _sensor_cases(draw, wall):
+    """A pose (on the wall, on a vertex, free), up to three sensors and a step, biased to degenerate cases."""
+    lam = wall.period
+    a, b = wall.segments
+    i = draw(st.integers(0, len(a) - 1))
+    A, B = a[i], b[i]
+    where = draw(st.sampled_from(["free", "vertex", "on_segment", "near_vertex"]))
+    if where == "free":
+        p = np.array([draw(st.floats(-2 * lam, 2 * lam, **_FINITE)), draw(st.floats(-7.0, 4.0, **_FINITE))])
+    elif where == "vertex":
+        p = A.copy()
+    elif where == "on_segment":
+        p = A + draw(st.sampled_from([0.0, 0.5, 1.0]) | st.floats(0.0, 1.0)) * (B - A)
+    else:
+        p = A + np.array([draw(st.floats(-1e-6, 1e-6, **_FINITE)), draw(st.floats(-1e-6, 1e-6, **_FINITE))])
+    phi = draw(st.sampled_from([math.pi, math.pi / 2, 1e-6]) | st.floats(1e-6, math.pi, **_FINITE))
+    R = draw(st.sampled_from([4.0, 1e-6, 1e-3]) | st.floats(1e-6, 12.0, **_FINITE))
+    j = draw(st.integers(0, len(a) - 1))
+    seg = math.atan2(b[j, 1] - a[j, 1], b[j, 0] - a[j, 0])
+    sensors = []
+    for _ in range(draw(st.integers(1, 3))):
+        mount = draw(st.sampled_from([0.0, math.pi, -math.pi, 0.6]) | st.floats(-math.pi, math.pi, **_FINITE))
+        s_phi = draw(st.none() | st.sampled_from([math.pi, 1e-6]) | st.floats(1e-6, math.pi, **_FINITE))
+        s_R = draw(st.none() | st.sampled_from([1e-6, 2.0]) | st.floats(1e-6, 8.0, **_FINITE))
+        sensors.append(Sensor(mount=mount, phi=s_phi, R=s_R,
+                              noise=draw(st.sampled_from([0.0, 0.05, 1.0])),
+                              dropout=draw(st.sampled_from([0.0, 0.3, 0.999])),
+                              quantum=draw(st.sampled_from([0.0, 0.1, 1e-7]))))
+    # The first sensor's axis along a segment, or an edge of its sector parallel to one.
+    first_phi = sensors[0].phi if sensors[0].phi is not None else phi
+    axis = draw(st.sampled_from([seg, seg + first_phi, seg - first_phi, None]))
+    theta = draw(st.floats(-4.0, 4.0, **_FINITE)) if axis is None else axis - sensors[0].mount
+    return float(p[0]), float(p[1]), float(theta), float(phi), float(R), sensors, draw(st.integers(0, 10 ** 6))
+
+
+def _compiled_readings(wall, x, y, theta, phi, R, sensors, seed, run, step):
+    from wallchaos.model.rows import P_COSPHI, P_SINPHI
+    from wallchaos.model.sensors import REPORT_WIDTH, SENSOR_WORK, W_CUR, take_readings
+
+    brain = get_brain("linear", sensors=sensors, seed=seed)
+    runs = {k: np.array([v]) for k, v in dict(phi=phi, v=1.0, alpha=1.0, R=R, r=0.0, dt=0.1, x0=x, y0=y,
+                                               theta0=theta).items()}
+    prm = brain.param_rows(runs)[0]
+    prm[P_COSPHI], prm[P_SINPHI] = math.cos(phi), math.sin(phi)
+    geo = tuple(wall.geometry(max(R, brain.max_range())))
+    w = np.zeros((SENSOR_WORK + brain.ring, len(sensors)))
+    rep = np.zeros(REPORT_WIDTH)
+    take_readings(step, np.array([x, y, theta]), prm, geo, sensor_table(sensors), np.uint64(seed), run, w, rep)
+    return w[W_CUR].copy()
+
+
+def _well_conditioned(wall, x, y, th, phi, R, sensor):
+    # The compiled sensor turns the heading by the mount with a rotation (cos θ cos m − sin θ sin m, …),
+    # the twin by cos(θ + m): 1e-16 apart. Where a grazing ray makes the reading jump on that scale,
+    # both are right for the heading each computed, so such poses are left out for a mounted sensor.
+    import naive
+
+    s_phi = sensor.phi if sensor.phi is not None else phi
+    s_R = sensor.R if sensor.R is not None else R
+    s = naive.sense(wall, x, y, th + sensor.mount, s_phi, s_R)
+    return all(abs(naive.sense(wall, x, y, th + sensor.mount + d, s_phi, s_R) - s) < 1e-6 for d in (1e-9, -1e-9))
+
+
+@pytest.mark.parametrize("name", ["square", "sawtooth", "sine"])
+def test_multi_sensor_reading_matches_the_naive_twin_on_degenerate_poses(name):
+    """Mount angles (±π too), own Φ (π too) and R (tiny too), noise, dropout and quantum: within 1e-12."""
+    from hypothesis import assume
+
+    from wallchaos.model.walls import get_wall
+
+    wall = get_wall(name)
+
+    @settings(max_examples=400, deadline=None)
+    @given(_sensor_cases(wall), st.integers(0, 2 ** 32), st.integers(0, 2 ** 20))
+    def check(case, seed, run):
+        x, y, theta, phi, R, sensors, step = case
+        for sen in sensors:
+            if sen.mount != 0.0:
+                assume(_well_conditioned(wall, x, y, theta, phi, R, sen))
+        got = _compiled_readings(wall, x, y, theta, phi, R, sensors, seed, run, step)
+        for i, sen in enumerate(sensors):
+            nc._INDEX[id(sen)] = i
+            want = nc.reading(wall, sen, x, y, theta, phi, R, seed, run, step)
+            assert abs(got[i] - want) <= 1e-12, (i, sen, got[i], want)
+
+    check()
