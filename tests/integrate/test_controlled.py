@@ -180,6 +180,17 @@ def test_a_nan_mid_run_stops_that_run_with_its_time_and_state():
     assert np.isfinite(traj["x"].values).all()
 
 
+def test_a_nan_mid_run_stops_section_and_lyapunov_too():
+    # The same failing controller through section() and the single-run Lyapunov exponent.
+    from wallchaos.measures.lyapunov import lyapunov_exponent
+
+    with pytest.warns(RunStopped, match=r"t = 4\.9 from state"):
+        sec = wc.section("square", phi=0.5, steps=500, law=ctl("blows_up"))
+    assert sec.attrs["stopped_at"] == pytest.approx(4.9) and (sec["t"].values <= 4.9).all()
+    res = lyapunov_exponent("square", phi=0.5, steps=3000, law=ctl("blows_up"))
+    assert math.isnan(res.flow) and math.isnan(res.transverse)
+
+
 def test_bad_controllers_are_refused_before_any_work(tmp_path):
     with pytest.raises(ParameterError, match=r"nan_at_start.*controller_examples\.py.*omega = nan"):
         wc.simulate("square", phi=0.5, steps=10, law=ctl("nan_at_start"))
