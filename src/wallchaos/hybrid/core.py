@@ -234,9 +234,10 @@ class Stepper:
                                    b["g"], b["cell_of"], b["cstart"], b["items"], b["K"], b["P1"], b["P2"],
                                    b["rep_s"], b["rep_seen"], b["rep_kind"], b["rep_seg"], b["rep_ov"],
                                    b["rec_f"], b["rec_i"], b["cross_n"], b["cross_k"], b["cross_v"], b["cross_d"],
-                                   self.ctl, b["rd"], b["rec_m"])
-        if done != 1 or rows != 1:  # pragma: no cover - the engine stops early only on full crossing buffers
-            raise RuntimeError(f"the swarm engine did {done} steps and {rows} records instead of 1")
+                                   self.ctl, b["rd"], b["rec_m"], None, True)
+        if done != 1 or rows != 1:  # a controller's update made a state non-finite, or a crossing buffer is full
+            raise RuntimeError(f"the swarm engine did {done} steps and {rows} records instead of 1 at tick "
+                               f"{self.step_no} (a non-finite state from the controller, or a full crossing buffer)")
         self.step_no += 1
         f = b["rec_f"][0]
         return TickResult(state=f[:, :3], reading=f[:, 3], info=b["rec_i"][0], omega=b["K"][0, :, 2],

@@ -418,7 +418,8 @@ def _undo(X, bak, bak_ids, ids, out, cross_n, cstep, step, status):
 @njit(parallel=True)
 def run_chunk(X, n0, n_steps, every, prm, rho, geo, L, C, reach, max_cells, lam, stiff,
               g, cell_of, cstart, items, K, P1, P2, rep_s, rep_seen, rep_kind, rep_seg, rep_ov,
-              rec_f, rec_i, cross_n, cross_k, cross_v, cross_d, ctl=None, rd=None, rec_m=None, status=None):
+              rec_f, rec_i, cross_n, cross_k, cross_v, cross_d, ctl=None, rd=None, rec_m=None, status=None,
+              first_update=False):
     """Advance the swarm X (N state rows: x, y, θ unwrapped, then any controller memory) from step n0 by up to n_steps steps.
 
     Records every state n with n % every == 0 before stepping from it: rows of ``rec_f``
@@ -431,6 +432,11 @@ def run_chunk(X, n0, n_steps, every, prm, rho, geo, L, C, reach, max_cells, lam,
     None compiles the built-in law's step, unchanged. Under a controller the chunk ends with
     each robot's update at the state it reached (so its first step calls none: the
     previous chunk did, and the first chunk starts at step 0, which has none).
+    ``first_update`` instead calls the update at the chunk's first step (when n0 > 0) and
+    none at its end: a hybrid run, whose real robots' rows are set from outside between
+    one-step chunks, updates their memory at the reported pose, and reads K[0] as the
+    turn rate of the step's first stage. A non-finite update there stops the chunk with
+    0 steps done and X unchanged.
 
     A state that becomes non-finite (after a step, or after a controller's update) stops the
     run at the last state before it, for every robot: X is put back there, the crossings of
@@ -479,7 +485,7 @@ def run_chunk(X, n0, n_steps, every, prm, rho, geo, L, C, reach, max_cells, lam,
         Rs, Rt = Rt, Rs
         ids, It = It, ids  # It: the previous order, whose slots the backup in P2 is in
         record = step % every == 0
-        upd = step > n0
+        upd = step > n0 or (first_update and step > 0)
         t0 = step * dt
         th = t0 + h2
         # Stage s reads the positions of stage s and writes each robot's position for stage
@@ -501,6 +507,9 @@ def run_chunk(X, n0, n_steps, every, prm, rho, geo, L, C, reach, max_cells, lam,
                                         rov, nbr, nbn, ctl, rd, ts, upd and stage == 0)
             if bad > 0:
                 break
+        if bad > 0 and first_update and done == 0:
+            stopped = True  # X is untouched (the chunk works on copies)
+            break
         if bad > 0:
             # The update at this state (reached by the previous step) made it non-finite.
             _undo(Xs, P2, It, ids, X, cross_n, cstep, step - 1, status)
@@ -528,7 +537,7 @@ def run_chunk(X, n0, n_steps, every, prm, rho, geo, L, C, reach, max_cells, lam,
         done += 1
         if full > 0:
             break
-    if ctl is not None and not stopped and done > 0:
+    if ctl is not None and not stopped and done > 0 and not first_update:
         # Each robot's update at the state reached, where the next chunk would have called it.
         _sort(Xs, Ps, Rs, ids, Xt, Pt, Rt, It, Ct, L, C, max_cells, g, cell_of, cstart, items)
         Xs, Xt = Xt, Xs
