@@ -16,9 +16,13 @@ def test_section_and_simulate_name_their_method(tmp_path):
     assert xr.open_dataset(out).attrs["method"] == "rk4"
 
 
-def test_events_with_bang_bang_exits_2(tmp_path, capsys):
-    out = tmp_path / "run.csv"
-    assert main(["simulate", "--wall", "square", "--phi", "1", "--steps", "5", "--law", "bang_bang",
+def test_events_with_bang_bang_slides_in_simulate_and_exits_2_where_no_kernel_has_it(tmp_path, capsys):
+    run = tmp_path / "run.nc"
+    assert main(["simulate", "--wall", "square", "--phi", "0.2pi", "--steps", "50", "--law", "bang_bang",
+                 "--method", "events", "--out", str(run)]) == 0
+    assert "sliding" in xr.open_dataset(run)
+    out = tmp_path / "lyap.nc"
+    assert main(["lyapunov", "--wall", "square", "--phi", "1", "--t-max", "50", "--law", "bang_bang",
                  "--method", "events", "--out", str(out)]) == 2
     assert "bang_bang" in capsys.readouterr().err and not out.exists()
 
