@@ -115,6 +115,23 @@ def law_from_args(a):
     return brain if brain.controlled else brain.law.name
 
 
+def per_robot_law_from_args(a, parse):
+    """``--law``/``--controller`` with ``--law-param NAME=V[,V...]`` for a swarm: ``(law, law_params)``.
+
+    ``parse(label, text)`` reads one value or a per-robot list (each command checks its own
+    list lengths); ``law_params`` is None when none is given.
+    """
+    if a.controller is not None and a.law != "linear":
+        raise ParameterError(f"give --law or --controller, not both (got --law {a.law} --controller {a.controller})")
+    law_params = {}
+    for item in a.law_param:
+        name, eq, value = (q.strip() for q in item.partition("="))
+        if not eq or not name:
+            raise ParameterError(f"--law-param {item!r}: expected NAME=VALUE")
+        law_params[name] = parse(f"law-param {name}", value)
+    return a.controller or a.law, law_params or None
+
+
 def robot_kwargs(a, *, phi: bool = True) -> dict:
     kw = dict(v=a.v, alpha=a.alpha, R=a.R, r=a.r, dt=a.dt, law=law_from_args(a), method=a.method)
     if phi:

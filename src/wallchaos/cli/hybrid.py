@@ -10,6 +10,7 @@ from wallchaos.cli._common import (
     add_robot_options,
     add_time_options,
     add_wall_options,
+    per_robot_law_from_args,
     time_kwargs,
     wall_from_args,
 )
@@ -127,17 +128,10 @@ def _hybrid(a) -> int:
     from wallchaos.hybrid import hybrid
 
     kw = {k: (None if getattr(a, k) is None else _floats(k, getattr(a, k))) for k in ("x0", "y0", "theta0")}
-    if a.controller is not None and a.law != "linear":
-        raise ParameterError(f"give --law or --controller, not both (got --law {a.law} --controller {a.controller})")
-    law_params = {}
-    for item in a.law_param:
-        name, eq, value = (q.strip() for q in item.partition("="))
-        if not eq or not name:
-            raise ParameterError(f"--law-param {item!r}: expected NAME=VALUE")
-        law_params[name] = _floats(f"law-param {name}", value)
+    law, law_params = per_robot_law_from_args(a, _floats)
     ds = hybrid(_broker(a), wall_from_args(a), phi=a.phi, virtual=a.virtual, real=a.real, periods=a.periods,
-                mode=a.mode, v=a.v, alpha=a.alpha, R=a.R, r=a.r, dt=a.dt, law=a.controller or a.law,
-                law_params=law_params or None, radius=a.radius,
+                mode=a.mode, v=a.v, alpha=a.alpha, R=a.R, r=a.r, dt=a.dt, law=law,
+                law_params=law_params, radius=a.radius,
                 placement=a.placement, seed=a.seed, pace=a.pace, timeout=a.timeout, lost_after=a.lost_after, run=a.run,
                 register_timeout=a.register_timeout, out=a.out, progress=a.progress, **kw, **time_kwargs(a))
     lat = ds["latency"].values

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from wallchaos.cli._common import add_command, add_time_options, add_wall_options, time_kwargs, wall_from_args
+from wallchaos.cli._common import (add_command, add_time_options, add_wall_options, per_robot_law_from_args,
+                                    time_kwargs, wall_from_args)
 from wallchaos.io import check_output
 from wallchaos.model.params import ParameterError, parse_phi
 from wallchaos.swarm import PLACEMENTS, SWARM_SUFFIXES, swarm
@@ -65,17 +66,10 @@ def _value(name: str, text):
 def _swarm(a) -> int:
     out = check_output(a.out, SWARM_SUFFIXES)
     kw = {name: _value(name, getattr(a, name)) for name in _LISTS}
-    if a.controller is not None and a.law != "linear":
-        raise ParameterError(f"give --law or --controller, not both (got --law {a.law} --controller {a.controller})")
-    law_params = {}
-    for item in a.law_param:
-        name, eq, value = (q.strip() for q in item.partition("="))
-        if not eq or not name:
-            raise ParameterError(f"--law-param {item!r}: expected NAME=VALUE")
-        law_params[name] = _value(f"law-param {name}", value)
+    law, law_params = per_robot_law_from_args(a, _value)
     ds = swarm(wall_from_args(a), n=a.n, periods=a.periods, placement=a.placement, seed=a.seed, params=a.params,
-               repulsion=a.repulsion, every=a.every, dt=a.dt, law=a.controller or a.law,
-               law_params=law_params or None, out=out, progress=a.progress, **kw, **time_kwargs(a))
+               repulsion=a.repulsion, every=a.every, dt=a.dt, law=law,
+               law_params=law_params, out=out, progress=a.progress, **kw, **time_kwargs(a))
     if hasattr(ds, "close"):
         ds.close()
     return 0

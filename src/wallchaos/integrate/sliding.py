@@ -44,7 +44,8 @@ from numba import prange
 from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import NO_CROSSING, crossing, section_cell, wrap_angle
-from wallchaos.integrate.events import record_state, sense_feature
+# The sensor call and the segment-end test are the event method's own (one home each).
+from wallchaos.integrate.events import _segment_end, _sense, record_state, sense_feature
 from wallchaos.model.rows import P_ALPHA, P_COSPHI, P_DT, P_PHI, P_R, P_SET, P_SINPHI, P_V
 from wallchaos.model.sensor import EDGE_LEFT, EDGE_RIGHT, INTERIOR, NONE, VERTEX, sensor_kernel
 from wallchaos.model.switching import SLIDE, bearing_rate, held_reading, law_omega, same_feature
@@ -86,7 +87,6 @@ _MAX_PIECES = config.EVENT_MAX_PIECES
 _ROOT_ITER = config.EVENT_ROOT_ITER
 _JUMP = config.EVENT_JUMP
 _SIDE_TURN = config.EVENT_SIDE_TURN
-_AT_END = config.EVENT_AT_END
 _STALL = config.EVENT_STALL
 _ESCAPE = config.EVENT_ESCAPE
 _BISECT = 62
@@ -178,12 +178,6 @@ def sliding_condition(kind, i, m, qx, qy, x, y, th, prm, geo):
 
 
 # --- the pieces' maps --------------------------------------------------------------------
-
-@njit(error_model="numpy", _nrt=False, inline="always")
-def _sense(x, y, th, prm, geo):
-    return sensor_kernel(x, y, math.cos(th), math.sin(th), prm[P_COSPHI], prm[P_SINPHI],
-                         prm[P_PHI] >= math.pi, prm[P_R], geo)
-
 
 @njit(error_model="numpy", _nrt=False)
 def _rate(mp, w, k, i, m, qx, qy, x, y, th, prm, geo):
@@ -389,20 +383,6 @@ def _past(mp, w, k, i, m, qx, qy, x, y, th, tau, rem, h, gk, gi, gm, gqx, gqy, p
     if same_feature(k, i, m, qx, qy, (0.0, hqx, hqy, hi_, hm, hk)):
         return gk, gi, gm, gqx, gqy
     return hk, hi_, hm, hqx, hqy
-
-
-@njit(error_model="numpy", _nrt=False)
-def _segment_end(i, m, px, py, geo):
-    """The end of segment i (copy m) that (px, py) lies on, to ``_AT_END`` of its length."""
-    seg = geo[0]
-    shift = m * geo[7][6]
-    tol = _AT_END * seg[i, 11]
-    for e in range(2):
-        ex = seg[i, 2 * e] + shift
-        ey = seg[i, 2 * e + 1]
-        if abs(px - ex) <= tol and abs(py - ey) <= tol:
-            return ex, ey, True
-    return px, py, False
 
 
 @njit(error_model="numpy", _nrt=False)
