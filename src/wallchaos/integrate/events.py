@@ -61,6 +61,7 @@ _STIFF_MAX = config.EVENT_STIFF_MAX
 _STIFF_PIECES = config.EVENT_STIFF_PIECES
 _STIFF_FD = config.EVENT_STIFF_FD
 _EPS = 2.220446049250313e-16
+_TINY = 5e-324  # the smallest double: a zero counted on one side
 #: A sub-step this short (relative to Δt) makes no progress: at a corner where switching
 #: surfaces meet, relabelling cycles through features with τ = 0 or a few ulps (up to
 #: ~1e-14 Δt seen on the triangle at 3π/16); the stall counter must see them all.
@@ -198,49 +199,59 @@ def _piece_fn(mode, target, tau, x, y, th, mk, mi, mm, mqx, mqy, ak, ai, am, aqx
 @njit(error_model="numpy", _nrt=False)
 def _locate(mode, target, lo, flo, hi, fhi, x, y, th, mk, mi, mm, mqx, mqy, ak, ai, am, aqx, aqy,
             bk, bi, bm, bqx, bqy, prm, geo):
-    """Illinois (modified regula falsi) on [lo, hi], f(lo) > 0 >= f(hi); returns the new hi.
+    """Chandrupatla's method on [lo, hi], f(lo) > 0 >= f(hi); returns the end of the final
+    bracket where the event has happened (f < 0, or the given hi).
 
-    Three updates of the same end in a row are followed by a bisection (Illinois' halving
-    recovers too slowly where the two ends' values differ by orders), so the worst case is
-    a few times bisection's; the bracket ends a few ulps of τ wide, and hi stays on the side where
-    the event has happened (f < 0 whenever any such point was evaluated).
+    Inverse quadratic interpolation through the last three points where they look locally
+    quadratic, bisection where not (Chandrupatla 1997): smooth switching functions take
+    2–6 evaluations, a jump or a one-sided quadratic (a tangential switch) no more than
+    bisection's ~45. Illinois' regula falsi with a bisection after three one-sided updates
+    took 30–50 on smooth ones (most of them bisecting inside the band where the sign is
+    rounding noise, a few bracket ends at a time) and up to 4 per halving on jumps; Brent's
+    zeroin up to two per halving there. An evaluated zero counts as before the event, as
+    the sensor's slack does. The bracket ends ``4ε(hi + (1 + |x| + |y|)/v)`` wide: a few
+    ulps of τ, and no finer than the time in which the robot moves by a few ulps of its own
+    coordinates (the states at the two ends are then the same numbers).
     """
-    tol = 4.0 * _EPS * hi  # relative to the whole bracket: a root near τ = 0 needs no finer time
-    side = 0
-    streak = 0
+    tol = 4.0 * _EPS * (hi + (1.0 + abs(x) + abs(y)) / prm[P_V])
+    # Chandrupatla's bracket: a the newest point, b the other end (f(a), f(b) of opposite
+    # signs), c the point a replaced; t the next point's place on [a, b].
+    b = lo
+    fb = flo
+    a = hi
+    fa = fhi if fhi < 0.0 else -_TINY
+    c = a
+    fc = fa
+    t = 0.5
     for it in range(_ROOT_ITER):
-        if hi - lo <= tol:
-            break
-        if streak >= 3:
-            c = 0.5 * (lo + hi)
-        else:
-            c = hi - fhi * (hi - lo) / (fhi - flo)
-            if not (c > lo and c < hi):
-                c = 0.5 * (lo + hi)
-        fc = _piece_fn(mode, target, c, x, y, th, mk, mi, mm, mqx, mqy, ak, ai, am, aqx, aqy,
+        xt = a + t * (b - a)
+        ft = _piece_fn(mode, target, xt, x, y, th, mk, mi, mm, mqx, mqy, ak, ai, am, aqx, aqy,
                        bk, bi, bm, bqx, bqy, prm, geo)
-        if fc == 0.0:
-            # The root itself: the first point past it is the answer when the function has
-            # turned there (regula falsi would stall on a zero end).
-            c2 = min(c + tol, hi)
-            f2 = _piece_fn(mode, target, c2, x, y, th, mk, mi, mm, mqx, mqy, ak, ai, am, aqx, aqy,
-                           bk, bi, bm, bqx, bqy, prm, geo)
-            if f2 < 0.0:
-                return c2
-        new_side = -1 if fc >= 0.0 else 1
-        streak = streak + 1 if new_side == side else 0
-        if fc >= 0.0:
-            lo = c
-            flo = fc
-            if side == -1:
-                fhi *= 0.5
+        if ft == 0.0:
+            ft = _TINY
+        if (ft > 0.0) == (fa > 0.0):
+            c = a
+            fc = fa
         else:
-            hi = c
-            fhi = fc
-            if side == 1:
-                flo *= 0.5
-        side = new_side
-    return hi
+            c = b
+            fc = fb
+            b = a
+            fb = fa
+        a = xt
+        fa = ft
+        xm = a if abs(fa) < abs(fb) else b
+        tl = (2.0 * _EPS * abs(xm) + 0.5 * tol) / abs(b - a)
+        if tl > 0.5:
+            break
+        xi = (a - b) / (c - b)
+        ph = (fa - fb) / (fc - fb)
+        if ph * ph < xi and (1.0 - ph) * (1.0 - ph) < 1.0 - xi:
+            # inverse quadratic interpolation through the three points
+            t = fa / (fb - fa) * fc / (fb - fc) + (c - a) / (b - a) * fa / (fc - fa) * fb / (fc - fb)
+        else:
+            t = 0.5
+        t = min(1.0 - tl, max(tl, t))
+    return a if fa < 0.0 else b
 
 
 @njit(error_model="numpy", _nrt=False)
