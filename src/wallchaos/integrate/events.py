@@ -6,12 +6,13 @@ only first order. This method keeps the grid t = nΔt but splits a step at every
 
 1. From the current state, with the current feature F held (its smooth continuation,
    :func:`wallchaos.model.switching.held_reading`), take an RK4 sub-step of the remaining
-   length and ask the exact sensor what it sees at stages 2, 3, 4 and at the end (four
-   sensor calls, as in a fixed step; the end's is the next sub-step's start).
-2. If every one sees F, the sub-step is accepted. Otherwise G, the feature seen at the
-   end (or the first stage that differs), names the change, and its switching function
+   length and ask the exact sensor what it sees at stage 3 (the midpoint) and at the end
+   (two sensor calls, against a fixed step's four: stages 2 and 4 lie within O(τ²) of
+   stage 3 and the end; the end's is the next sub-step's start).
+2. If both see F, the sub-step is accepted. Otherwise G, the feature seen at the
+   end (or at the midpoint), names the change, and its switching function
    g(τ) = ``switching(F, G, z_F(τ))``, where z_F(τ) is the RK4 sub-step of length τ with F
-   held, is bracketed on [0, remaining] and its root located by the Illinois method to a
+   held, is bracketed on [0, remaining] and its root located by Chandrupatla's method to a
    few ulps of τ. The state steps exactly onto it (on the side where G is seen) and the
    step continues from there with the feature the sensor sees.
 3. A section line x = kλ crossed inside an accepted sub-step is located the same way, on
@@ -125,11 +126,16 @@ def piece_length(x, y, th, rem, k, i, m, qx, qy, prm, geo):
 
 @njit(error_model="numpy", _nrt=False)
 def _trial(x, y, th, tau, k, i, m, qx, qy, prm, geo):
-    """z_F(τ), and whether the exact sensor sees F at stages 2–4 and the end.
+    """z_F(τ), and whether the exact sensor sees F at stage 3 (the midpoint) and the end.
 
     Returns ``(x1, y1, th1, ok, G, S)``: G (five numbers) the feature seen at the end when
-    it differs, else the first stage's that differs, else F; S the first stage's that
-    differs (else G).
+    it differs, else the midpoint's, else F; S the midpoint's when it differs (else G).
+
+    Two sensor calls, not one per stage: stages 2 and 3 are two estimates of the state at
+    τ/2, stage 4 and the end two of the state at τ, and each pair lies within O(τ²) of
+    each other, so the second of a pair names a change that the first misses only within
+    that distance of a switching surface, where the end's (or the next piece's) sensor
+    names it anyway. The stages' own values always come from F's held field.
     """
     gk, gi, gm, gqx, gqy = k, i, m, qx, qy
     ok = True
@@ -147,6 +153,8 @@ def _trial(x, y, th, tau, k, i, m, qx, qy, prm, geo):
             break
         f = tau if stage == 2 else 0.5 * tau
         px, py, pt = x + f * a, y + f * b, th + f * c
+        if stage != 1:
+            continue  # sensed at stage 3 only (and at the end)
         rep = _sense(px, py, pt, prm, geo)
         if ok and not same_feature(k, i, m, qx, qy, rep):
             ok = False
