@@ -204,8 +204,8 @@ EXPLORE_MAX_WALL_POINTS = 2_000
 #: the last 0.08 of such a step to one unlocated piece there.
 EVENT_MAX_PIECES = 256
 
-#: Iterations of the root finder (Illinois with a bisection whenever a step fails to halve
-#: the bracket): enough to shrink any bracket to ulps.
+#: Iterations of the root finder (Chandrupatla's: interpolation or bisection, about
+#: bisection's count at worst): enough to shrink any bracket to ulps.
 EVENT_ROOT_ITER = 200
 
 #: A reading that changes by more than this (relative to R) at a switch has jumped (a
