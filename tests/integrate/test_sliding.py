@@ -173,11 +173,12 @@ def test_smooth_laws_mark_their_ray_slides():
     assert "sliding_time" not in ds.attrs
 
 
-@pytest.mark.parametrize("fn", ["lyapunov_exponent", "lyapunov_spectrum"])
+@pytest.mark.parametrize("fn", ["lyapunov_exponent", "finite_difference_spectrum"])
 def test_kernels_without_filippov_refuse_bang_bang_by_name(fn):
+    """(The saltation spectrum runs bang_bang on its kernel: tests/measures/test_spectrum_sliding.py.)"""
     from wallchaos.measures import lyapunov_exponent
-    from wallchaos.measures.spectrum import lyapunov_spectrum
-    f = {"lyapunov_exponent": lyapunov_exponent, "lyapunov_spectrum": lyapunov_spectrum}[fn]
+    from wallchaos.measures.spectrum import finite_difference_spectrum
+    f = {"lyapunov_exponent": lyapunov_exponent, "finite_difference_spectrum": finite_difference_spectrum}[fn]
     kw = {"method": "events"} if fn == "lyapunov_exponent" else {}
     with pytest.raises(ParameterError, match="bang_bang"):
         f("square", phi=0.5, law="bang_bang", t_max=10.0, **kw)

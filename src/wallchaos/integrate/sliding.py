@@ -52,7 +52,7 @@ from wallchaos.model.switching import SLIDE, bearing_rate, held_reading, law_ome
 
 __all__ = ["reading_gradient", "equivalent_omega", "sliding_condition", "bang_step", "trajectory_sliding",
            "advance_sliding", "N_MOT_I", "N_MOT_F", "N_SCOUNT_I", "N_SCOUNT_F", "FREE", "LAW_SLIDE", "RAY_SLIDE",
-           "SLIDING_LAW", "SLIDING_RAY"]
+           "SLIDING_LAW", "SLIDING_RAY", "N_REC", "MAP_PLAIN"]
 
 #: Motions (``mot_i[M_MODE]``).
 FREE = 0
@@ -77,6 +77,19 @@ N_SCOUNT_F = 1
 _MAP_ARC = 0
 _MAP_LAW = 1
 _MAP_RAY = 2
+#: The map of a piece stepped over with the exact sensor (no smooth field).
+MAP_PLAIN = -1
+
+#: Columns of a recorded piece (``bang_step``'s ``rec``): its start (x, y, θ), length τ,
+#: map (``_MAP_*``, -1 for a stepped-over piece), the event that ended it (0 none; on a
+#: free piece 1 the law switch, 2 the seen feature's change; on a law slide 1 its exit,
+#: 2 the feature's change; on a ray slide 1 its exit, 2 a nearer feature, 3 the far side's
+#: change), the located feature of a change (kind, segment, copy, qx, qy), and the motion
+#: (N_MOT_I integer slots, then N_MOT_F float slots) before and after the piece.
+R_X, R_Y, R_TH, R_TAU, R_MAP, R_EVENT, R_G = 0, 1, 2, 3, 4, 5, 6
+R_BEFORE = 11
+R_AFTER = R_BEFORE + 13
+N_REC = R_AFTER + 13
 
 _FN_LAW = 0     # σ (c_F − r): > 0 on the branch's own side
 _FN_EXIT = 1    # α − |ω_eq|: > 0 while a law slide lasts
@@ -510,15 +523,27 @@ def _plain(x, y, th, tau, prm, geo):
             th + h6 * (c1 + 2.0 * c2 + 2.0 * c3 + c4))
 
 
+@njit(error_model="numpy", _nrt=False, inline="always")
+def _record_motion(rec, row, col, mi, mf):
+    for c in range(N_MOT_I):
+        rec[row, col + c] = mi[c]
+    for c in range(N_MOT_F):
+        rec[row, col + N_MOT_I + c] = mf[c]
+
+
 @njit(error_model="numpy", _nrt=False)
-def bang_step(x, y, th, mi, mf, prm, geo, lam, t0, buf_k, buf_v, buf_d, j, cnt, ci, cf):
+def bang_step(x, y, th, mi, mf, prm, geo, lam, t0, buf_k, buf_v, buf_d, j, cnt, ci, cf, rec):
     """Advance one grid step Δt of the bang-bang law with Filippov sliding.
 
     ``mi``, ``mf`` are the run's motion (see the slots above; set by :func:`start_motion`),
     ``ci`` (located, unlocated, slide entries, slide exits, ray-slide entries) and ``cf``
     (sliding time) its
     counts, all updated in place. Section crossings (``lam > 0``) go to row j of the
-    buffers from index ``cnt``; returns (x, y, θ, cnt).
+    buffers from index ``cnt``. ``rec`` (rows × :data:`N_REC`; zero rows: nothing kept)
+    receives one row per piece (see ``R_*``: its start, length, map, the event that ended
+    it and the motion before and after), for the tangent map of the step
+    (:mod:`wallchaos.integrate.sliding_tangent`). Returns (x, y, θ, cnt, rows recorded);
+    the recording changes no arithmetic.
     """
     h = prm[P_DT]
     al = prm[P_ALPHA]
@@ -526,10 +551,19 @@ def bang_step(x, y, th, mi, mf, prm, geo, lam, t0, buf_k, buf_v, buf_d, j, cnt, 
     pieces = 0
     stall = 0
     cap = buf_k.shape[1]
+    nrec = 0
     while done < h:
         rem = h - done
         pieces += 1
         mode = mi[M_MODE]
+        keep = nrec < rec.shape[0]
+        if keep:
+            rec[nrec, R_X] = x
+            rec[nrec, R_Y] = y
+            rec[nrec, R_TH] = th
+            _record_motion(rec, nrec, R_BEFORE, mi, mf)
+        event = 0
+        rk, ri, rm, rqx, rqy = 0, 0, 0, 0.0, 0.0   # the located feature of a change, for rec
         k, i, m, qx, qy = mi[M_K], mi[M_I], mi[M_M], mf[F_QX], mf[F_QY]
         fk, fi, fm, fqx, fqy = mi[M_FK], mi[M_FI], mi[M_FM], mf[F_FQX], mf[F_FQY]
         sig = mi[M_SIG]
@@ -578,6 +612,7 @@ def bang_step(x, y, th, mi, mf, prm, geo, lam, t0, buf_k, buf_v, buf_d, j, cnt, 
                     mi[M_SIG] = -sig if c == 0 or c == sig else c
             elif event == 2:
                 ci[0] += 1
+                rk, ri, rm, rqx, rqy = gk, gi, gm, gqx, gqy
                 gk, gi, gm, gqx, gqy = _past(mp, w, k, i, m, qx, qy, x, y, th, tau, rem, h, gk, gi, gm, gqx, gqy,
                                              prm, geo)
                 a_, b_ = _after_switch(mi, mf, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x1, y1, t1, False,
@@ -607,6 +642,7 @@ def bang_step(x, y, th, mi, mf, prm, geo, lam, t0, buf_k, buf_v, buf_d, j, cnt, 
                 mi[M_SIG] = 1 if wq > 0.0 else -1
             elif event == 2:
                 ci[0] += 1
+                rk, ri, rm, rqx, rqy = gk, gi, gm, gqx, gqy
                 gk, gi, gm, gqx, gqy = _past(mp, w, k, i, m, qx, qy, x, y, th, tau, rem, h, gk, gi, gm, gqx, gqy,
                                              prm, geo)
                 a_, b_ = _after_switch(mi, mf, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x1, y1, t1, True,
@@ -638,6 +674,10 @@ def bang_step(x, y, th, mi, mf, prm, geo, lam, t0, buf_k, buf_v, buf_d, j, cnt, 
             cf[0] += tau
             if event != 0:
                 ci[0] += 1
+            if event == 2:
+                rk, ri, rm, rqx, rqy = nk, ni, nm, nqx, nqy
+            elif event == 3:
+                rk, ri, rm, rqx, rqy = hk, hi_, hm, hqx, hqy
             if event == 3:
                 # The far side sees another feature: slide on with it while β̇ stays between.
                 mi[M_FK] = hk
@@ -682,16 +722,28 @@ def bang_step(x, y, th, mi, mf, prm, geo, lam, t0, buf_k, buf_v, buf_d, j, cnt, 
                 buf_v[j, cnt, 2] = wrap_angle(tcr)
                 buf_d[j, cnt] = d
                 cnt += 1
+        if keep:
+            rec[nrec, R_TAU] = tau
+            rec[nrec, R_MAP] = mp
+            rec[nrec, R_EVENT] = event
+            rec[nrec, R_G] = rk
+            rec[nrec, R_G + 1] = ri
+            rec[nrec, R_G + 2] = rm
+            rec[nrec, R_G + 3] = rqx
+            rec[nrec, R_G + 4] = rqy
+            _record_motion(rec, nrec, R_AFTER, mi, mf)
+            nrec += 1
         x, y, th = x1, y1, t1
         stall = stall + 1 if tau <= _EPS * h else 0
         done = h if tau >= rem else done + tau
-    return x, y, th, cnt
+    return x, y, th, cnt, nrec
 
 
 # --- drivers -----------------------------------------------------------------------------
 
 @njit(error_model="numpy", _nrt=False)
-def _trajectory_sliding(x, y, th, n, every, prm, geo, out_f, out_i, flags, ci, cf, mi, mf, buf_k, buf_v, buf_d):
+def _trajectory_sliding(x, y, th, n, every, prm, geo, out_f, out_i, flags, ci, cf, mi, mf, buf_k, buf_v, buf_d,
+                        norec):
     dt = prm[P_DT]
     ci[2] += start_motion(x, y, th, prm, geo, mi, mf)
     for s in range(n + 1):
@@ -703,7 +755,8 @@ def _trajectory_sliding(x, y, th, n, every, prm, geo, out_f, out_i, flags, ci, c
             if md == RAY_SLIDE:
                 out_i[row, 2] = SLIDE
         if s < n:
-            x, y, th, _c = bang_step(x, y, th, mi, mf, prm, geo, 0.0, 0.0, buf_k, buf_v, buf_d, 0, 0, ci, cf)
+            x, y, th, _c, _r = bang_step(x, y, th, mi, mf, prm, geo, 0.0, 0.0, buf_k, buf_v, buf_d, 0, 0, ci, cf,
+                                         norec)
 
 
 def trajectory_sliding(x, y, th, n, every, prm, geo, out_f, out_i, flags, ci, cf):
@@ -713,11 +766,12 @@ def trajectory_sliding(x, y, th, n, every, prm, geo, out_f, out_i, flags, ci, cf
     mi = np.zeros(N_MOT_I, np.int64)
     mf = np.zeros(N_MOT_F)
     _trajectory_sliding(x, y, th, n, every, prm, geo, out_f, out_i, flags, ci, cf, mi, mf,
-                        np.empty((1, 0), np.int64), np.empty((1, 0, 3)), np.empty((1, 0), np.int8))
+                        np.empty((1, 0), np.int64), np.empty((1, 0, 3)), np.empty((1, 0), np.int8),
+                        np.empty((0, N_REC)))
 
 
 @njit(error_model="numpy", _nrt=False)
-def _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, mot_i, mot_f, ci, cf):
+def _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, mot_i, mot_f, ci, cf, norec):
     x, y, th = st[j, 0], st[j, 1], st[j, 2]
     n, end, p = step[j], stop[j], prm[j]
     mi = mot_i[j]
@@ -728,8 +782,8 @@ def _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, mot_i, m
     dt = p[P_DT]
     cnt = 0
     while n < end and cnt + 2 <= cap:
-        x, y, th, cnt = bang_step(x, y, th, mi, mf, p, geo, lam, n * dt, buf_k, buf_v, buf_d, j, cnt,
-                                  ci[j], cf[j])
+        x, y, th, cnt, _r = bang_step(x, y, th, mi, mf, p, geo, lam, n * dt, buf_k, buf_v, buf_d, j, cnt,
+                                      ci[j], cf[j], norec)
         n += 1
     st[j, 0], st[j, 1], st[j, 2] = x, y, th
     step[j] = n
@@ -738,14 +792,16 @@ def _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, mot_i, m
 
 @njit(error_model="numpy", parallel=True)
 def _advance_parallel(st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, counts, mot_i, mot_f, ci, cf):
+    norec = np.empty((0, N_REC))
     for j in prange(st.shape[0]):
-        counts[j] = _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, mot_i, mot_f, ci, cf)
+        counts[j] = _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, mot_i, mot_f, ci, cf, norec)
 
 
-@njit(error_model="numpy", _nrt=False)
+@njit(error_model="numpy")
 def _advance_serial(st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, counts, mot_i, mot_f, ci, cf):
+    norec = np.empty((0, N_REC))     # bang_step keeps no pieces here (one allocation a chunk)
     for j in range(st.shape[0]):
-        counts[j] = _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, mot_i, mot_f, ci, cf)
+        counts[j] = _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, mot_i, mot_f, ci, cf, norec)
 
 
 def advance_sliding(parallel: bool):
