@@ -52,7 +52,10 @@ def test_the_sum_converges_with_the_step():
 
 
 def test_sliding_runs_and_bad_laws_are_refused():
+    """A smooth law's run that slides is refused (its kernel records no pieces); bang_bang,
+    whose kernel does, is measured (tests/measures/test_spectrum_sliding.py); a controller
+    is refused by name."""
     with pytest.raises(ParameterError, match="slides"):
         lyapunov_spectrum("square", phi=0.9 * math.pi, t_max=300)
-    with pytest.raises(ParameterError, match="bang_bang"):
-        lyapunov_spectrum("sawtooth", phi=1.0, t_max=300, law="bang_bang")
+    with pytest.raises(ParameterError, match="events"):
+        lyapunov_spectrum("sawtooth", phi=1.0, t_max=300, law="pid")

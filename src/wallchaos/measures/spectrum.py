@@ -17,7 +17,14 @@ the measured time; and one exponent (along the flow) is zero.
 The reference trajectory is the event-located method's own (:func:`~wallchaos.integrate.events.event_step`
 advances it; this module locates the switches of each step again, independently, to build
 the tangent map, and counts a *mismatch* where its pieces end elsewhere than the method's
-step). Sliding motion (Filippov) is not covered: a run that slides is refused.
+step). Sliding motion (Filippov) is covered for the bang-bang law only, whose kernel
+(:mod:`wallchaos.integrate.sliding`) slides: its tangent map is built piece by piece by
+:mod:`wallchaos.integrate.sliding_tangent` (the Jacobian of the sliding field with ω_eq's
+gradient, the projection onto the surface at every sliding piece, the saltations of the
+crossings and feature changes). Once the run slides the cocycle has rank 2, so the spectrum
+is (λ1, λ2, −∞); :attr:`SpectrumResult.measurement` says which was measured. A smooth law
+whose run slides (a vertex on an edge ray) is still refused: its kernel
+(``events.event_step``) records no pieces.
 """
 
 from __future__ import annotations
@@ -30,7 +37,11 @@ import numpy as np
 from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.events import event_step, no_section_buffers, piece_length, sense_feature
-from wallchaos.integrate.rk4 import batch_runs, check_method, resolve_steps, run_params
+from wallchaos.integrate.rk4 import batch_runs, check_method, is_filippov, resolve_steps, run_params
+from wallchaos.integrate.sliding import N_MOT_F, N_MOT_I, N_REC, N_SCOUNT_F, N_SCOUNT_I, bang_step, start_motion
+from wallchaos.integrate.sliding_tangent import (A_AREA, A_DEGENERATE, A_ENTRIES, A_EVENTS, A_FREE_T, A_MISMATCH,
+                                                 A_PLAIN, A_PREV, A_SALT, A_SINGULAR, A_SLIDE_T, A_TRACE, N_ACC,
+                                                 N_PEND, step_tangent)
 from wallchaos.measures.lyapunov import method_steps
 from wallchaos.model.laws import get_law
 from wallchaos.model.params import DEFAULTS, TRANSIENT, T_MAX, ParameterError
@@ -60,6 +71,17 @@ _O_MISMATCH = 7   # steps whose pieces ended elsewhere than the method's
 _O_SLID = 8       # grid steps at which the reference slid
 _O_OTHER = 9      # steps ending at the method's state through another number of switches
 N_SPEC = 10
+
+# Slots of the sliding kernel's result row (then its N_ACC accumulators, measured window).
+_Q_LOG = 0        # 0..2: Σ log R_ii
+_Q_TIME = 3       # measured time
+_Q_END = 4        # steps whose last recomputed piece ended off the kernel's state
+_Q_FULL = 5       # steps whose pieces overflowed the record (tangent incomplete)
+_Q_BAD = 6        # time at which the tangent stopped being finite (0: never)
+_Q_ACC = 7
+N_SPEC_SLIDING = _Q_ACC + N_ACC
+#: Rows of a step's piece record: the kernel's piece budget and its escapes.
+_REC_ROWS = config.EVENT_MAX_PIECES + 8
 
 
 @njit(error_model="numpy")
@@ -263,6 +285,55 @@ def _spectrum(x, y, th, prm, geo, n_renorm, n_skip, n_total, res):
             tan[:, :] = q
 
 
+@njit(error_model="numpy")
+def _spectrum_sliding(x, y, th, prm, geo, n_renorm, n_skip, n_total, res):
+    """The bang-bang law's spectrum: its kernel's steps (``bang_step``, pieces recorded) and
+    the tangent through them (``step_tangent``), QR every n_renorm steps."""
+    h = prm[P_DT]
+    bk, bv, bd = np.empty((1, 0), np.int64), np.empty((1, 0, 3)), np.empty((1, 0), np.int8)
+    mi = np.zeros(N_MOT_I, np.int64)
+    mf = np.zeros(N_MOT_F)
+    ci = np.zeros(N_SCOUNT_I, np.int64)
+    cf = np.zeros(N_SCOUNT_F)
+    rec = np.empty((_REC_ROWS, N_REC))
+    work = np.empty((6, 3, 3))
+    acc = np.zeros(N_ACC)
+    pend = np.zeros(N_PEND)
+    tan = np.eye(3)
+    start_motion(x, y, th, prm, geo, mi, mf)
+    n_last = (n_total // n_renorm) * n_renorm
+    for n in range(n_last):
+        measured = (n // n_renorm) * n_renorm >= n_skip
+        for c in range(N_ACC):
+            if c != A_PREV:
+                acc[c] = 0.0
+        x, y, th, _c, nrec = bang_step(x, y, th, mi, mf, prm, geo, 0.0, 0.0, bk, bv, bd, 0, 0, ci, cf, rec)
+        if nrec >= rec.shape[0]:
+            res[_Q_FULL] += 1
+        xe, ye, te = step_tangent(rec, nrec, tan, prm, geo, acc, pend, work)
+        if not np.isfinite(tan).all():
+            # saltations without bound (a corner where the kernel chatters across s = r
+            # by crossings of ~1e-8, each |det S| >> 1): no exponent to report
+            res[_Q_BAD] = (n + 1) * h
+            return
+        if abs(xe - x) > _MATCH or abs(ye - y) > _MATCH or abs(te - th) > _MATCH:
+            res[_Q_END] += 1
+        if measured:
+            res[_Q_TIME] += h
+            for c in range(N_ACC):
+                if c != A_PREV:
+                    res[_Q_ACC + c] += acc[c]
+        if (n + 1) % n_renorm == 0:
+            q, r = np.linalg.qr(tan)
+            for j in range(3):
+                if measured:
+                    res[_Q_LOG + j] += math.log(abs(r[j, j])) if r[j, j] != 0.0 else -math.inf
+                if r[j, j] < 0.0:
+                    for c in range(3):
+                        q[c, j] = -q[c, j]
+            tan[:, :] = q
+
+
 @dataclass(frozen=True)
 class SpectrumResult:
     """The three exponents (largest first, 1/time) and their checks.
@@ -272,6 +343,19 @@ class SpectrumResult:
     grid steps whose reconstructed pieces ended farther than 1e-8 from the method's step;
     ``other_switches``: steps that ended at the method's state through another number of
     switches than the method located (a tangential switch pair, say).
+
+    Under ``bang_bang`` (Filippov sliding): ``sliding_time`` (measured window) and
+    ``sliding_entries`` (sliding pieces after a non-sliding one); where the run slides the
+    exponents are (λ1, λ2, −inf) and ``divergence`` is −inf (det P = 0 at every slide);
+    ``area_change`` is the mean change of the tangent image's area on the sliding surface,
+    the sum rule of λ1 + λ2, where it applies (the run slides throughout the measured
+    window; NaN otherwise); ``stepped_over``: pieces the kernel stepped over with the exact
+    sensor (tangent kept there); ``degenerate``: saltations with ∇h · f− = 0 (taken as I)
+    and pieces whose field has no linearisation (tangent kept); ``failed_at``: the time the
+    tangent map overflowed (exponents NaN then; 0 when it did not); ``singular``: sliding
+    pieces through the point where the edge ray lies along the segment's line (no
+    linearisation there: the tangent is kept; the exponents are not the flow's where > 0).
+    :attr:`measurement` says in words which was measured.
     """
 
     exponents: np.ndarray
@@ -280,15 +364,53 @@ class SpectrumResult:
     switches: int
     mismatches: int
     other_switches: int = 0
+    law: str = "linear"
+    sliding_time: float = 0.0
+    sliding_entries: int = 0
+    area_change: float = math.nan
+    stepped_over: int = 0
+    degenerate: int = 0
+    failed_at: float = 0.0
+    singular: int = 0
 
     @property
     def sum(self) -> float:
         return float(np.sum(self.exponents))
 
+    @property
+    def finite_sum(self) -> float:
+        """The sum of the finite exponents (λ1 + λ2 where one is −inf)."""
+        lam = self.exponents[np.isfinite(self.exponents)]
+        return float(np.sum(lam))
 
-def _setup(wall, phi, y0, theta0, v, alpha, R, r, dt, steps, t_max, law, transient, renorm):
+    @property
+    def sliding_fraction(self) -> float:
+        return self.sliding_time / self.time if self.time > 0 else math.nan
+
+    @property
+    def measurement(self) -> str:
+        """Which spectrum was measured: three finite exponents, or (λ1, λ2, −inf) and why."""
+        if self.failed_at > 0.0:
+            return (f"none: the tangent map overflowed at t = {self.failed_at:g} (saltations without bound where "
+                    f"the kernel chatters across s = r at a corner; {self.degenerate} degenerate pieces)")
+        if self.sliding_time <= 0.0:
+            return "three exponents (the run does not slide in the measured window)"
+        how = ("throughout the measured window" if self.sliding_fraction >= 1.0 - 1e-9
+               else f"{100 * self.sliding_fraction:.1f} % of the measured time")
+        rule = ("lambda1 + lambda2 = the mean area change on the surface" if math.isfinite(self.area_change)
+                else "no sum rule (it flies between slides)")
+        if self.singular or self.stepped_over:
+            rule += (f"; {self.singular} sliding pieces through the ray-along-the-line singularity and "
+                     f"{self.stepped_over} stepped-over pieces carry no tangent map: not the flow's exponents "
+                     "there")
+        return (f"(lambda1, lambda2, -inf): Filippov sliding {how} ({self.sliding_entries} slide entries); "
+                f"each slide projects the tangent space onto the surface (det = 0), so the cocycle has rank 2; "
+                f"{rule}")
+
+
+def _setup(wall, phi, y0, theta0, v, alpha, R, r, dt, steps, t_max, law, transient, renorm, filippov=False):
     wall = get_wall(wall)
-    check_method("events", law, filippov=False)
+    check_method("events", law, filippov=filippov)
     steps, t_max = run_length(steps, t_max)
     p = run_params(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
     n = resolve_steps(p.dt, steps, t_max)
@@ -306,11 +428,15 @@ def lyapunov_spectrum(wall="sawtooth", *, phi, y0: float = DEFAULTS["y0"], theta
     """All three Lyapunov exponents of the event-located flow (see the module).
 
     The run starts at (0, y0, θ0); the first ``transient`` fraction aligns the tangent
-    vectors and is not measured; QR every ``renorm`` (time, whole steps). Refused
-    (ParameterError) when the run slides, which the saltation matrices here do not cover.
+    vectors and is not measured; QR every ``renorm`` (time, whole steps). Under ``bang_bang``
+    the Filippov-sliding kernel's run, sliding included ((λ1, λ2, −inf) where it slides; see
+    :attr:`SpectrumResult.measurement`); a smooth law's run that slides is refused
+    (ParameterError), its kernel records no pieces.
     """
     wall, prm, geo, n, n_renorm, n_skip = _setup(wall, phi, y0, theta0, v, alpha, R, r, dt, steps, t_max, law,
-                                                 transient, renorm)
+                                                 transient, renorm, filippov=True)
+    if is_filippov(law):
+        return _sliding_result(prm, geo, n_renorm, n_skip, n, float(y0), float(theta0), get_law(law).name)
     res = np.zeros(N_SPEC)
     _spectrum(0.0, float(y0), float(theta0), prm, geo, n_renorm, n_skip, n, res)
     if res[_O_SLID] > 0:
@@ -323,6 +449,35 @@ def lyapunov_spectrum(wall="sawtooth", *, phi, y0: float = DEFAULTS["y0"], theta
     lam = np.sort(res[_O_LOG:_O_LOG + 3] / t)[::-1]
     return SpectrumResult(lam, float((res[_O_TRACE] + res[_O_SALT]) / t), float(t), int(res[_O_SWITCH]),
                           int(res[_O_MISMATCH]), int(res[_O_OTHER]))
+
+
+def _sliding_result(prm, geo, n_renorm, n_skip, n, y0, theta0, law) -> SpectrumResult:
+    res = np.zeros(N_SPEC_SLIDING)
+    _spectrum_sliding(0.0, y0, theta0, prm, geo, n_renorm, n_skip, n, res)
+    if res[_Q_FULL] > 0:
+        raise RuntimeError(f"{int(res[_Q_FULL])} steps had more pieces than the record holds ({_REC_ROWS})")
+    t = res[_Q_TIME]
+    acc = res[_Q_ACC:]
+    slid = acc[A_SLIDE_T]
+    if res[_Q_BAD] > 0.0:
+        nan = np.full(3, np.nan)
+        return SpectrumResult(nan, math.nan, float(t), int(acc[A_EVENTS]), int(res[_Q_END] + acc[A_MISMATCH]), 0,
+                              law, float(slid), int(acc[A_ENTRIES]), math.nan, int(acc[A_PLAIN]),
+                              int(acc[A_DEGENERATE]), float(res[_Q_BAD]), int(acc[A_SINGULAR]))
+    if slid > 0.0:
+        # rank 2 from the first slide on: λ1, λ2 from R's first two diagonals (they do not
+        # depend on the third column), the third is −inf
+        two = np.sort(res[_Q_LOG:_Q_LOG + 2] / t)[::-1]
+        lam = np.array([two[0], two[1], -np.inf])
+        div = -math.inf
+        area = float(acc[A_AREA] / t) if acc[A_FREE_T] == 0.0 else math.nan
+    else:
+        lam = np.sort(res[_Q_LOG:_Q_LOG + 3] / t)[::-1]
+        div = float((acc[A_TRACE] + acc[A_SALT]) / t)
+        area = math.nan
+    return SpectrumResult(lam, div, float(t), int(acc[A_EVENTS]), int(res[_Q_END] + acc[A_MISMATCH]), 0, law,
+                          float(slid), int(acc[A_ENTRIES]), area, int(acc[A_PLAIN]), int(acc[A_DEGENERATE]), 0.0,
+                          int(acc[A_SINGULAR]))
 
 
 def finite_difference_spectrum(wall="sawtooth", *, phi, y0: float = DEFAULTS["y0"],
