@@ -193,3 +193,97 @@ def _classify(wall, f, z, phi, R, v, alpha):
     if lp < 0 and lm < 0:
         return "free", -1
     return "free", (1 if a >= 0 else -1) if (lp, lm) != (0.0, 0.0) else 0
+
+
+def two_trajectory(wall, *, phi, dt, t_max, y0=-2.0, theta0=0.0, d0=1e-8, renorm=1.0, transient=0.3,
+                   transverse=False):
+    """The two-trajectory (Benettin) estimate of the largest exponent of the bang-bang law's
+    Filippov flow, driven in Python: the reference and a copy d0 away, each advanced by the
+    sliding kernel's own grid step (``integrate.sliding.bang_step``) with its own motion;
+    every ``renorm`` the separation is measured (``transverse``: with its component along
+    the reference's field removed, the field of the motion it holds: the arc, ω_eq or β̇),
+    the copy is put back at d0 along it and senses its motion afresh (``start_motion``), or,
+    while the reference slides, takes the reference's sliding motion and is turned onto the
+    reference's level of the sliding surface.
+    ``measures.lyapunov`` has no bang-bang variant, so this is the estimate the sliding
+    spectrum is compared with. Returns the mean of log(d/d0) per unit time after the
+    transient fraction."""
+    import numpy as np
+
+    from wallchaos.integrate import sliding as sl
+    from wallchaos.measures.spectrum import _setup
+    from wallchaos.model.rows import P_ALPHA, P_V
+    from wallchaos.model.switching import bearing_rate, held_reading
+
+    _w, prm, geo, n, n_renorm, n_skip = _setup(wall, phi, y0, theta0, 1.0, 1.0, 4.0, 3.0, dt, None, t_max,
+                                               "bang_bang", transient, renorm, filippov=True)
+    bk, bv, bd = np.empty((1, 0), np.int64), np.empty((1, 0, 3)), np.empty((1, 0), np.int8)
+    rec = np.empty((0, sl.N_REC))
+
+    def fresh(z):
+        mi = np.zeros(sl.N_MOT_I, np.int64)
+        mf = np.zeros(sl.N_MOT_F)
+        sl.start_motion(z[0], z[1], z[2], prm, geo, mi, mf)
+        return mi, mf
+
+    def omega(z, mi, mf):
+        if mi[sl.M_MODE] == sl.FREE:
+            return mi[sl.M_SIG] * prm[P_ALPHA]
+        if mi[sl.M_MODE] == sl.LAW_SLIDE:
+            return sl.equivalent_omega(mi[sl.M_K], mi[sl.M_I], mi[sl.M_M], mf[sl.F_QX], mf[sl.F_QY], *z, prm, geo)
+        return bearing_rate(mf[sl.F_QX], mf[sl.F_QY], *z, prm)
+
+    def level(z, mi, mf):
+        """The sliding surface's function at z: c_F − r (law slide), q's bearing − θ (ray slide)."""
+        if mi[sl.M_MODE] == sl.LAW_SLIDE:
+            return held_reading(mi[sl.M_K], mi[sl.M_I], mi[sl.M_M], mf[sl.F_QX], mf[sl.F_QY], *z, prm, geo)
+        return math.atan2(mf[sl.F_QY] - z[1], mf[sl.F_QX] - z[0]) - z[2]
+
+    def on_surface(zr, zc, mi, mf):
+        """The heading that puts zc on the level of h through zr (secant iterations in θ)."""
+        target = level(zr, mi, mf)
+        th0 = zc[2]
+        f0 = level(zc, mi, mf) - target
+        th1 = th0 + 1e-7
+        for _ in range(30):
+            f1 = level(np.array([zc[0], zc[1], th1]), mi, mf) - target
+            if f1 == 0.0 or f1 == f0:
+                break
+            th0, th1, f0 = th1, th1 - f1 * (th1 - th0) / (f1 - f0), f1
+        return th1
+
+    ci = np.zeros(sl.N_SCOUNT_I, np.int64)
+    cf = np.zeros(sl.N_SCOUNT_F)
+    zr = np.array([0.0, float(y0), float(theta0)])
+    zc = zr + d0 * np.ones(3) / math.sqrt(3.0)
+    mr, fr = fresh(zr)
+    mc, fc = fresh(zc)
+    logs = 0.0
+    t = 0.0
+    for step in range((n // n_renorm) * n_renorm):
+        zr[:] = sl.bang_step(*zr, mr, fr, prm, geo, 0.0, 0.0, bk, bv, bd, 0, 0, ci, cf, rec)[:3]
+        zc[:] = sl.bang_step(*zc, mc, fc, prm, geo, 0.0, 0.0, bk, bv, bd, 0, 0, ci, cf, rec)[:3]
+        if (step + 1) % n_renorm:
+            continue
+        d = zc - zr
+        if transverse:
+            f = np.array([prm[P_V] * math.cos(zr[2]), prm[P_V] * math.sin(zr[2]), omega(zr, mr, fr)])
+            d = d - (d @ f) / (f @ f) * f
+        size = float(np.linalg.norm(d))
+        if (step + 1 - n_renorm) >= n_skip:
+            logs += math.log(size / d0)
+            t += n_renorm * dt
+        zc = zr + d0 * d / size
+        if mr[sl.M_MODE] == sl.FREE:
+            mc, fc = fresh(zc)
+        else:
+            # While the reference slides the copy slides with it, put on the reference's own
+            # surface by turning its heading (the way a perturbed robot returns to a Filippov
+            # surface: along e_θ). The slide keeps the level of h it entered on (~2e-6 off
+            # r after a long slide on the sine wall): a copy that sensed afresh would fly
+            # back onto h = 0, a jump of |e| / d0 that is no separation of the flow; a copy
+            # left off the reference's level would keep that offset (the sliding field keeps
+            # every level), a neutral direction that is not the flow's either.
+            mc, fc = mr.copy(), fr.copy()
+            zc[2] = on_surface(zr, zc, mr, fr)
+    return logs / t
