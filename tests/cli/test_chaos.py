@@ -119,3 +119,19 @@ def test_bad_output_suffix(tmp_path, capsys):
 def test_help(command):
     r = subprocess.run([sys.executable, "-m", "wallchaos.cli", command, "--help"], capture_output=True, text=True)
     assert r.returncode == 0 and "usage: wallchaos" in r.stdout and "--out" in r.stdout
+
+
+def test_spectrum_of_a_sliding_run_says_what_was_measured(tmp_path, capsys):
+    out = tmp_path / "s.csv"
+    assert main(["spectrum", "--wall", "sawtooth", "--phi", "0.3pi", "--law", "bang_bang", "--method", "events",
+                 "--t-max", "300", "--dt", "0.05", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "lambda3 -inf" in printed and "Filippov sliding" in printed
+    header, row = _rows(out)
+    cols = dict(zip(header.split(","), row.split(",")))
+    assert float(cols["lambda2"]) < -0.3 and cols["lambda3"] == "-inf" and float(cols["sliding_time"]) > 100
+
+
+def test_spectrum_needs_events(capsys):
+    assert main(["spectrum", "--wall", "sawtooth", "--phi", "0.3pi", "--t-max", "100"]) != 0
+    assert "--method events" in capsys.readouterr().err

@@ -40,6 +40,21 @@ def register(sub) -> None:
     _output_options(p)
     p.set_defaults(func=_lyapunov)
 
+    p = add_command(sub, "spectrum", "all three Lyapunov exponents from the variational equations (events)",
+                    "The Lyapunov spectrum of the event-located flow: the tangent map carried through every "
+                    "piece with saltation matrices at the switches (it needs --method events). Under "
+                    "--law bang_bang the Filippov sliding pieces are carried too: where the run slides the "
+                    "spectrum is (λ1, λ2, -inf), and the output says which was measured. Prints the exponents "
+                    "and the measurement; --out writes them as one CSV or netCDF row.")
+    add_wall_options(p)
+    add_robot_options(p)
+    add_start_options(p)
+    _run_options(p)
+    p.add_argument("--renorm", type=float, default=config.LYAP_RENORM,
+                   help="time between QR re-orthonormalisations (whole steps)")
+    p.add_argument("--out", default=None, help="data file, .nc or .csv (default: print only)")
+    p.set_defaults(func=_spectrum)
+
     p = add_command(sub, "regimes", "regime map: regime, period and exponent for every Φ and initial state",
                     "For a wall and a Φ grid (Φ_k = kπ/N within [--phi-min, --phi-max]) and initial states "
                     "(0, y0, θ0): the regime of every run (fixed point, period k, quasi-periodic, chaotic, "
@@ -219,6 +234,30 @@ def _lyapunov(a) -> int:
     else:
         write_table(row, out)
     save_figure(fig, fig_path)
+    return 0
+
+
+def _spectrum(a) -> int:
+    from wallchaos.io import write_table
+    from wallchaos.measures.spectrum import lyapunov_spectrum
+
+    out = check_output(a.out) if a.out else None
+    if a.method != "events":
+        raise ParameterError(f"the spectrum is that of the event-located flow: give --method events (got {a.method})")
+    if a.x0 != 0.0:
+        raise ParameterError(f"the spectrum's run starts at x0 = 0, got --x0 {a.x0}")
+    kw = robot_kwargs(a)
+    kw.pop("method")
+    res = lyapunov_spectrum(wall_from_args(a), y0=a.y0, theta0=a.theta0, renorm=a.renorm, **kw, **time_kwargs(a))
+    lam = res.exponents
+    print(f"lambda1 {lam[0]:.6g}  lambda2 {lam[1]:.6g}  lambda3 {lam[2]:.6g}  ({res.measurement})")
+    if out is not None:
+        row = dict(phi=[parse_phi(a.phi)], y0=[a.y0], theta0=[a.theta0], lambda1=[lam[0]], lambda2=[lam[1]],
+                   lambda3=[lam[2]], divergence=[res.divergence], area_change=[res.area_change], time=[res.time],
+                   switches=[res.switches], mismatches=[res.mismatches], sliding_time=[res.sliding_time],
+                   sliding_entries=[res.sliding_entries], stepped_over=[res.stepped_over],
+                   singular=[res.singular], measurement=[res.measurement])
+        write_table(row, out)
     return 0
 
 
