@@ -38,15 +38,13 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.sliding import (F_FQX, F_FQY, F_QX, F_QY, FREE, LAW_SLIDE, M_FI, M_FK, M_FM, M_I, M_K, M_M,
                                          M_MODE, M_SIG, MAP_PLAIN, N_MOT_I, R_BEFORE, R_EVENT, R_G, R_MAP, R_TAU,
                                          R_TH, R_X, R_Y, RAY_SLIDE, _rate, _sub, reading_gradient)
 from wallchaos.model.rows import P_ALPHA, P_DT, P_PHI, P_V
 from wallchaos.model.sensor import EDGE_LEFT, EDGE_RIGHT
-from wallchaos.model.switching import bearing_rate, held_reading, switching
+from wallchaos.model.switching import held_reading, switching
 
 __all__ = ["step_tangent", "piece_tangent", "N_ACC", "A_TRACE", "A_SALT", "A_AREA", "A_SLIDE_T", "A_FREE_T",
            "A_ENTRIES", "A_EVENTS", "A_PLAIN", "A_DEGENERATE", "A_MISMATCH", "A_PREV", "A_SINGULAR", "N_PEND"]

@@ -448,7 +448,7 @@ def lyapunov_spectrum(wall="sawtooth", *, phi, y0: float = DEFAULTS["y0"], theta
     t = res[_O_TIME]
     lam = np.sort(res[_O_LOG:_O_LOG + 3] / t)[::-1]
     return SpectrumResult(lam, float((res[_O_TRACE] + res[_O_SALT]) / t), float(t), int(res[_O_SWITCH]),
-                          int(res[_O_MISMATCH]), int(res[_O_OTHER]))
+                          int(res[_O_MISMATCH]), int(res[_O_OTHER]), get_law(law).name)
 
 
 def _sliding_result(prm, geo, n_renorm, n_skip, n, y0, theta0, law) -> SpectrumResult:
