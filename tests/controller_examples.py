@@ -72,3 +72,16 @@ def _poison(t, s, r, p):
 def update_blows_up(t, s, r, p, ds):
     """Its update makes its memory NaN from t_bad on (the state goes non-finite, not ω)."""
     return p[P_ALPHA] * (r[0] - p[P_SET])
+
+
+@controller
+def speed_up(t, s, r, p, ds):
+    """Twenty-five times the run's speed through D_SPEED (a controller that outruns the cell list's v·Δt skin)."""
+    ds[0] = 25.0 * ds[0]
+    return p[P_ALPHA] * (r[0] - p[P_SET])
+
+
+@controller(sensors=2)
+def two_eyes(t, s, r, p, ds):
+    """Two sensors: the first steers as the linear law, the second turns away from what it sees near."""
+    return p[P_ALPHA] * (r[0] - p[P_SET]) - 0.2 * (4.0 - r[1])

@@ -155,3 +155,132 @@ def sampled_disc_min(p, theta, phi, R, c, rho, spacing, widen=False):
             if ok:
                 best = min(best, dist)
     return best
+
+
+# --- several imperfect sensors per robot (docs/swarm.md, "Sensors") ------------------------
+
+
+def contacts(states, robots, i, L):
+    """(overlaps, repulsion velocity) of robot i: the fixed-point sums of :func:`reading`."""
+    x, y, _ = states[i]
+    rb = robots[i]
+    overlaps, fx, fy = 0, 0, 0
+    for j, (xj, yj, _) in enumerate(states):
+        if j == i:
+            continue
+        wx, wy = nearest_image(xj - x, L), yj - y
+        rr = rb["radius"] + robots[j]["radius"]
+        if wx * wx + wy * wy < rr * rr:
+            overlaps += 1
+            d = math.sqrt(wx * wx + wy * wy)
+            if d > 0:
+                f = rb.get("k", 0.0) * (rr - d) / d
+                fx -= fixed(f * wx)
+                fy -= fixed(f * wy)
+    scale = config.SWARM_REPULSION_SCALE
+    return overlaps, (fx / scale, fy / scale)
+
+
+def sensor_exact(wall, states, robots, i, L, sen):
+    """Sensor ``sen`` of robot i, exact: the least of its range, the wall and every other disc in its own sector."""
+    x, y, th = states[i]
+    rb = robots[i]
+    th_k = th + sen.mount
+    phi_k = rb["phi"] if sen.phi is None else sen.phi
+    R_k = rb["R"] if sen.R is None else sen.R
+    best, seen, best_d2 = R_k, SEEN_NONE, math.inf
+    for j, (xj, yj, _) in enumerate(states):
+        if j == i:
+            continue
+        wx, wy = nearest_image(xj - x, L), yj - y
+        t = disc_distance((x, y), th_k, phi_k, R_k, (x + wx, y + wy), robots[j]["radius"])
+        d2 = wx * wx + wy * wy
+        if t is not None and (t < best or (t == best and seen >= 0 and (d2, j) < (best_d2, seen))):
+            best, seen, best_d2 = t, j, d2
+    s_wall = naive.sense(wall, x, y, th_k, phi_k, R_k)
+    if s_wall < best:
+        best, seen = s_wall, SEEN_WALL
+    return best, seen, R_k
+
+
+def imperfect(d, sen, R_k, seed, key, n, k):
+    """docs/controllers.md's order: dropout (reads R), then noise clipped to [0, R], then quantisation."""
+    import naive_controllers as nc
+
+    if sen.dropout > 0 and nc.uniform(seed, key, n, k, 2) < sen.dropout:
+        return R_k
+    if sen.noise > 0:
+        d = min(max(d + sen.noise * nc.normal(seed, key, n, k), 0.0), R_k)
+    if sen.quantum > 0:
+        d = min(sen.quantum * math.floor(d / sen.quantum + 0.5), R_k)
+    return d
+
+
+def sensed_trajectory(wall, robots, sensors, steps, dt, L, law, *, seed=0, keys=None):
+    """Synchronous RK4 of a swarm whose robots carry several imperfect sensors.
+
+    ``sensors[i]`` is robot i's list of Sensors, ``keys[i]`` its key in the generator
+    (default i); ``law(t, state, readings, robot) -> ω`` (speed v). Readings are taken at
+    every grid state with that step's random numbers; undelayed sensors are re-read at
+    every stage (the stage positions of every robot) with the step's numbers, delayed ones
+    hold the value taken ``delay`` steps before (the first one before that). Returns per
+    grid state, per robot ``(x, y, θ, s, seen, overlaps, readings)``, s and seen the first
+    sensor's exact reading and source.
+    """
+    keys = list(range(len(robots))) if keys is None else list(keys)
+    taken = []  # taken[n][i][k]: sensor k of robot i at grid state n, before delay
+
+    def take(states, n):
+        out = []
+        for i in range(len(robots)):
+            row = []
+            for k, sen in enumerate(sensors[i]):
+                d, _, R_k = sensor_exact(wall, states, robots, i, L, sen)
+                row.append(imperfect(d, sen, R_k, seed, keys[i], n, k))
+            out.append(row)
+        return out
+
+    def shown(n, i, fresh=None):
+        return [(taken[n][i][k] if fresh is None else fresh[i][k]) if sen.delay == 0
+                else taken[max(n - sen.delay, 0)][i][k] for k, sen in enumerate(sensors[i])]
+
+    def deriv(t, states, n, fresh):
+        out = []
+        for i, (x, y, th) in enumerate(states):
+            rb = robots[i]
+            _, (fx, fy) = contacts(states, robots, i, L)
+            om = law(t, states[i], shown(n, i, fresh), rb)
+            dx, dy = rb["v"] * math.cos(th), rb["v"] * math.sin(th)
+            if rb.get("k", 0.0) > 0:
+                dx, dy = dx + fx, dy + fy
+            out.append((dx, dy, om))
+        return out
+
+    def moved(states, ks, a):
+        return [tuple(st[c] + a * kk[c] for c in range(3)) for st, kk in zip(states, ks)]
+
+    def report(states, n):
+        rows = []
+        for i in range(len(robots)):
+            s, seen, _ = sensor_exact(wall, states, robots, i, L, sensors[i][0])
+            rows.append(tuple(states[i]) + (s, seen, contacts(states, robots, i, L)[0], tuple(shown(n, i))))
+        return rows
+
+    states = [(rb["x0"], rb["y0"], rb["theta0"]) for rb in robots]
+    taken.append(take(states, 0))
+    out = []
+    for n in range(steps):
+        out.append(report(states, n))
+        t0 = n * dt
+        k1 = deriv(t0, states, n, None)
+        s2 = moved(states, k1, 0.5 * dt)
+        k2 = deriv(t0 + 0.5 * dt, s2, n, take(s2, n))
+        s3 = moved(states, k2, 0.5 * dt)
+        k3 = deriv(t0 + 0.5 * dt, s3, n, take(s3, n))
+        s4 = moved(states, k3, dt)
+        k4 = deriv((n + 1) * dt, s4, n, take(s4, n))
+        states = [tuple(st[c] + dt / 6.0 * (a[c] + 2 * b[c] + 2 * e[c] + f[c]) for c in range(3))
+                  for st, a, b, e, f in zip(states, k1, k2, k3, k4)]
+        taken.append(take(states, n + 1))
+    out.append(report(states, steps))
+    return out

@@ -54,3 +54,14 @@ def test_swarm_controller_and_law_params(tmp_path, capsys):
                  "--controller", f"{examples}:pi_law", "--out", str(tmp_path / "b.nc")]) == 2
     assert "not both" in capsys.readouterr().err
     assert not (tmp_path / "b.nc").exists()
+
+
+def test_swarm_sensors_from_the_command_line(tmp_path):
+    out = tmp_path / "s.nc"
+    assert main(["swarm", "--n", "6", "--periods", "2", "--phi", "0.75pi", "--placement", "random", "--seed", "4",
+                 "--steps", "20", "--sensor", "noise=0.05,dropout=0.1", "--sensor", "mount=1.1,phi=0.4,R=5.5,delay=2",
+                 "--out", str(out)]) == 0
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        assert ds["reading"].shape == (21, 6, 2) and ds.attrs["seed"] == 4 and '"delay": 2' in ds.attrs["sensors"]
+    assert main(["swarm", "--n", "2", "--periods", "3", "--phi", "1", "--steps", "2", "--sensor", "noise=-1",
+                 "--out", str(tmp_path / "b.nc")]) == 2

@@ -25,7 +25,8 @@ def register(sub) -> None:
     g.add_argument("--placement", choices=PLACEMENTS, default=None,
                    help="even along the ring, random (seeded) in a band below the wall / inside an arena, or "
                         "explicit (--x0, --y0 lists); default explicit when --x0 is a list, else even (random in an arena)")
-    g.add_argument("--seed", type=int, default=None, help="seed for random placement")
+    g.add_argument("--seed", type=int, default=None,
+                   help="seed for random placement and distributions, and of the sensors' noise (default 0)")
     g.add_argument("--params", default=None,
                    help="CSV with one row per robot, columns among x0,y0,theta0,phi,v,alpha,R,r,radius")
     g.add_argument("--repulsion", type=float, default=None, help="soft-repulsion stiffness k > 0 (default: none)")
@@ -42,9 +43,13 @@ def register(sub) -> None:
                    help="control law (linear: ω = α(s − r), bang_bang, saturated) or a library behaviour's name")
     r.add_argument("--controller", default=None, metavar="FILE.py:NAME",
                    help="one controller for the swarm, 'path/to/file.py:name' or 'package.module:name' "
-                        "(instead of --law; docs/controllers.md); it reads min(R, wall, discs)")
+                        "(instead of --law; docs/controllers.md); it reads min(R, wall, discs) or its --sensor s")
     r.add_argument("--law-param", action="append", default=[], metavar="NAME=VALUE",
                    help="a parameter of the controller, one value or a comma-separated list of n (repeat for several)")
+    r.add_argument("--sensor", action="append", default=[], metavar="KEY=VALUE,...",
+                   help="a sensor of every robot, e.g. mount=0.3,phi=0.5pi,R=4,noise=0.01,dropout=0.1,quantum=0.05,"
+                        "delay=3 (repeat for several; default MODEL.md's one exact sensor); each reads the wall and "
+                        "the other robots' discs in its own sector")
     add_time_options(p)
     p.add_argument("--out", required=True, help="output file: .nc (streamed, with section crossings) or .csv")
     p.add_argument("--progress", action="store_true", help="show a progress bar")
@@ -69,7 +74,8 @@ def _swarm(a) -> int:
     law, law_params = per_robot_law_from_args(a, _value)
     ds = swarm(wall_from_args(a), n=a.n, periods=a.periods, placement=a.placement, seed=a.seed, params=a.params,
                repulsion=a.repulsion, every=a.every, dt=a.dt, law=law,
-               law_params=law_params, out=out, progress=a.progress, **kw, **time_kwargs(a))
+               law_params=law_params, sensors=a.sensor or None, out=out, progress=a.progress, **kw,
+               **time_kwargs(a))
     if hasattr(ds, "close"):
         ds.close()
     return 0

@@ -48,7 +48,8 @@ from wallchaos.model.rows import P_COSPHI, P_PHI, P_R, P_SINPHI
 from wallchaos.model.sensor import sensor_kernel
 
 __all__ = ["Sensor", "DEFAULT_SENSORS", "get_sensors", "parse_sensor", "sensor_table", "ring_rows",
-           "take_readings", "stage_readings", "uniform_kernel", "normal_kernel", "SENSOR_WORK", "W_CUR", "W_EFF",
+           "take_readings", "stage_readings", "imperfect", "uniform_kernel", "normal_kernel", "SENSOR_WORK",
+           "W_CUR", "W_EFF",
            "W_NOISE", "W_DROP", "W_RING", "REPORT_WIDTH", "REP_STATUS"]
 
 
@@ -282,7 +283,7 @@ def _exact(i, x, y, c, sn, prm, geo, tab):
 
 
 @njit(_nrt=False, inline="always")
-def _imperfect(i, d, R, tab, w):
+def imperfect(i, d, R, tab, w):
     """Reading d of sensor i after this step's noise, quantisation and dropout (in w's rows)."""
     if w[W_DROP, i] != 0.0:
         return R
@@ -323,7 +324,7 @@ def take_readings(n, s, prm, geo, tab, seed, key, w, rep):
         w[W_DROP, i] = 1.0 if pd > 0.0 and uniform_kernel(seed, key, n, i, 2) < pd else 0.0
         if ok:
             r6, R = _exact(i, x, y, c, sn, prm, geo, tab)
-            d = _imperfect(i, r6[0], R, tab, w)
+            d = imperfect(i, r6[0], R, tab, w)
             if i == 0:
                 rep[0] = r6[0]
                 rep[1] = r6[1]
@@ -353,6 +354,6 @@ def stage_readings(x, y, c, sn, prm, geo, tab, w):
         if tab[i, T_DELAY] == 0.0:
             if ok:
                 r6, R = _exact(i, x, y, c, sn, prm, geo, tab)
-                w[W_EFF, i] = _imperfect(i, r6[0], R, tab, w)
+                w[W_EFF, i] = imperfect(i, r6[0], R, tab, w)
             else:
                 w[W_EFF, i] = math.nan

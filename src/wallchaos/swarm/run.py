@@ -11,6 +11,7 @@ the same numbers in the same order.
 from __future__ import annotations
 
 import contextlib
+import json
 import math
 import warnings
 
@@ -26,6 +27,7 @@ from wallchaos.model.discs import ROBOT_KIND_NAMES
 from wallchaos.model.params import ParameterError, RobotParams
 from wallchaos.model.rows import N_STATE
 from wallchaos.model.sensor import KIND_NAMES
+from wallchaos.swarm.sensing import sensed_ctl
 from wallchaos.swarm.setup import PER_ROBOT, SwarmSetup, build_setup
 from wallchaos.swarm.step import SEEN_NONE, SEEN_WALL, run_chunk, sense_all, step_scratch
 
@@ -48,21 +50,30 @@ _VAR_ATTRS = {
     "segment": {"comment": "wall segment seen (index within one period), -1 when not the wall"},
     "overlaps": {"comment": "how many other robots' discs overlap this robot's (|c_i - c_j| < rho_i + rho_j)"},
     "direction": {"flag_values": [-1, 1], "flag_meanings": "backward forward"},
+    "reading": {"units": "length", "long_name": "readings the controller saw at the state, one per sensor"},
+    "robot_key": {"units": "1", "long_name": "robot's key in the sensors' noise generator"},
 }
 
 
 def _memory_names(ctl) -> list[str]:
     """The (t, robot) variable of each memory slot: its name, prefixed where a name is taken."""
     taken = {name for name, _ in _FIELDS} | set(PER_ROBOT) | {"t", "robot", "crossing", "crossings", "x_final",
+                                                              "reading", "sensor", "robot_key",
                                                               "y_final", "theta_final"} | {n for n, _ in _CROSS}
     return [f"memory_{name}" if name in taken else name for name in ctl.memory + ctl.discrete]
 
 
 def _fields(setup: SwarmSetup) -> tuple:
-    """(name, dtype) of every (t, robot) variable: _FIELDS, then a controller's memory slots."""
+    """(name, dtype) of every (t, robot) variable: _FIELDS, then a controller's memory slots
+    (then ``reading``, on (t, robot, sensor), with sensors)."""
     if not setup.law.controlled:
         return _FIELDS
-    return _FIELDS + tuple((name, np.float64) for name in _memory_names(setup.law.controller))
+    out = _FIELDS + tuple((name, np.float64) for name in _memory_names(setup.law.controller))
+    return out + ((("reading", np.float64),) if setup.sensors is not None else ())
+
+
+def _dims(name: str) -> tuple:
+    return ("t", "robot", "sensor") if name == "reading" else ("t", "robot")
 
 
 def _var_attrs(setup: SwarmSetup) -> dict:
@@ -91,13 +102,15 @@ def _param_rows(setup: SwarmSetup) -> np.ndarray:
 def engine_constants(setup: SwarmSetup, cell_list: bool = True):
     """What the compiled step needs besides scratch: ``(prm, rho, geo, reach, side, max_cells)``.
 
-    Parameter rows, body radii, wall geometry, the search radius R_max + ρ_max, the cell
-    side (one list serves the four stages of a step) and the cell budget.
+    Parameter rows, body radii, wall geometry, the search radius R_max + ρ_max (R_max the
+    largest range of any sensor of any robot), the cell side (one list serves the four
+    stages of a step at speeds up to v_max; the step widens it when a stage moved a robot
+    farther, under repulsion or a controller) and the cell budget.
     """
     rb = setup.robots
     prm = _param_rows(setup)
     rho = np.ascontiguousarray(rb["radius"])
-    r_max = float(rb["R"].max())
+    r_max = setup.sensor_reach()  # R_max, or the largest range of any robot's sensors
     geo = tuple(setup.wall.geometry(r_max))
     reach = r_max + float(rho.max())
     C = (reach + 2.0 * float(rb["v"].max()) * setup.dt) * (1.0 + config.SWARM_SKIN_REL) if cell_list else math.inf
@@ -126,7 +139,7 @@ class _MemorySink:
             self.cross[k].append(np.array(v))
 
     def finish(self, setup, per_robot, attrs):
-        data = {k: (("t", "robot"), np.concatenate(v) if v else np.zeros((0, setup.n), dt))
+        data = {k: (_dims(k), np.concatenate(v) if v else np.zeros((0, setup.n) + (len(_dims(k)) - 2) * (0,), dt))
                 for (k, dt), v in zip(self.fields, self.rows.values())}
         data.update({k: ("robot", v) for k, v in per_robot.items()})
         data.update({k: ("crossing", np.concatenate(self.cross[k]) if self.cross[k] else np.zeros(0, dt))
@@ -148,12 +161,15 @@ class _NetCDFSink:
 
         self.f = h5netcdf.File(path, "w")
         n = setup.n
-        self.f.dimensions = {"t": None, "robot": n, "crossing": None}
+        self.f.dimensions = {"t": None, "robot": n, "crossing": None,
+                             **({"sensor": setup.sensor_tables().shape[1]} if setup.sensors is not None else {})}
         rows = max(1, min(2 ** 16 // n, 256))  # chunks of at most 64k values (HDF5 allocates whole chunks)
         self.v = {"t": self.f.create_variable("t", ("t",), np.float64, chunks=(1024,)),
                   "crossing": self.f.create_variable("crossing", ("crossing",), np.int64, chunks=(4096,))}
         for name, dt in _fields(setup):
-            self.v[name] = self.f.create_variable(name, ("t", "robot"), dt, chunks=(rows, n))
+            dims = _dims(name)
+            size = (rows, n) + ((self.f.dimensions["sensor"].size,) if len(dims) == 3 else ())
+            self.v[name] = self.f.create_variable(name, dims, dt, chunks=size)
         for name, dt in _CROSS:
             self.v[name] = self.f.create_variable(name, ("crossing",), dt, chunks=(4096,))
         self.f.create_variable("robot", ("robot",), np.int64, data=np.arange(n))
@@ -165,7 +181,7 @@ class _NetCDFSink:
         self.f.resize_dimension("t", b)
         self.v["t"][a:b] = t
         for k, v in cols.items():
-            self.v[k][a:b, :] = v
+            self.v[k][a:b, ...] = v
         self.nt = b
 
     def add_crossings(self, cols):
@@ -255,8 +271,13 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
     n_mem = X.shape[1] - N_STATE
     # Controller path only: its (law, update), the robots' readings, the recorded memory.
     ctl = None if not brain.controlled else (brain.controller.law, brain.controller.update)
+    n_read = 0
+    if setup.sensors is not None:
+        # Several or imperfect sensors (swarm/sensing.py); the readings seen are recorded after the memory.
+        ctl = sensed_ctl(brain, setup.sensor_tables(), setup.robot_keys, setup.sensor_ring())
+        n_read = ctl[2].shape[1]
     rd = np.zeros((n, 1))
-    rec_m = np.empty((rows_cap, n, n_mem))
+    rec_m = np.empty((rows_cap, n, n_mem + n_read))
     mem_names = [] if not brain.controlled else _memory_names(brain.controller)
     rec_f = np.empty((rows_cap, n, 4))
     rec_i = np.empty((rows_cap, n, 4), np.int64)
@@ -274,9 +295,11 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
         bar = tqdm(total=setup.steps, unit="step", desc=f"swarm of {n}")
 
     def emit(steps_recorded, f, i, m):
-        cols = {**{name: m[:, :, k] for k, name in enumerate(mem_names)},"x": f[:, :, 0], "y": f[:, :, 1], "theta": wrap_angles(f[:, :, 2]), "theta_unwrapped": f[:, :, 2],
+        cols = {**{name: m[:, :, k] for k, name in enumerate(mem_names)}, "x": f[:, :, 0], "y": f[:, :, 1], "theta": wrap_angles(f[:, :, 2]), "theta_unwrapped": f[:, :, 2],
                 "s": f[:, :, 3], "seen": i[:, :, 0].astype(np.int32), "kind": i[:, :, 1].astype(np.int8),
                 "segment": i[:, :, 2].astype(np.int32), "overlaps": i[:, :, 3].astype(np.int32)}
+        if n_read:
+            cols["reading"] = m[:, :, n_mem:]
         sink.add_rows(steps_recorded * setup.dt, cols)
 
     counts = np.zeros(n, np.int64)
@@ -310,7 +333,9 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
                 sense_all(X, prm, rho, geo, setup.ring_length, side, max_cells, g, cell_of, cstart, items,
                           setup.repulsion, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov, P1, ctl, rd,
                           setup.steps * setup.dt, False)
-                rec_m[0] = X[:, N_STATE:]
+                rec_m[0, :, :n_mem] = X[:, N_STATE:]
+                if n_read:
+                    rec_m[0, :, n_mem:] = ctl[5]
                 rec_f[0, :, :3] = X[:, :N_STATE]
                 rec_f[0, :, 3] = rep_s
                 for c, arr in enumerate((rep_seen, rep_kind, rep_seg, rep_ov)):
@@ -326,11 +351,16 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
     per_robot = {k: np.asarray(rb[k], np.float64) for k in PER_ROBOT}
     per_robot.update(x_final=X[:, 0].copy(), y_final=X[:, 1].copy(), theta_final=wrap_angles(X[:, 2]),
                      crossings=counts)
+    if setup.sensors is not None:
+        per_robot["robot_key"] = setup.robot_keys.copy()
     attrs = {"model": "wallchaos swarm (MODEL.md, A swarm)", **brain.describe(),
              "integrator": "RK4 fixed step, synchronous over the swarm", "neighbour_search":
              "cell list" if cell_list else "all pairs"}
-    attrs.pop("sensors", None)  # a swarm robot has the one exact sensor plus the discs
-    attrs.pop("seed", None)     # the sensors' noise seed (none here); the swarm's seed is setup.attrs()
+    attrs.pop("seed", None)  # the sensors' noise seed is the swarm's, in setup.attrs()
+    if setup.sensors is None:
+        attrs.pop("sensors", None)  # MODEL.md's one exact sensor plus the discs
+    elif setup.per_robot_sensors:
+        attrs["sensors"] = json.dumps([[q.describe() for q in lst] for lst in setup.sensors])
     if status[0] >= 0:
         attrs.update(_stopped(setup, brain, status, X))
     attrs.update(setup.wall.describe())
@@ -354,7 +384,7 @@ def _stopped(setup: SwarmSetup, brain, status: np.ndarray, X: np.ndarray) -> dic
 def swarm(wall="square", *, n=None, periods=None, radius=None, phi=None, placement=None, x0=None, y0=None,
           theta0=None, v=None, alpha=None, R=None, r=None, dt=None, steps=None, t_max=None, every: int = 1,
           seed=None, band=None, params=None, repulsion=None, law="linear", law_params=None, section_period=None,
-          out=None, parallel: bool = True, progress: bool = False):
+          sensors=None, robot_keys=None, out=None, parallel: bool = True, progress: bool = False):
     """Integrate a swarm of N robots that see the wall and each other (MODEL.md, "A swarm").
 
     Parameters
@@ -384,7 +414,8 @@ def swarm(wall="square", *, n=None, periods=None, radius=None, phi=None, placeme
     every : int, default 1
         Record every ``every``-th state (and the last when it falls on the grid).
     seed : int, optional
-        Seed for random placement and distributions.
+        Seed for random placement and distributions, and of the sensors' noise (0 when
+        none is given, as for ``simulate``).
     params : path, optional
         CSV with one row per robot and columns among x0, y0, theta0, phi, v, alpha, R, r, radius.
     repulsion : float, optional
@@ -398,6 +429,17 @@ def swarm(wall="square", *, n=None, periods=None, radius=None, phi=None, placeme
         The controller's parameters by name, each a scalar or a list of n (one per robot).
     section_period : float, optional
         λ of the section lines x = kλ (default the wall's period; none in an arena).
+    sensors : optional
+        The robots' sensors, as ``simulate`` takes them (a :class:`~wallchaos.model.sensors.Sensor`,
+        ``"mount=...,phi=...,R=...,noise=...,dropout=...,quantum=...,delay=..."`` text, a dict, or
+        a list of these): shared by every robot; or a list of n such lists, one per robot (each
+        of the same length). Each sensor reads the wall and the other robots' discs exactly in
+        its own sector, then its imperfections apply (docs/swarm.md, "Sensors"). Default:
+        MODEL.md's one exact sensor.
+    robot_keys : list of n int, optional
+        Each robot's key in the noise generator (default its index): noise is keyed on (seed,
+        robot key, step, sensor), so a robot keeps its noise under any reordering of the
+        robots when its key goes with it.
     out : path, optional
         Stream the result to ``.nc`` (returned as a lazily opened Dataset) or ``.csv``
         (columns t, robot, x, y, theta, s, seen; the path is returned), atomically.
@@ -411,8 +453,11 @@ def swarm(wall="square", *, n=None, periods=None, radius=None, phi=None, placeme
         ``s``, ``seen`` (robot index, −2 wall, −1 nothing), ``kind``, ``segment``,
         ``overlaps``; coordinates ``t`` (= nΔt), ``robot`` and ``crossing`` (an index),
         every variable with ``units`` and ``long_name``; under a controller also each
-        memory slot by its name (``memory_<name>`` where the name is taken). Per robot: its parameters, start and final state
-        and number of section crossings. Dimension ``crossing``: ``crossing_robot``,
+        memory slot by its name (``memory_<name>`` where the name is taken), and with
+        ``sensors`` the readings the controller saw, ``reading`` (t, robot, sensor); ``s``,
+        ``seen``, ``kind``, ``segment`` are then the first sensor's exact report. Per robot:
+        its parameters, start and final state, number of section crossings (and with
+        ``sensors`` its ``robot_key``). Dimension ``crossing``: ``crossing_robot``,
         ``crossing_k``, ``crossing_t``, ``crossing_y``, ``crossing_theta`` and
         ``direction`` (+1 forward, −1 backward), chunk by chunk in time, robots in order
         within a chunk (:func:`robot_section` picks one robot's).
@@ -421,7 +466,7 @@ def swarm(wall="square", *, n=None, periods=None, radius=None, phi=None, placeme
     setup = build_setup(wall, n=n, periods=periods, radius=radius, phi=phi, placement=placement, x0=x0, y0=y0,
                         theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt, steps=steps, t_max=t_max, every=every,
                         seed=seed, band=band, params=params, repulsion=repulsion, law=law, law_params=law_params,
-                        section_period=section_period)
+                        section_period=section_period, sensors=sensors, robot_keys=robot_keys)
     if path is None:
         return run_setup(setup, parallel=parallel, progress=progress)
     with atomic_path(path) as tmp:

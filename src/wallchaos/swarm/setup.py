@@ -17,8 +17,9 @@ import numpy as np
 
 from wallchaos import config
 from wallchaos.integrate.rk4 import resolve_steps
-from wallchaos.model.brain import get_brain
+from wallchaos.model.brain import SEED_MAX, get_brain
 from wallchaos.model.params import DEFAULTS, ParameterError, check_positive, check_steps, parse_phi
+from wallchaos.model.sensors import DEFAULT_SENSORS, get_sensors, sensor_table
 from wallchaos.model.walls import Wall, get_wall
 
 __all__ = ["SwarmSetup", "build_setup", "PLACEMENTS", "PER_ROBOT", "inside_polygon"]
@@ -48,6 +49,30 @@ class SwarmSetup:
     section_period: float     #: λ of the section lines x = kλ (0: no section)
     placement: str
     seed: int | None
+    #: The robots' sensors: None (MODEL.md's one exact sensor), one tuple of Sensors shared by
+    #: every robot, or (per robot) a tuple of n such tuples, all of one length.
+    sensors: tuple | None = None
+    #: Each robot's key in the sensors' noise generator (default its index).
+    robot_keys: np.ndarray | None = None
+
+    @property
+    def per_robot_sensors(self) -> bool:
+        return self.sensors is not None and isinstance(self.sensors[0], tuple)
+
+    def sensor_tables(self) -> np.ndarray:
+        """(1 or n, sensors, columns): the kernels' sensor table, shared or one per robot (by index)."""
+        if self.per_robot_sensors:
+            return np.stack([sensor_table(s) for s in self.sensors])
+        return sensor_table(self.sensors)[None]
+
+    def sensor_ring(self) -> int:
+        """Rows of each robot's ring buffer: the largest delay over all sensors and robots, + 1."""
+        lists = self.sensors if self.per_robot_sensors else (self.sensors,)
+        return max(sen.delay for lst in lists for sen in lst) + 1
+
+    def sensor_reach(self) -> float:
+        """The largest range any sensor of any robot reads (a sensor's own R, or its robot's)."""
+        return _sensor_reach(self.sensors, self.robots["R"])
 
     def attrs(self) -> dict:
         a = {"n_robots": self.n, "dt": self.dt, "steps": self.steps, "every": self.every,
@@ -57,6 +82,58 @@ class SwarmSetup:
         if self.seed is not None:
             a["seed"] = self.seed
         return a
+
+
+def _sensor_reach(sensors, R: np.ndarray) -> float:
+    """max(R_max, every sensor's own range): what ``simulate`` builds the wall's geometry for.
+
+    A sensor mounted at an angle looks from the robot's centre: only its range adds reach.
+    """
+    if sensors is None:
+        return float(R.max())
+    lists = sensors if isinstance(sensors[0], tuple) else (sensors,)
+    return max([float(R.max())] + [sen.R for lst in lists for sen in lst if sen.R is not None])
+
+
+def _robot_sensors(sensors, n):
+    """``sensors=`` as None (MODEL.md's sensor), a shared tuple, or a tuple of n tuples (one list per robot).
+
+    A list whose every item is itself a list or tuple is one list of sensors per robot;
+    anything else is one list for every robot (what ``simulate`` takes).
+    """
+    if sensors is None:
+        return None
+    per_robot = (isinstance(sensors, (list, tuple)) and len(sensors) > 0
+                 and all(isinstance(q, (list, tuple)) for q in sensors))
+    if not per_robot:
+        shared = get_sensors(sensors)
+        return None if shared == DEFAULT_SENSORS else shared
+    if len(sensors) != n:
+        raise ParameterError(f"sensors: a list of sensors per robot needs n = {n} lists, got {len(sensors)}")
+    lists = tuple(get_sensors(list(q)) for q in sensors)
+    for i, q in enumerate(lists):
+        if len(q) != len(lists[0]):
+            raise ParameterError(f"sensors: every robot needs the same number of sensors (the controller reads "
+                                 f"a fixed number); robot 0 has {len(lists[0])}, robot {i} has {len(q)}")
+    if all(q == DEFAULT_SENSORS for q in lists):
+        return None
+    if all(q == lists[0] for q in lists):
+        return lists[0]
+    return lists
+
+
+def _robot_keys(keys, n) -> np.ndarray:
+    if keys is None:
+        return np.arange(n, dtype=np.int64)
+    arr = np.asarray(keys, dtype=object).ravel() if np.ndim(keys) else np.asarray([keys], dtype=object)
+    if arr.size != n:
+        raise ParameterError(f"robot_keys must be a list of n = {n} integers, got {arr.size}")
+    for i, k in enumerate(arr):
+        if isinstance(k, float) and k.is_integer():
+            k = int(k)
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= int(k) <= SEED_MAX:
+            raise ParameterError(f"robot_keys must be integers in [0, 2^63), got {k!r} (robot {i})")
+    return np.array([int(k) for k in arr], dtype=np.int64)
 
 
 def _read_csv(path) -> dict[str, np.ndarray]:
@@ -186,11 +263,13 @@ def _place(wall, placement, n, L, given, rng, band):
 def build_setup(wall="square", *, n=None, periods=None, radius=None, phi=None, placement=None,
                 x0=None, y0=None, theta0=None, v=None, alpha=None, R=None, r=None, dt=None,
                 steps=None, t_max=None, every=1, seed=None, band=None, params=None,
-                repulsion=None, law="linear", law_params=None, section_period=None) -> SwarmSetup:
+                repulsion=None, law="linear", law_params=None, section_period=None, sensors=None,
+                robot_keys=None) -> SwarmSetup:
     """Validate everything a swarm run needs (see :func:`wallchaos.swarm.swarm`)."""
     wall = get_wall(wall)
-    # One law or controller for the swarm, read by MODEL.md's one exact sensor plus the discs
-    # (get_brain refuses a controller that reads another number of sensors).
+    # One law or controller for the swarm. Its robots read MODEL.md's one exact sensor plus
+    # the discs, or the sensors given (get_brain refuses a controller that reads another
+    # number of sensors; a built-in law given other sensors runs as its controller twin).
     law = get_brain(law, law_params=law_params)
     given = dict(phi=phi, v=v, alpha=alpha, R=R, r=r, radius=radius, x0=x0, y0=y0, theta0=theta0)
     if params is not None:
@@ -212,6 +291,12 @@ def build_setup(wall="square", *, n=None, periods=None, radius=None, phi=None, p
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ParameterError(f"n must be an integer >= 1, got {n!r}")
     n = int(n)
+    sens = _robot_sensors(sensors, n)
+    if sens is not None:
+        # The sensors' noise is keyed on the swarm's seed (0 when none is given), as simulate's.
+        one = next((q for q in sens if q != DEFAULT_SENSORS), sens[0]) if isinstance(sens[0], tuple) else sens
+        law = get_brain(law, law_params=law_params, sensors=one, seed=seed)
+    keys = _robot_keys(robot_keys, n)
     if given["phi"] is None:
         raise ParameterError("phi (the half field of view, in (0, pi]) is required")
     seed_v = None if seed is None else int(seed)
@@ -245,7 +330,7 @@ def build_setup(wall="square", *, n=None, periods=None, radius=None, phi=None, p
     if placement not in PLACEMENTS:
         raise ParameterError(f"placement must be one of {', '.join(PLACEMENTS)}, got {placement!r}")
 
-    reach = float(robots["R"].max() + robots["radius"].max())
+    reach = _sensor_reach(sens, robots["R"]) + float(robots["radius"].max())
     if wall.periodic:
         if periods is None:
             periods = max(1, math.ceil(n / 4))
@@ -257,7 +342,8 @@ def build_setup(wall="square", *, n=None, periods=None, radius=None, phi=None, p
             need = math.floor(2.0 * reach / wall.period) + 1
             raise ParameterError(
                 f"periods: the ring of {periods} period(s) has length L = {L:g}, which must exceed "
-                f"2(R + radius) = {2 * reach:g} so that no robot sees two images of another; use periods >= {need}")
+                f"2(R + radius) = {2 * reach:g} (R: the largest sensor range) so that no robot sees two images "
+                f"of another; use periods >= {need}")
     else:
         if periods is not None:
             raise ParameterError(f"periods applies to a periodic wall; wall '{wall.name}' is a {wall.kind}")
@@ -281,4 +367,5 @@ def build_setup(wall="square", *, n=None, periods=None, radius=None, phi=None, p
         lam = wall.period if wall.periodic else 0.0
     return SwarmSetup(wall=wall, n=n, periods=periods if wall.periodic else None, ring_length=L,
                       robots=robots, dt=dt, steps=n_steps, every=every, law=law, repulsion=k,
-                      section_period=float(lam), placement=placement, seed=seed_v)
+                      section_period=float(lam), placement=placement, seed=seed_v, sensors=sens,
+                      robot_keys=keys)

@@ -48,6 +48,7 @@ from wallchaos.model.dynamics import controlled_motion, rhs_at
 from wallchaos.model.rows import N_STATE, P_COSPHI, P_DT, P_PHI, P_R, P_SINPHI, S_THETA, S_X, S_Y
 from wallchaos.model.sensor import NONE, sensor_kernel
 from wallchaos.swarm.cells import GRID_SIZE, build_cells
+from wallchaos.swarm.sensing import record_readings, sensed_robot
 
 __all__ = ["SEEN_NONE", "SEEN_WALL", "run_chunk", "sense_all", "sense_serial", "step_scratch"]
 
@@ -91,6 +92,9 @@ def _eval_robot(i, pos, ids, rho, items, prm, geo, g, cell_of, cstart, stiff, ou
     the first) the controller's update for the previous step is called first, with the
     readings at this state, as the single robot's step calls it when it reaches a state.
     """
+    if sensed_robot(ctl, i, pos, ids, rho, items, prm, geo, g, cell_of, cstart, stiff, out_k, stage,
+                    rep_s, rep_seen, rep_kind, rep_seg, rep_ov, t, upd):
+        return  # several sensors per robot (swarm/sensing.py); compiled out on the other paths
     x = pos[i, S_X]
     y = pos[i, S_Y]
     th = pos[i, S_THETA]
@@ -299,6 +303,7 @@ def _last_block(lo, hi, src, X, ids, prm, rho, geo, g, cell_of, cstart, items, s
             if record:
                 for c in range(N_STATE, X.shape[1]):
                     rec_m[row, oi, c - N_STATE] = X[i, c]
+                record_readings(ctl, rec_m, row, oi, X.shape[1] - N_STATE)
         # rk4_step's combination, slot by slot in the same order (bit for bit)
         for c in range(X.shape[1]):
             bak[i, c] = X[i, c]
@@ -477,6 +482,9 @@ def run_chunk(X, n0, n_steps, every, prm, rho, geo, L, C, reach, max_cells, lam,
         cross_n[i] = 0
     stopped = False
     bad = 0
+    # A stage may move a robot farther than v·Δt under repulsion, or under a controller
+    # (which may change the speed): those stages check the displacement and widen the list.
+    free = stiff > 0.0 or ctl is not None
     while done < n_steps:
         step = n0 + done
         _sort(Xs, Ps, Rs, ids, Xt, Pt, Rt, It, Ct, L, C, max_cells, g, cell_of, cstart, items)
@@ -496,7 +504,7 @@ def run_chunk(X, n0, n_steps, every, prm, rho, geo, L, C, reach, max_cells, lam,
             dst = P2 if stage == 1 else P1
             a = h2 if stage < 2 else dt
             ts = t0 if stage == 0 else th
-            _widen(stage, stiff, reach, Xs, src, L, max_cells, g, cell_of, cstart, items)
+            _widen(stage, free, reach, Xs, src, L, max_cells, g, cell_of, cstart, items)
             if serial:
                 bad = _stage_block(0, n, stage, src, dst, a, Xs, ids, Ps, Rs, geo, g, cell_of, cstart, items,
                                    stiff, Ks, rs, rseen, rkind, rseg, rov, nbr, nbn, ctl, rd, ts, upd and stage == 0)
@@ -516,7 +524,7 @@ def run_chunk(X, n0, n_steps, every, prm, rho, geo, L, C, reach, max_cells, lam,
             done -= 1
             stopped = True
             break
-        _widen(3, stiff, reach, Xs, P1, L, max_cells, g, cell_of, cstart, items)
+        _widen(3, free, reach, Xs, P1, L, max_cells, g, cell_of, cstart, items)
         full = 0
         if serial:
             full = _last_block(0, n, P1, Xs, ids, Ps, Rs, geo, g, cell_of, cstart, items, stiff, Ks, rs,
@@ -574,12 +582,14 @@ def run_chunk(X, n0, n_steps, every, prm, rho, geo, L, C, reach, max_cells, lam,
 
 
 @njit(_nrt=False)
-def _widen(stage, stiff, reach, X, src, L, max_cells, g, cell_of, cstart, items):
-    """With repulsion a robot can move farther than v·Δt within a step: widen the cell list if one did.
+def _widen(stage, free, reach, X, src, L, max_cells, g, cell_of, cstart, items):
+    """With repulsion or a controller a robot can move farther than v·Δt within a step: widen the cell list if one did.
 
-    (The robots stay in their slots: the wider list's ``items`` orders them anew.)
+    ``free``: repulsion is on or a controller drives the robots (it may set any speed,
+    ``D_SPEED``), so the list's v_max·Δt skin bounds nothing. (The robots stay in their
+    slots: the wider list's ``items`` orders them anew.)
     """
-    if stiff > 0.0 and stage > 0:
+    if free and stage > 0:
         need = (reach + 2.0 * _max_shift(X, src) * (1.0 + config.SWARM_SKIN_REL)) / _SPLIT
         if need > g[7]:
             build_cells(X, L, need, max_cells, g, cell_of, cstart, items)
