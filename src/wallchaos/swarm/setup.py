@@ -270,7 +270,8 @@ def build_setup(wall="square", *, n=None, periods=None, radius=None, phi=None, p
     # One law or controller for the swarm. Its robots read MODEL.md's one exact sensor plus
     # the discs, or the sensors given (get_brain refuses a controller that reads another
     # number of sensors; a built-in law given other sensors runs as its controller twin).
-    law = get_brain(law, law_params=law_params)
+    if sensors is None:
+        law = get_brain(law, law_params=law_params)
     given = dict(phi=phi, v=v, alpha=alpha, R=R, r=r, radius=radius, x0=x0, y0=y0, theta0=theta0)
     if params is not None:
         table = _read_csv(params)
@@ -296,6 +297,8 @@ def build_setup(wall="square", *, n=None, periods=None, radius=None, phi=None, p
         # The sensors' noise is keyed on the swarm's seed (0 when none is given), as simulate's.
         one = next((q for q in sens if q != DEFAULT_SENSORS), sens[0]) if isinstance(sens[0], tuple) else sens
         law = get_brain(law, law_params=law_params, sensors=one, seed=seed)
+    elif sensors is not None:  # MODEL.md's one exact sensor, given explicitly: the plain path
+        law = get_brain(law, law_params=law_params)
     keys = _robot_keys(robot_keys, n)
     if given["phi"] is None:
         raise ParameterError("phi (the half field of view, in (0, pi]) is required")
