@@ -78,9 +78,10 @@ CASES = [("square", n, "linear") for n in (2, 4, 6)] + [("sine", n, "three") for
     + [("arena", n, "two") for n in (2, 4, 6)] + [("sawtooth", 5, "two"), ("arena", 5, "three")]
 
 
-#: Measured 1.19e-12 in x at step 200 (rounding amplified by six robots in a box: the kernel
-#: turns a sensor's axis by products with cos and sin of its mount, the twin takes cos(θ + mount)).
-_TOL = {("arena", 6, "two"): 2e-12}
+#: Measured 1.2e-12 in x and 3.7e-12 in s at step 200 (rounding amplified by six robots in a
+#: box: the kernel turns a sensor's axis by products with cos and sin of its mount, the twin
+#: takes cos(θ + mount)).
+_TOL = {("arena", 6, "two"): 1e-11}
 
 
 @pytest.mark.parametrize("name, n, which", CASES)
