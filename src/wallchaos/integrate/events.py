@@ -11,8 +11,9 @@ only first order. This method keeps the grid t = nΔt but splits a step at every
    stage 3 and the end; the end's is the next sub-step's start).
 2. If both see F, the sub-step is accepted. Otherwise G, the feature seen at the
    end (or at the midpoint), names the change, and its switching function
-   g(τ) = ``switching(F, G, z_F(τ))``, where z_F(τ) is the RK4 sub-step of length τ with F
-   held, is bracketed on [0, remaining] and its root located by Chandrupatla's method to a
+   g(τ) = ``switching_pole_free(F, G, z_F(τ))`` (the sign of ``switching``, without its
+   pole where an edge ray turns parallel to a segment), where z_F(τ) is the RK4 sub-step of
+   length τ with F held, is bracketed on [0, remaining] and its root located by Chandrupatla's method to a
    few ulps of τ. The state steps exactly onto it (on the side where G is seen) and the
    step continues from there with the feature the sensor sees.
 3. A section line x = kλ crossed inside an accepted sub-step is located the same way, on
@@ -40,7 +41,7 @@ from wallchaos.integrate.crossing import NO_CROSSING, crossing, section_cell, wr
 from wallchaos.model.rows import P_COSPHI, P_DT, P_PHI, P_R, P_SINPHI, P_V
 from wallchaos.model.sensor import EDGE_LEFT, EDGE_RIGHT, INTERIOR, VERTEX, sensor_kernel
 from wallchaos.model.switching import (SLIDE, adjacent_segment, bearing_rate, feature_point, held_reading, held_rhs, law_omega, margin,
-                                       same_feature, switching)
+                                       same_feature, switching_pole_free)
 
 __all__ = ["event_step", "sense_feature", "locate_switch", "piece_length", "record_state", "trajectory_events", "advance_events",
            "no_section_buffers", "SMOOTH_LAWS"]
@@ -63,6 +64,7 @@ _STIFF_PIECES = config.EVENT_STIFF_PIECES
 _STIFF_FD = config.EVENT_STIFF_FD
 _EPS = 2.220446049250313e-16
 _TINY = 5e-324  # the smallest double: a zero counted on one side
+_DECADES = 1e3  # a bracket wider than this many times its near end's offset from lo is halved in log
 #: A sub-step this short (relative to Δt) makes no progress: at a corner where switching
 #: surfaces meet, relabelling cycles through features with τ = 0 or a few ulps (up to
 #: ~1e-14 Δt seen on the triangle at 3π/16); the stall counter must see them all.
@@ -187,7 +189,7 @@ def _piece_fn(mode, target, tau, x, y, th, mk, mi, mm, mqx, mqy, ak, ai, am, aqx
     """
     x1, y1, t1 = _sub(x, y, th, tau, mk, mi, mm, mqx, mqy, prm, geo)
     if mode == 0:
-        return switching(ak, ai, am, aqx, aqy, bk, bi, bm, bqx, bqy, x1, y1, t1, prm, geo)
+        return switching_pole_free(ak, ai, am, aqx, aqy, bk, bi, bm, bqx, bqy, x1, y1, t1, prm, geo)
     if mode == 2:
         br = bearing_rate(mqx, mqy, x1, y1, t1, prm)
         wn = law_omega(math.hypot(mqx - x1, mqy - y1), prm)
@@ -197,7 +199,7 @@ def _piece_fn(mode, target, tau, x, y, th, mk, mi, mm, mqx, mqy, ak, ai, am, aqx
         return _line_side(bi, bm, x1, y1, geo) * target
     if mode == 4:
         tf = _side_heading(x1, y1, mqx, mqy, target, -1, prm)
-        return switching(ak, ai, am, aqx, aqy, bk, bi, bm, bqx, bqy, x1, y1, tf, prm, geo)
+        return switching_pole_free(ak, ai, am, aqx, aqy, bk, bi, bm, bqx, bqy, x1, y1, tf, prm, geo)
     if mode == 3:
         cb = held_reading(bk, bi, bm, bqx, bqy, x1, y1, t1, prm, geo)
         return max(cb - math.hypot(mqx - x1, mqy - y1), -margin(bk, bi, bm, bqx, bqy, x1, y1, t1, prm, geo))
@@ -258,6 +260,14 @@ def _locate(mode, target, lo, flo, hi, fhi, x, y, th, mk, mi, mm, mqx, mqy, ak, 
             t = fa / (fb - fa) * fc / (fb - fc) + (c - a) / (b - a) * fa / (fc - fa) * fb / (fc - fb)
         else:
             t = 0.5
+            # A bracket that spans many decades above lo (a piece that starts just after a
+            # switch, f(lo) ~ 1e-14, with the next root at ~1e-10 in a bracket of ~1e-2:
+            # the corner cycles) is halved in log(τ − lo): its scale is found in a few
+            # evaluations instead of one halving per one or two.
+            near = max(min(a, b) - lo, tol)
+            far = max(a, b) - lo
+            if far > _DECADES * near:
+                t = (lo + math.sqrt(near * far) - a) / (b - a)
         t = min(1.0 - tl, max(tl, t))
     return a if fa < 0.0 else b
 
@@ -415,13 +425,13 @@ def _bracket(x, y, th, rem, x1, y1, t1, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, p
     (looking at rem/4, rem/2, 3rem/4 too when the end is still before it), and −1 when it
     does not; when g(0) <= 0 the change is already at the start and τ is 0.
     """
-    g0 = switching(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo)
+    g0 = switching_pole_free(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo)
     if g0 <= 0.0:
         return g0, 0.0
     lo = 0.0
     flo = g0
     hi = rem
-    fhi = switching(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x1, y1, t1, prm, geo)
+    fhi = switching_pole_free(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x1, y1, t1, prm, geo)
     if fhi > 0.0:
         # The stages saw G but the end is still before it: look inside.
         for q in range(1, 4):

@@ -32,9 +32,9 @@ import math
 from wallchaos._numba_cache import njit
 from wallchaos.model.laws import omega_kernel
 from wallchaos.model.rows import P_ALPHA, P_LAW, P_PHI, P_R, P_SET, P_V
-from wallchaos.model.sensor import EDGE_LEFT, INTERIOR, NONE, VERTEX
+from wallchaos.model.sensor import EDGE_LEFT, EDGE_RIGHT, INTERIOR, NONE, VERTEX
 
-__all__ = ["adjacent_segment", "held_reading", "margin", "switching", "held_rhs", "same_feature", "law_omega", "bearing_rate",
+__all__ = ["adjacent_segment", "held_reading", "margin", "switching", "switching_pole_free", "held_rhs", "same_feature", "law_omega", "bearing_rate",
            "feature_point", "SLIDE"]
 
 #: A held "feature" that is a sliding motion (Filippov) along the surface "vertex q on an
@@ -123,6 +123,67 @@ def switching(k0, i0, m0, qx0, qy0, k1, i1, m1, qx1, qy1, x, y, th, prm, geo):
     c1 = held_reading(k1, i1, m1, qx1, qy1, x, y, th, prm, geo)
     return min(margin(k0, i0, m0, qx0, qy0, x, y, th, prm, geo),
                max(c1 - c0, -margin(k1, i1, m1, qx1, qy1, x, y, th, prm, geo)))
+
+
+@njit(error_model="numpy", _nrt=False)
+def _held_scaled(kind, i, m, qx, qy, x, y, th, prm, geo):
+    """The held reading as ``(n, s)`` with s > 0 and reading = n / s: s = |den| / length for
+    an edge-ray crossing (its distance (w×d)/den has a pole where the ray turns parallel to
+    the segment's line), s = 1 and n = the reading otherwise."""
+    if kind != EDGE_LEFT and kind != EDGE_RIGHT:
+        return held_reading(kind, i, m, qx, qy, x, y, th, prm, geo), 1.0
+    ax, ay, dx, dy, _len2, length = _segment(i, m, geo)
+    ex, ey = _edge(kind, th, prm)
+    wx = ax - x
+    wy = ay - y
+    den = ex * dy - ey * dx
+    if den == 0.0:
+        return math.inf, 1.0
+    sg = 1.0 if den > 0.0 else -1.0
+    return (wx * dy - wy * dx) * sg / length, abs(den) / length
+
+
+@njit(error_model="numpy", _nrt=False)
+def _margin_pole_free(kind, i, m, qx, qy, x, y, th, prm, geo):
+    """:func:`margin` with its edge-ray terms multiplied by |den| / length > 0 (the same
+    sign everywhere, no pole); the other kinds' margins unchanged."""
+    if kind != EDGE_LEFT and kind != EDGE_RIGHT:
+        return margin(kind, i, m, qx, qy, x, y, th, prm, geo)
+    ax, ay, dx, dy, len2, length = _segment(i, m, geo)
+    ex, ey = _edge(kind, th, prm)
+    wx = ax - x
+    wy = ay - y
+    den = ex * dy - ey * dx
+    if den == 0.0:
+        return -math.inf
+    sg = 1.0 if den > 0.0 else -1.0
+    # ur·|den| = (w×e)·sign(den) and (1 − ur)·|den| = |den| − that; t·|den|/length.
+    nu = (wx * ey - wy * ex) * sg
+    t = (wx * dy - wy * dx) * sg / length
+    u = ((x - ax) * dx + (y - ay) * dy) / len2
+    uc = min(max(u, 0.0), 1.0)
+    hidden = -_inside(ax + uc * dx - x, ay + uc * dy - y, th, prm)
+    return min(min(nu, abs(den) - nu), t, hidden)
+
+
+@njit(error_model="numpy", _nrt=False)
+def switching_pole_free(k0, i0, m0, qx0, qy0, k1, i1, m1, qx1, qy1, x, y, th, prm, geo):
+    """:func:`switching` with the same sign at every state, for the root finder.
+
+    Every term of the min/max is multiplied by a positive factor (the sign of a min or a max
+    depends only on its terms' signs): an edge-ray crossing's margin terms and distance by
+    |den| / length, where den = e×d is the ray's cross product with the segment, so the
+    function has no pole where the ray turns parallel to the segment's line. At a corner
+    (the vertex on the ray while the segment is collinear with it, den ~ 1e-9) the
+    unscaled margin's ray term swings by O(1) within 1e-10 in time beside terms of 1e-10
+    and jumps across the pole to −1.3, and the root finder bisected (~40 evaluations).
+    Without edge features it is :func:`switching` bit for bit.
+    """
+    n0, s0 = _held_scaled(k0, i0, m0, qx0, qy0, x, y, th, prm, geo)
+    n1, s1 = _held_scaled(k1, i1, m1, qx1, qy1, x, y, th, prm, geo)
+    d = n1 - n0 if s0 == 1.0 and s1 == 1.0 else n1 * s0 - n0 * s1
+    return min(_margin_pole_free(k0, i0, m0, qx0, qy0, x, y, th, prm, geo),
+               max(d, -_margin_pole_free(k1, i1, m1, qx1, qy1, x, y, th, prm, geo)))
 
 
 @njit(error_model="numpy", _nrt=False)
