@@ -14,6 +14,7 @@ import contextlib
 import math
 import warnings
 
+import numba
 import numpy as np
 import xarray as xr
 
@@ -289,7 +290,8 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
                 done, rows = run_chunk(X, step, todo, every, prm, rho, geo, setup.ring_length, side, reach,
                                        max_cells, lam, setup.repulsion, g, cell_of, cstart, items, K, P1, P2,
                                        rep_s, rep_seen, rep_kind, rep_seg, rep_ov, rec_f, rec_i,
-                                       cross_n, cross_k, cross_v, cross_d, ctl, rd, rec_m, status)
+                                       cross_n, cross_k, cross_v, cross_d, ctl, rd, rec_m, status,
+                                       domains=numba.get_num_threads())
                 if rows:  # the grid states from step on (a stopped run's last one may be past its last step)
                     first = -(-step // every) * every
                     emit(first + every * np.arange(rows), rec_f[:rows], rec_i[:rows], rec_m[:rows])

@@ -334,6 +334,60 @@ def _last_block(lo, hi, src, X, ids, prm, rho, geo, g, cell_of, cstart, items, s
     return full
 
 
+#: Stages a domain evaluates beyond its own columns: a robot reads robots at most _SPLIT
+#: columns away, so stage s (0–2) is needed 3 − s such layers out.
+_LAYERS = 3
+#: Fewest own columns per domain (the halos of one domain must not meet round a ring).
+_DOMAIN_MIN = 2 * _LAYERS * _SPLIT
+
+
+@njit(_nrt=False)
+def _domain(d, D, Xs, S1, S2, S3, Xn, bak, ids, prm, rho, geo, g, cell_of, cstart, items, K,
+            rep_s, rep_seen, rep_kind, rep_seg, rep_ov, step, record, row, lam, rec_f, rec_i,
+            cross_n, cross_k, cross_v, cross_d, cstep, nbr, nbn, h2, dt):
+    """One whole step of the robots in domain d of D (columns d·nx/D … (d+1)·nx/D − 1), in no barrier.
+
+    Stage s is evaluated for the domain's robots and those within _LAYERS − s layers of
+    _SPLIT columns around it (the stage-(s+1) positions the next layer needs), so the
+    domain never waits for another: the robots near its edges are evaluated by both
+    neighbouring domains, with the same arithmetic on the same inputs. Every store to a
+    slot of S1–S3, K, the reports and the neighbour list during the step therefore writes
+    the same bits whichever domain makes it, and a domain reads a slot only after storing
+    it itself; the new states go to Xn (own slots only), Xs is only read. Returns what
+    :func:`_last_block` returns for the domain's robots.
+    """
+    nx = int(g[2])
+    ny = int(g[5])
+    ring = g[6] > 0.0
+    c0 = d * nx // D
+    c1 = (d + 1) * nx // D
+    for stage in range(_LAYERS):
+        src = Xs if stage == 0 else (S1 if stage == 1 else S2)
+        dst = S1 if stage == 0 else (S2 if stage == 1 else S3)
+        a = h2 if stage < 2 else dt
+        halo = _SPLIT * (_LAYERS - stage)
+        lo = c0 - halo
+        hi = c1 + halo
+        if ring and lo < 0:
+            _stage_block(cstart[(lo + nx) * ny], cstart[nx * ny], stage, src, dst, a, Xs, ids, prm, rho, geo, g,
+                         cell_of, cstart, items, 0.0, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov, nbr, nbn)
+        if ring and hi > nx:
+            _stage_block(0, cstart[(hi - nx) * ny], stage, src, dst, a, Xs, ids, prm, rho, geo, g,
+                         cell_of, cstart, items, 0.0, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov, nbr, nbn)
+        lo = max(lo, 0)
+        hi = min(hi, nx)
+        _stage_block(cstart[lo * ny], cstart[hi * ny], stage, src, dst, a, Xs, ids, prm, rho, geo, g,
+                     cell_of, cstart, items, 0.0, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov, nbr, nbn)
+    lo = cstart[c0 * ny]
+    hi = cstart[c1 * ny]
+    for q in range(lo, hi):
+        for c in range(Xs.shape[1]):
+            Xn[q, c] = Xs[q, c]
+    return _last_block(lo, hi, S3, Xn, ids, prm, rho, geo, g, cell_of, cstart, items, 0.0, K,
+                       rep_s, rep_seen, rep_kind, rep_seg, rep_ov, step, record, row, lam, rec_f, rec_i,
+                       cross_n, cross_k, cross_v, cross_d, bak, cstep, nbr, nbn)
+
+
 @njit(parallel=True)
 def sense_all(X, prm, rho, geo, L, C, max_cells, g, cell_of, cstart, items, stiff, K,
               rep_s, rep_seen, rep_kind, rep_seg, rep_ov, scratch, ctl=None, rd=None, t=0.0, upd=False):
@@ -419,7 +473,7 @@ def _undo(X, bak, bak_ids, ids, out, cross_n, cstep, step, status):
 def run_chunk(X, n0, n_steps, every, prm, rho, geo, L, C, reach, max_cells, lam, stiff,
               g, cell_of, cstart, items, K, P1, P2, rep_s, rep_seen, rep_kind, rep_seg, rep_ov,
               rec_f, rec_i, cross_n, cross_k, cross_v, cross_d, ctl=None, rd=None, rec_m=None, status=None,
-              first_update=False):
+              first_update=False, domains=1):
     """Advance the swarm X (N state rows: x, y, θ unwrapped, then any controller memory) from step n0 by up to n_steps steps.
 
     Records every state n with n % every == 0 before stepping from it: rows of ``rec_f``
@@ -437,6 +491,11 @@ def run_chunk(X, n0, n_steps, every, prm, rho, geo, L, C, reach, max_cells, lam,
     one-step chunks, updates their memory at the reported pose, and reads K[0] as the
     turn rate of the step's first stage. A non-finite update there stops the chunk with
     0 steps done and X unchanged.
+
+    ``domains`` (the caller's thread count; a compiled function that asked numba for it
+    could not be cached): with more than one, a step of the built-in law without
+    repulsion runs as that many :func:`_domain` tasks in one parallel region, instead of
+    one parallel pass per stage with a barrier after each.
 
     A state that becomes non-finite (after a step, or after a controller's update) stops the
     run at the last state before it, for every robot: X is put back there, the crossings of
@@ -475,6 +534,9 @@ def run_chunk(X, n0, n_steps, every, prm, rho, geo, L, C, reach, max_cells, lam,
     nbn = np.zeros(n, np.int64)
     for i in range(n):
         cross_n[i] = 0
+    S3 = np.empty((n, w))
+    Xn = np.empty((n, w))
+    D = domains
     stopped = False
     bad = 0
     while done < n_steps:
@@ -488,6 +550,25 @@ def run_chunk(X, n0, n_steps, every, prm, rho, geo, L, C, reach, max_cells, lam,
         upd = step > n0 or (first_update and step > 0)
         t0 = step * dt
         th = t0 + h2
+        if (ctl is None and stiff == 0.0 and not serial and D > 1 and g[7] < math.inf
+                and int(g[2]) >= D * _DOMAIN_MIN):
+            # The built-in law without repulsion: one parallel region per step (domains).
+            full = 0
+            for d in prange(D):
+                full += _domain(d, D, Xs, P1, P2, S3, Xn, Xt, ids, Ps, Rs, geo, g, cell_of, cstart, items, Ks,
+                                rs, rseen, rkind, rseg, rov, step, record, rows, lam, rec_f, rec_i,
+                                cross_n, cross_k, cross_v, cross_d, cstep, nbr, nbn, h2, dt)
+            if record:
+                rows += 1
+            if full >= _BAD:
+                _undo(Xn, Xt, ids, ids, X, cross_n, cstep, step, status)
+                stopped = True
+                break
+            Xs, Xn = Xn, Xs
+            done += 1
+            if full > 0:
+                break
+            continue
         # Stage s reads the positions of stage s and writes each robot's position for stage
         # s + 1 into the other buffer (Xs → P1 → P2 → P1), so one parallel pass per stage
         # suffices; the last pass combines the stages, moves Xs and records.
