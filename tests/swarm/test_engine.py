@@ -1,5 +1,6 @@
 """The swarm engine against the naive brute-force integrator, the single robot, and itself."""
 
+import importlib
 import math
 
 import numba
@@ -158,6 +159,39 @@ def test_same_bits_with_any_threads_cells_or_order(repulsion):
         if k == "seen":
             got = np.where(got >= 0, perm[np.maximum(got, 0)], got)
         assert np.array_equal(ref[k].values, got), k
+
+
+LONG_ARENA = walls.polygon([(0, -6), (400, -6), (400, 6), (0, 6)], name="long box")
+
+
+def _domain_case(case):
+    """Swarms above SWARM_PARALLEL_MIN whose steps run as domains: sparse ring, crowded ring, arena."""
+    kw = dict(phi=0.75 * math.pi, placement="random", seed=4, radius=("uniform", 0.1, 0.5), steps=120, every=3)
+    if case == "ring":
+        return build_setup("square", n=600, periods=150, R=("uniform", 3.0, 4.0), **kw)
+    if case == "crowded":
+        # 100 robots a period on a ring of 25 cell columns: lists overflow (cells scanned at
+        # every stage) and the halos of two domains almost meet round the ring.
+        return build_setup("square", n=600, periods=6, **kw)
+    return build_setup(LONG_ARENA, n=600, **kw)
+
+
+@pytest.mark.parametrize("case", ["ring", "crowded", "arena"])
+def test_domains_give_the_bits_of_one_thread_and_brute_force(case, monkeypatch):
+    # wallchaos.swarm is also the public function, so the module is taken by its full name.
+    run_module = importlib.import_module("wallchaos.swarm.run")
+    setup = _domain_case(case)
+    one = run_setup(setup, parallel=False)
+    brute = run_setup(setup, cell_list=False)
+    assert (one["seen"].values >= 0).mean() > 0.05
+    for k in VARS:
+        assert np.array_equal(one[k].values, brute[k].values), k
+    # More domains than threads too: the cut, not the thread count, is what could go wrong.
+    for domains in (2, 3, 7):
+        monkeypatch.setattr(run_module, "_domains", lambda d=domains: d)
+        got = run_setup(setup)
+        for k in VARS + ("crossing_robot", "crossing_t", "crossing_y"):
+            assert np.array_equal(one[k].values, got[k].values), (domains, k)
 
 
 def test_threads_restored():

@@ -238,6 +238,11 @@ def _threads(parallel: bool):
         numba.set_num_threads(before)
 
 
+def _domains() -> int:
+    """How many domains a parallel step is cut into: one per thread numba runs now."""
+    return numba.get_num_threads()
+
+
 def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: bool = False,
               cell_list: bool = True):
     """Integrate a validated swarm into ``sink`` (memory by default); returns the sink's result.
@@ -291,7 +296,7 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
                                        max_cells, lam, setup.repulsion, g, cell_of, cstart, items, K, P1, P2,
                                        rep_s, rep_seen, rep_kind, rep_seg, rep_ov, rec_f, rec_i,
                                        cross_n, cross_k, cross_v, cross_d, ctl, rd, rec_m, status,
-                                       domains=numba.get_num_threads())
+                                       domains=_domains())
                 if rows:  # the grid states from step on (a stopped run's last one may be past its last step)
                     first = -(-step // every) * every
                     emit(first + every * np.arange(rows), rec_f[:rows], rec_i[:rows], rec_m[:rows])
