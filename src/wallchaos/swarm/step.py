@@ -4,7 +4,10 @@ One step: build the cell list on the step's starting positions (search radius
 ``R_max + ρ_max + 2·v_max·Δt``, so the same list serves all four stages: no stage
 position is farther than v·Δt from its start), then four parallel passes over the robots,
 one per stage, each reading only that stage's positions of all robots (so no robot moves
-"first"); the last pass also combines the stages, finds section crossings and records. Per robot the arithmetic is that of
+"first"); the last pass also combines the stages, finds section crossings and records. On
+more than one thread the built-in laws without repulsion run the step instead as one
+parallel region of domains (:func:`_domain`), each evaluating the halo of stage positions
+it reads itself, so a step has one barrier instead of four. Per robot the arithmetic is that of
 :func:`wallchaos.integrate.rk4.rk4_step`, in the same order, so a robot that never has
 another in range follows the single-robot trajectory bit for bit.
 
