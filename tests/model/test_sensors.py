@@ -10,8 +10,11 @@ from hypothesis import strategies as st
 import naive_controllers as nc
 from wallchaos.model.brain import get_brain
 from wallchaos.model.params import ParameterError
-from wallchaos.model.sensors import (DEFAULT_SENSORS, Sensor, get_sensors, normal_kernel, parse_sensor, ring_rows,
-                                     sensor_table, uniform_kernel)
+from wallchaos._numba_cache import njit
+from wallchaos.model.rows import P_COSPHI, P_SINPHI
+from wallchaos.model.sensors import (DEFAULT_SENSORS, REPORT_WIDTH, SENSOR_WORK, T_PLAIN, Sensor,
+                                     get_sensors, normal_kernel, parse_sensor, ring_rows, sensor_table, stage_readings,
+                                     take_readings, uniform_kernel)
 
 keys = st.tuples(st.integers(0, 2 ** 63 - 1), st.integers(0, 2 ** 40), st.integers(0, 2 ** 40), st.integers(0, 7))
 
@@ -162,5 +165,57 @@ def test_multi_sensor_reading_matches_the_naive_twin_on_degenerate_poses(name):
             nc._INDEX[id(sen)] = i
             want = nc.reading(wall, sen, x, y, theta, phi, R, seed, run, step)
             assert abs(got[i] - want) <= 1e-12, (i, sen, got[i], want)
+
+    check()
+
+
+@njit(_nrt=False)
+def _read_both_ways(n, s, st_pose, prm, geo, tab, w, rep, w_stage):
+    """take_readings at ``s`` then stage_readings at ``st_pose`` (x, y, θ), into ``w``/``rep`` and ``w_stage``."""
+    take_readings(n, s, prm, geo, tab, np.uint64(7), 3, w, rep)
+    for i in range(w.shape[0]):
+        for j in range(w.shape[1]):
+            w_stage[i, j] = w[i, j]
+    th = st_pose[2]
+    stage_readings(st_pose[0], st_pose[1], math.cos(th), math.sin(th), prm, geo, tab, w_stage)
+
+
+@pytest.mark.parametrize("name", ["square", "sawtooth", "sine"])
+def test_plain_sensor_takes_the_general_path_s_numbers(name):
+    """MODEL.md's one sensor has its own short path (T_PLAIN): bit for bit the general loop's
+    readings, report and work rows, on the degenerate poses above and on non-finite ones."""
+    from wallchaos.model.walls import get_wall
+
+    wall = get_wall(name)
+    tab = sensor_table(DEFAULT_SENSORS)
+    general = tab.copy()
+    general[0, T_PLAIN] = 0.0
+    assert tab[0, T_PLAIN] == 1.0
+    assert all(sensor_table([s])[0, T_PLAIN] == 0.0 for s in (Sensor(mount=0.1), Sensor(phi=1.0), Sensor(R=2.0),
+                                                            Sensor(noise=0.1), Sensor(delay=1), Sensor(quantum=0.1),
+                                                            Sensor(dropout=0.1)))
+    assert sensor_table([Sensor(), Sensor()])[:, T_PLAIN].tolist() == [1.0, 1.0]  # but two are not one
+
+    @settings(max_examples=300, deadline=None)
+    @given(_sensor_cases(wall), st.sampled_from([None, math.nan, math.inf]), st.integers(0, 2))
+    def check(case, bad, slot):
+        x, y, theta, phi, R, _sensors, step = case
+        pose = np.array([x, y, theta])
+        stage = pose + np.array([0.05, -0.02, 0.01])
+        if bad is not None:
+            (pose if slot < 2 else stage)[slot % 3 if slot < 2 else 0] = bad
+        runs = {k: np.array([v]) for k, v in dict(phi=phi, v=1.0, alpha=1.0, R=R, r=0.0, dt=0.1).items()}
+        prm = get_brain("linear").param_rows(runs)[0]
+        prm[P_COSPHI], prm[P_SINPHI] = math.cos(phi), math.sin(phi)
+        geo = tuple(wall.geometry(R))
+        out = []
+        for t in (tab, general):
+            w = np.full((SENSOR_WORK + 1, 1), -1.0)
+            rep = np.full(REPORT_WIDTH, -1.0)
+            ws = np.empty_like(w)
+            _read_both_ways(step, pose, stage, prm, geo, t, w, rep, ws)
+            out.append((w, rep, ws))
+        for a, b in zip(*out):
+            np.testing.assert_array_equal(a, b)
 
     check()

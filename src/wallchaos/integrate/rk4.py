@@ -38,19 +38,20 @@ from wallchaos.integrate.events import (N_COUNTS, N_MOTION_F, N_MOTION_I, SMOOTH
                                         record_state, trajectory_events)
 from wallchaos.integrate.sliding import (N_MOT_F, N_MOT_I, N_SCOUNT_F, N_SCOUNT_I, SLIDING_RAY, advance_sliding,
                                          trajectory_sliding)
-from wallchaos.model.dynamics import controlled_rhs, rhs_kernel
+from wallchaos.model.dynamics import controlled_motion, controlled_rhs, rhs_kernel
 from wallchaos.model.brain import get_brain
 from wallchaos.model.laws import get_law
 from wallchaos.model.params import (DEFAULTS, RUN_PARAMETERS, T_MAX, ParameterError, RobotParams, check_finite,
                                     check_positive, check_run_values, check_set_point, check_steps, parse_phi)
-from wallchaos.model.sensors import REPORT_WIDTH, REP_STATUS, SENSOR_WORK, W_EFF, take_readings
+from wallchaos.model.sensors import REPORT_WIDTH, REP_COS, REP_SIN, REP_STATUS, SENSOR_WORK, W_EFF, take_readings
 from wallchaos.model.rows import N_STATE, P_COSPHI, P_DT, P_SINPHI, P_V, S_THETA, S_X, S_Y
 from wallchaos.model.walls import Wall, get_wall
 
 __all__ = ["simulate", "batch_section", "batch_runs", "run_section_kernel", "section_dataset", "resolve_steps",
            "resolve_section_period", "run_params", "run_rows", "rk4_step", "check_method", "is_filippov",
            "FILIPPOV_LAWS", "RK4_WORK", "RUN_WORK",
-           "METHODS", "RunStopped", "controller_work", "probe_runs", "prime_runs", "run_state", "call_update",
+           "METHODS", "RunStopped", "controller_work", "probe_runs", "prime_runs", "run_state", "state_width",
+           "call_update", "update_finite",
            "quiet"]
 
 # --- kernels -----------------------------------------------------------------------------
@@ -102,10 +103,30 @@ def rk4_step(s, out, prm, geo, work, ctl=None, n=0, cst=None):
 
 @njit(_nrt=False, inline="always")
 def _finite_row(s):
-    for i in range(s.shape[0]):
+    # The robot's slots unrolled (a constant count), then the memory: none for a memoryless controller.
+    for i in range(N_STATE):
+        if not abs(s[i]) < math.inf:
+            return False
+    for i in range(N_STATE, s.shape[0]):
         if not abs(s[i]) < math.inf:
             return False
     return True
+
+
+def update_finite(update, t, s, r, p):
+    """``update(t, s, r, p)``, then whether ``s`` is still finite; True at once without an update."""
+
+
+@overload(update_finite, inline="always")
+def _update_finite(update, t, s, r, p):
+    # Without an update the state was checked just before (chosen at compile time, like call_update).
+    if update is None or isinstance(update, types.NoneType):
+        return lambda update, t, s, r, p: True
+
+    def impl(update, t, s, r, p):
+        update(t, s, r, p)
+        return _finite_row(s)
+    return impl
 
 
 @njit(_nrt=False, inline="always")
@@ -113,10 +134,14 @@ def _controlled_step(s, out, prm, geo, work, ctl, n, cst):
     """RK4 step n (t_n = nΔt to t_{n+1}) under a controller; the report is the one at ``s``.
 
     The readings at ``s`` were taken when ``s`` was reached (:func:`prime_runs` or the
-    previous step); stages 2-4 re-read the undelayed sensors. After the step the readings
-    at ``out`` are taken (step n + 1's random numbers) and ``update`` is called with them.
-    A non-finite state stops the run: the report row's status slot is set to n + 1 (the
-    run's last finite state is ``s`` = s_n), and the caller stops before using ``out``.
+    previous step), with cos θ and sin θ there, which stage 1 reuses; stages 2-4 re-read
+    the undelayed sensors. After the step the readings at ``out`` are taken (step n + 1's
+    random numbers) and ``update`` is called with them. A non-finite state stops the run:
+    the report row's status slot is set to n + 1 (the run's last finite state is ``s`` =
+    s_n), and the caller stops before using ``out``.
+
+    The stage combinations run over the robot's N_STATE slots (a constant: unrolled, as on
+    the built-in path), then over the memory slots (none for a memoryless controller).
     """
     law, update, tab, seed = ctl
     w, rep_row, key = cst
@@ -133,24 +158,31 @@ def _controlled_step(s, out, prm, geo, work, ctl, n, cst):
     k3 = work[2]
     k4 = work[3]
     st = work[4]
-    controlled_rhs(t0, s, prm, geo, k1, law, tab, w, False)
-    for i in range(m):
+    controlled_motion(t0, s, prm, k1, law, w[W_EFF], rep_row[REP_COS], rep_row[REP_SIN])
+    for i in range(N_STATE):
+        st[i] = s[i] + h2 * k1[i]
+    for i in range(N_STATE, m):
         st[i] = s[i] + h2 * k1[i]
     controlled_rhs(th, st, prm, geo, k2, law, tab, w, True)
-    for i in range(m):
+    for i in range(N_STATE):
+        st[i] = s[i] + h2 * k2[i]
+    for i in range(N_STATE, m):
         st[i] = s[i] + h2 * k2[i]
     controlled_rhs(th, st, prm, geo, k3, law, tab, w, True)
-    for i in range(m):
+    for i in range(N_STATE):
+        st[i] = s[i] + dt * k3[i]
+    for i in range(N_STATE, m):
         st[i] = s[i] + dt * k3[i]
     controlled_rhs(t1, st, prm, geo, k4, law, tab, w, True)
-    for i in range(m):
+    for i in range(N_STATE):
+        out[i] = s[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    for i in range(N_STATE, m):
         out[i] = s[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     if not _finite_row(out):
         rep_row[REP_STATUS] = n + 1.0
         return rep
     take_readings(n + 1, out, prm, geo, tab, seed, key, w, rep_row)
-    call_update(update, t1, out, w[W_EFF], prm)
-    if not _finite_row(out):
+    if not update_finite(update, t1, out, w[W_EFF], prm):
         rep_row[REP_STATUS] = n + 1.0
     return rep
 
@@ -185,10 +217,7 @@ def _trajectory(s0, n, every, prm, geo, out_f, out_i, work, ctl=None, cst=None, 
     dt = prm[P_DT]
     s = work[RK4_WORK]
     s1 = work[RK4_WORK + 1]
-    if ctl is None:
-        m = N_STATE
-    else:
-        m = s0.shape[0]
+    m = state_width(ctl, s0.shape[0])
     for i in range(m):
         s[i] = s0[i]
     row = 0
@@ -246,6 +275,19 @@ def _call_update(update, t, s, r, p):
     return lambda update, t, s, r, p: update(t, s, r, p)
 
 
+def state_width(ctl, width):
+    """Slots of a state row a kernel integrates: N_STATE without a controller, else ``width`` (the row's)."""
+
+
+@overload(state_width, inline="always")
+def _state_width(ctl, width):
+    # Chosen by type at compile time: without a controller the width is the constant
+    # N_STATE, so the built-in path's loops over the state unroll as before controllers.
+    if ctl is None or isinstance(ctl, (types.NoneType, types.Omitted)):
+        return lambda ctl, width: N_STATE
+    return lambda ctl, width: width
+
+
 def run_state(cws, j):
     """Run j's (sensor work, report row, key) from every run's ``cws``; None without a controller."""
 
@@ -271,10 +313,7 @@ def _advance_one(j, st, step, stop, prm, geo, lam, buf_k, buf_v, buf_d, work, ct
     w = work[j]
     s = w[RK4_WORK]
     s1 = w[RK4_WORK + 1]
-    if ctl is None:
-        m = N_STATE
-    else:
-        m = st.shape[1]
+    m = state_width(ctl, st.shape[1])
     cst = run_state(cws, j)
     for i in range(m):
         s[i] = st[j, i]

@@ -49,7 +49,7 @@ from wallchaos.model.sensor import sensor_kernel
 
 __all__ = ["Sensor", "DEFAULT_SENSORS", "get_sensors", "parse_sensor", "sensor_table", "ring_rows",
            "take_readings", "stage_readings", "uniform_kernel", "normal_kernel", "SENSOR_WORK", "W_CUR", "W_EFF",
-           "W_NOISE", "W_DROP", "W_RING", "REPORT_WIDTH", "REP_STATUS"]
+           "W_NOISE", "W_DROP", "W_RING", "REPORT_WIDTH", "REP_STATUS", "REP_COS", "REP_SIN", "plain_sensor"]
 
 
 @dataclass(frozen=True)
@@ -178,9 +178,11 @@ def get_sensors(sensors) -> tuple[Sensor, ...]:
 
 # --- the compiled part ---------------------------------------------------------------------
 
-#: Columns of the sensor table (NaN in T_COSPHI / T_R: the run's Φ / R).
-T_MCOS, T_MSIN, T_COSPHI, T_SINPHI, T_FULL, T_R, T_NOISE, T_DROP, T_QUANT, T_DELAY = range(10)
-N_COLUMNS = 10
+#: Columns of the sensor table (NaN in T_COSPHI / T_R: the run's Φ / R). T_PLAIN is 1 for
+#: MODEL.md's own sensor (along the heading, the run's Φ and R, exact, undelayed): a robot
+#: with that one sensor takes the built-in path's reading code (see :func:`take_readings`).
+T_MCOS, T_MSIN, T_COSPHI, T_SINPHI, T_FULL, T_R, T_NOISE, T_DROP, T_QUANT, T_DELAY, T_PLAIN = range(11)
+N_COLUMNS = 11
 
 #: Rows of a run's sensor work array (n_rows, n_sensors): the readings taken at the step's
 #: start state, the readings the controller sees (effective), the step's noise σz and
@@ -188,9 +190,13 @@ N_COLUMNS = 10
 W_CUR, W_EFF, W_NOISE, W_DROP, W_RING = range(5)
 SENSOR_WORK = W_RING
 #: A run's report row: the first sensor's exact report at the step's start state (s, qx,
-#: qy, segment, copy, kind), then a status (0 running, 1 stopped: non-finite state).
-REPORT_WIDTH = 7
+#: qy, segment, copy, kind), then a status (0 running, 1 stopped: non-finite state), then
+#: cos θ and sin θ of that state (the step's first RK4 stage reuses them: one cos/sin
+#: pair per step fewer).
+REPORT_WIDTH = 9
 REP_STATUS = 6
+REP_COS = 7
+REP_SIN = 8
 
 
 def sensor_table(sensors) -> np.ndarray:
@@ -208,6 +214,7 @@ def sensor_table(sensors) -> np.ndarray:
         tab[i, T_DROP] = s.dropout
         tab[i, T_QUANT] = s.quantum
         tab[i, T_DELAY] = s.delay
+        tab[i, T_PLAIN] = float(s.exact and s.mount == 0.0 and s.phi is None and s.R is None)
     return tab
 
 
@@ -300,21 +307,52 @@ def _finite_pose(x, y, c):
     return abs(x) < math.inf and abs(y) < math.inf and abs(c) <= 1.0
 
 
+@njit(_nrt=False, inline="always")
+def plain_sensor(tab):
+    """True when the robot carries MODEL.md's one sensor and nothing else (table column T_PLAIN)."""
+    return tab.shape[0] == 1 and tab[0, T_PLAIN] != 0.0
+
+
 @njit(_nrt=False, inline="always")  # once per step: a call would copy the wall's geometry tuple again
 def take_readings(n, s, prm, geo, tab, seed, key, w, rep):
     """Take every sensor's reading at grid state ``s`` = s_n, with step n's random numbers.
 
     Fills ``w``: the step's noise and dropout, the taken readings (row W_CUR and ring row
     n mod ring), and the readings the controller sees (W_EFF: taken now, or held from
-    n − delay); and ``rep[:6]`` with the first sensor's exact report.
+    n − delay); ``rep[:6]`` with the first sensor's exact report, and ``rep[REP_COS]``,
+    ``rep[REP_SIN]`` with cos θ and sin θ at ``s``.
     """
-    ns = tab.shape[0]
-    ring = w.shape[0] - W_RING
     x = s[0]
     y = s[1]
     c = math.cos(s[2])
     sn = math.sin(s[2])
+    rep[REP_COS] = c
+    rep[REP_SIN] = sn
     ok = _finite_pose(x, y, c)
+    if plain_sensor(tab):
+        # MODEL.md's sensor: the built-in path's call (rhs_at), no per-sensor table work.
+        # The general loop below gives the same numbers; this skips its branches.
+        if ok:
+            r6 = sensor_kernel(x, y, c, sn, prm[P_COSPHI], prm[P_SINPHI], prm[P_PHI] >= math.pi, prm[P_R], geo)
+            d = r6[0]
+            rep[0] = r6[0]
+            rep[1] = r6[1]
+            rep[2] = r6[2]
+            rep[3] = r6[3]
+            rep[4] = r6[4]
+            rep[5] = r6[5]
+        else:
+            d = math.nan
+            for k in range(6):
+                rep[k] = math.nan
+        w[W_NOISE, 0] = 0.0
+        w[W_DROP, 0] = 0.0
+        w[W_CUR, 0] = d
+        w[W_RING, 0] = d  # ring of one row (no delay)
+        w[W_EFF, 0] = d
+        return
+    ns = tab.shape[0]
+    ring = w.shape[0] - W_RING
     slot = W_RING + n % ring
     for i in range(ns):
         sg = tab[i, T_NOISE]
@@ -349,6 +387,13 @@ def take_readings(n, s, prm, geo, tab, seed, key, w, rep):
 def stage_readings(x, y, c, sn, prm, geo, tab, w):
     """Re-read the undelayed sensors at an RK4 stage's pose into W_EFF (delayed ones are held)."""
     ok = _finite_pose(x, y, c)
+    if plain_sensor(tab):  # as in take_readings
+        if ok:
+            w[W_EFF, 0] = sensor_kernel(x, y, c, sn, prm[P_COSPHI], prm[P_SINPHI], prm[P_PHI] >= math.pi, prm[P_R],
+                                        geo)[0]
+        else:
+            w[W_EFF, 0] = math.nan
+        return
     for i in range(tab.shape[0]):
         if tab[i, T_DELAY] == 0.0:
             if ok:
