@@ -111,3 +111,30 @@ def detect_period(points, tol, max_period, angular=()):
         if ok:
             return k
     return 0
+
+
+def renormalise(ref, copy, d0, u, flow=None):
+    """The two-trajectory renormalisation in plain floats: (new copy, log(d/d0), collapsed, factor).
+
+    With ``flow`` the separation's component along it is removed first (the transverse copy).
+    A vanished or non-finite separation re-seeds the copy at ref + d0·u (log 0, factor 0).
+    The sums run left to right, as the kernel's loops do, so the two agree bit for bit.
+    """
+    m = len(ref)
+    sep = [copy[i] - ref[i] for i in range(m)]
+    if flow is not None:
+        num = sep[0] * flow[0]
+        den = flow[0] * flow[0]
+        for i in range(1, m):
+            num += sep[i] * flow[i]
+            den += flow[i] * flow[i]
+        c = num / den
+        sep = [sep[i] - c * flow[i] for i in range(m)]
+    d2 = 0.0
+    for x in sep:
+        d2 += x * x
+    d = math.sqrt(d2)
+    if 0.0 < d < math.inf:
+        f = d0 / d
+        return [ref[i] + sep[i] * f for i in range(m)], math.log(d / d0), 0, f
+    return [ref[i] + d0 * u[i] for i in range(m)], 0.0, 1, 0.0

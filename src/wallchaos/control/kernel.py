@@ -36,6 +36,7 @@ from numba import prange
 
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import FORWARD, BACKWARD, crossing_point, section_cell, wrap_angle
+from wallchaos.integrate.renormalise import renormalise_transverse
 from wallchaos.integrate.rk4 import RK4_WORK, rk4_step
 from wallchaos.model.dynamics import rhs_kernel
 from wallchaos.model.rows import N_STATE, P_ALPHA, P_DT, P_SET, S_THETA, S_X, S_Y
@@ -309,35 +310,20 @@ def _controlled_run(s0, prm0, cfg, geo, lam, max_cross, max_steps, d0, u, n_reno
             cp, cp1 = cp1, cp
         n += 1
         if n_renorm > 0 and n % n_renorm == 0:
-            # Transverse separation: its component along the reference's flow vector removed.
+            # Transverse separation (its component along the reference's flow vector removed),
+            # measured and pulled back as the Lyapunov kernels do (integrate.renormalise).
             rhs_kernel(ref, pr, geo, fl)
-            num = 0.0
-            den = 0.0
-            for i in range(N_STATE):
-                sep[i] = cp[i] - ref[i]
-                num += sep[i] * fl[i]
-                den += fl[i] * fl[i]
-            c = num / den
-            d2 = 0.0
-            for i in range(N_STATE):
-                sep[i] -= c * fl[i]
-                d2 += sep[i] * sep[i]
-            dist = math.sqrt(d2)
-            if dist > 0.0 and dist < math.inf:
-                f = d0 / dist
-                logsum += math.log(dist / d0)
-                for i in range(N_STATE):
-                    cp[i] = ref[i] + sep[i] * f
+            lg, col, f = renormalise_transverse(ref, cp, sep, fl, d0, u)
+            if col == 0:
+                logsum += lg
                 # The loop's continuous memory: the held parameter, the previous section point, the ring.
                 pc[slot] = pr[slot] + (pc[slot] - pr[slot]) * f
                 mc[M_PREV_Y] = mr[M_PREV_Y] + (mc[M_PREV_Y] - mr[M_PREV_Y]) * f
                 mc[M_PREV_TH] = mr[M_PREV_TH] + wrap_angle(mc[M_PREV_TH] - mr[M_PREV_TH]) * f
                 for i in range(M_RING, mr.shape[0]):
                     mc[i] = mr[i] + (mc[i] - mr[i]) * f
-            else:
+            else:  # the copy was re-seeded at ref + d0·u; its loop state restarts from the reference's
                 n_col += 1
-                for i in range(N_STATE):
-                    cp[i] = ref[i] + d0 * u[i]
                 for i in range(mr.shape[0]):
                     mc[i] = mr[i]
                 for i in range(pr.shape[0]):

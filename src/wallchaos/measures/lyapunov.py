@@ -51,8 +51,10 @@ from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import BACKWARD, FORWARD, crossing, section_cell
 from wallchaos.integrate.events import N_COUNTS, N_MOTION_F, N_MOTION_I, event_step, sense_feature
+from wallchaos.integrate.renormalise import pull_back, renormalise, renormalise_transverse
 from wallchaos.integrate.rk4 import (METHODS, RK4_WORK, batch_runs, check_method, probe_runs, quiet,
-                                     resolve_section_period, resolve_steps, rk4_step, run_params, run_state)
+                                     resolve_section_period, resolve_steps, rk4_step, run_params, run_state,
+                                     state_width)
 from wallchaos.labels import label
 from wallchaos.model.brain import get_brain
 from wallchaos.model.dynamics import controlled_rhs, rhs_kernel
@@ -88,27 +90,6 @@ _W_FLOW = RK4_WORK + 7
 BENETTIN_WORK = RK4_WORK + 8
 #: Scratch rows of :func:`_next_forward_crossing`: RK4's and two state rows.
 MAP_WORK = RK4_WORK + 2
-
-
-@njit(_nrt=False, inline="always")
-def _renormalise(ref, copy, sep, d0, u, m=N_STATE):
-    """log(d/d0) of the separation ``sep`` (its first ``m`` slots) and the copy pulled back to ref + d0·sep/d.
-
-    A vanished (or non-finite) separation re-seeds the copy at ref + d0·u and counts once
-    in the second value returned; its logarithm counts as 0.
-    """
-    d2 = 0.0
-    for i in range(m):
-        d2 += sep[i] * sep[i]
-    d = math.sqrt(d2)
-    if d > 0.0 and d < math.inf:
-        f = d0 / d
-        for i in range(m):
-            copy[i] = ref[i] + sep[i] * f
-        return math.log(d / d0), 0
-    for i in range(m):
-        copy[i] = ref[i] + d0 * u[i]
-    return 0.0, 1
 
 
 @njit(_nrt=False, inline="always")
@@ -168,10 +149,7 @@ def _benettin(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, out, w,
     b1 = w[_W_REF + 5]
     sep = w[_W_REF + 6]
     fl = w[_W_FLOW]
-    if ctl is None:
-        nw = N_STATE
-    else:
-        nw = s0.shape[0]
+    nw = state_width(ctl, s0.shape[0])
     cr = run_state(cws, 0)
     ca = run_state(cws, 1)
     cb = run_state(cws, 2)
@@ -210,26 +188,14 @@ def _benettin(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, out, w,
             a, a1 = a1, a
             b, b1 = b1, b
             c0 = c1
-        for i in range(nw):
-            sep[i] = a[i] - ref[i]
-        la, col = _renormalise(ref, a, sep, d0, u, nw)
+        la, col, _f = renormalise(ref, a, sep, d0, u, nw)
         n_col += col
         # Transverse copy: remove the separation's component along the flow vector at the reference.
         if ctl is None:
             rhs_kernel(ref, prm, geo, fl)
         else:
             controlled_rhs((m + 1) * n_renorm * prm[P_DT], ref, prm, geo, fl, ctl[0], ctl[2], cr[0], False)
-        for i in range(nw):
-            sep[i] = b[i] - ref[i]
-        num = sep[0] * fl[0]
-        den = fl[0] * fl[0]
-        for i in range(1, nw):
-            num += sep[i] * fl[i]
-            den += fl[i] * fl[i]
-        c = num / den
-        for i in range(nw):
-            sep[i] = sep[i] - c * fl[i]
-        lb, col = _renormalise(ref, b, sep, d0, u, nw)
+        lb, col, _f = renormalise_transverse(ref, b, sep, fl, d0, u, nw)
         n_col += col
         if ctl is not None:
             _reread(ctl, ca, (m + 1) * n_renorm, a, prm, geo)
@@ -323,9 +289,7 @@ def _benettin_events(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, 
         if measured:
             n_f += f_
             n_b += b_
-        for q in range(N_STATE):
-            sep[q] = a[q] - ref[q]
-        la, col = _renormalise(ref, a, sep, d0, u)
+        la, col, _f = renormalise(ref, a, sep, d0, u)
         n_col += col
         _ev_sense(a, mot_i[_EV_A], mot_f[_EV_A], prm, geo)
         mi = mot_i[_EV_REF]
@@ -337,7 +301,7 @@ def _benettin_events(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, 
         sep[S_X] -= c * fx
         sep[S_Y] -= c * fy
         sep[S_THETA] -= c * ft
-        lb, col = _renormalise(ref, b, sep, d0, u)
+        lb, col, _f = pull_back(ref, b, sep, d0, u)
         n_col += col
         _ev_sense(b, mot_i[_EV_B], mot_f[_EV_B], prm, geo)
         if measured:
