@@ -9,13 +9,16 @@ law, a user controller of the same arithmetic (``p[P_ALPHA] * (r[0] - p[P_SET])`
 three-sensor controller with three exact sensors (one along the heading, two mounted at
 ±0.6 rad), beside the user controller reading one.
 Requests alternate between the workers repeat by repeat, so a change of load hits all
-alike; every figure is the median of ``--repeats``. It prints each case's steps per
+alike; every figure is the median of ``--repeats``, each repeat timed by the worker
+thread's CPU time (a worker waiting for a core does not count). It prints each case's steps per
 second and the three ratios the controllers issue asks for:
 
 - built-in linear, this build / the baseline build (aim ≥ 0.97);
 - user controller / built-in linear, as a cost (aim ≤ 1.10);
 - three sensors / one sensor, as a cost (aim ≤ 3.3);
 
+each also as the median of the ratios repeat by repeat ("paired"), which a drift of the
+load between repeats does not move;
 and the load average before and after.
 """
 
@@ -71,9 +74,11 @@ def _serve(walls: list[str]) -> int:
     print("ready " + ",".join(cases), flush=True)
     for line in sys.stdin:
         case, wall, steps = line.split()
-        t = time.perf_counter()
+        # CPU time of this thread (parallel=False runs here): on a loaded machine the wall
+        # clock also counts the time the worker waits for a core.
+        t = time.thread_time()
         wc.batch_section(wall, phi=np.array(PHIS), y0=-2.0, steps=int(steps), parallel=False, **cases[case])
-        print(time.perf_counter() - t, flush=True)
+        print(time.thread_time() - t, flush=True)
     return 0
 
 
@@ -131,7 +136,7 @@ def main(argv=None) -> int:
             old.close()
     load1 = os.getloadavg()
     steps = a.steps * len(PHIS)
-    print(f"{len(PHIS)} runs x {a.steps} steps, 1 core, median of {a.repeats}; "
+    print(f"{len(PHIS)} runs x {a.steps} steps, 1 core, CPU time, median of {a.repeats}; "
           f"load average before {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}, after {load1[0]:.2f} {load1[1]:.2f} "
           f"{load1[2]:.2f}")
     for wall in walls:
@@ -139,13 +144,18 @@ def main(argv=None) -> int:
         rate = {k: steps / t for k, t in med.items()}
         line = "  ".join(f"{w}/{c} {rate[(w, c)] / 1e6:.3f} M steps/s" for w, c in plan)
         print(f"{wall}: {line}")
+
+        def paired(a, b):
+            # The median of the repeat-by-repeat ratios: a change of load between repeats cancels.
+            return statistics.median(x / y for x, y in zip(times[a + (wall,)], times[b + (wall,)]))
+
         if old is not None:
             print(f"  built-in linear, this build / baseline: {rate[('new', 'builtin')] / rate[('old', 'builtin')]:.3f}"
-                  "  (aim >= 0.97)")
+                  f" (paired {paired(('old', 'builtin'), ('new', 'builtin')):.3f})  (aim >= 0.97)")
         print(f"  user controller cost / built-in: {med[('new', 'user')] / med[('new', 'builtin')]:.3f}"
-              "  (aim <= 1.10)")
+              f" (paired {paired(('new', 'user'), ('new', 'builtin')):.3f})  (aim <= 1.10)")
         print(f"  three sensors cost / one sensor: {med[('new', 'three')] / med[('new', 'user')]:.3f}"
-              "  (aim <= 3.3)")
+              f" (paired {paired(('new', 'three'), ('new', 'user')):.3f})  (aim <= 3.3)")
     return 0
 
 
