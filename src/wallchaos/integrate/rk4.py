@@ -115,9 +115,14 @@ def _finite_row(s):
 
 def update_finite(update, t, s, r, p):
     """``update(t, s, r, p)``, then whether ``s`` is still finite; True at once without an update."""
+    if update is None:  # the plain-Python body runs under NUMBA_DISABLE_JIT; compiled, the overload's
+        return True
+    update(t, s, r, p)
+    return _finite_row(s)
 
 
-@overload(update_finite, inline="always")
+# Not inline at numba's IR level (its pedantic SSA check warns on the impl's call); LLVM inlines it.
+@overload(update_finite)
 def _update_finite(update, t, s, r, p):
     # Without an update the state was checked just before (chosen at compile time, like call_update).
     if update is None or isinstance(update, types.NoneType):
@@ -277,6 +282,7 @@ def _call_update(update, t, s, r, p):
 
 def state_width(ctl, width):
     """Slots of a state row a kernel integrates: N_STATE without a controller, else ``width`` (the row's)."""
+    return N_STATE if ctl is None else width  # under NUMBA_DISABLE_JIT; compiled, the overload's
 
 
 @overload(state_width, inline="always")
