@@ -17,7 +17,7 @@ from numba import njit
 
 import naive_behaviours as naive
 from wallchaos.model.behaviours import (BEHAVIOURS, DELAY_BUFFER, NEURAL_HIDDEN, Behaviour, load_weights)
-from wallchaos.model.controllers import S_MEM
+from wallchaos.model.controllers import S_MEM, call_law, invoke_update
 from wallchaos.model.laws import LAWS
 from wallchaos.model.params import ParameterError
 from wallchaos.model.rows import N_STATE, P_ALPHA, P_DT, P_R, P_SET
@@ -27,12 +27,12 @@ MATCH = 1e-12
 
 @njit
 def _law(f, t, s, r, p, ds):
-    return f(t, s, r, p, ds)
+    return call_law(f, t, s, r, p, ds)
 
 
 @njit
 def _update(f, t, s, r, p):
-    f(t, s, r, p)
+    invoke_update(f, t, s, r, p)
 
 
 def _close(a, b):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from numba import njit
 
-from wallchaos.model.controllers import P_CTL, S_MEM, Controller, controller, load_controller
+from wallchaos.model.controllers import P_CTL, S_MEM, Controller, call_law, controller, load_controller
 from wallchaos.model.params import ParameterError
 from wallchaos.model.rows import N_PARAM, N_STATE, P_ALPHA, P_SET
 
@@ -26,7 +26,7 @@ def scaled(t, s, r, p, ds):
 
 @njit
 def _call(f, t, s, r, p, ds):
-    return f(t, s, r, p, ds)
+    return call_law(f, t, s, r, p, ds)
 
 
 @pytest.fixture

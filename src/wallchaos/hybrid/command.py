@@ -15,6 +15,7 @@ import numpy as np
 
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.rk4 import quiet
+from wallchaos.model.controllers import call_law
 from wallchaos.model.laws import omega_kernel
 from wallchaos.model.rows import P_ALPHA, P_LAW, P_SET, P_V, S_X
 
@@ -75,7 +76,7 @@ def _law_commands(law, t, state, reading, prm, omega, speed):
         for c in range(ds.size):
             ds[c] = 0.0
         ds[S_X] = prm[i, P_V]
-        omega[i] = law(t, state[i], r, prm[i], ds)
+        omega[i] = call_law(law, t, state[i], r, prm[i], ds)
         speed[i] = ds[S_X]
 
 

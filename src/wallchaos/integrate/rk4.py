@@ -40,6 +40,7 @@ from wallchaos.integrate.sliding import (N_MOT_F, N_MOT_I, N_SCOUNT_F, N_SCOUNT_
                                          trajectory_sliding)
 from wallchaos.model.dynamics import controlled_motion, controlled_rhs, rhs_kernel
 from wallchaos.model.brain import get_brain
+from wallchaos.model.controllers import call_law, invoke_update
 from wallchaos.model.laws import get_law
 from wallchaos.model.params import (DEFAULTS, RUN_PARAMETERS, T_MAX, ParameterError, RobotParams, check_finite,
                                     check_positive, check_run_values, check_set_point, check_steps, parse_phi)
@@ -117,7 +118,7 @@ def update_finite(update, t, s, r, p):
     """``update(t, s, r, p)``, then whether ``s`` is still finite; True at once without an update."""
     if update is None:  # the plain-Python body runs under NUMBA_DISABLE_JIT; compiled, the overload's
         return True
-    update(t, s, r, p)
+    invoke_update(update, t, s, r, p)
     return _finite_row(s)
 
 
@@ -129,7 +130,7 @@ def _update_finite(update, t, s, r, p):
         return lambda update, t, s, r, p: True
 
     def impl(update, t, s, r, p):
-        update(t, s, r, p)
+        invoke_update(update, t, s, r, p)
         return _finite_row(s)
     return impl
 
@@ -207,7 +208,7 @@ def prime_runs(st, prm, geo, ctl, cws, omega, ds):
         take_readings(0, s, prm[j], geo, tab, seed, keys[j], w, reps[j])
         reps[j, REP_STATUS] = 0.0
         ds[0] = prm[j, P_V]
-        omega[j] = law(0.0, s, w[W_EFF], prm[j], ds)
+        omega[j] = call_law(law, 0.0, s, w[W_EFF], prm[j], ds)
 
 
 @njit(_nrt=False)
@@ -277,7 +278,7 @@ def _call_update(update, t, s, r, p):
     # A controller without update passes None: no indirect call per step (~10-30 ns each).
     if update is None or isinstance(update, types.NoneType):
         return lambda update, t, s, r, p: None
-    return lambda update, t, s, r, p: update(t, s, r, p)
+    return lambda update, t, s, r, p: invoke_update(update, t, s, r, p)
 
 
 def state_width(ctl, width):

@@ -36,12 +36,20 @@ sees the state and the readings at the end of the step and may write any memory 
 (discrete or continuous: a reset). Slots are plain integers so that a kernel reads them as
 constants: write ``KP = P_CTL`` at module level, not a dictionary lookup.
 
-Both functions are compiled with :func:`numba.cfunc` to the fixed signatures
-:data:`LAW_SIGNATURE` and :data:`UPDATE_SIGNATURE`. The integrators receive them as
-first-class functions of that type, so one compiled integrator serves every controller and
-numba's disk cache serves every process (a kernel specialised on a particular compiled
-function would be recompiled by every process). Array arguments cost about 2 ns each per
-call, which is why the law takes four arrays and not one per concept.
+The user writes both functions on arrays, as above. Each is compiled inside a small
+:func:`numba.cfunc` wrapper to a fixed C signature, :data:`LAW_SIGNATURE` or
+:data:`UPDATE_SIGNATURE`, that takes each row as a bare pointer plus the three widths
+(``ns`` for ``s`` and ``ds``, ``nr``, ``np``) and rebuilds the arrays inside with
+:func:`numba.carray`, so the user's body is compiled into the wrapper and sees exactly the
+arrays described above. The integrators receive the wrappers as first-class functions of
+that type, so one compiled integrator serves every controller and numba's disk cache
+serves every process (a kernel specialised on a particular compiled function would be
+recompiled by every process); they call them through :func:`call_law` and
+:func:`invoke_update`. Why pointers: numba passes a 1-D array to a C function as seven machine
+words, so four rows were 28 words per call, four calls a step; a pointer is one word, and
+the user controller's cost over the built-in law halved (docs/controllers.md, "Cost").
+The wrapper is cached on disk under a stamp of the user's function (its bytecode, and
+its file's path, size and modification time), so editing the file recompiles it.
 
 The linear law of MODEL.md stays a built-in numbered law (:mod:`wallchaos.model.laws`),
 compiled into the kernels, so the default runs exactly as before; a controller that
@@ -53,26 +61,35 @@ from __future__ import annotations
 import hashlib
 import importlib
 import importlib.util
+import inspect
 import math
+import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numba
 import numpy as np
-from numba import types
+from numba import carray, types
+from numba.extending import intrinsic, register_jitable
 
+from wallchaos._numba_cache import njit
 from wallchaos.model.params import ParameterError
 from wallchaos.model.rows import N_PARAM, N_STATE, S_X
 
-__all__ = ["Controller", "controller", "load_controller", "LAW_SIGNATURE", "UPDATE_SIGNATURE", "S_MEM", "P_CTL",
-           "D_SPEED"]
+__all__ = ["Controller", "controller", "load_controller", "call_law", "invoke_update", "LAW_SIGNATURE",
+           "UPDATE_SIGNATURE", "S_MEM", "P_CTL", "D_SPEED"]
 
 _ROW = types.float64[::1]
-#: ``law(t, s, r, p, ds) -> ω``
-LAW_SIGNATURE = types.float64(types.float64, _ROW, _ROW, _ROW, _ROW)
-#: ``update(t, s, r, p) -> None``
-UPDATE_SIGNATURE = types.void(types.float64, _ROW, _ROW, _ROW)
+_PTR = types.CPointer(types.float64)
+#: What the user writes: ``law(t, s, r, p, ds) -> ω`` on rows.
+USER_LAW_SIGNATURE = types.float64(types.float64, _ROW, _ROW, _ROW, _ROW)
+#: What the user writes: ``update(t, s, r, p) -> None`` on rows.
+USER_UPDATE_SIGNATURE = types.void(types.float64, _ROW, _ROW, _ROW)
+#: The compiled law: ``law(t, s, r, p, ds, ns, nr, np) -> ω``, rows as pointers, then the widths.
+LAW_SIGNATURE = types.float64(types.float64, _PTR, _PTR, _PTR, _PTR, types.intp, types.intp, types.intp)
+#: The compiled update: ``update(t, s, r, p, ns, nr, np) -> None``.
+UPDATE_SIGNATURE = types.void(types.float64, _PTR, _PTR, _PTR, types.intp, types.intp, types.intp)
 
 #: First state slot of a controller's memory (continuous first, then discrete).
 S_MEM = N_STATE
@@ -80,6 +97,29 @@ S_MEM = N_STATE
 P_CTL = N_PARAM
 #: The derivative slot through which a law may set the speed (holds v on entry).
 D_SPEED = S_X
+
+
+@intrinsic
+def _row_data(typingctx, a):
+    """The data pointer of a C-contiguous float64 row (what the compiled wrappers take)."""
+    if not (isinstance(a, types.Array) and a.ndim == 1 and a.layout == "C" and a.dtype == types.float64):
+        return None
+
+    def codegen(context, builder, sig, args):
+        return context.make_array(sig.args[0])(context, builder, value=args[0]).data
+    return _PTR(a), codegen
+
+
+@njit(_nrt=False, inline="always")
+def call_law(law, t, s, r, p, ds):
+    """``law(t, s, r, p, ds)`` for a compiled controller law: the kernels' one way to call it."""
+    return law(t, _row_data(s), _row_data(r), _row_data(p), _row_data(ds), s.shape[0], r.shape[0], p.shape[0])
+
+
+@njit(_nrt=False, inline="always")
+def invoke_update(update, t, s, r, p):
+    """``update(t, s, r, p)`` for a compiled controller update (never None here: see rk4.call_update)."""
+    update(t, _row_data(s), _row_data(r), _row_data(p), s.shape[0], r.shape[0], p.shape[0])
 
 _NAME_OK = str.isidentifier
 
@@ -239,8 +279,8 @@ def controller(law=None, *, params=None, memory=(), discrete=(), memory_init=Non
     memory = _names("memory", memory, where)
     discrete = _names("memory", discrete, where)
     params = dict(params or {})
-    compiled_law = _compile(law, LAW_SIGNATURE, where)
-    compiled_update = None if update is None else _compile(update, UPDATE_SIGNATURE, where + " (update)")
+    compiled_law = _compile(law, USER_LAW_SIGNATURE, where)
+    compiled_update = None if update is None else _compile(update, USER_UPDATE_SIGNATURE, where + " (update)")
     if source is None:
         source = _default_source(law)
     doc = formula if formula is not None else (law.__doc__ or "").strip().split("\n\n")[0]
@@ -251,11 +291,52 @@ def controller(law=None, *, params=None, memory=(), discrete=(), memory_init=Non
                       sensors=sensors, formula=" ".join(doc.split()), source=source)
 
 
+def _stamp(fn) -> str:
+    """What the wrapper's disk cache is keyed on besides its own code: the user's function.
+
+    numba keys a cached closure on its bytecode and its cells; the user's function pickles
+    by reference (module and name), which does not change when its body does, so the
+    body's bytecode and constants and its file's path, size and time are hashed in.
+    """
+    code = fn.__code__
+    h = hashlib.sha256(code.co_code)
+    h.update(repr((code.co_consts, code.co_names, getattr(fn, "__module__", ""), fn.__qualname__)).encode())
+    try:
+        path = inspect.getsourcefile(fn)
+        st = os.stat(path)
+        h.update(repr((path, st.st_size, st.st_mtime_ns)).encode())
+    except (TypeError, OSError):
+        pass  # defined interactively: its bytecode is all there is
+    return h.hexdigest()
+
+
+def _wrap_law(fn, stamp):
+    user = register_jitable(fn)
+
+    def law(t, s, r, p, ds, ns, nr, np_):
+        stamp  # noqa: B018 (a cell of the closure, so numba's cache key holds it)
+        return user(t, carray(s, (ns,)), carray(r, (nr,)), carray(p, (np_,)), carray(ds, (ns,)))
+    return numba.cfunc(LAW_SIGNATURE, cache=True)(law)
+
+
+def _wrap_update(fn, stamp):
+    user = register_jitable(fn)
+
+    def update(t, s, r, p, ns, nr, np_):
+        stamp  # noqa: B018
+        user(t, carray(s, (ns,)), carray(r, (nr,)), carray(p, (np_,)))
+    return numba.cfunc(UPDATE_SIGNATURE, cache=True)(update)
+
+
 def _compile(fn, sig, where: str):
     if not callable(fn):
         raise ParameterError(f"{where}: {fn!r} is not a function")
+    fn = getattr(fn, "py_func", fn)  # an @njit function: its Python source is compiled into the wrapper
+    if not hasattr(fn, "__code__"):
+        raise ParameterError(f"{where}: {fn!r} is not a Python function")
+    law = sig is USER_LAW_SIGNATURE
     try:
-        return numba.cfunc(sig, cache=True)(fn)
+        return (_wrap_law if law else _wrap_update)(fn, _stamp(fn))
     except Exception as exc:  # numba raises many kinds; the user needs the reason, not the type
         first = str(exc).strip().splitlines()
         raise ParameterError(f"{where} does not compile to {sig}: {first[0] if first else type(exc).__name__}"

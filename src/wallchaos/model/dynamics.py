@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 from wallchaos._numba_cache import njit
+from wallchaos.model.controllers import call_law
 from wallchaos.model.laws import omega_kernel
 from wallchaos.model.rows import (P_ALPHA, P_COSPHI, P_LAW, P_PHI, P_R, P_SET, P_SINPHI, P_V, S_THETA, S_X,
                                   S_Y)
@@ -74,7 +75,7 @@ def controlled_motion(t, s, prm, ds, law, r, c, sn):
     for i in range(S_THETA + 1, s.shape[0]):
         ds[i] = 0.0
     ds[S_X] = prm[P_V]
-    om = law(t, s, r, prm, ds)
+    om = call_law(law, t, s, r, prm, ds)
     v = ds[S_X]
     ds[S_X] = v * c
     ds[S_Y] = v * sn
