@@ -103,3 +103,44 @@ def test_declarations_are_checked():
         controller(law, sensors=0)
     with pytest.raises(ParameterError, match="initial values"):
         controller(law, memory=["a"], memory_init=[1.0, 2.0])
+
+
+def test_the_compiled_wrapper_is_cached_and_an_edited_file_is_recompiled(tmp_path):
+    # The wrapper's disk cache is keyed on a stamp of the user's function (model/controllers._stamp):
+    # a second process loads it, and an edit of the file is compiled afresh, never served stale.
+    import json
+    import os
+    import subprocess
+    import sys
+
+    path = tmp_path / "edited.py"
+    code = textwrap.dedent(f"""
+        import json, numpy as np
+        from numba import njit
+        from wallchaos.model.controllers import call_law, load_controller
+        from wallchaos.model.rows import N_PARAM, N_STATE
+        c = load_controller({str(path)!r} + ":k")
+        call = njit(lambda f, s, r, p, ds: call_law(f, 0.0, s, r, p, ds))
+        w = call(c.law, np.zeros(N_STATE), np.array([0.25]), np.zeros(N_PARAM), np.zeros(N_STATE))
+        print(json.dumps([c.law.cache_hits, w]))
+    """)
+
+    def write(value, stamp):
+        path.write_text(textwrap.dedent(f"""
+            from wallchaos.model.controllers import controller
+
+            @controller
+            def k(t, s, r, p, ds):
+                return {value} + r[0]
+        """))
+        os.utime(path, (stamp, stamp))
+
+    def run():
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+        return json.loads(out.stdout.strip().splitlines()[-1])
+
+    write(1.5, 1_700_000_000)
+    assert run()[1] == 1.75
+    assert run() == [1, 1.75]  # loaded from the disk cache
+    write(2.5, 1_700_000_100)
+    assert run() == [0, 2.75]  # the edit is compiled, not the stale wrapper
