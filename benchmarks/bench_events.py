@@ -14,6 +14,8 @@
    the largest Δt whose error is at most 1e-8 is printed (none when no tried Δt reaches it).
 
 Compilation is done on a first tiny call; every timed figure is the median of repeats.
+``--cpu-time`` times each run by the process's CPU time instead of the wall clock, so
+that on a loaded machine the waits for a core move the figures less (both builds alike).
 """
 
 from __future__ import annotations
@@ -40,6 +42,9 @@ ACCURACY_CASES = (("sawtooth", "19/64pi"), ("square", "1/4pi"), ("triangle", "0.
 
 DTS = (0.1, 0.025)
 
+#: The clock (``--cpu-time``: the process's CPU time; the wall clock otherwise).
+_CLOCK = time.perf_counter
+
 
 def _load() -> str:
     return " ".join(Path("/proc/loadavg").read_text().split()[:3])
@@ -47,9 +52,9 @@ def _load() -> str:
 
 def _time_one(wall, dt, t_max, method) -> float:
     """Seconds per 1000 time units of one run, for one batch of PHIS (compiled beforehand)."""
-    t0 = time.perf_counter()
+    t0 = _CLOCK()
     wc.batch_section(wall, phi=PHIS, dt=dt, t_max=t_max, method=method, parallel=False)
-    return (time.perf_counter() - t0) / (PHIS.size * t_max) * 1000
+    return (_CLOCK() - t0) / (PHIS.size * t_max) * 1000
 
 
 def _warm(methods=("rk4", "events")) -> None:
@@ -67,14 +72,16 @@ def _serve(t_max: float) -> None:
 
 def _baseline_round(src: str, t_max: float) -> dict:
     env = dict(os.environ, PYTHONPATH=str(Path(src).resolve()))
-    out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--serve", "--t-max", str(t_max)],
+    clock = ["--cpu-time"] if _CLOCK is time.process_time else []
+    out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--serve", "--t-max", str(t_max)] + clock,
                          env=env, cwd="/", check=True, capture_output=True, text=True).stdout
     return json.loads(out.strip().splitlines()[-1])
 
 
 def cost(t_max: float, repeats: int, baseline: str | None = None) -> None:
+    clock = "CPU time" if _CLOCK is time.process_time else "wall clock"
     print(f"1. seconds per 1000 time units of one run (one core, {PHIS.size} runs per wall, T = {t_max:g}, "
-          f"median of {repeats}, rk4 and events interleaved)")
+          f"median of {repeats}, rk4 and events interleaved, {clock})")
     print(f"   load average before: {_load()}")
     _warm()
     times = {(w, dt, m): [] for w in WALLS for dt in DTS for m in ("rk4", "events", "baseline")}
@@ -132,8 +139,12 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--baseline", metavar="SRC_DIR", help="also time the events method of the build in SRC_DIR")
     ap.add_argument("--no-accuracy", action="store_true", help="only the cost")
+    ap.add_argument("--cpu-time", action="store_true", help="time by the process's CPU time, not the wall clock")
     ap.add_argument("--serve", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args()
+    if a.cpu_time:
+        global _CLOCK
+        _CLOCK = time.process_time
     if a.serve:
         _serve(a.t_max)
         return

@@ -42,14 +42,14 @@ def _counted(name):
 def _instrument() -> None:
     for name in ("_sense", "_trial", "_trial_slide", "_plain", "_piece_fn"):
         _counted(name)
-    locate = ev._locate
+    locate = ev._locate2  # every root finding goes through it (_locate too)
 
     def counted_locate(*a):
         n0 = _COUNT["_piece_fn"]
         r = locate(*a)
         _EVALS.append(_COUNT["_piece_fn"] - n0)
         return r
-    ev._locate = counted_locate
+    ev._locate2 = counted_locate
     step = ev.event_step
 
     def counted_step(*a):

@@ -8,7 +8,9 @@ only first order. This method keeps the grid t = nΔt but splits a step at every
    :func:`wallchaos.model.switching.held_reading`), take an RK4 sub-step of the remaining
    length and ask the exact sensor what it sees at stage 3 (the midpoint) and at the end
    (two sensor calls, against a fixed step's four: stages 2 and 4 lie within O(τ²) of
-   stage 3 and the end; the end's is the next sub-step's start).
+   stage 3 and the end; the end's is the next sub-step's start). F's field at the start, the first stage of
+   every sub-step from there, is evaluated once per piece for the trial, the stiffness
+   cut and every evaluation of the root finder.
 2. If both see F, the sub-step is accepted. Otherwise G, the feature seen at the
    end (or at the midpoint), names the change, and its switching function
    g(τ) = ``switching_pole_free(F, G, z_F(τ))`` (the sign of ``switching``, without its
@@ -87,8 +89,16 @@ def sense_feature(x, y, th, prm, geo):
 @njit(error_model="numpy", _nrt=False)
 def _sub(x, y, th, tau, k, i, m, qx, qy, prm, geo):
     """One RK4 sub-step of length τ with the feature held: the smooth map z_F(τ)."""
-    h2 = 0.5 * tau
     a1, b1, c1 = held_rhs(k, i, m, qx, qy, x, y, th, prm, geo)
+    return _sub1(x, y, th, a1, b1, c1, tau, k, i, m, qx, qy, prm, geo)
+
+
+@njit(error_model="numpy", _nrt=False)
+def _sub1(x, y, th, a1, b1, c1, tau, k, i, m, qx, qy, prm, geo):
+    """:func:`_sub` given its first stage (a1, b1, c1) = F's field at (x, y, θ), which does not
+    depend on τ: the root finder evaluates z_F(τ) at many τ from one start (the same numbers
+    as :func:`_sub`, bit for bit)."""
+    h2 = 0.5 * tau
     a2, b2, c2 = held_rhs(k, i, m, qx, qy, x + h2 * a1, y + h2 * b1, th + h2 * c1, prm, geo)
     a3, b3, c3 = held_rhs(k, i, m, qx, qy, x + h2 * a2, y + h2 * b2, th + h2 * c2, prm, geo)
     a4, b4, c4 = held_rhs(k, i, m, qx, qy, x + tau * a3, y + tau * b3, th + tau * c3, prm, geo)
@@ -115,8 +125,15 @@ def piece_length(x, y, th, rem, k, i, m, qx, qy, prm, geo):
     """
     if k != EDGE_LEFT and k != EDGE_RIGHT and k != SLIDE:
         return rem
+    return _cut(x, y, th, held_rhs(k, i, m, qx, qy, x, y, th, prm, geo)[2], rem, k, i, m, qx, qy, prm, geo)
+
+
+@njit(error_model="numpy", _nrt=False)
+def _cut(x, y, th, w0, rem, k, i, m, qx, qy, prm, geo):
+    """:func:`piece_length` given w0 = θ̇ of F's field at the start (the sub-step's first stage)."""
+    if k != EDGE_LEFT and k != EDGE_RIGHT and k != SLIDE:
+        return rem
     e = _STIFF_FD * (1.0 + abs(th))
-    w0 = held_rhs(k, i, m, qx, qy, x, y, th, prm, geo)[2]
     w1 = held_rhs(k, i, m, qx, qy, x, y, th + e, prm, geo)[2]
     rho = abs(w1 - w0) / e
     bound = min(_STIFF * prm[P_DT], _STIFF_MAX)
@@ -127,7 +144,7 @@ def piece_length(x, y, th, rem, k, i, m, qx, qy, prm, geo):
 
 
 @njit(error_model="numpy", _nrt=False)
-def _trial(x, y, th, tau, k, i, m, qx, qy, prm, geo):
+def _trial(x, y, th, d1, tau, k, i, m, qx, qy, prm, geo):
     """z_F(τ), and whether the exact sensor sees F at stage 3 (the midpoint) and the end.
 
     Returns ``(x1, y1, th1, ok, G, S)``: G (five numbers) the feature seen at the end when
@@ -137,7 +154,8 @@ def _trial(x, y, th, tau, k, i, m, qx, qy, prm, geo):
     τ/2, stage 4 and the end two of the state at τ, and each pair lies within O(τ²) of
     each other, so the second of a pair names a change that the first misses only within
     that distance of a switching surface, where the end's (or the next piece's) sensor
-    names it anyway. The stages' own values always come from F's held field.
+    names it anyway. The stages' own values always come from F's held field; ``d1`` is
+    F's field at (x, y, θ), the first stage.
     """
     gk, gi, gm, gqx, gqy = k, i, m, qx, qy
     ok = True
@@ -146,7 +164,10 @@ def _trial(x, y, th, tau, k, i, m, qx, qy, prm, geo):
     sy = 0.0
     st = 0.0
     for stage in range(4):
-        a, b, c = held_rhs(k, i, m, qx, qy, px, py, pt, prm, geo)
+        if stage == 0:
+            a, b, c = d1
+        else:
+            a, b, c = held_rhs(k, i, m, qx, qy, px, py, pt, prm, geo)
         w = 1.0 if (stage == 0 or stage == 3) else 2.0
         sx += w * a
         sy += w * b
@@ -176,9 +197,10 @@ def _trial(x, y, th, tau, k, i, m, qx, qy, prm, geo):
 
 
 @njit(error_model="numpy", _nrt=False)
-def _piece_fn(mode, target, tau, x, y, th, mk, mi, mm, mqx, mqy, ak, ai, am, aqx, aqy, bk, bi, bm, bqx, bqy,
+def _piece_fn(mode, target, tau, x, y, th, d1, mk, mi, mm, mqx, mqy, ak, ai, am, aqx, aqy, bk, bi, bm, bqx, bqy,
               prm, geo):
     """The function whose root is located along z_M(τ) (M held): > 0 before the event, <= 0 after.
+    ``d1`` is M's field at (x, y, θ), the sub-steps' common first stage.
 
     mode 0: ``switching(A, B)``; mode ±1: (kλ − x)·direction, the section line
     ``target`` = kλ; mode 2: the sliding exit, positive while the bearing rate of M's vertex
@@ -187,7 +209,7 @@ def _piece_fn(mode, target, tau, x, y, th, mk, mi, mm, mqx, mqy, ak, ai, am, aqx
     mode 4: ``switching(A, B)`` on the far side of the sliding surface (``target`` = σ);
     mode 5: the side of B's segment line the robot is on (``target`` = its sign before).
     """
-    x1, y1, t1 = _sub(x, y, th, tau, mk, mi, mm, mqx, mqy, prm, geo)
+    x1, y1, t1 = _sub1(x, y, th, d1[0], d1[1], d1[2], tau, mk, mi, mm, mqx, mqy, prm, geo)
     if mode == 0:
         return switching_pole_free(ak, ai, am, aqx, aqy, bk, bi, bm, bqx, bqy, x1, y1, t1, prm, geo)
     if mode == 2:
@@ -207,10 +229,18 @@ def _piece_fn(mode, target, tau, x, y, th, mk, mi, mm, mqx, mqy, ak, ai, am, aqx
 
 
 @njit(error_model="numpy", _nrt=False)
-def _locate(mode, target, lo, flo, hi, fhi, x, y, th, mk, mi, mm, mqx, mqy, ak, ai, am, aqx, aqy,
+def _locate(mode, target, lo, flo, hi, fhi, x, y, th, d1, mk, mi, mm, mqx, mqy, ak, ai, am, aqx, aqy,
             bk, bi, bm, bqx, bqy, prm, geo):
-    """Chandrupatla's method on [lo, hi], f(lo) > 0 >= f(hi); returns the end of the final
-    bracket where the event has happened (f < 0, or the given hi).
+    """:func:`_locate2`'s end where the event has happened."""
+    return _locate2(mode, target, lo, flo, hi, fhi, x, y, th, d1, mk, mi, mm, mqx, mqy, ak, ai, am, aqx, aqy,
+                    bk, bi, bm, bqx, bqy, prm, geo)[0]
+
+
+@njit(error_model="numpy", _nrt=False)
+def _locate2(mode, target, lo, flo, hi, fhi, x, y, th, d1, mk, mi, mm, mqx, mqy, ak, ai, am, aqx, aqy,
+             bk, bi, bm, bqx, bqy, prm, geo):
+    """Chandrupatla's method on [lo, hi], f(lo) > 0 >= f(hi); returns the final bracket's
+    end where the event has happened (f < 0, or the given hi) and its end before it (f > 0).
 
     Inverse quadratic interpolation through the last three points where they look locally
     quadratic, bisection where not (Chandrupatla 1997): smooth switching functions take
@@ -235,7 +265,7 @@ def _locate(mode, target, lo, flo, hi, fhi, x, y, th, mk, mi, mm, mqx, mqy, ak, 
     t = 0.5
     for it in range(_ROOT_ITER):
         xt = a + t * (b - a)
-        ft = _piece_fn(mode, target, xt, x, y, th, mk, mi, mm, mqx, mqy, ak, ai, am, aqx, aqy,
+        ft = _piece_fn(mode, target, xt, x, y, th, d1, mk, mi, mm, mqx, mqy, ak, ai, am, aqx, aqy,
                        bk, bi, bm, bqx, bqy, prm, geo)
         if ft == 0.0:
             ft = _TINY
@@ -269,11 +299,11 @@ def _locate(mode, target, lo, flo, hi, fhi, x, y, th, mk, mi, mm, mqx, mqy, ak, 
             if far > _DECADES * near:
                 t = (lo + math.sqrt(near * far) - a) / (b - a)
         t = min(1.0 - tl, max(tl, t))
-    return a if fa < 0.0 else b
+    return (a, b) if fa < 0.0 else (b, a)
 
 
 @njit(error_model="numpy", _nrt=False)
-def _crossing(x, y, th, x1, tau, k, i, m, qx, qy, prm, geo, lam):
+def _crossing(x, y, th, d1, x1, tau, k, i, m, qx, qy, prm, geo, lam):
     """Section crossing inside an accepted piece: (k, direction, τ at it, y, θ); direction 0: none.
 
     Which line is crossed, and in which direction, is MODEL.md's rule
@@ -287,11 +317,11 @@ def _crossing(x, y, th, x1, tau, k, i, m, qx, qy, prm, geo, lam):
     f0 = (target - x) * d
     f1 = (target - x1) * d
     if f0 > 0.0 and f1 <= 0.0:
-        tc = _locate(d, target, 0.0, f0, tau, f1, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy,
+        tc = _locate(d, target, 0.0, f0, tau, f1, x, y, th, d1, k, i, m, qx, qy, k, i, m, qx, qy,
                      k, i, m, qx, qy, prm, geo)
     else:
         tc = 0.0  # x starts exactly on the line
-    _xc, yc, tcr = _sub(x, y, th, tc, k, i, m, qx, qy, prm, geo)
+    _xc, yc, tcr = _sub1(x, y, th, d1[0], d1[1], d1[2], tc, k, i, m, qx, qy, prm, geo)
     return float(kk), d, tc, yc, tcr
 
 
@@ -418,16 +448,17 @@ def _trial_slide(x, y, th, tau, qx, qy, sigma, fk, fi, fm, fqx, fqy, prm, geo):
 
 
 @njit(error_model="numpy", _nrt=False)
-def _bracket(x, y, th, rem, x1, y1, t1, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo):
-    """Where along z_F(τ), 0 <= τ <= rem, the change F → G happens: ``(g(0), τ)``.
+def _bracket(x, y, th, d1, rem, x1, y1, t1, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo):
+    """Where along z_F(τ), 0 <= τ <= rem, the change F → G happens: ``(g(0), τ, τ_before)``.
 
     (x1, y1, t1) is z_F(rem). τ is located to a few ulps when g changes sign on [0, rem]
     (looking at rem/4, rem/2, 3rem/4 too when the end is still before it), and −1 when it
-    does not; when g(0) <= 0 the change is already at the start and τ is 0.
+    does not; when g(0) <= 0 the change is already at the start and τ is 0. τ_before is
+    the other end of the root finder's final bracket (g > 0 there; 0 or −1 with τ).
     """
     g0 = switching_pole_free(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo)
     if g0 <= 0.0:
-        return g0, 0.0
+        return g0, 0.0, 0.0
     lo = 0.0
     flo = g0
     hi = rem
@@ -436,7 +467,7 @@ def _bracket(x, y, th, rem, x1, y1, t1, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, p
         # The stages saw G but the end is still before it: look inside.
         for q in range(1, 4):
             tq = rem * q / 4.0
-            fq = _piece_fn(0, 0.0, tq, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo)
+            fq = _piece_fn(0, 0.0, tq, x, y, th, d1, k, i, m, qx, qy, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo)
             if fq < 0.0:
                 hi = tq
                 fhi = fq
@@ -444,38 +475,58 @@ def _bracket(x, y, th, rem, x1, y1, t1, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, p
             lo = tq
             flo = fq
     if fhi >= 0.0:
-        return g0, -1.0
-    return g0, _locate(0, 0.0, lo, flo, hi, fhi, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy,
-                       gk, gi, gm, gqx, gqy, prm, geo)
+        return g0, -1.0, -1.0
+    after, before = _locate2(0, 0.0, lo, flo, hi, fhi, x, y, th, d1, k, i, m, qx, qy, k, i, m, qx, qy,
+                             gk, gi, gm, gqx, gqy, prm, geo)
+    return g0, after, before
 
 
 @njit(error_model="numpy", _nrt=False)
-def _first_switch(x, y, th, rem, x1, y1, t1, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, sk, si, sm, sqx, sqy,
+def _first_switch(x, y, th, d1, rem, x1, y1, t1, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, sk, si, sm, sqx, sqy,
                   prm, geo):
     """The earliest of the changes to G (seen at the end) and S (seen at a stage), located:
     ``(τ, feature)`` as :func:`_bracket` (τ = 0: at the start; −1: none bracketed).
 
     The closest point leaving a vertex onto either of its segments is tried too.
     """
-    g0, tau = _bracket(x, y, th, rem, x1, y1, t1, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo)
+    g0, tau, tlo = _bracket(x, y, th, d1, rem, x1, y1, t1, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo)
     fk, fi, fm, fqx, fqy = gk, gi, gm, gqx, gqy
     if g0 > 0.0 and not same_feature(gk, gi, gm, gqx, gqy, (0.0, sqx, sqy, si, sm, sk)):
-        g0s, taus = _bracket(x, y, th, rem, x1, y1, t1, k, i, m, qx, qy, sk, si, sm, sqx, sqy, prm, geo)
+        g0s, taus, tlos = _bracket(x, y, th, d1, rem, x1, y1, t1, k, i, m, qx, qy, sk, si, sm, sqx, sqy, prm, geo)
         if g0s <= 0.0 or (taus >= 0.0 and (tau < 0.0 or taus < tau)):
             tau = 0.0 if g0s <= 0.0 else taus
+            tlo = 0.0 if g0s <= 0.0 else tlos
             fk, fi, fm, fqx, fqy = sk, si, sm, sqx, sqy
     if k == VERTEX and g0 > 0.0:
         # The closest point leaving a vertex onto one of its two segments is a tangential (C¹)
-        # switch that stages rarely see: try both segments' interiors.
+        # switch that stages rarely see: try both segments' interiors. Only a change before
+        # the one already located counts, so where one is (τ > 0) each segment is bracketed
+        # on [0, τ_before] (τ_before: the located root's final bracket's end before it): a
+        # segment whose switching function is still positive there changes, if at all,
+        # within that final bracket, at the located instant itself. (Bracketed on the whole
+        # piece, as before, the vertex's own margin, which ends all of its switching
+        # functions at once, made each segment locate the same root again: two root
+        # findings per vertex piece in the corner cycles of docs/flow.md.)
         j2, m2, has2 = adjacent_segment(i, m, qx, qy, geo)
+        zx, zy, zt = x1, y1, t1
+        zlen = rem
+        if tau > 0.0:
+            zlen = tlo
+            zx, zy, zt = _sub1(x, y, th, d1[0], d1[1], d1[2], tlo, k, i, m, qx, qy, prm, geo)
         for side in range(2 if has2 else 1):
             jj = i if side == 0 else j2
             mm = m if side == 0 else m2
-            g0v, tauv = _bracket(x, y, th, rem, x1, y1, t1, k, i, m, qx, qy, INTERIOR, jj, mm, 0.0, 0.0,
-                                 prm, geo)
+            if tau > 0.0 and switching_pole_free(k, i, m, qx, qy, INTERIOR, jj, mm, 0.0, 0.0, zx, zy, zt,
+                                                 prm, geo) > 0.0:
+                continue
+            g0v, tauv, tlov = _bracket(x, y, th, d1, zlen, zx, zy, zt, k, i, m, qx, qy, INTERIOR, jj, mm, 0.0, 0.0,
+                                       prm, geo)
             if g0v > 0.0 and tauv > 0.0 and (tau < 0.0 or tauv < tau):
                 tau = tauv
+                tlo = tlov
                 fk, fi, fm, fqx, fqy = INTERIOR, jj, mm, 0.0, 0.0
+                zlen = tlo
+                zx, zy, zt = _sub1(x, y, th, d1[0], d1[1], d1[2], tlo, k, i, m, qx, qy, prm, geo)
     # A change that no stage saw can still come first: ask the sensor at τ/2 and just
     # before τ, and locate any change seen there on [0, that point] (a few times over).
     moved = False
@@ -487,12 +538,21 @@ def _first_switch(x, y, th, rem, x1, y1, t1, k, i, m, qx, qy, gk, gi, gm, gqx, g
                 break  # the last pair left τ where it was: the next would probe the same points
             moved = False
         tp = 0.5 * tau if probe % 2 == 0 else tau * (1.0 - _PROBE_GAP)
-        xm, ym, tm = _sub(x, y, th, tp, k, i, m, qx, qy, prm, geo)
+        if probe % 2 == 1 and tp > tlo:
+            # "Just before τ" is no later than the located root's final bracket's end before
+            # it: inside that bracket (a piece shorter than ~1e-7, as in the corner cycles)
+            # the switching function's sign is rounding, and a probe there found the same
+            # root again, a few ulps earlier each time, for every pair of probes.
+            if tlo <= 0.0:
+                continue  # the whole piece lies within the final bracket
+            tp = tlo
+        xm, ym, tm = _sub1(x, y, th, d1[0], d1[1], d1[2], tp, k, i, m, qx, qy, prm, geo)
         hk, hi_, hm, hqx, hqy = sense_feature(xm, ym, tm, prm, geo)
         if not same_feature(k, i, m, qx, qy, (0.0, hqx, hqy, hi_, hm, hk)):
-            g0h, tauh = _bracket(x, y, th, tp, xm, ym, tm, k, i, m, qx, qy, hk, hi_, hm, hqx, hqy, prm, geo)
+            g0h, tauh, tloh = _bracket(x, y, th, d1, tp, xm, ym, tm, k, i, m, qx, qy, hk, hi_, hm, hqx, hqy, prm, geo)
             if g0h <= 0.0 or tauh >= 0.0:
                 tau_new = 0.0 if g0h <= 0.0 else tauh
+                tlo = 0.0 if g0h <= 0.0 else tloh
                 moved = moved or tau_new != tau
                 tau = tau_new
                 fk, fi, fm, fqx, fqy = hk, hi_, hm, hqx, hqy
@@ -509,11 +569,12 @@ def locate_switch(x, y, th, tau_max, prm, geo):
     bracketed), F the feature seen at the start and G the one the stages saw (ten numbers).
     """
     k, i, m, qx, qy = sense_feature(x, y, th, prm, geo)
-    x1, y1, t1, ok, gk, gi, gm, gqx, gqy, sk, si, sm, sqx, sqy = _trial(x, y, th, tau_max, k, i, m, qx, qy,
+    d1 = held_rhs(k, i, m, qx, qy, x, y, th, prm, geo)
+    x1, y1, t1, ok, gk, gi, gm, gqx, gqy, sk, si, sm, sqx, sqy = _trial(x, y, th, d1, tau_max, k, i, m, qx, qy,
                                                                          prm, geo)
     tau = -1.0
     if not ok:
-        tau, gk, gi, gm, gqx, gqy = _first_switch(x, y, th, tau_max, x1, y1, t1, k, i, m, qx, qy,
+        tau, gk, gi, gm, gqx, gqy = _first_switch(x, y, th, d1, tau_max, x1, y1, t1, k, i, m, qx, qy,
                                                   gk, gi, gm, gqx, gqy, sk, si, sm, sqx, sqy, prm, geo)
     return tau, k, i, m, qx, qy, gk, gi, gm, gqx, gqy
 
@@ -540,12 +601,15 @@ def _plain(x, y, th, tau, prm, geo):
 
 
 @njit(error_model="numpy", _nrt=False)
-def _after(x, y, th, tau, rem, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo):
-    """The feature seen just after a switch located at τ: the sensor's at z_F(τ), or, where
-    its slack still shows F there, a hair further along z_F (else G)."""
+def _after(x, y, th, d1, xt, yt, tt, tau, rem, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo):
+    """The feature seen just after a switch located at τ: the sensor's at z_F(τ) = (xt, yt, tt),
+    or, where its slack still shows F there, a hair further along z_F (else G)."""
     for nudge in (0.0, 1e-12, 1e-9, 1e-6):
-        t = min(tau + nudge * rem, rem)
-        x1, y1, t1 = _sub(x, y, th, t, k, i, m, qx, qy, prm, geo)
+        if nudge == 0.0:
+            x1, y1, t1 = xt, yt, tt
+        else:
+            t = min(tau + nudge * rem, rem)
+            x1, y1, t1 = _sub1(x, y, th, d1[0], d1[1], d1[2], t, k, i, m, qx, qy, prm, geo)
         nk, ni, nm, nqx, nqy = sense_feature(x1, y1, t1, prm, geo)
         if not same_feature(k, i, m, qx, qy, (0.0, nqx, nqy, ni, nm, nk)):
             return nk, ni, nm, nqx, nqy
@@ -574,6 +638,8 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
         rem = h - done
         pieces += 1
         tau = rem
+        # The held motion's field at the start: the first stage of every sub-step from here.
+        d1 = held_rhs(k, i, m, qx, qy, x, y, th, prm, geo)
         if stall >= _STALL:
             # A corner the switching functions cannot resolve (the robot on the line of a
             # segment through the vertex it slides on: an edge crossing's continuation is
@@ -588,18 +654,18 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
             stall = 0
         elif sg != 0:
             # --- sliding on "vertex q on an edge ray" -------------------------------------
-            piece = piece_length(x, y, th, rem, k, i, m, qx, qy, prm, geo)
+            piece = _cut(x, y, th, d1[2], rem, k, i, m, qx, qy, prm, geo)
             tau = piece
             x1, y1, t1, ok, hk, hi_, hm, hqx, hqy = _trial_slide(x, y, th, piece, qx, qy, i, fk, fi, fm, fqx, fqy,
                                                                  prm, geo)
             event = 0  # 1: the slide ends (λ leaves [0, 1]), 3: a nearer feature, 4: the far side changes
-            e0 = _piece_fn(2, sg, 0.0, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy, fk, fi, fm, fqx, fqy, prm, geo)
-            e1 = _piece_fn(2, sg, piece, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy, fk, fi, fm, fqx, fqy, prm, geo)
+            e0 = _piece_fn(2, sg, 0.0, x, y, th, d1, k, i, m, qx, qy, k, i, m, qx, qy, fk, fi, fm, fqx, fqy, prm, geo)
+            e1 = _piece_fn(2, sg, piece, x, y, th, d1, k, i, m, qx, qy, k, i, m, qx, qy, fk, fi, fm, fqx, fqy, prm, geo)
             if e0 <= 0.0 or pieces > _MAX_PIECES:
                 tau = 0.0
                 event = 1
             elif e1 <= 0.0:
-                tau = _locate(2, sg, 0.0, e0, piece, e1, x, y, th, k, i, m, qx, qy, k, i, m, qx, qy,
+                tau = _locate(2, sg, 0.0, e0, piece, e1, x, y, th, d1, k, i, m, qx, qy, k, i, m, qx, qy,
                               fk, fi, fm, fqx, fqy, prm, geo)
                 event = 1
             if not ok and (event == 0 or tau > 0.0):
@@ -614,9 +680,9 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                         mode = 5
                         near = False
                         arg = 1.0 if _line_side(hi_, hm, x, y, geo) > 0.0 else -1.0
-                g0 = _piece_fn(mode, arg, 0.0, x, y, th, k, i, m, qx, qy, fk, fi, fm, fqx, fqy,
+                g0 = _piece_fn(mode, arg, 0.0, x, y, th, d1, k, i, m, qx, qy, fk, fi, fm, fqx, fqy,
                                hk, hi_, hm, hqx, hqy, prm, geo)
-                g1 = _piece_fn(mode, arg, tau, x, y, th, k, i, m, qx, qy, fk, fi, fm, fqx, fqy,
+                g1 = _piece_fn(mode, arg, tau, x, y, th, d1, k, i, m, qx, qy, fk, fi, fm, fqx, fqy,
                                hk, hi_, hm, hqx, hqy, prm, geo)
                 if mode == 5 and same_feature(hk, hi_, hm, hqx, hqy, _side_report(x, y, qx, qy, i, prm, geo)):
                     # The far side sees H already at the piece's start: the robot crossed H's
@@ -629,12 +695,12 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                     tau = 0.0
                     event = 3 if near else 4
                 elif g1 < 0.0:
-                    tau = _locate(mode, arg, 0.0, g0, tau, g1, x, y, th, k, i, m, qx, qy, fk, fi, fm, fqx, fqy,
+                    tau = _locate(mode, arg, 0.0, g0, tau, g1, x, y, th, d1, k, i, m, qx, qy, fk, fi, fm, fqx, fqy,
                                   hk, hi_, hm, hqx, hqy, prm, geo)
                     event = 3 if near else 4
                 # else: H's function touches zero without crossing it: nothing switches.
             if tau < piece:
-                x1, y1, t1 = _sub(x, y, th, tau, k, i, m, qx, qy, prm, geo)
+                x1, y1, t1 = _sub1(x, y, th, d1[0], d1[1], d1[2], tau, k, i, m, qx, qy, prm, geo)
             nxt = (k, i, m, qx, qy)
             if event == 1:
                 # Leave to the side whose own field points away from the ray: the near
@@ -658,9 +724,9 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                 fk, fi, fm, fqx, fqy = hk, hi_, hm, hqx, hqy
                 located += 1
         else:
-            piece = piece_length(x, y, th, rem, k, i, m, qx, qy, prm, geo)
+            piece = _cut(x, y, th, d1[2], rem, k, i, m, qx, qy, prm, geo)
             tau = piece
-            x1, y1, t1, ok, gk, gi, gm, gqx, gqy, sk, si, sm, sqx, sqy = _trial(x, y, th, piece, k, i, m, qx, qy,
+            x1, y1, t1, ok, gk, gi, gm, gqx, gqy, sk, si, sm, sqx, sqy = _trial(x, y, th, d1, piece, k, i, m, qx, qy,
                                                                                  prm, geo)
             # The feature after the piece: unchanged when accepted as is.
             nxt = (k, i, m, qx, qy)
@@ -669,7 +735,7 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                     unlocated += 1
                     nxt = sense_feature(x1, y1, t1, prm, geo)
                 else:
-                    tau, gk, gi, gm, gqx, gqy = _first_switch(x, y, th, piece, x1, y1, t1, k, i, m, qx, qy,
+                    tau, gk, gi, gm, gqx, gqy = _first_switch(x, y, th, d1, piece, x1, y1, t1, k, i, m, qx, qy,
                                                               gk, gi, gm, gqx, gqy, sk, si, sm, sqx, sqy, prm, geo)
                     if tau < 0.0:
                         # No sign change: only a stage point (off the solution) saw G, or a
@@ -684,7 +750,7 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                             # the change is already here (the sensor's slack)
                             x1, y1, t1 = x, y, th
                         else:
-                            x1, y1, t1 = _sub(x, y, th, tau, k, i, m, qx, qy, prm, geo)
+                            x1, y1, t1 = _sub1(x, y, th, d1[0], d1[1], d1[2], tau, k, i, m, qx, qy, prm, geo)
                             located += 1
                         s_, side, sqx, sqy, b1, b2, b3, b4, b5 = _slide_test(
                             k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x1, y1, t1, prm, geo)
@@ -696,9 +762,9 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                         elif tau == 0.0:
                             nxt = (gk, gi, gm, gqx, gqy)
                         else:
-                            nxt = _after(x, y, th, tau, piece, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo)
+                            nxt = _after(x, y, th, d1, x1, y1, t1, tau, piece, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo)
         if lam > 0.0 and cnt < cap and tau > 0.0:
-            kk, d, tc, yc, tcr = _crossing(x, y, th, x1, tau, k, i, m, qx, qy, prm, geo, lam)
+            kk, d, tc, yc, tcr = _crossing(x, y, th, d1, x1, tau, k, i, m, qx, qy, prm, geo, lam)
             if d != 0:
                 buf_k[j, cnt] = int(kk)
                 buf_v[j, cnt, 0] = t0 + done + tc

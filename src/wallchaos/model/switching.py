@@ -31,7 +31,7 @@ import math
 
 from wallchaos._numba_cache import njit
 from wallchaos.model.laws import omega_kernel
-from wallchaos.model.rows import P_ALPHA, P_LAW, P_PHI, P_R, P_SET, P_V
+from wallchaos.model.rows import P_ALPHA, P_COSPHI, P_LAW, P_PHI, P_R, P_SET, P_SINPHI, P_V
 from wallchaos.model.sensor import EDGE_LEFT, EDGE_RIGHT, INTERIOR, NONE, VERTEX
 
 __all__ = ["adjacent_segment", "held_reading", "margin", "switching", "switching_pole_free", "held_rhs", "same_feature", "law_omega", "bearing_rate",
@@ -55,31 +55,28 @@ def _segment(i, m, geo):
 
 
 @njit(error_model="numpy", _nrt=False, inline="always")
-def _edge(kind, th, prm):
-    a = th + prm[P_PHI] if kind == EDGE_LEFT else th - prm[P_PHI]
-    return math.cos(a), math.sin(a)
+def _edge(kind, hx, hy, prm):
+    """The edge ray's direction for the heading (hx, hy) = (cos θ, sin θ): h rotated by ±Φ
+    as :func:`~wallchaos.model.sensor.sensor_kernel` rotates it (the same numbers, and no
+    trigonometry beyond the heading's own, which the callers share with the velocity)."""
+    c = prm[P_COSPHI]
+    s = prm[P_SINPHI]
+    if kind == EDGE_LEFT:
+        return hx * c - hy * s, hx * s + hy * c
+    return hx * c + hy * s, hy * c - hx * s
 
 
 @njit(error_model="numpy", _nrt=False, inline="always")
-def _inside(vx, vy, th, prm):
-    """|v| sin(Φ − angle(v, h)): the sensor's own sector test, without its slack."""
-    hx = math.cos(th)
-    hy = math.sin(th)
-    phi = prm[P_PHI]
-    return (vx * hx + vy * hy) * math.sin(phi) - abs(vx * hy - vy * hx) * math.cos(phi)
+def _inside(vx, vy, hx, hy, prm):
+    """|v| sin(Φ − angle(v, h)): the sensor's own sector test (its cos Φ and sin Φ), without its slack."""
+    return (vx * hx + vy * hy) * prm[P_SINPHI] - abs(vx * hy - vy * hx) * prm[P_COSPHI]
 
 
-@njit(error_model="numpy", _nrt=False)
-def held_reading(kind, i, m, qx, qy, x, y, th, prm, geo):
-    """The reading at (x, y, θ) if the feature stayed the one seen (its smooth continuation)."""
-    if kind == NONE:
-        return prm[P_R]
-    if kind == VERTEX or kind == SLIDE:
-        return math.hypot(qx - x, qy - y)
+@njit(error_model="numpy", _nrt=False, inline="always")
+def _edge_reading(kind, i, m, x, y, hx, hy, prm, geo):
+    """The held reading of an edge-ray crossing: along the ray to the segment's line."""
     ax, ay, dx, dy, _len2, length = _segment(i, m, geo)
-    if kind == INTERIOR:
-        return abs((x - ax) * dy - (y - ay) * dx) / length
-    ex, ey = _edge(kind, th, prm)
+    ex, ey = _edge(kind, hx, hy, prm)
     wx = ax - x
     wy = ay - y
     den = ex * dy - ey * dx
@@ -89,21 +86,36 @@ def held_reading(kind, i, m, qx, qy, x, y, th, prm, geo):
 
 
 @njit(error_model="numpy", _nrt=False)
+def held_reading(kind, i, m, qx, qy, x, y, th, prm, geo):
+    """The reading at (x, y, θ) if the feature stayed the one seen (its smooth continuation)."""
+    if kind == NONE:
+        return prm[P_R]
+    if kind == VERTEX or kind == SLIDE:
+        return math.hypot(qx - x, qy - y)
+    if kind == INTERIOR:
+        ax, ay, dx, dy, _len2, length = _segment(i, m, geo)
+        return abs((x - ax) * dy - (y - ay) * dx) / length
+    return _edge_reading(kind, i, m, x, y, math.cos(th), math.sin(th), prm, geo)
+
+
+@njit(error_model="numpy", _nrt=False)
 def margin(kind, i, m, qx, qy, x, y, th, prm, geo):
     """Positive while the feature is a valid candidate of the sensor, zero where it stops."""
     if kind == NONE:
         return math.inf
     full = prm[P_PHI] >= math.pi
     if kind == VERTEX:
-        return math.inf if full else _inside(qx - x, qy - y, th, prm)
+        return math.inf if full else _inside(qx - x, qy - y, math.cos(th), math.sin(th), prm)
     ax, ay, dx, dy, len2, length = _segment(i, m, geo)
     u = ((x - ax) * dx + (y - ay) * dy) / len2
     if kind == INTERIOR:
         mg = min(u, 1.0 - u) * length
         if not full:
-            mg = min(mg, _inside(ax + u * dx - x, ay + u * dy - y, th, prm))
+            mg = min(mg, _inside(ax + u * dx - x, ay + u * dy - y, math.cos(th), math.sin(th), prm))
         return mg
-    ex, ey = _edge(kind, th, prm)
+    hx = math.cos(th)
+    hy = math.sin(th)
+    ex, ey = _edge(kind, hx, hy, prm)
     wx = ax - x
     wy = ay - y
     den = ex * dy - ey * dx
@@ -112,7 +124,7 @@ def margin(kind, i, m, qx, qy, x, y, th, prm, geo):
     t = (wx * dy - wy * dx) / den
     ur = (wx * ey - wy * ex) / den
     uc = min(max(u, 0.0), 1.0)
-    hidden = -_inside(ax + uc * dx - x, ay + uc * dy - y, th, prm)
+    hidden = -_inside(ax + uc * dx - x, ay + uc * dy - y, hx, hy, prm)
     return min(min(ur, 1.0 - ur) * length, t, hidden)
 
 
@@ -133,7 +145,7 @@ def _held_scaled(kind, i, m, qx, qy, x, y, th, prm, geo):
     if kind != EDGE_LEFT and kind != EDGE_RIGHT:
         return held_reading(kind, i, m, qx, qy, x, y, th, prm, geo), 1.0
     ax, ay, dx, dy, _len2, length = _segment(i, m, geo)
-    ex, ey = _edge(kind, th, prm)
+    ex, ey = _edge(kind, math.cos(th), math.sin(th), prm)
     wx = ax - x
     wy = ay - y
     den = ex * dy - ey * dx
@@ -150,7 +162,9 @@ def _margin_pole_free(kind, i, m, qx, qy, x, y, th, prm, geo):
     if kind != EDGE_LEFT and kind != EDGE_RIGHT:
         return margin(kind, i, m, qx, qy, x, y, th, prm, geo)
     ax, ay, dx, dy, len2, length = _segment(i, m, geo)
-    ex, ey = _edge(kind, th, prm)
+    hx = math.cos(th)
+    hy = math.sin(th)
+    ex, ey = _edge(kind, hx, hy, prm)
     wx = ax - x
     wy = ay - y
     den = ex * dy - ey * dx
@@ -162,7 +176,7 @@ def _margin_pole_free(kind, i, m, qx, qy, x, y, th, prm, geo):
     t = (wx * dy - wy * dx) * sg / length
     u = ((x - ax) * dx + (y - ay) * dy) / len2
     uc = min(max(u, 0.0), 1.0)
-    hidden = -_inside(ax + uc * dx - x, ay + uc * dy - y, th, prm)
+    hidden = -_inside(ax + uc * dx - x, ay + uc * dy - y, hx, hy, prm)
     return min(min(nu, abs(den) - nu), t, hidden)
 
 
@@ -190,10 +204,15 @@ def switching_pole_free(k0, i0, m0, qx0, qy0, k1, i1, m1, qx1, qy1, x, y, th, pr
 def held_rhs(kind, i, m, qx, qy, x, y, th, prm, geo):
     """(dx/dt, dy/dt, dθ/dt) with the reading of the held feature."""
     v = prm[P_V]
+    hx = math.cos(th)
+    hy = math.sin(th)
     if kind == SLIDE:
-        return v * math.cos(th), v * math.sin(th), bearing_rate(qx, qy, x, y, th, prm)
-    s = held_reading(kind, i, m, qx, qy, x, y, th, prm, geo)
-    return v * math.cos(th), v * math.sin(th), law_omega(s, prm)
+        return v * hx, v * hy, bearing_rate(qx, qy, x, y, th, prm)
+    if kind == EDGE_LEFT or kind == EDGE_RIGHT:
+        s = _edge_reading(kind, i, m, x, y, hx, hy, prm, geo)  # the heading's cos and sin shared
+    else:
+        s = held_reading(kind, i, m, qx, qy, x, y, th, prm, geo)
+    return v * hx, v * hy, law_omega(s, prm)
 
 
 @njit(error_model="numpy", _nrt=False)
@@ -226,7 +245,7 @@ def feature_point(kind, i, m, qx, qy, x, y, th, prm, geo):
         u = ((x - ax) * dx + (y - ay) * dy) / len2
         return ax + u * dx, ay + u * dy
     t = held_reading(kind, i, m, qx, qy, x, y, th, prm, geo)
-    ex, ey = _edge(kind, th, prm)
+    ex, ey = _edge(kind, math.cos(th), math.sin(th), prm)
     return x + t * ex, y + t * ey
 
 
