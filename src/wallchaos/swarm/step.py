@@ -14,9 +14,10 @@ another in range follows the single-robot trajectory bit for bit.
 A robot's reading is MODEL.md's ``min(R, wall, discs)``. The discs are looked at first;
 their least distance ``s_disc`` (or R) then becomes the wall sensor's range handed to
 :func:`~wallchaos.model.dynamics.rhs_at` (the single robot's ``rhs_kernel`` with the range
-and the heading's cos and sin given), whose sensor returns ``min(s_disc, wall)`` and
-applies the control law to it. So the swarm drives the very
-right-hand side of one robot, and any law added there drives swarms too. On a tie the
+and the heading's cos and sin given; compiled here as ``_rhs_inline``, the same lines with
+the sensor inlined), whose sensor returns ``min(s_disc, wall)`` and applies the control
+law to it. So the swarm drives the very right-hand side of one robot, and any law added
+there (``omega_kernel``) drives swarms too. On a tie the
 disc is reported (the wall sensor replaces its range only by a strictly nearer point);
 between discs at one distance the one with the nearer centre, then the lower index, is
 reported: a rule that does not depend on the order robots are visited in.
@@ -47,8 +48,10 @@ from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import NO_CROSSING, crossing_point, section_cell
 from wallchaos.integrate.rk4 import call_update
 from wallchaos.model.discs import disc_kernel
-from wallchaos.model.dynamics import controlled_motion, rhs_at
-from wallchaos.model.rows import N_STATE, P_COSPHI, P_DT, P_PHI, P_R, P_SINPHI, S_THETA, S_X, S_Y
+from wallchaos.model.dynamics import controlled_motion
+from wallchaos.model.laws import omega_kernel
+from wallchaos.model.rows import (N_STATE, P_ALPHA, P_COSPHI, P_DT, P_LAW, P_PHI, P_R, P_SET, P_SINPHI, P_V,
+                                  S_THETA, S_X, S_Y)
 from wallchaos.model.sensor import NONE, sensor_kernel
 from wallchaos.swarm.cells import GRID_SIZE, build_cells
 from wallchaos.swarm.sensing import record_readings, sensed_robot
@@ -63,6 +66,24 @@ _CULL = 1.0 + config.SWARM_CULL_SLACK
 _SCALE = config.SWARM_REPULSION_SCALE
 _SPLIT = config.SWARM_CELL_SPLIT
 _PARALLEL_MIN = config.SWARM_PARALLEL_MIN
+
+#: The wall sensor compiled into the passes: ``sensor_kernel``'s own source, inlined by numba.
+#: Called, it receives the wall's eight arrays on the stack (about sixty words pushed, four
+#: times a robot-step); inlined, they stay in registers across the robots of a block (1.10x
+#: the robot-steps per second at N = 10^4 on one core). Same source, same operations in the
+#: same order (no fast-math), so the same bits: tests/swarm pins N = 1 to the single robot.
+_wall_sensor = njit(_nrt=False, inline="always")(sensor_kernel.py_func)
+
+
+@njit(_nrt=False, inline="always")
+def _rhs_inline(x, y, c, sn, R, prm, geo, ds):
+    """:func:`~wallchaos.model.dynamics.rhs_at` line for line, with the wall sensor inlined (``_wall_sensor``)."""
+    rep = _wall_sensor(x, y, c, sn, prm[P_COSPHI], prm[P_SINPHI], prm[P_PHI] >= math.pi, R, geo)
+    v = prm[P_V]
+    ds[S_X] = v * c
+    ds[S_Y] = v * sn
+    ds[S_THETA] = omega_kernel(int(prm[P_LAW]), rep[0] - prm[P_SET], prm[P_ALPHA])
+    return rep
 
 
 @njit(_nrt=False, inline="always")
@@ -89,7 +110,7 @@ def _eval_robot(i, pos, ids, rho, items, prm, geo, g, cell_of, cstart, stiff, ou
     of the cells (a robot farther at the step's start cannot come within range of the
     robot during the step, which is why one list serves the four stages); a robot with
     more than ``_NBR`` of them (count −1) scans the cells at every stage.
-    ``ctl`` None: the built-in numbered law (:func:`rhs_at`, compiled as before
+    ``ctl`` None: the built-in numbered law (``_rhs_inline``, compiled as before
     controllers existed). Otherwise ``ctl`` = (law, update) of a controller, ``rd`` the
     robots' readings rows, ``t`` the stage's time; with ``upd`` (stage 0 of a step after
     the first) the controller's update for the previous step is called first, with the
@@ -124,39 +145,56 @@ def _eval_robot(i, pos, ids, rho, items, prm, geo, g, cell_of, cstart, stiff, ou
     ov = 0
     fx = 0
     fy = 0
-    c = cell_of[i]
-    ix = c // ny
-    iy = c - ix * ny
     inv_L = 1.0 / L if L > 0.0 else 0.0
-    # Cells are at least C / _SPLIT wide: visit _SPLIT columns and rows either side (mod nx
-    # on a ring), or every column of a ring too short for that (none is visited twice).
-    # Cells are numbered column by column, so a column's rows are one run of ``items``.
-    if L > 0.0 and nx < 2 * _SPLIT + 1:
-        jx = 0
-        x_count = nx
-    elif L > 0.0:
-        jx = ix - _SPLIT
-        if jx < 0:
-            jx += nx
-        x_count = 2 * _SPLIT + 1
-    else:
-        jx = max(ix - _SPLIT, 0)
-        x_count = min(ix + _SPLIT, nx - 1) - jx + 1
-    y_lo = max(iy - _SPLIT, 0)
-    y_end = min(iy + _SPLIT, ny - 1) + 1
     # The list needs each stage within v·Δt of the step's start: the built-in law, no repulsion.
     # Brute force (one cell, an infinite search radius) looks at every pair at every stage.
     listing = nbr.shape[0] > 0 and ctl is None and stiff == 0.0 and g[7] < math.inf
-    from_list = listing and stage > 0 and nbn[i] >= 0
+    nb = nbn[i] if listing and stage > 0 else -1  # read once: another thread may rewrite it alike
+    from_list = nb >= 0
     if from_list:
+        # Stages 1–3 walk the list from the robot that gave the previous stage's reading
+        # (it usually gives this one), so the farther ones fail the cull below without
+        # their disc being evaluated. The least reading and the tie rule do not depend
+        # on the order candidates are looked at, so neither does the result.
+        jx = 0
         x_count = 1
+        y_lo = 0
+        y_end = 0
+        cnt = nb & _COUNT_MASK
+        rot = nb >> _FIRST_SHIFT
+    else:
+        c = cell_of[i]
+        ix = c // ny
+        iy = c - ix * ny
+        # Cells are at least C / _SPLIT wide: visit _SPLIT columns and rows either side (mod nx
+        # on a ring), or every column of a ring too short for that (none is visited twice).
+        # Cells are numbered column by column, so a column's rows are one run of ``items``.
+        if L > 0.0 and nx < 2 * _SPLIT + 1:
+            jx = 0
+            x_count = nx
+        elif L > 0.0:
+            jx = ix - _SPLIT
+            if jx < 0:
+                jx += nx
+            x_count = 2 * _SPLIT + 1
+        else:
+            jx = max(ix - _SPLIT, 0)
+            x_count = min(ix + _SPLIT, nx - 1) - jx + 1
+        y_lo = max(iy - _SPLIT, 0)
+        y_end = min(iy + _SPLIT, ny - 1) + 1
+        cnt = 0
+        rot = 0
     m = 0
+    bq = 0
     r2 = (g[7] * _SPLIT) ** 2 * _LIST_SLACK
     for _ in range(x_count):
         base = jx * ny
         lo = 0 if from_list else cstart[base + y_lo]
-        hi = nbn[i] if from_list else cstart[base + y_end]
-        for qq in range(lo, hi):
+        hi = cnt if from_list else cstart[base + y_end]
+        for u in range(lo, hi):
+            qq = u + rot  # rot = 0 off the list: qq = u
+            if qq >= hi:
+                qq -= hi
             j = nbr[i, qq] if from_list else items[qq]
             if j == i:
                 continue
@@ -167,6 +205,7 @@ def _eval_robot(i, pos, ids, rho, items, prm, geo, g, cell_of, cstart, stiff, ou
                 wx -= L * math.floor(wx * inv_L + 0.5)
             wy = pos[j, S_Y] - y
             d2 = wx * wx + wy * wy
+            at = m  # j's place in the list, if it is listed now
             if listing and stage == 0 and d2 <= r2:
                 if m < _NBR:
                     nbr[i, m] = j
@@ -195,15 +234,22 @@ def _eval_robot(i, pos, ids, rho, items, prm, geo, g, cell_of, cstart, stiff, ou
                     bj = oj
                     bk = k
                     bd2 = d2
+                    bq = qq if from_list else at
         jx += 1
         if jx == nx:
             jx = 0
     if listing and stage == 0:
-        nbn[i] = m if m <= _NBR else -1
+        if bj < 0 or bq >= m:
+            bq = 0
+        nbn[i] = m | (bq << _FIRST_SHIFT) if m <= _NBR else -1
+    elif from_list and stage < 3 and bj >= 0:
+        # Where the next stage starts. Under domains two threads may evaluate this robot
+        # (the halo), at different stages: either value is a place in the same list.
+        nbn[i] = cnt | (bq << _FIRST_SHIFT)
     ds = out_k[stage, i]
     if ctl is None:
         # The discs' reading becomes the wall sensor's range: s = min(best, wall).
-        rep = rhs_at(x, y, hx, hy, best, p, geo, ds)
+        rep = _rhs_inline(x, y, hx, hy, best, p, geo, ds)
     else:
         s = pos[i]
         if abs(x) < math.inf and abs(y) < math.inf and abs(hx) <= 1.0:
@@ -246,6 +292,9 @@ def _max_shift(a, b):
 _NBR = 24
 #: The list takes every robot within the search radius, with room for the rounding of d².
 _LIST_SLACK = 1.0 + 1e-9
+#: ``nbn`` packs a listed robot's count (low bits) and the place stages 1–3 start from.
+_FIRST_SHIFT = 8
+_COUNT_MASK = (1 << _FIRST_SHIFT) - 1
 
 
 #: Robots per block of a parallel pass: each block is one call of a compiled function
@@ -426,26 +475,41 @@ def sense_serial(X, prm, rho, geo, L, C, max_cells, g, cell_of, cstart, items, s
 
 @njit(_nrt=False)
 def _sort(X, prm, rho, ids, Xt, Pt, Rt, It, Ct, L, C, max_cells, g, cell_of, cstart, items):
-    """Build the cell list on X and move every robot to its slot in the cell order, into Xt, Pt, Rt, It.
+    """Build the cell list on X and move every robot to its slot in the cell order, in place.
 
-    Afterwards slot q of the new arrays is the q-th robot of the order: ``items`` is the
-    identity and ``cell_of`` follows the slots.
+    Afterwards slot q of X, prm, rho and ids holds the q-th robot of the order: ``items``
+    is the identity and ``cell_of`` follows the slots; ``It`` gets the ids before the move
+    (the order a backup taken in the previous step is in). The robots were in the previous
+    step's cell order and barely moved, and the counting sort is stable, so only the few
+    that changed cell (and those they passed) change slot: just those rows are gathered
+    into Xt, Pt, Rt, Ct and put back, instead of moving every row at every step.
     """
     build_cells(X, L, C, max_cells, g, cell_of, cstart, items)
+    n = X.shape[0]
     w = X.shape[1]
     pw = prm.shape[1]
-    for q in range(X.shape[0]):
+    for q in range(n):
+        It[q] = ids[q]
+    for q in range(n):
         j = items[q]
-        for c in range(w):
-            Xt[q, c] = X[j, c]
-        for c in range(pw):
-            Pt[q, c] = prm[j, c]
-        Rt[q] = rho[j]
-        It[q] = ids[j]
-        Ct[q] = cell_of[j]
-    for q in range(X.shape[0]):
-        items[q] = q
-        cell_of[q] = Ct[q]
+        if j != q:
+            for c in range(w):
+                Xt[q, c] = X[j, c]
+            for c in range(pw):
+                Pt[q, c] = prm[j, c]
+            Rt[q] = rho[j]
+            Ct[q] = cell_of[j]
+    for q in range(n):
+        j = items[q]
+        if j != q:
+            for c in range(w):
+                X[q, c] = Xt[q, c]
+            for c in range(pw):
+                prm[q, c] = Pt[q, c]
+            rho[q] = Rt[q]
+            ids[q] = It[j]
+            cell_of[q] = Ct[q]
+            items[q] = q
 
 
 @njit(_nrt=False)
@@ -553,10 +617,6 @@ def run_chunk(X, n0, n_steps, every, prm, rho, geo, L, C, reach, max_cells, lam,
     while done < n_steps:
         step = n0 + done
         _sort(Xs, Ps, Rs, ids, Xt, Pt, Rt, It, Ct, L, C, max_cells, g, cell_of, cstart, items)
-        Xs, Xt = Xt, Xs
-        Ps, Pt = Pt, Ps
-        Rs, Rt = Rt, Rs
-        ids, It = It, ids  # It: the previous order, whose slots the backup in P2 is in
         record = step % every == 0
         upd = step > n0 or (first_update and step > 0)
         t0 = step * dt
@@ -632,10 +692,6 @@ def run_chunk(X, n0, n_steps, every, prm, rho, geo, L, C, reach, max_cells, lam,
     if ctl is not None and not stopped and done > 0 and not first_update:
         # Each robot's update at the state reached, where the next chunk would have called it.
         _sort(Xs, Ps, Rs, ids, Xt, Pt, Rt, It, Ct, L, C, max_cells, g, cell_of, cstart, items)
-        Xs, Xt = Xt, Xs
-        Ps, Pt = Pt, Ps
-        Rs, Rt = Rt, Rs
-        ids, It = It, ids
         t0 = (n0 + done) * dt
         if serial:
             bad = _stage_block(0, n, 0, Xs, P1, 0.0, Xs, ids, Ps, Rs, geo, g, cell_of, cstart, items, stiff, Ks,
