@@ -29,8 +29,9 @@ of order; the stage displacements are then checked against the cell list's skin 
 list rebuilt wider in the rare step that needs it.
 
 Memory order. Within :func:`run_chunk` the robots are stored in the cell list's order,
-re-sorted at every step (a stable counting sort, then one pass that moves each robot's
-state, parameters and radius to its slot): a pass then walks every array it touches in
+re-sorted at every step (a stable counting sort, then the robots whose slot changed, few
+since robots barely move in a step, have their state, parameters and radius moved in
+place, :func:`_sort`): a pass then walks every array it touches in
 memory order, and a robot's candidates are its neighbours in memory. Each slot keeps its
 robot's index (``ids``), which the tie rule, the records and the crossings use, so the
 numbers are those of any other order; the caller's arrays stay in robot order.
