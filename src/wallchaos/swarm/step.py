@@ -73,7 +73,8 @@ _PARALLEL_MIN = config.SWARM_PARALLEL_MIN
 #: times a robot-step); inlined, they stay in registers across the robots of a block (1.10x
 #: the robot-steps per second at N = 10^4 on one core). Same source, same operations in the
 #: same order (no fast-math), so the same bits: tests/swarm pins N = 1 to the single robot.
-_wall_sensor = njit(_nrt=False, inline="always")(sensor_kernel.py_func)
+# (getattr: under NUMBA_DISABLE_JIT sensor_kernel is the plain function itself.)
+_wall_sensor = njit(_nrt=False, inline="always")(getattr(sensor_kernel, "py_func", sensor_kernel))
 
 
 @njit(_nrt=False, inline="always")
