@@ -47,7 +47,8 @@ serves every process (a kernel specialised on a particular compiled function wou
 recompiled by every process); they call them through :func:`call_law` and
 :func:`invoke_update`. Why pointers: numba passes a 1-D array to a C function as seven machine
 words, so four rows were 28 words per call, four calls a step; a pointer is one word, and
-the user controller's cost over the built-in law halved (docs/controllers.md, "Cost").
+the user controller's cost over the built-in law fell from 1.13–1.19× to about 1.10× on
+the square (docs/controllers.md, "Cost").
 The wrapper is cached on disk under a stamp of the user's function (its bytecode, and
 its file's path, size and modification time), so editing the file recompiles it.
 
