@@ -285,6 +285,11 @@ SWARM_CELL_SPLIT = 2
 #: robots costs less than starting four parallel regions and waiting at their barriers.
 SWARM_PARALLEL_MIN = 512
 
+#: Robots per domain of a swarm step (swarm/step.py ``_cut``), on any number of threads:
+#: few enough that a domain's rows stay in a core's L2 cache through the step's four
+#: stages. 0 cuts a step only per thread.
+SWARM_TILE = 256
+
 #: An edge ray that misses a disc by at most this much relative to the distance along the
 #: ray (|h| <= ρ + SWARM_RAY_SLACK·b) touches it: a point disc lying on an edge ray in exact
 #: arithmetic is then seen whatever the rounding, as ANGLE_SLACK does for wall points.

@@ -181,17 +181,20 @@ def test_domains_give_the_bits_of_one_thread_and_brute_force(case, monkeypatch):
     # wallchaos.swarm is also the public function, so the module is taken by its full name.
     run_module = importlib.import_module("wallchaos.swarm.run")
     setup = _domain_case(case)
-    one = run_setup(setup, parallel=False)
+    monkeypatch.setattr(run_module, "_tile", lambda: 0)
+    one = run_setup(setup, parallel=False)  # one thread, no tiles: the four passes
     brute = run_setup(setup, cell_list=False)
     assert (one["seen"].values >= 0).mean() > 0.05
     for k in VARS:
         assert np.array_equal(one[k].values, brute[k].values), k
     # More domains than threads too: the cut, not the thread count, is what could go wrong.
-    for domains in (2, 3, 7):
+    # Tiles of 64 robots: about nine domains, on one thread and on two.
+    for domains, tile in ((2, 0), (3, 0), (7, 0), (1, 64), (2, 64)):
         monkeypatch.setattr(run_module, "_domains", lambda d=domains: d)
-        got = run_setup(setup)
+        monkeypatch.setattr(run_module, "_tile", lambda w=tile: w)
+        got = run_setup(setup, parallel=domains > 1)
         for k in VARS + ("crossing_robot", "crossing_t", "crossing_y"):
-            assert np.array_equal(one[k].values, got[k].values), (domains, k)
+            assert np.array_equal(one[k].values, got[k].values), (domains, tile, k)
 
 
 def test_threads_restored():

@@ -255,8 +255,13 @@ def _threads(parallel: bool):
 
 
 def _domains() -> int:
-    """How many domains a parallel step is cut into: one per thread numba runs now."""
+    """The fewest domains a parallel step is cut into: one per thread numba runs now."""
     return numba.get_num_threads()
+
+
+def _tile() -> int:
+    """Robots per domain of a step (``config.SWARM_TILE``; 0: domains only per thread)."""
+    return config.SWARM_TILE
 
 
 def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: bool = False,
@@ -319,7 +324,7 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
                                        max_cells, lam, setup.repulsion, g, cell_of, cstart, items, K, P1, P2,
                                        rep_s, rep_seen, rep_kind, rep_seg, rep_ov, rec_f, rec_i,
                                        cross_n, cross_k, cross_v, cross_d, ctl, rd, rec_m, status,
-                                       domains=_domains())
+                                       domains=_domains(), tile=_tile())
                 if rows:  # the grid states from step on (a stopped run's last one may be past its last step)
                     first = -(-step // every) * every
                     emit(first + every * np.arange(rows), rec_f[:rows], rec_i[:rows], rec_m[:rows])

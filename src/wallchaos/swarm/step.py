@@ -4,10 +4,12 @@ One step: build the cell list on the step's starting positions (search radius
 ``R_max + ρ_max + 2·v_max·Δt``, so the same list serves all four stages: no stage
 position is farther than v·Δt from its start), then four parallel passes over the robots,
 one per stage, each reading only that stage's positions of all robots (so no robot moves
-"first"); the last pass also combines the stages, finds section crossings and records. On
-more than one thread the built-in laws without repulsion run the step instead as one
-parallel region of domains (:func:`_domain`), each evaluating the halo of stage positions
-it reads itself, so a step has one barrier instead of four. Per robot the arithmetic is that of
+"first"); the last pass also combines the stages, finds section crossings and records. The
+built-in laws without repulsion run the step instead as one parallel region of domains
+(:func:`_domain`, stretches of the ring of about ``config.SWARM_TILE`` robots, at least one
+per thread), each evaluating the halo of stage positions it reads itself: a step has one
+barrier instead of four, and each domain's rows stay in cache through its four stages
+instead of being read from memory once per stage. Per robot the arithmetic is that of
 :func:`wallchaos.integrate.rk4.rk4_step`, in the same order, so a robot that never has
 another in range follows the single-robot trajectory bit for bit.
 
@@ -89,6 +91,12 @@ def _rhs_inline(x, y, c, sn, R, prm, geo, ds):
 
 
 @njit(_nrt=False, inline="always")
+def _floor(v):
+    """floor(v) as a float: the same value as ``math.floor``, without its round trip through an integer."""
+    return np.floor(v)
+
+
+@njit(_nrt=False, inline="always")
 def _fixed(v):
     return int(math.floor(v * _SCALE + 0.5))
 
@@ -153,17 +161,41 @@ def _eval_robot(i, pos, ids, rho, items, prm, geo, g, cell_of, cstart, stiff, ou
     listing = nbr.shape[0] > 0 and ctl is None and stiff == 0.0 and g[7] < math.inf
     nb = nbn[i] if listing and stage > 0 else -1  # read once: another thread may rewrite it alike
     from_list = nb >= 0
+    m = 0
+    bq = 0
+    cnt = 0
     if from_list:
-        # Stages 1–3 walk the list from the robot that gave the previous stage's reading
-        # (it usually gives this one), so the farther ones fail the cull below without
-        # their disc being evaluated. The least reading and the tie rule do not depend
-        # on the order candidates are looked at, so neither does the result.
-        jx = 0
-        x_count = 1
-        y_lo = 0
-        y_end = 0
+        # Stages 1–3 of a listed robot: only the cull, the disc and the tie rule (no overlap
+        # count, no repulsion, no listing happen there), in a loop of its own, which keeps
+        # its few values in registers. The list is walked from the robot that gave the
+        # previous stage's reading (it usually gives this one), so the farther ones fail the
+        # cull without their disc being evaluated. The least reading and the tie rule do not
+        # depend on the order candidates are looked at, so neither does the result.
         cnt = nb & _COUNT_MASK
         rot = nb >> _FIRST_SHIFT
+        for u in range(cnt):
+            qq = u + rot
+            if qq >= cnt:
+                qq -= cnt
+            j = nbr[i, qq]
+            wx = pos[j, S_X] - x
+            if L > 0.0:
+                wx -= L * _floor(wx * inv_L + 0.5)
+            wy = pos[j, S_Y] - y
+            d2 = wx * wx + wy * wy
+            rj = rho[j]
+            lim = best + rj
+            if d2 > lim * lim * _CULL:
+                continue
+            tt, k = disc_kernel(wx, wy, hx, hy, lx, ly, rx, ry, cphi, sphi, full, R, rj)
+            if tt <= best:
+                oj = ids[j]
+                if tt < best or (bj >= 0 and (d2 < bd2 or (d2 == bd2 and oj < bj))):
+                    best = tt
+                    bj = oj
+                    bk = k
+                    bd2 = d2
+                    bq = qq
     else:
         c = cell_of[i]
         ix = c // ny
@@ -184,62 +216,53 @@ def _eval_robot(i, pos, ids, rho, items, prm, geo, g, cell_of, cstart, stiff, ou
             x_count = min(ix + _SPLIT, nx - 1) - jx + 1
         y_lo = max(iy - _SPLIT, 0)
         y_end = min(iy + _SPLIT, ny - 1) + 1
-        cnt = 0
-        rot = 0
-    m = 0
-    bq = 0
-    r2 = (g[7] * _SPLIT) ** 2 * _LIST_SLACK
-    for _ in range(x_count):
-        base = jx * ny
-        lo = 0 if from_list else cstart[base + y_lo]
-        hi = cnt if from_list else cstart[base + y_end]
-        for u in range(lo, hi):
-            qq = u + rot  # rot = 0 off the list: qq = u
-            if qq >= hi:
-                qq -= hi
-            j = nbr[i, qq] if from_list else items[qq]
-            if j == i:
-                continue
-            wx = pos[j, S_X] - x
-            if L > 0.0:
-                # Nearest image, in [−L/2, L/2) (a multiplication by 1/L can only move
-                # the choice at |wx| ≈ L/2, far out of range: L > 2(R + ρ)).
-                wx -= L * math.floor(wx * inv_L + 0.5)
-            wy = pos[j, S_Y] - y
-            d2 = wx * wx + wy * wy
-            at = m  # j's place in the list, if it is listed now
-            if listing and stage == 0 and d2 <= r2:
-                if m < _NBR:
-                    nbr[i, m] = j
-                m += 1
-            rj = rho[j]
-            if count or stiff > 0.0:
-                sr = rho_i + rj
-                if d2 < sr * sr:
-                    ov += 1
-                    if stiff > 0.0 and d2 > 0.0:
-                        d = math.sqrt(d2)
-                        f = stiff * (sr - d) / d
-                        fx -= _fixed(f * wx)
-                        fy -= _fixed(f * wy)
-            lim = best + rj
-            if d2 > lim * lim * _CULL:
-                continue  # every point of j's disc is farther than the best so far
-            tt, k = disc_kernel(wx, wy, hx, hy, lx, ly, rx, ry, cphi, sphi, full, R, rj)
-            # Ties (two discs one distance away, typically 0 from inside both) go to the
-            # nearer centre, then the lower index: an order-free rule, and one that a
-            # permutation of the robots only changes in exact coincidences.
-            if tt <= best:
-                oj = ids[j]
-                if tt < best or (bj >= 0 and (d2 < bd2 or (d2 == bd2 and oj < bj))):
-                    best = tt
-                    bj = oj
-                    bk = k
-                    bd2 = d2
-                    bq = qq if from_list else at
-        jx += 1
-        if jx == nx:
-            jx = 0
+        r2 = (g[7] * _SPLIT) ** 2 * _LIST_SLACK
+        for _ in range(x_count):
+            base = jx * ny
+            for u in range(cstart[base + y_lo], cstart[base + y_end]):
+                j = items[u]
+                if j == i:
+                    continue
+                wx = pos[j, S_X] - x
+                if L > 0.0:
+                    # Nearest image, in [−L/2, L/2) (a multiplication by 1/L can only move
+                    # the choice at |wx| ≈ L/2, far out of range: L > 2(R + ρ)).
+                    wx -= L * _floor(wx * inv_L + 0.5)
+                wy = pos[j, S_Y] - y
+                d2 = wx * wx + wy * wy
+                at = m  # j's place in the list, if it is listed now
+                if listing and stage == 0 and d2 <= r2:
+                    if m < _NBR:
+                        nbr[i, m] = j
+                    m += 1
+                rj = rho[j]
+                if count or stiff > 0.0:
+                    sr = rho_i + rj
+                    if d2 < sr * sr:
+                        ov += 1
+                        if stiff > 0.0 and d2 > 0.0:
+                            d = math.sqrt(d2)
+                            f = stiff * (sr - d) / d
+                            fx -= _fixed(f * wx)
+                            fy -= _fixed(f * wy)
+                lim = best + rj
+                if d2 > lim * lim * _CULL:
+                    continue  # every point of j's disc is farther than the best so far
+                tt, k = disc_kernel(wx, wy, hx, hy, lx, ly, rx, ry, cphi, sphi, full, R, rj)
+                # Ties (two discs one distance away, typically 0 from inside both) go to the
+                # nearer centre, then the lower index: an order-free rule, and one that a
+                # permutation of the robots only changes in exact coincidences.
+                if tt <= best:
+                    oj = ids[j]
+                    if tt < best or (bj >= 0 and (d2 < bd2 or (d2 == bd2 and oj < bj))):
+                        best = tt
+                        bj = oj
+                        bk = k
+                        bd2 = d2
+                        bq = at
+            jx += 1
+            if jx == nx:
+                jx = 0
     if listing and stage == 0:
         if bj < 0 or bq >= m:
             bq = 0
@@ -400,6 +423,27 @@ _LAYERS = 3
 _DOMAIN_MIN = 2 * _LAYERS * _SPLIT
 
 
+@njit(_nrt=False, inline="always")
+def _cut(n, nx, threads, tile):
+    """How many domains a step of n robots on nx cell columns is cut into; 0: run the passes.
+
+    At least one per thread (each thread takes a contiguous run of them, so neighbouring
+    domains share a thread and its caches), and about n / ``tile`` when ``tile`` > 0, even
+    on one thread: few enough robots that a domain's rows stay in a core's L2 cache through
+    its four stages, so a step reads each robot's rows from memory about once instead of
+    once per stage (the halos cost a few per cent more robot evaluations). At most
+    nx / _DOMAIN_MIN, so that no domain's halos meet round a ring. Fewer than two, or fewer
+    than the threads, and the passes run instead.
+    """
+    d = threads
+    if tile > 0:
+        d = max(d, n // tile)
+    d = min(d, nx // _DOMAIN_MIN)
+    if d < 2 or d < threads:
+        return 0
+    return d
+
+
 @njit(_nrt=False)
 def _domain(d, D, Xs, S1, S2, S3, Xn, bak, ids, prm, rho, geo, g, cell_of, cstart, items, K,
             rep_s, rep_seen, rep_kind, rep_seg, rep_ov, step, record, row, lam, rec_f, rec_i,
@@ -547,7 +591,7 @@ def _undo(X, bak, bak_ids, ids, out, cross_n, cstep, step, status):
 def run_chunk(X, n0, n_steps, every, prm, rho, geo, L, C, reach, max_cells, lam, stiff,
               g, cell_of, cstart, items, K, P1, P2, rep_s, rep_seen, rep_kind, rep_seg, rep_ov,
               rec_f, rec_i, cross_n, cross_k, cross_v, cross_d, ctl=None, rd=None, rec_m=None, status=None,
-              first_update=False, domains=1):
+              first_update=False, domains=1, tile=0):
     """Advance the swarm X (N state rows: x, y, θ unwrapped, then any controller memory) from step n0 by up to n_steps steps.
 
     Records every state n with n % every == 0 before stepping from it: rows of ``rec_f``
@@ -567,9 +611,9 @@ def run_chunk(X, n0, n_steps, every, prm, rho, geo, L, C, reach, max_cells, lam,
     0 steps done and X unchanged.
 
     ``domains`` (the caller's thread count; a compiled function that asked numba for it
-    could not be cached): with more than one, a step of the built-in law without
-    repulsion runs as that many :func:`_domain` tasks in one parallel region, instead of
-    one parallel pass per stage with a barrier after each.
+    could not be cached) and ``tile`` (robots per domain, 0: none): a step of the built-in
+    law without repulsion runs as :func:`_cut`'s number of :func:`_domain` tasks in one
+    parallel region, instead of one parallel pass per stage with a barrier after each.
 
     A state that becomes non-finite (after a step, or after a controller's update) stops the
     run at the last state before it, for every robot: X is put back there, the crossings of
@@ -610,7 +654,6 @@ def run_chunk(X, n0, n_steps, every, prm, rho, geo, L, C, reach, max_cells, lam,
         cross_n[i] = 0
     S3 = np.empty((n, w))
     Xn = np.empty((n, w))
-    D = domains
     stopped = False
     bad = 0
     # A stage may move a robot farther than v·Δt under repulsion, or under a controller
@@ -623,9 +666,11 @@ def run_chunk(X, n0, n_steps, every, prm, rho, geo, L, C, reach, max_cells, lam,
         upd = step > n0 or (first_update and step > 0)
         t0 = step * dt
         th = t0 + h2
-        if (ctl is None and stiff == 0.0 and not serial and D > 1 and g[7] < math.inf
-                and int(g[2]) >= D * _DOMAIN_MIN):
-            # The built-in law without repulsion: one parallel region per step (domains).
+        D = 0
+        if ctl is None and stiff == 0.0 and not serial and g[7] < math.inf:
+            D = _cut(n, int(g[2]), domains, tile)
+        if D > 0:
+            # The built-in law without repulsion: the step as D domains in one parallel region.
             full = 0
             for d in prange(D):
                 full += _domain(d, D, Xs, P1, P2, S3, Xn, Xt, ids, Ps, Rs, geo, g, cell_of, cstart, items, Ks,
