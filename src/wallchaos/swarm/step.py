@@ -427,18 +427,21 @@ _DOMAIN_MIN = 2 * _LAYERS * _SPLIT
 def _cut(n, nx, threads, tile):
     """How many domains a step of n robots on nx cell columns is cut into; 0: run the passes.
 
-    At least one per thread (each thread takes a contiguous run of them, so neighbouring
-    domains share a thread and its caches), and about n / ``tile`` when ``tile`` > 0, even
-    on one thread: few enough robots that a domain's rows stay in a core's L2 cache through
-    its four stages, so a step reads each robot's rows from memory about once instead of
-    once per stage (the halos cost a few per cent more robot evaluations). At most
-    nx / _DOMAIN_MIN, so that no domain's halos meet round a ring. Fewer than two, or fewer
-    than the threads, and the passes run instead.
+    About n / ``tile`` when ``tile`` > 0, even on one thread: few enough robots that a
+    domain's rows stay in a core's L2 cache through its four stages, so a step reads each
+    robot's rows from memory about once instead of once per stage (the halos cost a few per
+    cent more robot evaluations). A multiple of the threads, each taking a contiguous run of
+    as many domains (3 domains on 2 threads would leave one thread idle a third of the
+    step). At most nx / _DOMAIN_MIN, so that no domain's halos meet round a ring. Fewer
+    than two, or fewer than the threads, and the passes run instead.
     """
     d = threads
     if tile > 0:
         d = max(d, n // tile)
-    d = min(d, nx // _DOMAIN_MIN)
+    d = -(-d // threads) * threads
+    cap = nx // _DOMAIN_MIN
+    if d > cap:
+        d = cap - cap % threads
     if d < 2 or d < threads:
         return 0
     return d
