@@ -94,7 +94,7 @@ def _one_core(threads: int):
 def _serve() -> int:
     """Worker: warm the kernels, then answer requests, one line each.
 
-    ``N STEPS THREADS CELLS LOOPS STATE``: wall and CPU seconds of LOOPS runs of STEPS steps
+    ``N STEPS THREADS CELLS STATE``: wall and CPU seconds of one run of STEPS steps
     from STATE (an .npz file of ``_settle``, or ``-`` for the placement).
     ``SETTLE N STEPS FILE``: run N robots STEPS steps from the placement on every thread and
     save the final state to FILE (answers its wall seconds).
@@ -128,13 +128,12 @@ def _serve() -> int:
             np.savez(words[3], x=ds["x"].values[-1], y=ds["y"].values[-1], theta=ds["theta_unwrapped"].values[-1])
             print(time.perf_counter() - t, flush=True)
             continue
-        n, steps, threads, cells, loops = (int(w) for w in words[:5])
+        n, steps, threads, cells = (int(w) for w in words[:4])
         numba.set_num_threads(threads)
-        setup = _setup(n, steps, state=_state(words[5]))
+        setup = _setup(n, steps, state=_state(words[4]))
         with _one_core(threads):
             t, c = time.perf_counter(), time.process_time()
-            for _ in range(loops):
-                run_setup(setup, cell_list=bool(cells))
+            run_setup(setup, cell_list=bool(cells))
             print(time.perf_counter() - t, time.process_time() - c, flush=True)
     return 0
 
@@ -164,15 +163,14 @@ def _load() -> float:
     return os.getloadavg()[0]
 
 
-def _measure(workers: dict, n: int, steps: int, loops: int, state: str, threads: int, cells: bool,
-             repeats: int) -> dict:
+def _measure(workers: dict, n: int, steps: int, state: str, threads: int, cells: bool, repeats: int) -> dict:
     """name -> (robot-steps/s of wall clock, per CPU-second), medians of interleaved repeats."""
     times = {name: [] for name in workers}
     names = list(workers)
     for rep in range(repeats):
         for name in (names if rep % 2 == 0 else names[::-1]):
-            times[name].append(workers[name].ask(f"{n} {steps} {threads} {int(cells)} {loops} {state}"))
-    done = n * steps * loops
+            times[name].append(workers[name].ask(f"{n} {steps} {threads} {int(cells)} {state}"))
+    done = n * steps
     return {name: (done / statistics.median(w for w, _ in t), done / statistics.median(c for _, c in t))
             for name, t in times.items()}
 
@@ -216,7 +214,6 @@ def main(argv=None) -> int:
             # At least the window, and robot-steps / N (a short run of a small swarm would time
             # run_setup's fixed cost); settled, a step costs about the same at any time.
             steps = max(a.window, int(a.robot_steps / n))
-            loops = 1
             b_steps = max(2, min(steps, int(min(a.robot_steps, 3e9 / n) / n)))  # brute force costs N² per step
             state = "-"
             if a.settle > 0:
@@ -224,15 +221,15 @@ def main(argv=None) -> int:
                 took = workers["new"].ask(f"SETTLE {n} {round(a.settle / DT)} {state}")[0]
                 print(f"{n:>7} settled for t = {a.settle:g} ({round(a.settle / DT)} steps) in {took:.1f} s", flush=True)
             for threads in sorted({1, cores}):
-                cells = _measure(workers, n, steps, loops, state, threads, True, a.repeats)
+                cells = _measure(workers, n, steps, state, threads, True, a.repeats)
                 brute = None
                 if n <= a.brute_max:
                     reps = 1 if n >= 10000 else a.repeats
-                    brute = _measure({"new": workers["new"]}, n, b_steps, 1, state, threads, False, reps)["new"]
+                    brute = _measure({"new": workers["new"]}, n, b_steps, state, threads, False, reps)["new"]
                 new = cells["new"]
                 line = f"{n:>7} {threads:>7} {_fmt(new)} {_fmt(brute)} "
                 line += f"{new[0] / brute[0]:11.1f}" if brute else " " * 11
-                row = {"n": n, "threads": threads, "steps": steps, "loops": loops, "cells": new, "brute": brute}
+                row = {"n": n, "threads": threads, "steps": steps, "cells": new, "brute": brute}
                 if a.baseline:
                     base = cells["baseline"]
                     row.update(baseline=base, ratio=new[1] / base[1], ratio_wall=new[0] / base[0])

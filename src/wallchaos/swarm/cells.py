@@ -21,9 +21,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from wallchaos._numba_cache import njit
 
-__all__ = ["build_cells", "cell_index", "GRID_SIZE"]
+__all__ = ["build_cells", "cell_index", "nearest_image", "GRID_SIZE"]
 
 #: Layout of the grid description array g: x_lo, cell width, nx, y_lo, cell height, ny,
 #: ring length (0 off a ring), search radius.
@@ -43,6 +45,20 @@ def cell_index(x, y, g):
     ix = min(max(int(xr / g[1]), 0), nx - 1)
     iy = min(max(int((y - g[3]) / g[4]), 0), ny - 1)
     return ix, iy
+
+
+@njit(_nrt=False, inline="always")
+def nearest_image(pos, j, x, y, L, inv_L):
+    """Robot j's centre relative to (x, y), the nearest image in x on a ring of length L > 0.
+
+    In [−L/2, L/2): a multiplication by 1/L can only move the choice at |wx| ≈ L/2, far out
+    of range (L > 2(R + ρ)). ``np.floor`` keeps the float: ``math.floor`` is int-valued in
+    numba, and the round trip through an integer cost every candidate two conversions.
+    """
+    wx = pos[j, 0] - x
+    if L > 0.0:
+        wx -= L * np.floor(wx * inv_L + 0.5)
+    return wx, pos[j, 1] - y
 
 
 @njit(_nrt=False)

@@ -41,8 +41,9 @@ from wallchaos.model.sensor import NONE, sensor_kernel
 from wallchaos.model.sensors import (SENSOR_WORK, T_COSPHI, T_DELAY, T_DROP, T_FULL, T_MCOS, T_MSIN, T_NOISE,
                                      T_R, T_SINPHI, W_CUR, W_DROP, W_EFF, W_NOISE, W_RING, imperfect,
                                      normal_kernel, uniform_kernel)
+from wallchaos.swarm.cells import nearest_image
 
-__all__ = ["sensed_ctl", "sensed_robot", "record_readings", "SENSED_WIDTH"]
+__all__ = ["sensed_ctl", "sensed_robot", "record_readings", "disc_wins", "SENSED_WIDTH"]
 
 #: Length of the ``ctl`` tuple of this path (the one-sensor controller path's has 2).
 SENSED_WIDTH = 7
@@ -131,11 +132,14 @@ def _window(i, g, cell_of):
 
 
 @njit(_nrt=False, inline="always")
-def _rel(i, j, pos, x, y, L, inv_L):
-    wx = pos[j, S_X] - x
-    if L > 0.0:
-        wx -= L * math.floor(wx * inv_L + 0.5)  # the nearest image, as the one-sensor walk takes it
-    return wx, pos[j, S_Y] - y
+def disc_wins(tt, d2, oj, best, bj, bd2):
+    """Whether robot oj's disc, at tt <= best and centre distance² d2, replaces the best so far (bj, bd2).
+
+    Ties (two discs one distance away, typically 0 from inside both) go to the nearer
+    centre, then the lower index: an order-free rule, and one that a permutation of the
+    robots only changes in exact coincidences. A disc never replaces R itself (bj < 0).
+    """
+    return tt < best or (bj >= 0 and (d2 < bd2 or (d2 == bd2 and oj < bj)))
 
 
 @njit(_nrt=False, inline="always")
@@ -156,7 +160,7 @@ def _contacts(i, pos, rho, items, g, cell_of, cstart, x, y, stiff):
             j = items[qq]
             if j == i:
                 continue
-            wx, wy = _rel(i, j, pos, x, y, L, inv_L)
+            wx, wy = nearest_image(pos, j, x, y, L, inv_L)
             d2 = wx * wx + wy * wy
             sr = rho_i + rho[j]
             if d2 < sr * sr:
@@ -194,16 +198,16 @@ def _discs(i, pos, ids, rho, items, g, cell_of, cstart, x, y, hx, hy, cphi, sphi
             j = items[qq]
             if j == i:
                 continue
-            wx, wy = _rel(i, j, pos, x, y, L, inv_L)
+            wx, wy = nearest_image(pos, j, x, y, L, inv_L)
             d2 = wx * wx + wy * wy
             rj = rho[j]
             lim = best + rj
             if d2 > lim * lim * _CULL:
                 continue  # every point of j's disc is farther than the best so far
             tt, k = disc_kernel(wx, wy, hx, hy, lx, ly, rx, ry, cphi, sphi, full, R, rj)
-            if tt <= best:  # the one-sensor tie rule: the nearer centre, then the lower index
+            if tt <= best:
                 oj = ids[j]
-                if tt < best or (bj >= 0 and (d2 < bd2 or (d2 == bd2 and oj < bj))):
+                if disc_wins(tt, d2, oj, best, bj, bd2):
                     best = tt
                     bj = oj
                     bk = k

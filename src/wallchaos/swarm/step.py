@@ -56,8 +56,8 @@ from wallchaos.model.laws import omega_kernel
 from wallchaos.model.rows import (N_STATE, P_ALPHA, P_COSPHI, P_DT, P_LAW, P_PHI, P_R, P_SET, P_SINPHI, P_V,
                                   S_THETA, S_X, S_Y)
 from wallchaos.model.sensor import NONE, sensor_kernel
-from wallchaos.swarm.cells import GRID_SIZE, build_cells
-from wallchaos.swarm.sensing import record_readings, sensed_robot
+from wallchaos.swarm.cells import GRID_SIZE, build_cells, nearest_image
+from wallchaos.swarm.sensing import disc_wins, record_readings, sensed_robot
 
 __all__ = ["SEEN_NONE", "SEEN_WALL", "run_chunk", "sense_all", "sense_serial", "step_scratch"]
 
@@ -88,12 +88,6 @@ def _rhs_inline(x, y, c, sn, R, prm, geo, ds):
     ds[S_Y] = v * sn
     ds[S_THETA] = omega_kernel(int(prm[P_LAW]), rep[0] - prm[P_SET], prm[P_ALPHA])
     return rep
-
-
-@njit(_nrt=False, inline="always")
-def _floor(v):
-    """floor(v) as a float: the same value as ``math.floor``, without its round trip through an integer."""
-    return np.floor(v)
 
 
 @njit(_nrt=False, inline="always")
@@ -178,10 +172,7 @@ def _eval_robot(i, pos, ids, rho, items, prm, geo, g, cell_of, cstart, stiff, ou
             if qq >= cnt:
                 qq -= cnt
             j = nbr[i, qq]
-            wx = pos[j, S_X] - x
-            if L > 0.0:
-                wx -= L * _floor(wx * inv_L + 0.5)
-            wy = pos[j, S_Y] - y
+            wx, wy = nearest_image(pos, j, x, y, L, inv_L)
             d2 = wx * wx + wy * wy
             rj = rho[j]
             lim = best + rj
@@ -190,7 +181,7 @@ def _eval_robot(i, pos, ids, rho, items, prm, geo, g, cell_of, cstart, stiff, ou
             tt, k = disc_kernel(wx, wy, hx, hy, lx, ly, rx, ry, cphi, sphi, full, R, rj)
             if tt <= best:
                 oj = ids[j]
-                if tt < best or (bj >= 0 and (d2 < bd2 or (d2 == bd2 and oj < bj))):
+                if disc_wins(tt, d2, oj, best, bj, bd2):
                     best = tt
                     bj = oj
                     bk = k
@@ -223,12 +214,7 @@ def _eval_robot(i, pos, ids, rho, items, prm, geo, g, cell_of, cstart, stiff, ou
                 j = items[u]
                 if j == i:
                     continue
-                wx = pos[j, S_X] - x
-                if L > 0.0:
-                    # Nearest image, in [−L/2, L/2) (a multiplication by 1/L can only move
-                    # the choice at |wx| ≈ L/2, far out of range: L > 2(R + ρ)).
-                    wx -= L * _floor(wx * inv_L + 0.5)
-                wy = pos[j, S_Y] - y
+                wx, wy = nearest_image(pos, j, x, y, L, inv_L)
                 d2 = wx * wx + wy * wy
                 at = m  # j's place in the list, if it is listed now
                 if listing and stage == 0 and d2 <= r2:
@@ -249,12 +235,9 @@ def _eval_robot(i, pos, ids, rho, items, prm, geo, g, cell_of, cstart, stiff, ou
                 if d2 > lim * lim * _CULL:
                     continue  # every point of j's disc is farther than the best so far
                 tt, k = disc_kernel(wx, wy, hx, hy, lx, ly, rx, ry, cphi, sphi, full, R, rj)
-                # Ties (two discs one distance away, typically 0 from inside both) go to the
-                # nearer centre, then the lower index: an order-free rule, and one that a
-                # permutation of the robots only changes in exact coincidences.
-                if tt <= best:
+                if tt <= best:  # the tie rule: disc_wins
                     oj = ids[j]
-                    if tt < best or (bj >= 0 and (d2 < bd2 or (d2 == bd2 and oj < bj))):
+                    if disc_wins(tt, d2, oj, best, bj, bd2):
                         best = tt
                         bj = oj
                         bk = k
