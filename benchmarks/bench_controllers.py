@@ -5,16 +5,18 @@
 Three worker processes time the same batch (8 runs, Φ = π/8 … π, ``parallel=False``):
 one imports SRC_DIR (a ``src`` folder of main before the controllers work) and runs the
 built-in linear law; one imports this checkout and runs, on request, the built-in linear
-law, a user controller of the same arithmetic (``p[P_ALPHA] * (r[0] - p[P_SET])``), and a
-three-sensor controller with three exact sensors (one along the heading, two mounted at
-±0.6 rad), beside the user controller reading one.
+law, a user controller of the same arithmetic (``p[P_ALPHA] * (r[0] - p[P_SET])``), the
+same controller specialised (``Controller.specialised()``: kernels compiled around the law
+instead of calling it through a pointer), and a three-sensor controller with three exact
+sensors (one along the heading, two mounted at ±0.6 rad), beside the user controller
+reading one.
 Requests alternate between the workers repeat by repeat, so a change of load hits all
 alike; every figure is the median of ``--repeats``, each repeat timed by the worker
 thread's CPU time (a worker waiting for a core does not count). It prints each case's steps per
 second and the three ratios the controllers issue asks for:
 
 - built-in linear, this build / the baseline build (aim ≥ 0.97);
-- user controller / built-in linear, as a cost (aim ≤ 1.10);
+- user controller / built-in linear, as a cost (aim ≤ 1.10), shared kernel and specialised;
 - three sensors / one sensor, as a cost (aim ≤ 3.3);
 
 each also as the median of the ratios repeat by repeat ("paired"), which a drift of the
@@ -65,6 +67,7 @@ def _serve(walls: list[str]) -> int:
         user = load_controller(f"{path}:same_as_linear")
         three = load_controller(f"{path}:three")
         cases["user"] = {"law": user}
+        cases["spec"] = {"law": user.specialised()}
         cases["three"] = {"law": three, "sensors": [Sensor(), Sensor(mount=0.6), Sensor(mount=-0.6)]}
     except ImportError:
         pass  # the baseline build has no controllers
@@ -121,7 +124,7 @@ def main(argv=None) -> int:
         ctl_file.write_text(CONTROLLERS)
         new = _Worker(str(SRC), walls, ctl_file)
         old = _Worker(a.baseline, walls, ctl_file) if a.baseline else None
-        plan = [("new", "builtin"), ("new", "user"), ("new", "three")]
+        plan = [("new", "builtin"), ("new", "user"), ("new", "spec"), ("new", "three")]
         if old is not None:
             plan.insert(1, ("old", "builtin"))
         times = {(w, c, wall): [] for wall in walls for w, c in plan}
@@ -154,6 +157,8 @@ def main(argv=None) -> int:
                   f" (paired {paired(('old', 'builtin'), ('new', 'builtin')):.3f})  (aim >= 0.97)")
         print(f"  user controller cost / built-in: {med[('new', 'user')] / med[('new', 'builtin')]:.3f}"
               f" (paired {paired(('new', 'user'), ('new', 'builtin')):.3f})  (aim <= 1.10)")
+        print(f"  specialised user controller cost / built-in: {med[('new', 'spec')] / med[('new', 'builtin')]:.3f}"
+              f" (paired {paired(('new', 'spec'), ('new', 'builtin')):.3f})  (aim <= 1.10)")
         print(f"  three sensors cost / one sensor: {med[('new', 'three')] / med[('new', 'user')]:.3f}"
               f" (paired {paired(('new', 'three'), ('new', 'user')):.3f})  (aim <= 3.3)")
     return 0

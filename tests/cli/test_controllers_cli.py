@@ -36,8 +36,20 @@ def test_bad_controllers_exit_2_naming_the_problem(tmp_path, capsys):
              (["--controller", f"{EXAMPLES}:pi_law", "--law-param", "ki"], "NAME=VALUE"),
              (["--controller", f"{EXAMPLES}:nan_at_start"], "omega = nan"),
              (["--sensor", "delay=-1"], "sensor delay"),
-             (["--controller", f"{EXAMPLES}:linear_copy", "--law", "saturated"], "not both")]
+             (["--controller", f"{EXAMPLES}:linear_copy", "--law", "saturated"], "not both"),
+             (["--specialise"], "give --controller")]
     for extra, message in cases:
         assert main(base + extra) == 2, extra
         assert message in capsys.readouterr().err, extra
     assert not out.exists()
+
+
+def test_simulate_specialised_is_the_same_run(tmp_path):
+    a, b = tmp_path / "a.nc", tmp_path / "b.nc"
+    base = ["simulate", "--wall", "square", "--phi", "19/64pi", "--steps", "3000", "--controller",
+            f"{EXAMPLES}:linear_copy"]
+    assert main(base + ["--out", str(a)]) == 0
+    assert main(base + ["--specialise", "--out", str(b)]) == 0
+    with xr.open_dataset(a) as da, xr.open_dataset(b) as db:
+        for v in ("x", "y", "theta_unwrapped", "s"):
+            assert np.array_equal(da[v].values, db[v].values), v

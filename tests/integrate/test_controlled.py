@@ -44,6 +44,25 @@ def test_user_linear_law_is_the_built_in_bit_for_bit(wall):
     assert np.isnan(B["stopped_at"].values).all()
 
 
+@pytest.mark.parametrize("wall", ["square", "sine"])
+def test_a_specialised_controller_gives_the_same_numbers(wall):
+    # Kernels compiled around the law (Controller.specialised) against the shared kernel that
+    # calls it through a pointer: the same arithmetic, so the same bits; with continuous memory too.
+    phis = math.pi * np.arange(1, 9) / 8
+    for name in ("linear_copy", "pi_law"):
+        c = ctl(name)
+        s = c.specialised()
+        assert s.specialise and not c.specialise and type(s.kernel_law).__name__ == "LawToken"
+        a = wc.simulate(wall, phi=19 / 64 * math.pi, steps=2000, law=c)
+        b = wc.simulate(wall, phi=19 / 64 * math.pi, steps=2000, law=s)
+        for v in a.data_vars:
+            np.testing.assert_array_equal(a[v].values, b[v].values, err_msg=f"{name} {v}")
+    A = wc.batch_section(wall, phi=phis, y0=-2.0, steps=3000, law=ctl("linear_copy"))
+    B = wc.batch_section(wall, phi=phis, y0=-2.0, steps=3000, law=ctl("linear_copy").specialised())
+    for v in SECTION:
+        np.testing.assert_array_equal(A[v].values, B[v].values, err_msg=v)
+
+
 def test_exact_undelayed_sensors_are_the_plain_sensor_bit_for_bit():
     # σ = 0, dropout 0, quantum 0, τ = 0 on the first sensor, extra sensors present: the
     # controller path (the built-in law's compiled twin) must reproduce the numbered path.

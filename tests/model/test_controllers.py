@@ -144,3 +144,81 @@ def test_the_compiled_wrapper_is_cached_and_an_edited_file_is_recompiled(tmp_pat
     assert run() == [1, 1.75]  # loaded from the disk cache
     write(2.5, 1_700_000_100)
     assert run() == [0, 2.75]  # the edit is compiled, not the stale wrapper
+
+
+def test_specialised_is_a_flag_that_pickles_and_is_checked(user_file):
+    c = load_controller(f"{user_file}:scaled")
+    s = c.specialised()
+    assert s.specialise and not c.specialise and s.params == c.params and s != c
+    assert s.specialised(False) == c
+    assert pickle.loads(pickle.dumps(s)).specialise
+    assert load_controller(f"{user_file}:scaled", specialise=True) == s
+    with pytest.raises(ParameterError, match="specialise = 1; allowed: True or False"):
+        load_controller(f"{user_file}:scaled", specialise=1)
+    with pytest.raises(ParameterError, match="specialise = 'yes'"):
+        controller(lambda t, s, r, p, ds: 0.0, specialise="yes")
+    # Through the token the law is called directly, with the same result as through the pointer.
+    p = np.zeros(c.param_width)
+    p[P_ALPHA], p[P_SET], p[P_CTL] = 0.5, 1.0, 2.0
+    ds1, ds2 = np.zeros(5), np.zeros(5)
+    st = np.array([0.0, 0.0, 0.0, 7.0, 3.0])
+    assert _call(s.kernel_law, 0.0, st, np.array([1.5]), p, ds1) == _call(c.law, 0.0, st, np.array([1.5]), p, ds2)
+    assert ds1[4] == ds2[4] == -7.0
+
+
+def test_token_types_are_one_per_stamp_and_pickle():
+    from wallchaos.model.controllers import LawTokenType
+
+    a, b = LawTokenType("0" * 64), LawTokenType("1" * 64)
+    assert a == LawTokenType("0" * 64) and a != b and hash(a) == hash(LawTokenType("0" * 64))
+    assert pickle.loads(pickle.dumps(a)) == a  # numba's cache index stores the signature pickled
+
+
+def test_a_specialised_kernel_is_cached_per_law_and_an_edit_is_recompiled(tmp_path):
+    # A kernel taking a specialised law is filed in numba's disk cache under the law's stamp:
+    # a second process loads it, and an edit of the law's file is a new type, compiled afresh.
+    import json
+    import os
+    import subprocess
+    import sys
+
+    path = tmp_path / "edited.py"
+    kernel = tmp_path / "kern.py"
+    kernel.write_text(textwrap.dedent("""
+        from numba import njit
+        from wallchaos.model.controllers import call_law
+
+        @njit(cache=True)
+        def k(law, s, r, p, ds):
+            return call_law(law, 0.0, s, r, p, ds)
+    """))
+    code = textwrap.dedent(f"""
+        import json, sys, numpy as np
+        sys.path.insert(0, {str(tmp_path)!r})
+        from kern import k
+        from wallchaos.model.controllers import load_controller
+        from wallchaos.model.rows import N_PARAM, N_STATE
+        c = load_controller({str(path)!r} + ":k", specialise=True)
+        w = k(c.kernel_law, np.zeros(N_STATE), np.array([0.25]), np.zeros(N_PARAM), np.zeros(N_STATE))
+        print(json.dumps([sum(k.stats.cache_hits.values()), w]))
+    """)
+
+    def write(value, stamp):
+        path.write_text(textwrap.dedent(f"""
+            from wallchaos.model.controllers import controller
+
+            @controller
+            def k(t, s, r, p, ds):
+                return {value} + r[0]
+        """))
+        os.utime(path, (stamp, stamp))
+
+    def run():
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+        return json.loads(out.stdout.strip().splitlines()[-1])
+
+    write(1.5, 1_700_000_000)
+    assert run() == [0, 1.75]
+    assert run() == [1, 1.75]  # loaded from the disk cache
+    write(2.5, 1_700_000_100)
+    assert run() == [0, 2.75]  # the edited law is compiled, not the stale kernel

@@ -6,6 +6,7 @@ import argparse
 
 from wallchaos.integrate.rk4 import METHODS
 from wallchaos.model.brain import get_brain
+from wallchaos.model.controllers import load_controller
 from wallchaos.model.laws import LAWS
 from wallchaos.model.params import DEFAULTS, T_MAX, ParameterError, check_positive, check_range, check_steps
 from wallchaos.model.walls import BUILTIN_WALLS, KINDS, get_wall
@@ -66,6 +67,9 @@ def add_robot_options(p: argparse.ArgumentParser, *, phi: bool = True, method: b
                         "(instead of --law)")
     g.add_argument("--law-param", action="append", default=[], metavar="NAME=VALUE",
                    help="a parameter of the controller (repeat for several)")
+    g.add_argument("--specialise", action="store_true",
+                   help="compile the kernels around --controller's law (faster runs; one compile per law, "
+                        "cached on disk)")
     g.add_argument("--sensor", action="append", default=[], metavar="KEY=VALUE,...",
                    help="a sensor, e.g. mount=0.3,phi=0.5pi,R=4,noise=0.01,dropout=0.1,quantum=0.05,delay=3 "
                         "(repeat for several; default MODEL.md's one exact sensor)")
@@ -100,6 +104,10 @@ def law_from_args(a):
     if a.controller is not None and a.law != "linear":
         raise ParameterError(f"give --law or --controller, not both (got --law {a.law} --controller {a.controller})")
     law = a.controller if a.controller is not None else a.law
+    if getattr(a, "specialise", False):
+        if a.controller is None:
+            raise ParameterError("--specialise compiles kernels around a --controller's law: give --controller")
+        law = load_controller(a.controller, specialise=True)
     params = {}
     for item in a.law_param:
         name, eq, value = item.partition("=")

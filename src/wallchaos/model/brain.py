@@ -168,7 +168,7 @@ class Brain:
         if self.controller is None:
             return None
         c = self.controller
-        return (c.law, c.update, sensor_table(self.sensors), np.uint64(self.seed))
+        return (c.kernel_law, c.update, sensor_table(self.sensors), np.uint64(self.seed))
 
     @property
     def ring(self) -> int:

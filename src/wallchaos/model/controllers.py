@@ -66,20 +66,21 @@ import inspect
 import math
 import os
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numba
 import numpy as np
 from numba import carray, types
-from numba.extending import intrinsic, register_jitable
+from numba.extending import (NativeValue, intrinsic, models, overload, register_jitable, register_model,
+                             typeof_impl, unbox)
 
 from wallchaos._numba_cache import njit
 from wallchaos.model.params import ParameterError
 from wallchaos.model.rows import N_PARAM, N_STATE, S_X
 
 __all__ = ["Controller", "controller", "load_controller", "call_law", "invoke_update", "LAW_SIGNATURE",
-           "UPDATE_SIGNATURE", "S_MEM", "P_CTL", "D_SPEED"]
+           "UPDATE_SIGNATURE", "S_MEM", "P_CTL", "D_SPEED", "LawToken"]
 
 _ROW = types.float64[::1]
 _PTR = types.CPointer(types.float64)
@@ -111,10 +112,73 @@ def _row_data(typingctx, a):
     return _PTR(a), codegen
 
 
-@njit(_nrt=False, inline="always")
+class LawToken:
+    """A specialised controller's law as the kernels take it: a compile-time handle, not a pointer.
+
+    Its numba type (:class:`LawTokenType`) carries the law's stamp, so a kernel called with
+    it is compiled with the user's body in place of the indirect call, and numba's disk
+    cache files that compilation under the stamp: a second process loads it, and an edited
+    law (a new stamp) is a new type, compiled afresh. The kernel finds the law by its stamp
+    in :data:`_SPECIALISED`, which holds every token made in this process.
+    """
+
+    __slots__ = ("stamp", "fn")
+
+    def __init__(self, stamp: str, fn):
+        self.stamp = stamp
+        self.fn = fn
+        _SPECIALISED[stamp] = fn
+
+    def __repr__(self):
+        return f"LawToken({self.stamp[:12]}…)"
+
+
+#: stamp → the user's law compiled as a numba function (what a specialised kernel calls).
+_SPECIALISED: dict[str, object] = {}
+
+
+class LawTokenType(types.Type):
+    """The numba type of a :class:`LawToken`: one type per stamp (its name holds the stamp)."""
+
+    def __init__(self, stamp: str):
+        self.stamp = stamp
+        super().__init__(name=f"ControllerLaw({stamp})")
+
+
+@typeof_impl.register(LawToken)
+def _typeof_token(val, c):
+    return LawTokenType(val.stamp)
+
+
+# No data: the type alone says which law, so a token passes as a null pointer.
+register_model(LawTokenType)(models.OpaqueModel)
+
+
+@unbox(LawTokenType)
+def _unbox_token(typ, obj, c):
+    return NativeValue(c.context.get_constant_null(typ))
+
+
 def call_law(law, t, s, r, p, ds):
-    """``law(t, s, r, p, ds)`` for a compiled controller law: the kernels' one way to call it."""
+    """``law(t, s, r, p, ds)`` for a compiled controller law: the kernels' one way to call it.
+
+    ``law`` is the C function of :data:`LAW_SIGNATURE` (one compiled kernel serves every
+    controller) or, for a specialised controller, its :class:`LawToken` (the kernel is
+    compiled around that law). Compiled, the overload below chooses by type; this body
+    runs under NUMBA_DISABLE_JIT only.
+    """
+    if isinstance(law, LawToken):
+        return law.fn(t, s, r, p, ds)
     return law(t, _row_data(s), _row_data(r), _row_data(p), _row_data(ds), s.shape[0], r.shape[0], p.shape[0])
+
+
+@overload(call_law, inline="always")
+def _call_law(law, t, s, r, p, ds):
+    if isinstance(law, LawTokenType):
+        fn = _SPECIALISED[law.stamp]
+        return lambda law, t, s, r, p, ds: fn(t, s, r, p, ds)
+    return lambda law, t, s, r, p, ds: law(t, _row_data(s), _row_data(r), _row_data(p), _row_data(ds),
+                                           s.shape[0], r.shape[0], p.shape[0])
 
 
 @njit(_nrt=False, inline="always")
@@ -167,9 +231,16 @@ class Controller:
     sensors: int = 1
     formula: str = ""
     source: str = ""
+    specialise: bool = False
+    #: The user's law as written (Python), which a specialised kernel compiles in.
+    py_law: object = field(repr=False, default=None)
 
     def __post_init__(self):
         where = f"controller {self.name!r}" + (f" ({self.source})" if self.source else "")
+        if not isinstance(self.specialise, bool):
+            raise ParameterError(f"{where}: specialise = {self.specialise!r}; allowed: True or False")
+        if self.specialise and not hasattr(self.py_law, "__code__"):
+            raise ParameterError(f"{where}: specialise=True needs the law's Python function (use @controller)")
         if not isinstance(self.law, numba.core.ccallback.CFunc) or self.law._sig != LAW_SIGNATURE:
             raise ParameterError(f"{where}: law must be compiled to {LAW_SIGNATURE} (use @controller)")
         if self.update is not None and (not isinstance(self.update, numba.core.ccallback.CFunc)
@@ -191,13 +262,40 @@ class Controller:
 
     def _key(self):
         return (self.name, self.source, self.params, self.memory, self.discrete, self.memory_init,
-                self.discrete_init, self.sensors)
+                self.discrete_init, self.sensors, self.specialise)
 
     def __reduce__(self):
         # A compiled function does not pickle; its source does (Dask workers import it).
         if not self.source:
             raise TypeError(f"controller {self.name!r} has no source to be loaded from in another process")
-        return (load_controller, (self.source,))
+        return (_load, (self.source, self.specialise))
+
+    # --- what the kernels take ------------------------------------------------------
+    def specialised(self, on: bool = True) -> "Controller":
+        """This controller with every kernel compiled around its law (``on``), or not.
+
+        By default one compiled kernel serves every controller and calls the law through a
+        C function pointer. A specialised controller gets kernels of its own, with the law's
+        body compiled in: no call, and the compiler sees the law's arithmetic (about 4 %
+        less time on the square wall, docs/controllers.md "Cost"). The price is one compile
+        of each kernel it is run with (tens of seconds for ``batch_section``), cached on
+        disk under the law's stamp, so a second process, or a Dask worker, loads it. Worth
+        it for long runs and sweeps; not for a law that is being edited.
+        """
+        return replace(self, specialise=bool(on))
+
+    @property
+    def kernel_law(self):
+        """The law as kernels take it: the C function, or a :class:`LawToken` when specialised."""
+        if not self.specialise:
+            return self.law
+        token = self.__dict__.get("_token")
+        if token is None:
+            fn = self.py_law
+            # The same stamp as the C wrapper's cache: the body, its constants, its file's time.
+            token = LawToken(_stamp(fn), numba.njit(fn))
+            object.__setattr__(self, "_token", token)
+        return token
 
     # --- slots ----------------------------------------------------------------------
     @property
@@ -257,7 +355,7 @@ class Controller:
 
 def controller(law=None, *, params=None, memory=(), discrete=(), memory_init=None, discrete_init=None,
                sensors: int = 1, update=None, name: str | None = None, formula: str | None = None,
-               source: str | None = None):
+               source: str | None = None, specialise: bool = False):
     """Decorate ``law(t, s, r, p, ds) -> ω`` to make a :class:`Controller`.
 
     ``params`` maps each parameter name to its default (slots ``P_CTL + k`` in that order);
@@ -265,7 +363,8 @@ def controller(law=None, *, params=None, memory=(), discrete=(), memory_init=Non
     ``update(t, s, r, p)`` is the once-per-step update. ``source`` ("module:name" or
     "path/to/file.py:name") is how other processes load it; by default the law's own module
     and name, which is right for a controller defined at module level of an importable
-    module or of a file loaded by :func:`load_controller`.
+    module or of a file loaded by :func:`load_controller`. ``specialise=True`` compiles
+    kernels around this law (:meth:`Controller.specialised`).
 
     Compilation errors (a wrong signature, an unsupported operation) are reported as a
     :class:`ParameterError` naming the function and numba's reason.
@@ -273,7 +372,7 @@ def controller(law=None, *, params=None, memory=(), discrete=(), memory_init=Non
     if law is None:
         return lambda f: controller(f, params=params, memory=memory, discrete=discrete, memory_init=memory_init,
                                     discrete_init=discrete_init, sensors=sensors, update=update, name=name,
-                                    formula=formula, source=source)
+                                    formula=formula, source=source, specialise=specialise)
     fname = getattr(law, "__name__", repr(law))
     mod = sys.modules.get(getattr(law, "__module__", ""), None)
     where = f"controller {fname!r} in {getattr(mod, '__wallchaos_source__', getattr(law, '__module__', '?'))}"
@@ -289,7 +388,8 @@ def controller(law=None, *, params=None, memory=(), discrete=(), memory_init=Non
                       params=tuple((k, float(v)) for k, v in params.items()), memory=memory, discrete=discrete,
                       memory_init=_floats("memory", memory, memory_init, where),
                       discrete_init=_floats("memory", discrete, discrete_init, where),
-                      sensors=sensors, formula=" ".join(doc.split()), source=source)
+                      sensors=sensors, formula=" ".join(doc.split()), source=source, specialise=specialise,
+                      py_law=getattr(law, "py_func", law))
 
 
 def _stamp(fn) -> str:
@@ -363,8 +463,15 @@ def _split(spec: str) -> tuple[str, str]:
     return where, name
 
 
-def load_controller(spec: str) -> Controller:
+def _load(spec: str, specialise: bool) -> Controller:
+    # What a pickled controller becomes in another process (see Controller.__reduce__).
+    return load_controller(spec, specialise=specialise)
+
+
+def load_controller(spec: str, *, specialise: bool = False) -> Controller:
     """The :class:`Controller` named by ``"path/to/file.py:name"`` or ``"package.module:name"``.
+
+    ``specialise=True`` gives it kernels compiled around its law (:meth:`Controller.specialised`).
 
     A file is imported under a module name derived from its absolute path (so two files
     with the same name do not collide, and a Dask worker that loads the same path gets the
@@ -403,4 +510,6 @@ def load_controller(spec: str) -> Controller:
     if not isinstance(obj, Controller):
         raise ParameterError(f"controller {spec!r}: {name!r} in {where} is a {type(obj).__name__}, not a "
                              "controller (decorate it with @wallchaos.controller)")
-    return obj
+    if not isinstance(specialise, bool):
+        raise ParameterError(f"controller {spec!r}: specialise = {specialise!r}; allowed: True or False")
+    return obj.specialised(specialise) if specialise != obj.specialise else obj
