@@ -67,7 +67,8 @@ def _serve(walls: list[str]) -> int:
         user = load_controller(f"{path}:same_as_linear")
         three = load_controller(f"{path}:three")
         cases["user"] = {"law": user}
-        cases["spec"] = {"law": user.specialised()}
+        if hasattr(user, "specialised"):  # a build before specialised kernels runs the rest
+            cases["spec"] = {"law": user.specialised()}
         cases["three"] = {"law": three, "sensors": [Sensor(), Sensor(mount=0.6), Sensor(mount=-0.6)]}
     except ImportError:
         pass  # the baseline build has no controllers
