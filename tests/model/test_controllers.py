@@ -1,6 +1,10 @@
 """The controller protocol: declaration, slots, parameters, loading and the errors users see."""
 
+import json
+import os
 import pickle
+import subprocess
+import sys
 import textwrap
 
 import numpy as np
@@ -105,14 +109,27 @@ def test_declarations_are_checked():
         controller(law, memory=["a"], memory_init=[1.0, 2.0])
 
 
+def _write_law(path, value, stamp):
+    """A controller file whose law is ``value + r[0]``, with modification time ``stamp``."""
+    path.write_text(textwrap.dedent(f"""
+        from wallchaos.model.controllers import controller
+
+        @controller
+        def k(t, s, r, p, ds):
+            return {value} + r[0]
+    """))
+    os.utime(path, (stamp, stamp))
+
+
+def _run_last_json(code):
+    """``code`` run in a fresh Python process: its last line of output, as JSON."""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def test_the_compiled_wrapper_is_cached_and_an_edited_file_is_recompiled(tmp_path):
     # The wrapper's disk cache is keyed on a stamp of the user's function (model/controllers._stamp):
     # a second process loads it, and an edit of the file is compiled afresh, never served stale.
-    import json
-    import os
-    import subprocess
-    import sys
-
     path = tmp_path / "edited.py"
     code = textwrap.dedent(f"""
         import json, numpy as np
@@ -125,25 +142,11 @@ def test_the_compiled_wrapper_is_cached_and_an_edited_file_is_recompiled(tmp_pat
         print(json.dumps([c.law.cache_hits, w]))
     """)
 
-    def write(value, stamp):
-        path.write_text(textwrap.dedent(f"""
-            from wallchaos.model.controllers import controller
-
-            @controller
-            def k(t, s, r, p, ds):
-                return {value} + r[0]
-        """))
-        os.utime(path, (stamp, stamp))
-
-    def run():
-        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-        return json.loads(out.stdout.strip().splitlines()[-1])
-
-    write(1.5, 1_700_000_000)
-    assert run()[1] == 1.75
-    assert run() == [1, 1.75]  # loaded from the disk cache
-    write(2.5, 1_700_000_100)
-    assert run() == [0, 2.75]  # the edit is compiled, not the stale wrapper
+    _write_law(path, 1.5, 1_700_000_000)
+    assert _run_last_json(code)[1] == 1.75
+    assert _run_last_json(code) == [1, 1.75]  # loaded from the disk cache
+    _write_law(path, 2.5, 1_700_000_100)
+    assert _run_last_json(code) == [0, 2.75]  # the edit is compiled, not the stale wrapper
 
 
 def test_specialised_is_a_flag_that_pickles_and_is_checked(user_file):
@@ -177,11 +180,6 @@ def test_token_types_are_one_per_stamp_and_pickle():
 def test_a_specialised_kernel_is_cached_per_law_and_an_edit_is_recompiled(tmp_path):
     # A kernel taking a specialised law is filed in numba's disk cache under the law's stamp:
     # a second process loads it, and an edit of the law's file is a new type, compiled afresh.
-    import json
-    import os
-    import subprocess
-    import sys
-
     path = tmp_path / "edited.py"
     kernel = tmp_path / "kern.py"
     kernel.write_text(textwrap.dedent("""
@@ -203,22 +201,8 @@ def test_a_specialised_kernel_is_cached_per_law_and_an_edit_is_recompiled(tmp_pa
         print(json.dumps([sum(k.stats.cache_hits.values()), w]))
     """)
 
-    def write(value, stamp):
-        path.write_text(textwrap.dedent(f"""
-            from wallchaos.model.controllers import controller
-
-            @controller
-            def k(t, s, r, p, ds):
-                return {value} + r[0]
-        """))
-        os.utime(path, (stamp, stamp))
-
-    def run():
-        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-        return json.loads(out.stdout.strip().splitlines()[-1])
-
-    write(1.5, 1_700_000_000)
-    assert run() == [0, 1.75]
-    assert run() == [1, 1.75]  # loaded from the disk cache
-    write(2.5, 1_700_000_100)
-    assert run() == [0, 2.75]  # the edited law is compiled, not the stale kernel
+    _write_law(path, 1.5, 1_700_000_000)
+    assert _run_last_json(code) == [0, 1.75]
+    assert _run_last_json(code) == [1, 1.75]  # loaded from the disk cache
+    _write_law(path, 2.5, 1_700_000_100)
+    assert _run_last_json(code) == [0, 2.75]  # the edited law is compiled, not the stale kernel
