@@ -1,5 +1,6 @@
 """``--method rk4|events`` on every command that runs the robot."""
 
+import numpy as np
 import xarray as xr
 
 from wallchaos.cli import main
@@ -16,15 +17,18 @@ def test_section_and_simulate_name_their_method(tmp_path):
     assert xr.open_dataset(out).attrs["method"] == "rk4"
 
 
-def test_events_with_bang_bang_slides_in_simulate_and_exits_2_where_no_kernel_has_it(tmp_path, capsys):
+def test_events_with_bang_bang_slides_in_simulate_and_in_the_exponent(tmp_path):
     run = tmp_path / "run.nc"
     assert main(["simulate", "--wall", "square", "--phi", "0.2pi", "--steps", "50", "--law", "bang_bang",
                  "--method", "events", "--out", str(run)]) == 0
     assert "sliding" in xr.open_dataset(run)
+    # The exponent follows the Filippov flow; the section map (MODEL.md's sensor, no sliding
+    # motion at its restarts) is skipped and written as NaN.
     out = tmp_path / "lyap.nc"
-    assert main(["lyapunov", "--wall", "square", "--phi", "1", "--t-max", "50", "--law", "bang_bang",
-                 "--method", "events", "--out", str(out)]) == 2
-    assert "bang_bang" in capsys.readouterr().err and not out.exists()
+    assert main(["lyapunov", "--wall", "sawtooth", "--phi", "19/32pi", "--t-max", "300", "--dt", "0.05",
+                 "--law", "bang_bang", "--method", "events", "--out", str(out)]) == 0
+    ds = xr.open_dataset(out)
+    assert ds["lyapunov"].values[0] > 0.05 and np.isnan(ds["section_map"].values[0])
 
 
 def test_cli_commands_take_method(tmp_path, capsys):
@@ -37,8 +41,8 @@ def test_cli_commands_take_method(tmp_path, capsys):
     assert main(["lyapunov", "--wall", "sawtooth", "--phi", "19/64pi", "--t-max", "300", "--method", "events",
                  "--section-map-count", "50", "--out", str(out)]) == 0
     assert main(["lyapunov", "--wall", "square", "--phi", "1", "--t-max", "300", "--method", "events",
-                 "--law", "bang_bang", "--out", str(tmp_path / "bad.csv")]) == 2
-    assert "bang_bang" in capsys.readouterr().err and not (tmp_path / "bad.csv").exists()
+                 "--d0", "0", "--out", str(tmp_path / "bad.csv")]) == 2
+    assert "d0" in capsys.readouterr().err and not (tmp_path / "bad.csv").exists()
     out = tmp_path / "bif.nc"
     assert main(["bifurcation", "--wall", "sawtooth", "--phi-count", "8", "--y0", "-2", "--t-max", "200",
                  "--method", "events", "--data", str(out), "--out", str(tmp_path / "bif.png")]) == 0

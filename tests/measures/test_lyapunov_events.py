@@ -113,8 +113,6 @@ def test_batch_records_method_and_switches():
     assert ds.attrs["method"] == "events" and (ds["switches"].values > 0).all()
     assert "sliding_segments" in ds and "unlocated_switches" in ds
     assert L.batch_lyapunov("triangle", phi=[1.0], t_max=300).attrs["method"] == "rk4"
-    with pytest.raises(ParameterError, match="bang_bang"):
-        L.batch_lyapunov("triangle", phi=[1.0], t_max=300, method="events", law="bang_bang")
     res = L.lyapunov_exponent("triangle", phi=1.0, t_max=300, method="events", history=True)
     t, flow, trans = res.running()
     assert t.size == res.intervals and flow[-1] == pytest.approx(res.flow) and trans[-1] == pytest.approx(res.transverse)

@@ -31,15 +31,16 @@ def test_run_grid_events_equals_batch_section_and_records_switches():
     assert rk.attrs["method"] == "rk4" and "switches" not in rk
 
 
-def test_bang_bang_with_events_runs_on_grids_and_is_refused_by_the_exponents_naming_it():
+def test_bang_bang_with_events_runs_on_grids_and_is_refused_by_the_section_map_naming_it():
     # run_grid's runs go through the Filippov-sliding kernel (docs/flow.md) ...
     g = run_grid("square", axes={"phi": [0.6, 1.0]}, t_max=100, law="bang_bang", method="events")
     b = wc.batch_section("square", phi=[0.6, 1.0], t_max=100, law="bang_bang", method="events")
     np.testing.assert_array_equal(g["switches"].values.ravel(), b["switches"].values)
     np.testing.assert_array_equal(g["y_final"].values.ravel(), b["y_final"].values)
-    # ... the regime map's λ⊥ steps the smooth laws' kernel only, and says so.
+    # ... the section map restarts with MODEL.md's sensor and no sliding motion, and says so
+    # (the regime map and the exponents take it: tests/measures/test_lyapunov_sliding.py).
     with pytest.raises(ParameterError, match="bang_bang"):
-        regime_map("square", phi=[1.0], y0=[-2.0], steps=10, law="bang_bang", method="events")
+        section_map_lyapunov("square", phi=1.0, n=10, law="bang_bang", method="events")
 
 
 def test_toml_sweep_with_events_resumes_into_the_same_store(tmp_path):

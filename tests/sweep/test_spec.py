@@ -71,8 +71,6 @@ BAD = [
     (edit(add_top='law = "no_such_law"\n'), "law: unknown control law 'no_such_law'"),
     (edit(add_top='method = "euler"\n'), "method must be one of rk4, events, got 'euler'"),
     (edit(add_top='method = 4\n'), "method: must be rk4 or events, got 4"),
-    (edit(add_top='method = "events"\nlaw = "bang_bang"\nrecords = ["section", "lyapunov"]\n'),
-     "method 'events' with law 'bang_bang' (Filippov sliding on s = r) runs in simulate"),
     (edit(add_top='records = ["no_such_record"]\n'), "records[0]: unknown record 'no_such_record'"),
     (edit(add_top='records = ["section", "section"]\n'), "records: a record is listed twice"),
     (edit(add_top='records = []\n'), "records: give at least one record"),

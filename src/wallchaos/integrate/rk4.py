@@ -419,8 +419,9 @@ def check_method(method, law="linear", *, filippov: bool = True) -> str:
     if method == "events" and name not in allowed:
         if name in FILIPPOV_LAWS:
             raise ParameterError(f"method 'events' with law {name!r} (Filippov sliding on s = r) runs in simulate, "
-                                 "section, batch_section and run_grid; this computation's kernel steps the smooth "
-                                 f"laws only ({', '.join(SMOOTH_LAWS)}): use method 'rk4' or one of those laws")
+                                 "section, batch_section, run_grid, the two-trajectory exponents and the regime map; "
+                                 "this computation's kernel steps the smooth laws only "
+                                 f"({', '.join(SMOOTH_LAWS)}): use method 'rk4' or one of those laws")
         raise ParameterError(f"method 'events' needs a law smooth in s ({', '.join(SMOOTH_LAWS)}) or one with "
                              f"Filippov sliding ({', '.join(FILIPPOV_LAWS)}), got {name!r}")
     return method

@@ -52,7 +52,10 @@ from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import BACKWARD, FORWARD, crossing, section_cell
 from wallchaos.integrate.events import N_COUNTS, N_MOTION_F, N_MOTION_I, event_step, sense_feature
 from wallchaos.integrate.renormalise import pull_back, renormalise, renormalise_transverse
-from wallchaos.integrate.rk4 import (METHODS, RK4_WORK, batch_runs, check_method, probe_runs, quiet,
+from wallchaos.integrate.sliding import (F_QX, F_QY, FREE, LAW_SLIDE, M_I, M_K, M_M, M_MODE, M_SIG, N_MOT_F, N_MOT_I,
+                                        N_REC, N_SCOUNT_F, N_SCOUNT_I, RAY_SLIDE, bang_step, equivalent_omega,
+                                        start_motion)
+from wallchaos.integrate.rk4 import (METHODS, RK4_WORK, batch_runs, check_method, is_filippov, probe_runs, quiet,
                                      resolve_section_period, resolve_steps, rk4_step, run_params, run_state,
                                      state_width)
 from wallchaos.labels import label
@@ -62,8 +65,8 @@ from wallchaos.model.sensors import REP_STATUS, take_readings
 from wallchaos.model.laws import get_law
 from wallchaos.model.params import (DEFAULTS, TRANSIENT, T_MAX, ParameterError, check_finite, check_positive,
                                     check_range, check_steps, parse_phi)
-from wallchaos.model.rows import N_STATE, P_DT, S_THETA, S_X, S_Y, param_rows, state_rows
-from wallchaos.model.switching import held_rhs
+from wallchaos.model.rows import N_STATE, P_ALPHA, P_DT, P_V, S_THETA, S_X, S_Y, param_rows, state_rows
+from wallchaos.model.switching import bearing_rate, held_reading, held_rhs
 from wallchaos.model.walls import get_wall
 from wallchaos.swarm.lyapunov import interval_steps
 from wallchaos.sweep.grid import run_length, transient_drop
@@ -326,6 +329,170 @@ def _benettin_events_batch(state, prm, geo, lam, d0, u, n_renorm, n_skip, n_tota
                          mot_i, mot_f, bk, bv, bd, sw[j], scratch)
 
 
+# --- the bang-bang law's Filippov flow (method="events", law="bang_bang") ----------------
+#
+# Each trajectory is advanced by the sliding kernel's own grid step (``sliding.bang_step``)
+# with its own motion (arc, law slide on s = r, or ray slide). A copy moved by the
+# renormalisation senses its motion afresh while the reference flies; while the reference
+# slides, the copy takes the reference's sliding motion and its heading is turned onto the
+# reference's level of the sliding surface (the way a perturbed robot returns to a Filippov
+# surface: along e_θ, the projection the spectrum's saltation applies). Why not sense afresh
+# there: the slide keeps the level of h it entered on (about 2e-6 off r after a long slide
+# on the sine wall), so a fresh copy would fly back onto h = 0, a jump of |h|/d0 that is no
+# separation of the flow; and a copy left off the reference's level keeps that offset (the
+# sliding field keeps every level), a neutral direction that is not the flow's either.
+
+@njit(error_model="numpy", _nrt=False)
+def _sl_omega(x, y, th, mi, mf, prm, geo):
+    """θ̇ of the held motion at (x, y, θ): σα on an arc, ω_eq on a law slide, β̇ on a ray slide."""
+    if mi[M_MODE] == FREE:
+        return mi[M_SIG] * prm[P_ALPHA]
+    if mi[M_MODE] == LAW_SLIDE:
+        return equivalent_omega(mi[M_K], mi[M_I], mi[M_M], mf[F_QX], mf[F_QY], x, y, th, prm, geo)
+    return bearing_rate(mf[F_QX], mf[F_QY], x, y, th, prm)
+
+
+@njit(error_model="numpy", _nrt=False)
+def _sl_level(x, y, th, mi, mf, prm, geo):
+    """The sliding surface's function at (x, y, θ): the held reading (law slide; its level
+    c_F − r up to the constant r) or q's bearing − θ (ray slide)."""
+    if mi[M_MODE] == LAW_SLIDE:
+        return held_reading(mi[M_K], mi[M_I], mi[M_M], mf[F_QX], mf[F_QY], x, y, th, prm, geo)
+    return math.atan2(mf[F_QY] - y, mf[F_QX] - x) - th
+
+
+@njit(error_model="numpy", _nrt=False)
+def _sl_off(x, y, th, target, mi, mf, prm, geo):
+    """The level at (x, y, θ) less ``target`` (a bearing difference wrapped into (−π, π])."""
+    d = _sl_level(x, y, th, mi, mf, prm, geo) - target
+    if mi[M_MODE] == RAY_SLIDE:
+        d -= 2.0 * math.pi * math.floor(d / (2.0 * math.pi) + 0.5)
+    return d
+
+
+@njit(error_model="numpy", _nrt=False)
+def _sl_restart(ref, mi_r, mf_r, c, mi_c, mf_c, prm, geo):
+    """The motion of copy ``c`` after it was moved: sensed afresh while the reference flies,
+    the reference's slide (heading turned onto its level by secant steps in θ) while it slides."""
+    if mi_r[M_MODE] == FREE:
+        start_motion(c[S_X], c[S_Y], c[S_THETA], prm, geo, mi_c, mf_c)
+        return
+    for q in range(N_MOT_I):
+        mi_c[q] = mi_r[q]
+    for q in range(N_MOT_F):
+        mf_c[q] = mf_r[q]
+    target = _sl_level(ref[S_X], ref[S_Y], ref[S_THETA], mi_r, mf_r, prm, geo)
+    th0 = c[S_THETA]
+    f0 = _sl_off(c[S_X], c[S_Y], th0, target, mi_c, mf_c, prm, geo)
+    th1 = th0 + 1e-7
+    for _ in range(30):
+        f1 = _sl_off(c[S_X], c[S_Y], th1, target, mi_c, mf_c, prm, geo)
+        if f1 == 0.0 or f1 == f0:
+            break
+        th0, th1, f0 = th1, th1 - f1 * (th1 - th0) / (f1 - f0), f1
+    c[S_THETA] = th1
+
+
+@njit(error_model="numpy", _nrt=False)
+def _sl_advance(s, mi, mf, n, prm, geo, lam, bk, bv, bd, ci, cf, rec):
+    """``n`` sliding-kernel steps of state row ``s`` with its motion (counts into ``ci``, ``cf``).
+
+    With ``lam > 0`` the section crossings are counted (``bk, bv, bd`` hold at least two);
+    returns (forward, backward) crossings.
+    """
+    x, y, th = s[S_X], s[S_Y], s[S_THETA]
+    n_f = 0
+    n_b = 0
+    for _ in range(n):
+        x, y, th, cnt, _r = bang_step(x, y, th, mi, mf, prm, geo, lam, 0.0, bk, bv, bd, 0, 0, ci, cf, rec)
+        for q in range(cnt):
+            if bd[0, q] == FORWARD:
+                n_f += 1
+            elif bd[0, q] == BACKWARD:
+                n_b += 1
+    s[S_X], s[S_Y], s[S_THETA] = x, y, th
+    return n_f, n_b
+
+
+@njit(error_model="numpy", _nrt=False)
+def _benettin_sliding(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, out, w, mot_i, mot_f, bk, bv, bd,
+                      ci, cf, scratch_i, scratch_f, rec):
+    """:func:`_benettin_events` for the bang-bang law's Filippov flow (see above).
+
+    ``mot_i``, ``mot_f`` hold three motions (reference, flow copy, transverse copy);
+    ``ci``, ``cf`` receive the reference's counts (``sliding.bang_step``'s), ``scratch_i``,
+    ``scratch_f`` the copies'; ``rec`` is an empty piece record. The transverse projection
+    removes the reference's held field (the sliding field while it slides).
+    """
+    ref = w[0]
+    a = w[1]
+    b = w[2]
+    sep = w[3]
+    _start(s0, d0, u, ref, a, b, out)
+    ci[2] += start_motion(ref[S_X], ref[S_Y], ref[S_THETA], prm, geo, mot_i[_EV_REF], mot_f[_EV_REF])
+    start_motion(a[S_X], a[S_Y], a[S_THETA], prm, geo, mot_i[_EV_A], mot_f[_EV_A])
+    start_motion(b[S_X], b[S_Y], b[S_THETA], prm, geo, mot_i[_EV_B], mot_f[_EV_B])
+    v = prm[P_V]
+    n_f = 0
+    n_b = 0
+    n_col = 0
+    for r in range(n_total // n_renorm):
+        measured = r * n_renorm >= n_skip
+        mi = mot_i[_EV_REF]
+        mf = mot_f[_EV_REF]
+        f_, b_ = _sl_advance(ref, mi, mf, n_renorm, prm, geo, lam, bk, bv, bd, ci, cf, rec)
+        _sl_advance(a, mot_i[_EV_A], mot_f[_EV_A], n_renorm, prm, geo, 0.0, bk, bv, bd, scratch_i, scratch_f, rec)
+        _sl_advance(b, mot_i[_EV_B], mot_f[_EV_B], n_renorm, prm, geo, 0.0, bk, bv, bd, scratch_i, scratch_f, rec)
+        if measured:
+            n_f += f_
+            n_b += b_
+        la, col, _f = renormalise(ref, a, sep, d0, u)
+        n_col += col
+        _sl_restart(ref, mi, mf, a, mot_i[_EV_A], mot_f[_EV_A], prm, geo)
+        fx = v * math.cos(ref[S_THETA])
+        fy = v * math.sin(ref[S_THETA])
+        ft = _sl_omega(ref[S_X], ref[S_Y], ref[S_THETA], mi, mf, prm, geo)
+        for q in range(N_STATE):
+            sep[q] = b[q] - ref[q]
+        c = (sep[S_X] * fx + sep[S_Y] * fy + sep[S_THETA] * ft) / (fx * fx + fy * fy + ft * ft)
+        sep[S_X] -= c * fx
+        sep[S_Y] -= c * fy
+        sep[S_THETA] -= c * ft
+        lb, col, _f = pull_back(ref, b, sep, d0, u)
+        n_col += col
+        _sl_restart(ref, mi, mf, b, mot_i[_EV_B], mot_f[_EV_B], prm, geo)
+        if measured:
+            _measure(out, hist, la, lb)
+    out[O_FORWARD] = n_f
+    out[O_BACKWARD] = n_b
+    out[O_COLLAPSE] = n_col
+
+
+def _sliding_work(ci, cf):
+    """One run's buffers for :func:`_benettin_sliding` after ``w``: motions, section buffers,
+    the reference's counts ``ci``, ``cf`` as given, the copies', an empty piece record."""
+    return (np.zeros((3, N_MOT_I), np.int64), np.zeros((3, N_MOT_F)), np.empty((1, 2), np.int64),
+            np.empty((1, 2, 3)), np.empty((1, 2), np.int8), ci, cf, np.zeros(N_SCOUNT_I, np.int64),
+            np.zeros(N_SCOUNT_F), np.empty((0, N_REC)))
+
+
+@njit(error_model="numpy", parallel=True)
+def _benettin_sliding_batch(state, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, out, ci, cf):
+    hist = np.empty((0, 2))
+    for j in prange(state.shape[0]):
+        w = np.empty((4, N_STATE))  # one set per run, not per step
+        mot_i = np.zeros((3, N_MOT_I), np.int64)
+        mot_f = np.zeros((3, N_MOT_F))
+        bk = np.empty((1, 2), np.int64)
+        bv = np.empty((1, 2, 3))
+        bd = np.empty((1, 2), np.int8)
+        si = np.zeros(N_SCOUNT_I, np.int64)
+        sf = np.zeros(N_SCOUNT_F)
+        rec = np.empty((0, N_REC))
+        _benettin_sliding(state[j], prm[j], geo, lam, d0, u, n_renorm[j], n_skip[j], n_total[j], hist, out[j], w,
+                          mot_i, mot_f, bk, bv, bd, ci[j], cf[j], si, sf, rec)
+
+
 @njit(_nrt=False)
 def _next_forward_crossing(y, th, prm, geo, lam, max_steps, w):
     """From (0, y, θ), RK4 until the first forward crossing of any line x = kλ.
@@ -457,12 +624,13 @@ def run_benettin(wall, runs: dict, steps: np.ndarray, *, law="linear", section_p
     Returns ``{"flow", "transverse", "map", "time", "intervals", "crossings_forward",
     "crossings_backward", "collapsed", "renorm"}``, one value per run; with
     ``method="events"`` (every trajectory event-located, docs/flow.md) also ``switches``,
-    ``unlocated_switches``, ``sliding_segments`` of each reference trajectory. ``law`` may be
+    ``unlocated_switches``, ``sliding_segments`` of each reference trajectory (under
+    ``bang_bang``, the Filippov kernel's located and unlocated switches and slide entries). ``law`` may be
     anything :func:`wallchaos.model.brain.get_brain` resolves; under a controller
     ``run_keys`` are the runs' noise keys (default 0, 1, ...) and a run whose reference
     becomes non-finite gives NaN.
     """
-    method = check_method(method, law, filippov=False)
+    method = check_method(method, law)
     wall = get_wall(wall)
     d0 = _check_d0(d0)
     u = _perturbation(perturbation)
@@ -479,7 +647,13 @@ def run_benettin(wall, runs: dict, steps: np.ndarray, *, law="linear", section_p
     state = brain.state_rows(runs)
     out = np.zeros((steps.size, N_OUT))
     sw = np.zeros((steps.size, N_COUNTS), np.int64)
-    if method == "events":
+    filippov = method == "events" and is_filippov(brain)
+    if filippov:
+        ci = np.zeros((steps.size, N_SCOUNT_I), np.int64)
+        _benettin_sliding_batch(state, prm, geo, lam, d0, u, n_renorm, n_skip, steps, out, ci,
+                                np.zeros((steps.size, N_SCOUNT_F)))
+        sw[:] = ci[:, :N_COUNTS]
+    elif method == "events":
         _benettin_events_batch(state, prm, geo, lam, d0, u, n_renorm, n_skip, steps, out, sw)
     elif brain.controlled:
         keys = np.arange(steps.size) if run_keys is None else np.asarray(run_keys, np.int64)
@@ -547,7 +721,8 @@ def lyapunov_exponent(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: flo
         Also return every measured interval's log(d/d0).
     method : {"rk4", "events"}, default "rk4"
         Integrate the reference and both copies with MODEL.md's fixed step or with the
-        event-located method (docs/flow.md).
+        event-located method (docs/flow.md); under ``law="bang_bang"`` that is the
+        Filippov flow's kernel, whose copies slide with a sliding reference.
 
     Returns
     -------
@@ -566,7 +741,7 @@ def lyapunov_exponent(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: flo
     lam = resolve_section_period(wall, section_period)
     runs = batch_runs(phi=p.phi, x0=x0, y0=y0, theta0=theta0, v=p.v, alpha=p.alpha, R=p.R, r=p.r, dt=p.dt)
     brain = get_brain(law, law_params=law_params, sensors=sensors, seed=seed)
-    method = check_method(method, brain, filippov=False)
+    method = check_method(method, brain)
     prm = brain.param_rows(runs)[0]
     n_meas = n // n_renorm - (-(-n_skip // n_renorm))
     hist = np.zeros((n_meas if history else 0, 2))
@@ -578,6 +753,9 @@ def lyapunov_exponent(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: flo
         with quiet():
             _benettin(state[0], prm, geo, lam, d0, _widen(u, state.shape[1]), n_renorm, n_skip, n, hist, out,
                       np.empty((BENETTIN_WORK, state.shape[1])), brain.kernel(), (cws[0][0], cws[1][0], cws[2][0]))
+    elif method == "events" and is_filippov(brain):
+        _benettin_sliding(state_rows(runs)[0], prm, geo, lam, d0, u, n_renorm, n_skip, n, hist, out,
+                          np.empty((4, N_STATE)), *_sliding_work(np.zeros(N_SCOUNT_I, np.int64), np.zeros(N_SCOUNT_F)))
     elif method == "events":
         _benettin_events(state_rows(runs)[0], prm, geo, lam, d0, u, n_renorm, n_skip, n, hist, out,
                          np.empty((4, N_STATE)), np.empty((3, N_MOTION_I), np.int64), np.empty((3, N_MOTION_F)),
@@ -624,7 +802,7 @@ def batch_lyapunov(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], 
                 time=("run", res["time"]), intervals=("run", res["intervals"]),
                 crossings_forward=("run", res["crossings_forward"]),
                 crossings_backward=("run", res["crossings_backward"]), collapsed=("run", res["collapsed"]))
-    ds = xr.Dataset(data, attrs={"method": check_method(method, brain, filippov=False), "integrator": METHODS[method],
+    ds = xr.Dataset(data, attrs={"method": check_method(method, brain), "integrator": METHODS[method],
                                  "lyapunov_method": "two-trajectory (Benettin) with renormalisation", "d0": _check_d0(d0),
                                  "renorm": float(renorm), "transient": float(transient), **wall.describe(),
                                  **brain.describe()})

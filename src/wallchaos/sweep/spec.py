@@ -213,7 +213,7 @@ class SweepSpec:
         Seed of the sensors' noise; each run's key is its index in the grid.
     method : {"rk4", "events"}, default "rk4"
         Integration method (MODEL.md's fixed step, or the event-located one of docs/flow.md,
-        with Filippov sliding for bang_bang, which the "regime" and "lyapunov" records refuse);
+        with Filippov sliding for bang_bang);
         with "events" every run also records its
         ``switches``, ``unlocated_switches`` and ``sliding_segments``.
     section_period : float, optional
@@ -342,9 +342,7 @@ class SweepSpec:
         except ParameterError as exc:
             _fail("law", str(exc))
         try:
-            # The exponent records run the two-trajectory kernels, which have no Filippov
-            # (bang-bang) variant: refuse that pairing here, before any run starts.
-            check_method(self.method, self.brain, filippov=not set(self.records) & {"regime", "lyapunov"})
+            check_method(self.method, self.brain)
         except ParameterError as exc:
             _fail("method", str(exc))
         if self.section_period is not None:
