@@ -1,6 +1,5 @@
 """``--method rk4|events`` on every command that runs the robot."""
 
-import numpy as np
 import xarray as xr
 
 from wallchaos.cli import main
@@ -22,13 +21,12 @@ def test_events_with_bang_bang_slides_in_simulate_and_in_the_exponent(tmp_path):
     assert main(["simulate", "--wall", "square", "--phi", "0.2pi", "--steps", "50", "--law", "bang_bang",
                  "--method", "events", "--out", str(run)]) == 0
     assert "sliding" in xr.open_dataset(run)
-    # The exponent follows the Filippov flow; the section map (MODEL.md's sensor, no sliding
-    # motion at its restarts) is skipped and written as NaN.
+    # The exponents follow the Filippov flow, the section map's too.
     out = tmp_path / "lyap.nc"
     assert main(["lyapunov", "--wall", "sawtooth", "--phi", "19/32pi", "--t-max", "300", "--dt", "0.05",
-                 "--law", "bang_bang", "--method", "events", "--out", str(out)]) == 0
+                 "--law", "bang_bang", "--method", "events", "--section-map-count", "200", "--out", str(out)]) == 0
     ds = xr.open_dataset(out)
-    assert ds["lyapunov"].values[0] > 0.05 and np.isnan(ds["section_map"].values[0])
+    assert ds["lyapunov"].values[0] > 0.05 and ds["section_map"].values[0] > 0.3
 
 
 def test_cli_commands_take_method(tmp_path, capsys):

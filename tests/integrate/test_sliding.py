@@ -173,15 +173,9 @@ def test_smooth_laws_mark_their_ray_slides():
     assert "sliding_time" not in ds.attrs
 
 
-@pytest.mark.parametrize("fn", ["section_map_lyapunov", "finite_difference_spectrum"])
-def test_kernels_without_filippov_refuse_bang_bang_by_name(fn):
-    """(The saltation spectrum and the two-trajectory exponents run bang_bang on its kernel:
-    tests/measures/test_spectrum_sliding.py, tests/measures/test_lyapunov_sliding.py.)"""
-    from wallchaos.measures.lyapunov import section_map_lyapunov
+def test_the_finite_difference_twin_refuses_bang_bang_by_name():
+    """(The saltation spectrum, the two-trajectory exponents and the section map run bang_bang
+    on its kernel: tests/measures/test_spectrum_sliding.py, tests/measures/test_lyapunov_sliding.py.)"""
     from wallchaos.measures.spectrum import finite_difference_spectrum
-    if fn == "section_map_lyapunov":
-        call = lambda: section_map_lyapunov("square", phi=0.5, law="bang_bang", n=10, method="events")  # noqa: E731
-    else:
-        call = lambda: finite_difference_spectrum("square", phi=0.5, law="bang_bang", t_max=10.0)  # noqa: E731
     with pytest.raises(ParameterError, match="bang_bang"):
-        call()
+        finite_difference_spectrum("square", phi=0.5, law="bang_bang", t_max=10.0)

@@ -15,7 +15,7 @@ import pytest
 import naive_sliding
 import wallchaos as wc
 from wallchaos.measures import lyapunov_spectrum, regime_map
-from wallchaos.measures.lyapunov import batch_lyapunov, lyapunov_exponent
+from wallchaos.measures.lyapunov import batch_lyapunov, lyapunov_exponent, section_map, section_map_lyapunov
 from wallchaos.measures.periods import REGIMES
 from wallchaos.sweep import open_store, run_sweep
 
@@ -78,3 +78,23 @@ def test_regime_map_and_sweep_records_take_the_filippov_flow(tmp_path):
     got = open_store(tmp_path / "store")
     ref = batch_lyapunov("sawtooth", phi=[0.3 * math.pi], y0=-2.0, dt=0.05, t_max=300, **BB)
     np.testing.assert_array_equal(got["lyapunov_transverse"].values.ravel(), ref["lyapunov_transverse"].values)
+
+
+@pytest.mark.parametrize("wall, phi, tol", [("sawtooth", 0.3 * math.pi, 1e-8),   # measured 2.7e-10
+                                            ("sine", 0.2 * math.pi, 1e-5)])       # 8.5e-7: slides throughout
+def test_section_map_follows_the_filippov_flow(wall, phi, tol):
+    """An iterate restarts at (0, y, θ) with the motion sensed there, so it differs from the
+    long run's next crossing by the restarted step grid and, mid-slide, by the slide's level
+    (the long run keeps the level it entered on, ~1e-6 off s = r on the sine; a restart flies
+    back onto s = r first). Its exponent per unit time is the flow's λ⊥ (−0.55220 / −0.55233
+    and −0.41202 / −0.41204 measured)."""
+    sec = wc.section(wall, phi=phi, dt=0.05, t_max=300, **BB)
+    m = section_map(wall, phi=phi, dt=0.05, **BB)
+    y, th = sec["y"].values, sec["theta"].values
+    for j in range(10):
+        p, t = m([y[j], th[j]])
+        assert abs(p[0] - y[j + 1]) < tol and abs(math.remainder(p[1] - th[j + 1], 2 * math.pi)) < tol, j
+        assert t == pytest.approx(sec["t"].values[j + 1] - sec["t"].values[j], abs=1e-6)
+    sm = section_map_lyapunov(wall, phi=phi, dt=0.05, n=600, **BB)
+    lam = lyapunov_exponent(wall, phi=phi, dt=0.05, t_max=1000, **BB)
+    assert sm.left_at is None and sm.per_time == pytest.approx(lam.transverse, rel=0.01)

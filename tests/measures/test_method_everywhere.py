@@ -8,6 +8,7 @@ import pytest
 import wallchaos as wc
 from wallchaos.measures import basins_of_attraction, bifurcation, poincare, regime_map, trajectory
 from wallchaos.measures.lyapunov import batch_lyapunov, section_map_lyapunov
+from wallchaos.measures.spectrum import finite_difference_spectrum
 from wallchaos.model.params import ParameterError
 from wallchaos.sweep import open_store, run_grid, run_sweep
 
@@ -31,16 +32,17 @@ def test_run_grid_events_equals_batch_section_and_records_switches():
     assert rk.attrs["method"] == "rk4" and "switches" not in rk
 
 
-def test_bang_bang_with_events_runs_on_grids_and_is_refused_by_the_section_map_naming_it():
+def test_bang_bang_with_events_runs_on_grids_and_is_refused_by_the_finite_difference_twin_naming_it():
     # run_grid's runs go through the Filippov-sliding kernel (docs/flow.md) ...
     g = run_grid("square", axes={"phi": [0.6, 1.0]}, t_max=100, law="bang_bang", method="events")
     b = wc.batch_section("square", phi=[0.6, 1.0], t_max=100, law="bang_bang", method="events")
     np.testing.assert_array_equal(g["switches"].values.ravel(), b["switches"].values)
     np.testing.assert_array_equal(g["y_final"].values.ravel(), b["y_final"].values)
-    # ... the section map restarts with MODEL.md's sensor and no sliding motion, and says so
-    # (the regime map and the exponents take it: tests/measures/test_lyapunov_sliding.py).
+    # ... the spectrum's finite-difference twin holds the reference's motion, meaningless on a
+    # slide, and says so (the regime map, the exponents and the section map take it:
+    # tests/measures/test_lyapunov_sliding.py).
     with pytest.raises(ParameterError, match="bang_bang"):
-        section_map_lyapunov("square", phi=1.0, n=10, law="bang_bang", method="events")
+        finite_difference_spectrum("square", phi=1.0, t_max=10.0, law="bang_bang")
 
 
 def test_toml_sweep_with_events_resumes_into_the_same_store(tmp_path):

@@ -34,8 +34,7 @@ def register(sub) -> None:
     _run_options(p)
     _method_options(p)
     p.add_argument("--section-map-count", type=int, default=1000,
-                   help="iterates of the section-map estimate (0: skip it; skipped, NaN, for "
-                        "--law bang_bang --method events)")
+                   help="iterates of the section-map estimate (0: skip it)")
     p.add_argument("--vary", action="store_true",
                    help="tabulate the exponent for d0 in 1e-10 … 1e-6 and renorm in 0.1 … 5 instead")
     _output_options(p)
@@ -189,7 +188,6 @@ def _grid_setup(a) -> tuple[Path, Path, object, dict]:
 
 def _lyapunov(a) -> int:
     from wallchaos.io import write_dataset, write_table
-    from wallchaos.integrate.rk4 import is_filippov
     from wallchaos.measures.lyapunov import lyapunov_exponent, lyapunov_settings, section_map_lyapunov
     from wallchaos.paper.beyond import settings_figure
     from wallchaos.paper.figures import new_figure, save_figure
@@ -211,9 +209,7 @@ def _lyapunov(a) -> int:
         return 0
     res = lyapunov_exponent(wall, d0=a.d0, renorm=a.renorm, history=True, **run)
     sm = None
-    # A controller's robot has no (y, θ) map; nor has the bang-bang law's Filippov flow here
-    # (the section map restarts every iterate with MODEL.md's sensor and no sliding motion).
-    if a.section_map_count and isinstance(run["law"], str) and not (a.method == "events" and is_filippov(run["law"])):
+    if a.section_map_count and isinstance(run["law"], str):  # a controller's robot has no (y, θ) map
         sm = section_map_lyapunov(wall, phi=a.phi, y0=a.y0, theta0=a.theta0, v=a.v, alpha=a.alpha, R=a.R, r=a.r,
                                   dt=a.dt, law=run["law"], n=a.section_map_count, transient=run["transient"], d0=a.d0,
                                   method=a.method)

@@ -62,10 +62,10 @@ from wallchaos.labels import label
 from wallchaos.model.brain import get_brain
 from wallchaos.model.dynamics import controlled_rhs, rhs_kernel
 from wallchaos.model.sensors import REP_STATUS, take_readings
-from wallchaos.model.laws import get_law
+from wallchaos.model.laws import BANG_BANG, get_law
 from wallchaos.model.params import (DEFAULTS, TRANSIENT, T_MAX, ParameterError, check_finite, check_positive,
                                     check_range, check_steps, parse_phi)
-from wallchaos.model.rows import N_STATE, P_ALPHA, P_DT, P_V, S_THETA, S_X, S_Y, param_rows, state_rows
+from wallchaos.model.rows import N_STATE, P_ALPHA, P_DT, P_LAW, P_V, S_THETA, S_X, S_Y, param_rows, state_rows
 from wallchaos.model.switching import bearing_rate, held_reading, held_rhs
 from wallchaos.model.walls import get_wall
 from wallchaos.swarm.lyapunov import interval_steps
@@ -540,6 +540,24 @@ def _next_forward_crossing_events(y, th, prm, geo, lam, max_steps, bk, bv, bd):
     return math.nan, math.nan, max_steps * dt, False
 
 
+@njit(error_model="numpy", _nrt=False)
+def _next_forward_crossing_sliding(y, th, prm, geo, lam, max_steps, mi, mf, ci, cf, bk, bv, bd, rec):
+    """:func:`_next_forward_crossing_events` for the bang-bang law's Filippov flow: from
+    (0, y, θ) with the motion sensed there (``sliding.start_motion``), the sliding kernel's
+    steps until the first forward crossing it locates (θ continued, not wrapped)."""
+    dt = prm[P_DT]
+    x = 0.0
+    start_motion(x, y, th, prm, geo, mi, mf)
+    for n in range(max_steps):
+        x, y, th, cnt, _r = bang_step(x, y, th, mi, mf, prm, geo, lam, n * dt, bk, bv, bd, 0, 0, ci, cf, rec)
+        for q in range(cnt):
+            if bd[0, q] == FORWARD:
+                tc = bv[0, q, 2]
+                d = tc - th
+                return bv[0, q, 1], th + (d - 2.0 * math.pi * math.floor(d / (2.0 * math.pi) + 0.5)), bv[0, q, 0], True
+    return math.nan, math.nan, max_steps * dt, False
+
+
 # --- the flow ----------------------------------------------------------------------------
 
 
@@ -843,7 +861,8 @@ class SectionMap:
     An iterate starts the robot at (0, y, θ) -- on the line x = 0, every line being the
     same for a periodic wall -- and integrates with the model's RK4 until the first
     forward crossing of any line, read as MODEL.md's section (linear interpolation; with
-    ``method="events"``, event-located steps and the crossing located on them). The
+    ``method="events"``, event-located steps and the crossing located on them; under
+    ``bang_bang`` the Filippov flow's, its motion sensed afresh at every start). The
     step grid restarts at every iterate, so this map has no hidden step phase; it differs
     from one long run's section by the interpolation error, O(Δt²).
 
@@ -860,7 +879,12 @@ class SectionMap:
 
     def __call__(self, point):
         y, th = (float(q) for q in point)
-        if self.method == "events":
+        if self.method == "events" and self.prm[P_LAW] == BANG_BANG:
+            y1, th1, t, ok = _next_forward_crossing_sliding(
+                y, th, self.prm, self.geo, self.period, self.max_steps, np.zeros(N_MOT_I, np.int64),
+                np.zeros(N_MOT_F), np.zeros(N_SCOUNT_I, np.int64), np.zeros(N_SCOUNT_F), np.empty((1, 2), np.int64), np.empty((1, 2, 3)),
+                np.empty((1, 2), np.int8), np.empty((0, N_REC)))
+        elif self.method == "events":
             y1, th1, t, ok = _next_forward_crossing_events(y, th, self.prm, self.geo, self.period, self.max_steps,
                                                            np.empty((1, 2), np.int64), np.empty((1, 2, 3)),
                                                            np.empty((1, 2), np.int8))
@@ -878,7 +902,7 @@ def section_map(wall="square", *, phi, v: float = DEFAULTS["v"], alpha: float = 
     Parameters are those of :func:`wallchaos.simulate` (``method`` included); ``max_steps``
     (default 100 000) bounds the steps of one iterate.
     """
-    method = check_method(method, law, filippov=False)
+    method = check_method(method, law)
     wall = get_wall(wall)
     if wall.period is None:
         raise ParameterError(f"wall '{wall.name}' is not periodic: the section map needs a periodic wall")
