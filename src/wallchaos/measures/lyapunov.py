@@ -262,6 +262,20 @@ def _ev_advance(s, mot_i, mot_f, n, prm, geo, lam, bk, bv, bd, sw):
     return n_f, n_b
 
 
+@njit(error_model="numpy", _nrt=False, inline="always")
+def _pull_back_transverse(ref, b, sep, fx, fy, ft, d0, u):
+    """The transverse copy ``b`` pulled back: its separation less the component along the
+    reference's field (fx, fy, ft). Returns (log(d/d0), collapsed)."""
+    for q in range(N_STATE):
+        sep[q] = b[q] - ref[q]
+    c = (sep[S_X] * fx + sep[S_Y] * fy + sep[S_THETA] * ft) / (fx * fx + fy * fy + ft * ft)
+    sep[S_X] -= c * fx
+    sep[S_Y] -= c * fy
+    sep[S_THETA] -= c * ft
+    lb, col, _f = pull_back(ref, b, sep, d0, u)
+    return lb, col
+
+
 @njit(error_model="numpy", _nrt=False)
 def _benettin_events(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, out, w, mot_i, mot_f, bk, bv, bd,
                      sw, scratch):
@@ -298,13 +312,7 @@ def _benettin_events(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist, 
         mi = mot_i[_EV_REF]
         mf = mot_f[_EV_REF]
         fx, fy, ft = held_rhs(mi[0], mi[1], mi[2], mf[0], mf[1], ref[S_X], ref[S_Y], ref[S_THETA], prm, geo)
-        for q in range(N_STATE):
-            sep[q] = b[q] - ref[q]
-        c = (sep[S_X] * fx + sep[S_Y] * fy + sep[S_THETA] * ft) / (fx * fx + fy * fy + ft * ft)
-        sep[S_X] -= c * fx
-        sep[S_Y] -= c * fy
-        sep[S_THETA] -= c * ft
-        lb, col, _f = pull_back(ref, b, sep, d0, u)
+        lb, col = _pull_back_transverse(ref, b, sep, fx, fy, ft, d0, u)
         n_col += col
         _ev_sense(b, mot_i[_EV_B], mot_f[_EV_B], prm, geo)
         if measured:
@@ -452,13 +460,7 @@ def _benettin_sliding(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist,
         fx = v * math.cos(ref[S_THETA])
         fy = v * math.sin(ref[S_THETA])
         ft = _sl_omega(ref[S_X], ref[S_Y], ref[S_THETA], mi, mf, prm, geo)
-        for q in range(N_STATE):
-            sep[q] = b[q] - ref[q]
-        c = (sep[S_X] * fx + sep[S_Y] * fy + sep[S_THETA] * ft) / (fx * fx + fy * fy + ft * ft)
-        sep[S_X] -= c * fx
-        sep[S_Y] -= c * fy
-        sep[S_THETA] -= c * ft
-        lb, col, _f = pull_back(ref, b, sep, d0, u)
+        lb, col = _pull_back_transverse(ref, b, sep, fx, fy, ft, d0, u)
         n_col += col
         _sl_restart(ref, mi, mf, b, mot_i[_EV_B], mot_f[_EV_B], prm, geo)
         if measured:
