@@ -884,8 +884,8 @@ class SectionMap:
         if self.method == "events" and self.prm[P_LAW] == BANG_BANG:
             y1, th1, t, ok = _next_forward_crossing_sliding(
                 y, th, self.prm, self.geo, self.period, self.max_steps, np.zeros(N_MOT_I, np.int64),
-                np.zeros(N_MOT_F), np.zeros(N_SCOUNT_I, np.int64), np.zeros(N_SCOUNT_F), np.empty((1, 2), np.int64), np.empty((1, 2, 3)),
-                np.empty((1, 2), np.int8), np.empty((0, N_REC)))
+                np.zeros(N_MOT_F), np.zeros(N_SCOUNT_I, np.int64), np.zeros(N_SCOUNT_F),
+                np.empty((1, 2), np.int64), np.empty((1, 2, 3)), np.empty((1, 2), np.int8), np.empty((0, N_REC)))
         elif self.method == "events":
             y1, th1, t, ok = _next_forward_crossing_events(y, th, self.prm, self.geo, self.period, self.max_steps,
                                                            np.empty((1, 2), np.int64), np.empty((1, 2, 3)),
