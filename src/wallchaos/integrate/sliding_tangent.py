@@ -95,7 +95,7 @@ def _map_of(mode):
 
 
 @njit(error_model="numpy", _nrt=False)
-def _omega(mode, sig, k, i, m, qx, qy, x, y, th, prm, geo):
+def motion_rate(mode, sig, k, i, m, qx, qy, x, y, th, prm, geo):
     """The motion's turn rate at (x, y, θ) (its field's θ̇)."""
     return _rate(_map_of(mode), sig * prm[P_ALPHA], k, i, m, qx, qy, x, y, th, prm, geo)
 
@@ -261,8 +261,8 @@ def _apply_pending(pend, mb, sb, kb, ib, mb_m, qxb, qyb, x, y, th, tan, prm, geo
     v = prm[P_V]
     fm_[0] = fp_[0] = v * math.cos(th)
     fm_[1] = fp_[1] = v * math.sin(th)
-    fm_[2] = _omega(me, se, fk, fi, fmm, fqx, fqy, x, y, th, prm, geo)
-    fp_[2] = _omega(mb, sb, kb, ib, mb_m, qxb, qyb, x, y, th, prm, geo)
+    fm_[2] = motion_rate(me, se, fk, fi, fmm, fqx, fqy, x, y, th, prm, geo)
+    fp_[2] = motion_rate(mb, sb, kb, ib, mb_m, qxb, qyb, x, y, th, prm, geo)
     if fp_[2] == fm_[2]:
         return              # the same field on both sides (a feature change on one arc)
     gk, gi, gm, gqx, gqy = int(pend[P_G]), int(pend[P_G + 1]), int(pend[P_G + 2]), pend[P_G + 3], pend[P_G + 4]

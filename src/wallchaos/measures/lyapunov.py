@@ -53,8 +53,8 @@ from wallchaos.integrate.crossing import BACKWARD, FORWARD, crossing, section_ce
 from wallchaos.integrate.events import N_COUNTS, N_MOTION_F, N_MOTION_I, event_step, sense_feature
 from wallchaos.integrate.renormalise import pull_back, renormalise, renormalise_transverse
 from wallchaos.integrate.sliding import (F_QX, F_QY, FREE, LAW_SLIDE, M_I, M_K, M_M, M_MODE, M_SIG, N_MOT_F, N_MOT_I,
-                                        N_REC, N_SCOUNT_F, N_SCOUNT_I, RAY_SLIDE, bang_step, equivalent_omega,
-                                        start_motion)
+                                        N_REC, N_SCOUNT_F, N_SCOUNT_I, RAY_SLIDE, bang_step, start_motion)
+from wallchaos.integrate.sliding_tangent import motion_rate
 from wallchaos.integrate.rk4 import (METHODS, RK4_WORK, batch_runs, check_method, is_filippov, probe_runs, quiet,
                                      resolve_section_period, resolve_steps, rk4_step, run_params, run_state,
                                      state_width)
@@ -62,11 +62,11 @@ from wallchaos.labels import label
 from wallchaos.model.brain import get_brain
 from wallchaos.model.dynamics import controlled_rhs, rhs_kernel
 from wallchaos.model.sensors import REP_STATUS, take_readings
-from wallchaos.model.laws import BANG_BANG, get_law
+from wallchaos.model.laws import get_law
 from wallchaos.model.params import (DEFAULTS, TRANSIENT, T_MAX, ParameterError, check_finite, check_positive,
                                     check_range, check_steps, parse_phi)
-from wallchaos.model.rows import N_STATE, P_ALPHA, P_DT, P_LAW, P_V, S_THETA, S_X, S_Y, param_rows, state_rows
-from wallchaos.model.switching import bearing_rate, held_reading, held_rhs
+from wallchaos.model.rows import N_STATE, P_DT, P_V, S_THETA, S_X, S_Y, param_rows, state_rows
+from wallchaos.model.switching import held_reading, held_rhs
 from wallchaos.model.walls import get_wall
 from wallchaos.swarm.lyapunov import interval_steps
 from wallchaos.sweep.grid import run_length, transient_drop
@@ -351,16 +351,6 @@ def _benettin_events_batch(state, prm, geo, lam, d0, u, n_renorm, n_skip, n_tota
 # sliding field keeps every level), a neutral direction that is not the flow's either.
 
 @njit(error_model="numpy", _nrt=False)
-def _sl_omega(x, y, th, mi, mf, prm, geo):
-    """θ̇ of the held motion at (x, y, θ): σα on an arc, ω_eq on a law slide, β̇ on a ray slide."""
-    if mi[M_MODE] == FREE:
-        return mi[M_SIG] * prm[P_ALPHA]
-    if mi[M_MODE] == LAW_SLIDE:
-        return equivalent_omega(mi[M_K], mi[M_I], mi[M_M], mf[F_QX], mf[F_QY], x, y, th, prm, geo)
-    return bearing_rate(mf[F_QX], mf[F_QY], x, y, th, prm)
-
-
-@njit(error_model="numpy", _nrt=False)
 def _sl_level(x, y, th, mi, mf, prm, geo):
     """The sliding surface's function at (x, y, θ): the held reading (law slide; its level
     c_F − r up to the constant r) or q's bearing − θ (ray slide)."""
@@ -459,7 +449,8 @@ def _benettin_sliding(s0, prm, geo, lam, d0, u, n_renorm, n_skip, n_total, hist,
         _sl_restart(ref, mi, mf, a, mot_i[_EV_A], mot_f[_EV_A], prm, geo)
         fx = v * math.cos(ref[S_THETA])
         fy = v * math.sin(ref[S_THETA])
-        ft = _sl_omega(ref[S_X], ref[S_Y], ref[S_THETA], mi, mf, prm, geo)
+        ft = motion_rate(mi[M_MODE], mi[M_SIG], mi[M_K], mi[M_I], mi[M_M], mf[F_QX], mf[F_QY], ref[S_X], ref[S_Y],
+                         ref[S_THETA], prm, geo)
         lb, col = _pull_back_transverse(ref, b, sep, fx, fy, ft, d0, u)
         n_col += col
         _sl_restart(ref, mi, mf, b, mot_i[_EV_B], mot_f[_EV_B], prm, geo)
@@ -878,10 +869,11 @@ class SectionMap:
     period: float
     max_steps: int
     method: str = "rk4"
+    filippov: bool = False   # events on the Filippov-sliding kernel (integrate.rk4.is_filippov)
 
     def __call__(self, point):
         y, th = (float(q) for q in point)
-        if self.method == "events" and self.prm[P_LAW] == BANG_BANG:
+        if self.filippov:
             y1, th1, t, ok = _next_forward_crossing_sliding(
                 y, th, self.prm, self.geo, self.period, self.max_steps, np.zeros(N_MOT_I, np.int64),
                 np.zeros(N_MOT_F), np.zeros(N_SCOUNT_I, np.int64), np.zeros(N_SCOUNT_F),
@@ -915,7 +907,8 @@ def section_map(wall="square", *, phi, v: float = DEFAULTS["v"], alpha: float = 
                              f"{get_brain(law).where()} is not supported here (use batch_section, or "
                              "lyapunov_exponent for its exponents)")
     return SectionMap(param_rows(runs, get_law(get_brain(law).law).number)[0], tuple(wall.geometry(p.R)),
-                      float(wall.period), check_steps("max_steps", max_steps), method)
+                      float(wall.period), check_steps("max_steps", max_steps), method,
+                      method == "events" and is_filippov(law))
 
 
 @dataclass(frozen=True)
