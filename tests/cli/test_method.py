@@ -45,3 +45,16 @@ def test_cli_commands_take_method(tmp_path, capsys):
     assert main(["bifurcation", "--wall", "sawtooth", "--phi-count", "8", "--y0", "-2", "--t-max", "200",
                  "--method", "events", "--data", str(out), "--out", str(tmp_path / "bif.png")]) == 0
     assert xr.open_dataset(out).attrs["method"] == "events"
+
+
+def test_swarm_takes_method_and_refuses_what_events_does_not_integrate(tmp_path, capsys):
+    out = tmp_path / "sw.nc"
+    args = ["swarm", "--wall", "sawtooth", "--n", "3", "--periods", "3", "--phi", "19/64pi", "--x0", "0,1.2,2.9",
+            "--y0=-2,-2.6,-1.7", "--dt", "0.05", "--t-max", "10", "--method", "events", "--out", str(out)]
+    assert main(args) == 0
+    with xr.open_dataset(out) as ds:
+        assert ds.attrs["method"] == "events" and int(ds.switches.sum()) > 0
+        assert int(ds.cluster_steps.min()) > 0 and (ds.seen.values >= 0).any()
+    bad = tmp_path / "bad.nc"
+    assert main(args[:-1] + [str(bad), "--law", "bang_bang"]) != 0
+    assert "method 'events'" in capsys.readouterr().err and not bad.exists()

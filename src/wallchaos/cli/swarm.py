@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from wallchaos.cli._common import (add_command, add_time_options, add_wall_options, per_robot_law_from_args,
                                     time_kwargs, wall_from_args)
+from wallchaos.integrate.rk4 import METHODS
 from wallchaos.io import check_output
 from wallchaos.model.params import ParameterError, parse_phi
 from wallchaos.swarm import PLACEMENTS, SWARM_SUFFIXES, swarm
@@ -50,6 +51,9 @@ def register(sub) -> None:
                    help="a sensor of every robot, e.g. mount=0.3,phi=0.5pi,R=4,noise=0.01,dropout=0.1,quantum=0.05,"
                         "delay=3 (repeat for several; default MODEL.md's one exact sensor); each reads the wall and "
                         "the other robots' discs in its own sector")
+    r.add_argument("--method", choices=METHODS, default="rk4",
+                   help="rk4: MODEL.md's fixed step; events: every robot's switches located, the other robots' "
+                        "discs included (docs/swarm.md; laws linear and saturated, the one exact sensor)")
     add_time_options(p)
     p.add_argument("--out", required=True, help="output file: .nc (streamed, with section crossings) or .csv")
     p.add_argument("--progress", action="store_true", help="show a progress bar")
@@ -74,7 +78,7 @@ def _swarm(a) -> int:
     law, law_params = per_robot_law_from_args(a, _value)
     ds = swarm(wall_from_args(a), n=a.n, periods=a.periods, placement=a.placement, seed=a.seed, params=a.params,
                repulsion=a.repulsion, every=a.every, dt=a.dt, law=law,
-               law_params=law_params, sensors=a.sensor or None, out=out, progress=a.progress, **kw,
+               law_params=law_params, sensors=a.sensor or None, method=a.method, out=out, progress=a.progress, **kw,
                **time_kwargs(a))
     if hasattr(ds, "close"):
         ds.close()

@@ -45,7 +45,7 @@ from wallchaos.model.sensor import EDGE_LEFT, EDGE_RIGHT, INTERIOR, VERTEX, sens
 from wallchaos.model.switching import (SLIDE, adjacent_segment, bearing_rate, feature_point, held_reading, held_rhs, law_omega, margin,
                                        same_feature, switching_pole_free)
 
-__all__ = ["event_step", "sense_feature", "locate_switch", "piece_length", "record_state", "trajectory_events", "advance_events",
+__all__ = ["event_step", "sense_feature", "locate_switch", "chandrupatla_start", "chandrupatla_step", "piece_length", "record_state", "trajectory_events", "advance_events",
            "no_section_buffers", "SMOOTH_LAWS"]
 
 #: The control laws this method integrates to full order.
@@ -254,52 +254,67 @@ def _locate2(mode, target, lo, flo, hi, fhi, x, y, th, d1, mk, mi, mm, mqx, mqy,
     coordinates (the states at the two ends are then the same numbers).
     """
     tol = 4.0 * _EPS * (hi + (1.0 + abs(x) + abs(y)) / prm[P_V])
-    # Chandrupatla's bracket: a the newest point, b the other end (f(a), f(b) of opposite
-    # signs), c the point a replaced; t the next point's place on [a, b].
-    b = lo
-    fb = flo
-    a = hi
-    fa = fhi if fhi < 0.0 else -_TINY
-    c = a
-    fc = fa
-    t = 0.5
+    a, fa, b, fb, c, fc, t = chandrupatla_start(lo, flo, hi, fhi)
     for it in range(_ROOT_ITER):
         xt = a + t * (b - a)
         ft = _piece_fn(mode, target, xt, x, y, th, d1, mk, mi, mm, mqx, mqy, ak, ai, am, aqx, aqy,
                        bk, bi, bm, bqx, bqy, prm, geo)
-        if ft == 0.0:
-            ft = _TINY
-        if (ft > 0.0) == (fa > 0.0):
-            c = a
-            fc = fa
-        else:
-            c = b
-            fc = fb
-            b = a
-            fb = fa
-        a = xt
-        fa = ft
-        xm = a if abs(fa) < abs(fb) else b
-        tl = (2.0 * _EPS * abs(xm) + 0.5 * tol) / abs(b - a)
-        if tl > 0.5:
+        a, fa, b, fb, c, fc, t, done = chandrupatla_step(a, fa, b, fb, c, fc, xt, ft, lo, tol)
+        if done:
             break
-        xi = (a - b) / (c - b)
-        ph = (fa - fb) / (fc - fb)
-        if ph * ph < xi and (1.0 - ph) * (1.0 - ph) < 1.0 - xi:
-            # inverse quadratic interpolation through the three points
-            t = fa / (fb - fa) * fc / (fb - fc) + (c - a) / (b - a) * fa / (fc - fa) * fb / (fc - fb)
-        else:
-            t = 0.5
-            # A bracket that spans many decades above lo (a piece that starts just after a
-            # switch, f(lo) ~ 1e-14, with the next root at ~1e-10 in a bracket of ~1e-2:
-            # the corner cycles) is halved in log(τ − lo): its scale is found in a few
-            # evaluations instead of one halving per one or two.
-            near = max(min(a, b) - lo, tol)
-            far = max(a, b) - lo
-            if far > _DECADES * near:
-                t = (lo + math.sqrt(near * far) - a) / (b - a)
-        t = min(1.0 - tl, max(tl, t))
     return (a, b) if fa < 0.0 else (b, a)
+
+
+@njit(error_model="numpy", _nrt=False, inline="always")
+def chandrupatla_start(lo, flo, hi, fhi):
+    """Chandrupatla's bracket on [lo, hi]: a the newest point, b the other end (f(a), f(b) of
+    opposite signs), c the point a replaced; t the next point's place on [a, b]. Returns
+    (a, fa, b, fb, c, fc, t)."""
+    fa = fhi if fhi < 0.0 else -_TINY
+    return hi, fa, lo, flo, hi, fa, 0.5
+
+
+@njit(error_model="numpy", _nrt=False, inline="always")
+def chandrupatla_step(a, fa, b, fb, c, fc, xt, ft, lo, tol):
+    """One step of Chandrupatla's method (see :func:`_locate2`), shared with the swarm's root finder.
+
+    (a, fa) the newest point, (b, fb) the other end of the bracket, (c, fc) the point a
+    replaced; (xt, ft) the point just evaluated; ``lo`` the piece's start. Returns the new
+    (a, fa, b, fb, c, fc), the next point's place t on [a, b], and whether the bracket is
+    within ``tol``.
+    """
+    if ft == 0.0:
+        ft = _TINY
+    if (ft > 0.0) == (fa > 0.0):
+        c = a
+        fc = fa
+    else:
+        c = b
+        fc = fb
+        b = a
+        fb = fa
+    a = xt
+    fa = ft
+    xm = a if abs(fa) < abs(fb) else b
+    tl = (2.0 * _EPS * abs(xm) + 0.5 * tol) / abs(b - a)
+    if tl > 0.5:
+        return a, fa, b, fb, c, fc, 0.5, True
+    xi = (a - b) / (c - b)
+    ph = (fa - fb) / (fc - fb)
+    if ph * ph < xi and (1.0 - ph) * (1.0 - ph) < 1.0 - xi:
+        # inverse quadratic interpolation through the three points
+        t = fa / (fb - fa) * fc / (fb - fc) + (c - a) / (b - a) * fa / (fc - fa) * fb / (fc - fb)
+    else:
+        t = 0.5
+        # A bracket that spans many decades above lo (a piece that starts just after a
+        # switch, f(lo) ~ 1e-14, with the next root at ~1e-10 in a bracket of ~1e-2:
+        # the corner cycles) is halved in log(τ − lo): its scale is found in a few
+        # evaluations instead of one halving per one or two.
+        near = max(min(a, b) - lo, tol)
+        far = max(a, b) - lo
+        if far > _DECADES * near:
+            t = (lo + math.sqrt(near * far) - a) / (b - a)
+    return a, fa, b, fb, c, fc, min(1.0 - tl, max(tl, t)), False
 
 
 @njit(error_model="numpy", _nrt=False)

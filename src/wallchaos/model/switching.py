@@ -34,7 +34,7 @@ from wallchaos.model.laws import omega_kernel
 from wallchaos.model.rows import P_ALPHA, P_COSPHI, P_LAW, P_PHI, P_R, P_SET, P_SINPHI, P_V
 from wallchaos.model.sensor import EDGE_LEFT, EDGE_RIGHT, INTERIOR, NONE, VERTEX
 
-__all__ = ["adjacent_segment", "held_reading", "margin", "switching", "switching_pole_free", "held_rhs", "same_feature", "law_omega", "bearing_rate",
+__all__ = ["adjacent_segment", "held_reading", "held_scaled", "margin", "margin_pole_free", "switching", "switching_pole_free", "held_rhs", "same_feature", "edge_direction", "law_omega", "bearing_rate",
            "feature_point", "SLIDE"]
 
 #: A held "feature" that is a sliding motion (Filippov) along the surface "vertex q on an
@@ -55,7 +55,7 @@ def _segment(i, m, geo):
 
 
 @njit(error_model="numpy", _nrt=False, inline="always")
-def _edge(kind, hx, hy, prm):
+def edge_direction(kind, hx, hy, prm):
     """The edge ray's direction for the heading (hx, hy) = (cos θ, sin θ): h rotated by ±Φ
     as :func:`~wallchaos.model.sensor.sensor_kernel` rotates it (the same numbers, and no
     trigonometry beyond the heading's own, which the callers share with the velocity)."""
@@ -76,7 +76,7 @@ def _inside(vx, vy, hx, hy, prm):
 def _edge_reading(kind, i, m, x, y, hx, hy, prm, geo):
     """The held reading of an edge-ray crossing: along the ray to the segment's line."""
     ax, ay, dx, dy, _len2, length = _segment(i, m, geo)
-    ex, ey = _edge(kind, hx, hy, prm)
+    ex, ey = edge_direction(kind, hx, hy, prm)
     wx = ax - x
     wy = ay - y
     den = ex * dy - ey * dx
@@ -115,7 +115,7 @@ def margin(kind, i, m, qx, qy, x, y, th, prm, geo):
         return mg
     hx = math.cos(th)
     hy = math.sin(th)
-    ex, ey = _edge(kind, hx, hy, prm)
+    ex, ey = edge_direction(kind, hx, hy, prm)
     wx = ax - x
     wy = ay - y
     den = ex * dy - ey * dx
@@ -138,14 +138,14 @@ def switching(k0, i0, m0, qx0, qy0, k1, i1, m1, qx1, qy1, x, y, th, prm, geo):
 
 
 @njit(error_model="numpy", _nrt=False)
-def _held_scaled(kind, i, m, qx, qy, x, y, th, prm, geo):
+def held_scaled(kind, i, m, qx, qy, x, y, th, prm, geo):
     """The held reading as ``(n, s)`` with s > 0 and reading = n / s: s = |den| / length for
     an edge-ray crossing (its distance (w×d)/den has a pole where the ray turns parallel to
     the segment's line), s = 1 and n = the reading otherwise."""
     if kind != EDGE_LEFT and kind != EDGE_RIGHT:
         return held_reading(kind, i, m, qx, qy, x, y, th, prm, geo), 1.0
     ax, ay, dx, dy, _len2, length = _segment(i, m, geo)
-    ex, ey = _edge(kind, math.cos(th), math.sin(th), prm)
+    ex, ey = edge_direction(kind, math.cos(th), math.sin(th), prm)
     wx = ax - x
     wy = ay - y
     den = ex * dy - ey * dx
@@ -156,7 +156,7 @@ def _held_scaled(kind, i, m, qx, qy, x, y, th, prm, geo):
 
 
 @njit(error_model="numpy", _nrt=False)
-def _margin_pole_free(kind, i, m, qx, qy, x, y, th, prm, geo):
+def margin_pole_free(kind, i, m, qx, qy, x, y, th, prm, geo):
     """:func:`margin` with its edge-ray terms multiplied by |den| / length > 0 (the same
     sign everywhere, no pole); the other kinds' margins unchanged."""
     if kind != EDGE_LEFT and kind != EDGE_RIGHT:
@@ -164,7 +164,7 @@ def _margin_pole_free(kind, i, m, qx, qy, x, y, th, prm, geo):
     ax, ay, dx, dy, len2, length = _segment(i, m, geo)
     hx = math.cos(th)
     hy = math.sin(th)
-    ex, ey = _edge(kind, hx, hy, prm)
+    ex, ey = edge_direction(kind, hx, hy, prm)
     wx = ax - x
     wy = ay - y
     den = ex * dy - ey * dx
@@ -193,11 +193,11 @@ def switching_pole_free(k0, i0, m0, qx0, qy0, k1, i1, m1, qx1, qy1, x, y, th, pr
     and jumps across the pole to −1.3, and the root finder bisected (~40 evaluations).
     Without edge features it is :func:`switching` bit for bit.
     """
-    n0, s0 = _held_scaled(k0, i0, m0, qx0, qy0, x, y, th, prm, geo)
-    n1, s1 = _held_scaled(k1, i1, m1, qx1, qy1, x, y, th, prm, geo)
+    n0, s0 = held_scaled(k0, i0, m0, qx0, qy0, x, y, th, prm, geo)
+    n1, s1 = held_scaled(k1, i1, m1, qx1, qy1, x, y, th, prm, geo)
     d = n1 - n0 if s0 == 1.0 and s1 == 1.0 else n1 * s0 - n0 * s1
-    return min(_margin_pole_free(k0, i0, m0, qx0, qy0, x, y, th, prm, geo),
-               max(d, -_margin_pole_free(k1, i1, m1, qx1, qy1, x, y, th, prm, geo)))
+    return min(margin_pole_free(k0, i0, m0, qx0, qy0, x, y, th, prm, geo),
+               max(d, -margin_pole_free(k1, i1, m1, qx1, qy1, x, y, th, prm, geo)))
 
 
 @njit(error_model="numpy", _nrt=False)
@@ -245,7 +245,7 @@ def feature_point(kind, i, m, qx, qy, x, y, th, prm, geo):
         u = ((x - ax) * dx + (y - ay) * dy) / len2
         return ax + u * dx, ay + u * dy
     t = held_reading(kind, i, m, qx, qy, x, y, th, prm, geo)
-    ex, ey = _edge(kind, math.cos(th), math.sin(th), prm)
+    ex, ey = edge_direction(kind, math.cos(th), math.sin(th), prm)
     return x + t * ex, y + t * ey
 
 

@@ -400,6 +400,9 @@ def swarm_lyapunov(wall="square", *, members: int = 1, d0: float = config.LYAP_D
     for bad in ("out", "section_period"):
         if bad in swarm_kw:
             raise ParameterError(f"{bad} does not apply to swarm_lyapunov")
+    if swarm_kw.get("method", "rk4") != "rk4":
+        raise ParameterError(f"swarm_lyapunov runs the fixed step (its copies are the swarm engine's), got "
+                             f"method={swarm_kw['method']!r}; the event-located swarm is swarm(..., method='events')")
     setup = build_setup(wall, **swarm_kw)
     X0 = member_states(setup, members, seed=swarm_kw.get("seed"), band=swarm_kw.get("band"))
     return setup_lyapunov(setup, initial=X0, d0=d0, renorm=renorm, transient=transient, perturbation=perturbation,

@@ -21,13 +21,14 @@ import xarray as xr
 
 from wallchaos import config
 from wallchaos.integrate.crossing import wrap_angles
-from wallchaos.integrate.rk4 import RunStopped, quiet, run_rows
+from wallchaos.integrate.rk4 import METHODS, RunStopped, quiet, run_rows
 from wallchaos.io import atomic_path, check_output
 from wallchaos.labels import VARIABLES, label
 from wallchaos.model.discs import ROBOT_KIND_NAMES
 from wallchaos.model.params import ParameterError, RobotParams
 from wallchaos.model.rows import N_STATE
 from wallchaos.model.sensor import KIND_NAMES
+from wallchaos.swarm import events as _events
 from wallchaos.swarm.sensing import sensed_ctl
 from wallchaos.swarm.setup import PER_ROBOT, SwarmSetup, build_setup
 from wallchaos.swarm.step import SEEN_NONE, SEEN_WALL, run_chunk, sense_all, step_scratch
@@ -315,9 +316,37 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
 
     counts = np.zeros(n, np.int64)
     status = np.full(X.shape[1] + 2, -1.0)  # robot, step, row of a state that became non-finite
+
+    def flush_crossings():
+        nonlocal counts
+        if cross_n.any():
+            robot = np.repeat(np.arange(n), cross_n)
+            sel = np.arange(cap)[None, :] < cross_n[:, None]
+            sink.add_crossings({"crossing_robot": robot, "crossing_k": cross_k[sel],
+                                "crossing_t": cross_v[:, :, 0][sel], "crossing_y": cross_v[:, :, 1][sel],
+                                "crossing_theta": cross_v[:, :, 2][sel], "direction": cross_d[sel]})
+            counts += cross_n
+
+    def record(row, t):
+        sense_all(X, prm, rho, geo, setup.ring_length, side, max_cells, g, cell_of, cstart, items,
+                  setup.repulsion, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov, P1, ctl, rd, t, False)
+        rec_m[row, :, :n_mem] = X[:, N_STATE:]
+        if n_read:
+            rec_m[row, :, n_mem:] = ctl[5]
+        rec_f[row, :, :3] = X[:, :N_STATE]
+        rec_f[row, :, 3] = rep_s
+        for c, arr in enumerate((rep_seen, rep_kind, rep_seg, rep_ov)):
+            rec_i[row, :, c] = arr
+
+    switches = None
     try:
         with _threads(parallel), quiet():
             step = 0
+            if setup.method == "events":
+                switches = _events_loop(setup, X, prm, rho, geo, reach, rows_cap, record,
+                                        lambda t, k: emit(t, rec_f[:k], rec_i[:k], rec_m[:k]), flush_crossings,
+                                        cross_n, cross_k, cross_v, cross_d, status, bar, parallel, lam)
+                step = setup.steps
             while step < setup.steps:
                 todo = min(setup.steps - step, rows_cap * every)
                 done, rows = run_chunk(X, step, todo, every, prm, rho, geo, setup.ring_length, side, reach,
@@ -328,30 +357,15 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
                 if rows:  # the grid states from step on (a stopped run's last one may be past its last step)
                     first = -(-step // every) * every
                     emit(first + every * np.arange(rows), rec_f[:rows], rec_i[:rows], rec_m[:rows])
-                if cross_n.any():
-                    robot = np.repeat(np.arange(n), cross_n)
-                    sel = np.arange(cap)[None, :] < cross_n[:, None]
-                    sink.add_crossings({"crossing_robot": robot, "crossing_k": cross_k[sel],
-                                        "crossing_t": cross_v[:, :, 0][sel], "crossing_y": cross_v[:, :, 1][sel],
-                                        "crossing_theta": cross_v[:, :, 2][sel], "direction": cross_d[sel]})
-                    counts += cross_n
+                flush_crossings()
                 step += done
                 if bar is not None:
                     bar.update(done)
                 if status[0] >= 0:
                     break
-            if status[0] < 0 and setup.steps % every == 0:
+            if status[0] < 0 and setup.steps % every == 0 and switches is None:
                 # (a controller's update at this state ran at the end of the last chunk)
-                sense_all(X, prm, rho, geo, setup.ring_length, side, max_cells, g, cell_of, cstart, items,
-                          setup.repulsion, K, rep_s, rep_seen, rep_kind, rep_seg, rep_ov, P1, ctl, rd,
-                          setup.steps * setup.dt, False)
-                rec_m[0, :, :n_mem] = X[:, N_STATE:]
-                if n_read:
-                    rec_m[0, :, n_mem:] = ctl[5]
-                rec_f[0, :, :3] = X[:, :N_STATE]
-                rec_f[0, :, 3] = rep_s
-                for c, arr in enumerate((rep_seen, rep_kind, rep_seg, rep_ov)):
-                    rec_i[0, :, c] = arr
+                record(0, setup.steps * setup.dt)
                 emit(np.array([setup.steps]), rec_f[:1], rec_i[:1], rec_m[:1])
     except BaseException:
         if hasattr(sink, "abort"):
@@ -368,6 +382,11 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
     attrs = {"model": "wallchaos swarm (MODEL.md, A swarm)", **brain.describe(),
              "integrator": "RK4 fixed step, synchronous over the swarm", "neighbour_search":
              "cell list" if cell_list else "all pairs"}
+    if switches is not None:
+        per_robot.update({name: switches[:, c].copy() for c, name in enumerate(SWITCH_COUNTS)})
+        attrs.update(integrator=METHODS["events"] + ", synchronous within each cluster of robots in reach",
+                     neighbour_search="sorted sweep", switches=int(switches[:, 0].sum()),
+                     unlocated_switches=int(switches[:, 1].sum()), sliding_segments=int(switches[:, 2].sum()))
     attrs.pop("seed", None)  # the sensors' noise seed is the swarm's, in setup.attrs()
     if setup.sensors is None:
         attrs.pop("sensors", None)  # MODEL.md's one exact sensor plus the discs
@@ -379,6 +398,54 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
     attrs["wall_json"] = setup.wall.to_json()  # so that figures can redraw any wall, arenas included
     attrs.update(setup.attrs())
     return sink.finish(setup, per_robot, attrs)
+
+
+#: Per-robot counts of an events run (docs/swarm.md, "Event-located swarm").
+SWITCH_COUNTS = ("switches", "unlocated_switches", "sliding_segments", "cluster_steps")
+
+
+def _events_loop(setup, X, prm, rho, geo, reach, rows_cap, record, emit_rows, flush_crossings, cross_n, cross_k, cross_v,
+                 cross_d, status, bar, parallel, lam):
+    """The events method's steps (:mod:`wallchaos.swarm.events`), recorded as the fixed step's:
+    the states at 0, every·Δt, … <= steps·Δt with the sensor's report there. Returns the
+    per-robot switch counts."""
+    n = setup.n
+    every = setup.every
+    C = _events.cluster_reach(reach, float(setup.robots["v"].max()), setup.dt)
+    mi, mf, sw = _events.motion_arrays(n)
+    sf, s2, si = _events.step_scratch(n)
+    st = np.full(N_STATE + 2, -1.0)
+    Xs = np.ascontiguousarray(X[:, :N_STATE])
+    rows = 0
+    first = 0
+    step = 0
+    while True:
+        if step % every == 0:
+            X[:, :N_STATE] = Xs
+            record(rows, step * setup.dt)
+            rows += 1
+        if rows == rows_cap or (step >= setup.steps and rows):
+            emit_rows(first + every * np.arange(rows), rows)
+            first += every * rows
+            rows = 0
+        if step >= setup.steps:
+            break
+        todo = min(setup.steps - step, every - step % every)
+        cross_n[:] = 0
+        done = _events.events_steps(Xs, step, todo, prm, rho, geo, setup.ring_length, C, lam, mi, mf, sw, sf, s2,
+                                    si, cross_k, cross_v, cross_d, cross_n, st, parallel)
+        flush_crossings()
+        step += done
+        if bar is not None:
+            bar.update(done)
+        if st[0] >= 0:
+            X[:, :N_STATE] = Xs
+            status[:N_STATE + 2] = st
+            if rows:
+                emit_rows(first + every * np.arange(rows), rows)
+            break
+    X[:, :N_STATE] = Xs
+    return sw
 
 
 def _stopped(setup: SwarmSetup, brain, status: np.ndarray, X: np.ndarray) -> dict:
@@ -396,7 +463,7 @@ def _stopped(setup: SwarmSetup, brain, status: np.ndarray, X: np.ndarray) -> dic
 def swarm(wall="square", *, n=None, periods=None, radius=None, phi=None, placement=None, x0=None, y0=None,
           theta0=None, v=None, alpha=None, R=None, r=None, dt=None, steps=None, t_max=None, every: int = 1,
           seed=None, band=None, params=None, repulsion=None, law="linear", law_params=None, section_period=None,
-          sensors=None, robot_keys=None, out=None, parallel: bool = True, progress: bool = False):
+          sensors=None, robot_keys=None, method="rk4", out=None, parallel: bool = True, progress: bool = False):
     """Integrate a swarm of N robots that see the wall and each other (MODEL.md, "A swarm").
 
     Parameters
@@ -452,6 +519,13 @@ def swarm(wall="square", *, n=None, periods=None, radius=None, phi=None, placeme
         Each robot's key in the noise generator (default its index): noise is keyed on (seed,
         robot key, step, sensor), so a robot keeps its noise under any reordering of the
         robots when its key goes with it.
+    method : {"rk4", "events"}, default "rk4"
+        "rk4": MODEL.md's fixed step, synchronous over the swarm. "events": every robot's
+        switches located, the other robots' discs included, so that each RK4 stage sees one
+        smooth piece (:mod:`wallchaos.swarm.events`; docs/swarm.md, "Event-located swarm"):
+        the laws ``linear`` and ``saturated``, MODEL.md's one exact sensor, no repulsion.
+        Adds per robot ``switches``, ``unlocated_switches``, ``sliding_segments``
+        and ``cluster_steps`` (steps it took in a cluster of several robots).
     out : path, optional
         Stream the result to ``.nc`` (returned as a lazily opened Dataset) or ``.csv``
         (columns t, robot, x, y, theta, s, seen; the path is returned), atomically.
@@ -478,7 +552,7 @@ def swarm(wall="square", *, n=None, periods=None, radius=None, phi=None, placeme
     setup = build_setup(wall, n=n, periods=periods, radius=radius, phi=phi, placement=placement, x0=x0, y0=y0,
                         theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt, steps=steps, t_max=t_max, every=every,
                         seed=seed, band=band, params=params, repulsion=repulsion, law=law, law_params=law_params,
-                        section_period=section_period, sensors=sensors, robot_keys=robot_keys)
+                        section_period=section_period, sensors=sensors, robot_keys=robot_keys, method=method)
     if path is None:
         return run_setup(setup, parallel=parallel, progress=progress)
     with atomic_path(path) as tmp:

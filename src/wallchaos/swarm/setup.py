@@ -54,6 +54,8 @@ class SwarmSetup:
     sensors: tuple | None = None
     #: Each robot's key in the sensors' noise generator (default its index).
     robot_keys: np.ndarray | None = None
+    #: "rk4" (MODEL.md's fixed step) or "events" (switches located: :mod:`wallchaos.swarm.events`).
+    method: str = "rk4"
 
     @property
     def per_robot_sensors(self) -> bool:
@@ -76,7 +78,8 @@ class SwarmSetup:
 
     def attrs(self) -> dict:
         a = {"n_robots": self.n, "dt": self.dt, "steps": self.steps, "every": self.every,
-             "placement": self.placement, "repulsion": self.repulsion, "section_period": self.section_period}
+             "placement": self.placement, "repulsion": self.repulsion, "section_period": self.section_period,
+             "method": self.method}
         if self.periods is not None:
             a.update(periods=self.periods, ring_length=self.ring_length)
         if self.seed is not None:
@@ -260,13 +263,36 @@ def _place(wall, placement, n, L, given, rng, band):
     raise ParameterError(f"placement 'random': could not find points inside arena '{wall.name}'")
 
 
+def _check_method(method, law, repulsion, sensors) -> str:
+    """The swarm's method: "rk4", or "events" for the smooth built-in laws with MODEL.md's one
+    exact sensor and no repulsion (the cases :mod:`wallchaos.swarm.events` integrates)."""
+    from wallchaos.integrate.events import SMOOTH_LAWS
+    from wallchaos.integrate.rk4 import METHODS
+
+    if method not in METHODS:
+        raise ParameterError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    if method == "rk4":
+        return method
+    if not isinstance(law, str) or law not in SMOOTH_LAWS:
+        raise ParameterError(f"a swarm with method 'events' takes law one of {', '.join(SMOOTH_LAWS)} "
+                             f"(the built-in laws smooth in s), got {law!r}; use method 'rk4'")
+    if repulsion is not None:
+        raise ParameterError(f"a swarm with method 'events' has no repulsion (its overlap force switches "
+                             f"at contact, an event not located), got repulsion={repulsion!r}; use method 'rk4'")
+    if sensors is not None:
+        raise ParameterError("a swarm with method 'events' reads MODEL.md's one exact sensor, got "
+                             f"sensors={sensors!r}; use method 'rk4'")
+    return method
+
+
 def build_setup(wall="square", *, n=None, periods=None, radius=None, phi=None, placement=None,
                 x0=None, y0=None, theta0=None, v=None, alpha=None, R=None, r=None, dt=None,
                 steps=None, t_max=None, every=1, seed=None, band=None, params=None,
                 repulsion=None, law="linear", law_params=None, section_period=None, sensors=None,
-                robot_keys=None) -> SwarmSetup:
+                robot_keys=None, method="rk4") -> SwarmSetup:
     """Validate everything a swarm run needs (see :func:`wallchaos.swarm.swarm`)."""
     wall = get_wall(wall)
+    method = _check_method(method, law, repulsion, sensors)
     # One law or controller for the swarm. Its robots read MODEL.md's one exact sensor plus
     # the discs, or the sensors given (get_brain refuses a controller that reads another
     # number of sensors; a built-in law given other sensors runs as its controller twin).
@@ -371,4 +397,4 @@ def build_setup(wall="square", *, n=None, periods=None, radius=None, phi=None, p
     return SwarmSetup(wall=wall, n=n, periods=periods if wall.periodic else None, ring_length=L,
                       robots=robots, dt=dt, steps=n_steps, every=every, law=law, repulsion=k,
                       section_period=float(lam), placement=placement, seed=seed_v, sensors=sens,
-                      robot_keys=keys)
+                      robot_keys=keys, method=method)

@@ -1,0 +1,166 @@
+"""The swarm's event-located method (wallchaos.swarm.events): against the single robot, its own
+fine-step limit, the fixed step, and naive twins of its disc features and clusters."""
+
+import importlib
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+import naive_swarm
+import wallchaos as wc
+from wallchaos.model.discs import ROBOT_EDGE_LEFT, ROBOT_EDGE_RIGHT, ROBOT_INSIDE, ROBOT_NEAREST, disc_distance
+from wallchaos.model.params import ParameterError
+from wallchaos.model.rows import P_COSPHI, P_PHI, P_SINPHI
+from wallchaos.swarm import robot_section
+from wallchaos.swarm.run import swarm
+
+ev = importlib.import_module("wallchaos.swarm.events")
+
+#: Three robots that see each other and the wall, at Φ where the single robot's events run
+#: converges at fourth order (tests/integrate/test_events.py; docs/swarm.md's measurements).
+CLUSTERS = [("sawtooth", "19/64pi"), ("square", "1/4pi")]
+X0, Y0 = [0.0, 1.2, 2.9], [-2.0, -2.6, -1.7]
+
+
+def test_one_robot_is_the_single_robot_events_run_bit_for_bit():
+    kw = dict(phi="0.2pi", dt=0.1, steps=400)
+    ds = swarm("square", n=1, x0=[0.0], y0=[-2.0], method="events", **kw)
+    one = wc.simulate("square", x0=0.0, y0=-2.0, method="events", **kw)
+    for name in ("x", "y", "theta"):
+        assert np.array_equal(ds[name].values[:, 0], one[name].values)
+    sec = wc.section("square", y0=-2.0, method="events", **kw)
+    mine = robot_section(ds, 0)
+    fwd = mine.where(mine.direction > 0, drop=True)
+    assert np.array_equal(fwd.y.values, sec.y.values[:fwd.sizes["crossing"]])
+    assert int(ds.switches[0]) == int(one.attrs["switches"])
+    assert ds.attrs["method"] == "events" and int(ds.cluster_steps[0]) == 0
+
+
+def test_robots_out_of_reach_are_single_robots():
+    """On a ring of 12 periods, two robots 24 apart never come within C: each one's run is its own."""
+    kw = dict(phi="0.3pi", dt=0.05, steps=300)
+    ds = swarm("sawtooth", n=2, periods=12, x0=[0.0, 24.0], y0=[-2.0, -2.5], method="events", **kw)
+    for i, (x0, y0) in enumerate(((0.0, -2.0), (24.0, -2.5))):
+        one = wc.simulate("sawtooth", x0=x0, y0=y0, method="events", **kw)
+        assert np.array_equal(ds.x.values[:, i], one.x.values)
+        assert np.array_equal(ds.theta_unwrapped.values[:, i], one.theta_unwrapped.values)
+    assert ds.cluster_steps.values.tolist() == [0, 0]
+
+
+def _errors(wall, phi, method, dts, *, x0=X0, y0=Y0, periods=3):
+    """Largest state error on the t = 0.1·n grid over T = 20 against the method's own run at Δt/64."""
+    def run(dt):
+        return swarm(wall, n=len(x0), periods=periods, phi=phi, x0=x0, y0=y0, dt=dt, t_max=20.0, method=method,
+                     every=round(0.1 / dt))
+
+    ref = run(dts[0] / 64)
+    return [float(np.abs(_end3(run(dt)) - _end3(ref)).max()) for dt in dts], ref
+
+
+def _end3(ds):
+    return np.stack([ds.x.values, ds.y.values, ds.theta_unwrapped.values])
+
+
+def test_a_cluster_is_fourth_order(monkeypatch):
+    """Three robots 8 apart, which never see each other, forced into one cluster (C made huge):
+    the cluster's pieces end at every member's switches, and each robot's error still falls
+    by at least 2^3.5 per halving of Δt (the single robot's bar)."""
+    monkeypatch.setattr(ev, "cluster_reach", lambda *a: 1e3)
+    err, ref = _errors("square", "1/4pi", "events", (0.05, 0.025, 0.0125), x0=[0.0, 8.0, 16.0], y0=[-2.0] * 3,
+                       periods=6)
+    assert ref.cluster_steps.values.min() > 0
+    assert (ref.seen.values < 0).all()  # the wall or nothing: no robot is seen
+    assert min(a / b for a, b in zip(err, err[1:])) >= 2 ** 3.5
+
+
+@pytest.mark.parametrize("wall, phi", CLUSTERS)
+def test_clusters_that_see_each_other_are_far_more_accurate_than_the_fixed_step(wall, phi):
+    """Each robot sees the others' discs (the seen robot's index is recorded), switches between
+    discs, the wall and nothing, and slides along another's disc: with events the error is
+    below 1e-5 at Δt = 0.025 and 1e-6 at 0.0125 and under 1 % of the fixed step's (first order),
+    with every switch located."""
+    ev_err, ref = _errors(wall, phi, "events", (0.025, 0.0125))
+    rk_err, _ = _errors(wall, phi, "rk4", (0.025, 0.0125))
+    assert (ref.seen.values >= 0).sum() > 100
+    assert ev_err[0] < 1e-5 and ev_err[1] < 1e-6
+    assert all(a < 1e-2 * b for a, b in zip(ev_err, rk_err))
+    assert ref.unlocated_switches.values.sum() == 0 and ref.cluster_steps.values.min() > 0
+
+
+def test_a_slide_along_another_robots_disc_is_followed():
+    """A robot's edge ray turns tangent to a neighbour's disc and stays so (both sides push onto
+    the tangency): the run reports sliding segments along a disc and no unlocated switch."""
+    ds = swarm("triangle", n=3, periods=3, phi="0.3pi", x0=X0, y0=Y0, dt=0.0125, t_max=1.0, method="events")
+    assert ds.sliding_segments.values[1] > 0 and int(ds.seen.values[:, 1].max()) == 2
+    assert ds.attrs["unlocated_switches"] == 0
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(-3, 3), st.floats(-3, 3), st.floats(-math.pi, math.pi), st.floats(0.05, 1.0),
+       st.floats(0.05, 1.0))
+def test_disc_features_continue_the_disc_kernel(wx, wy, th, phi_pi, rho):
+    """The kind the disc kernel reports has a non-negative margin and a held reading equal to the
+    kernel's distance, against the naive twin's candidates (law of cosines for the edge rays)."""
+    phi = phi_pi * math.pi
+    R = 4.0
+    prm = np.zeros(16)
+    prm[P_PHI], prm[P_COSPHI], prm[P_SINPHI] = phi, math.cos(phi), math.sin(phi)
+    t, kind = disc_distance(0.0, 0.0, th, wx, wy, phi=phi, R=R, radius=rho, return_kind=True)
+    naive = naive_swarm.disc_distance((0.0, 0.0), th, phi, R, (wx, wy), rho)
+    if kind == 0:
+        assert naive is None or naive > R - 1e-9
+        return
+    assert naive is not None and abs(naive - t) <= 1e-9
+    held = ev._disc_held(kind, wx, wy, th, rho, prm)
+    assert abs(held - t) <= 1e-9 * (1 + t)
+    if kind in (ROBOT_EDGE_LEFT, ROBOT_EDGE_RIGHT):
+        psi = th + phi if kind == ROBOT_EDGE_LEFT else th - phi
+        b = math.cos(psi) * wx + math.sin(psi) * wy
+        cosine_law = b - math.sqrt(max(b * b - (wx * wx + wy * wy) + rho * rho, 0.0))
+        assert abs(held - cosine_law) <= 1e-7
+    assert ev._disc_margin(kind, wx, wy, th, rho, prm) >= -1e-9
+    if kind == ROBOT_INSIDE:
+        assert t == 0.0
+    if kind == ROBOT_NEAREST:
+        assert abs(t - (math.hypot(wx, wy) - rho)) <= 1e-12
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 30), st.integers(0, 10_000), st.sampled_from([0.0, 20.0]))
+def test_clusters_are_the_components_of_the_reach_graph(n, seed, L):
+    """:func:`neighbours` against all pairs and a plain graph search."""
+    rng = np.random.default_rng(seed)
+    X = np.column_stack([rng.uniform(-5, 25, n), rng.uniform(-3, 3, n), rng.uniform(-3, 3, n)])
+    C = 3.0
+    nb_start, nb_items, cl_start, cl_items = ev.neighbours(X, L, C)
+    pairs = set()
+    for a in range(n):
+        for b in range(a + 1, n):
+            dx = naive_swarm.nearest_image(X[b, 0] - X[a, 0], L)
+            if dx * dx + (X[b, 1] - X[a, 1]) ** 2 < C * C:
+                pairs.add((a, b))
+    got = {tuple(sorted((a, int(b)))) for a in range(n) for b in nb_items[nb_start[a]:nb_start[a + 1]]}
+    assert got == pairs
+    label = list(range(n))
+    for _ in range(n):
+        for a, b in pairs:
+            label[a] = label[b] = min(label[a], label[b])
+    clusters = sorted(sorted(a for a in range(n) if label[a] == c) for c in set(label))
+    mine = sorted(sorted(int(v) for v in cl_items[cl_start[c]:cl_start[c + 1]]) for c in range(cl_start.size - 1))
+    assert mine == clusters
+
+
+@pytest.mark.parametrize("kw, word", [(dict(law="bang_bang"), "law"), (dict(repulsion=1.0), "repulsion"),
+                                      (dict(sensors="noise=0.1"), "sensors"), (dict(method="euler"), "method")])
+def test_what_events_does_not_integrate_is_refused_by_name(kw, word):
+    args = dict(n=2, phi="0.3pi", steps=10, method="events") | kw
+    with pytest.raises(ParameterError, match=word):
+        swarm("square", **args)
+
+
+def test_the_swarms_exponent_refuses_events_rather_than_mislabel_a_fixed_step_run():
+    from wallchaos.swarm.lyapunov import swarm_lyapunov
+    with pytest.raises(ParameterError, match="fixed step"):
+        swarm_lyapunov("square", n=2, phi="0.3pi", steps=10, method="events")
