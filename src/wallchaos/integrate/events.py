@@ -45,8 +45,9 @@ from wallchaos.model.sensor import EDGE_LEFT, EDGE_RIGHT, INTERIOR, VERTEX, sens
 from wallchaos.model.switching import (SLIDE, adjacent_segment, bearing_rate, feature_point, held_reading, held_rhs, law_omega, margin,
                                        same_feature, switching_pole_free)
 
-__all__ = ["event_step", "sense_feature", "locate_switch", "chandrupatla_start", "chandrupatla_step", "piece_length", "record_state", "trajectory_events", "advance_events",
-           "no_section_buffers", "SMOOTH_LAWS"]
+__all__ = ["event_step", "sense_feature", "locate_switch", "chandrupatla_start", "chandrupatla_step",
+           "piece_length", "record_state", "trajectory_events", "advance_events", "no_section_buffers",
+           "SMOOTH_LAWS"]
 
 #: The control laws this method integrates to full order.
 SMOOTH_LAWS = ("linear", "saturated")

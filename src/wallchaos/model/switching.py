@@ -34,7 +34,8 @@ from wallchaos.model.laws import omega_kernel
 from wallchaos.model.rows import P_ALPHA, P_COSPHI, P_LAW, P_PHI, P_R, P_SET, P_SINPHI, P_V
 from wallchaos.model.sensor import EDGE_LEFT, EDGE_RIGHT, INTERIOR, NONE, VERTEX
 
-__all__ = ["adjacent_segment", "held_reading", "held_scaled", "margin", "margin_pole_free", "switching", "switching_pole_free", "held_rhs", "same_feature", "edge_direction", "law_omega", "bearing_rate",
+__all__ = ["adjacent_segment", "held_reading", "held_scaled", "margin", "margin_pole_free", "switching",
+           "switching_pole_free", "held_rhs", "same_feature", "edge_direction", "law_omega", "bearing_rate",
            "feature_point", "SLIDE"]
 
 #: A held "feature" that is a sliding motion (Filippov) along the surface "vertex q on an

@@ -54,7 +54,8 @@ from numba import prange
 from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import NO_CROSSING, crossing, section_cell, wrap_angle
-from wallchaos.integrate.events import _segment_end, chandrupatla_start, chandrupatla_step, event_step, piece_length, sense_feature
+from wallchaos.integrate.events import (_segment_end, chandrupatla_start, chandrupatla_step, event_step, piece_length,
+                                       sense_feature)
 from wallchaos.model.discs import ROBOT_EDGE_LEFT, ROBOT_EDGE_RIGHT, ROBOT_INSIDE, ROBOT_NEAREST, disc_kernel
 from wallchaos.model.rows import P_COSPHI, P_DT, P_PHI, P_R, P_SINPHI, P_V
 from wallchaos.model.sensor import EDGE_LEFT, EDGE_RIGHT, NONE, VERTEX, sensor_kernel
@@ -63,7 +64,8 @@ from wallchaos.model.switching import (SLIDE, bearing_rate, edge_direction, feat
 from wallchaos.swarm.cells import nearest_image
 from wallchaos.swarm.sensing import disc_wins
 
-__all__ = ["neighbours", "events_steps", "step_scratch", "motion_arrays", "cluster_reach", "N_MOTION_I", "N_MOTION_F", "N_SWITCHES"]
+__all__ = ["neighbours", "events_steps", "step_scratch", "motion_arrays", "cluster_reach", "N_MOTION_I",
+           "N_MOTION_F", "N_SWITCHES"]
 
 #: Per robot, the held motion between steps: (kind, segment, copy, sliding sign, far kind,
 #: far segment, far copy, disc robot or −1, far disc robot or −1) and (qx, qy, far qx, far qy).

@@ -404,8 +404,8 @@ def run_setup(setup: SwarmSetup, sink=None, *, parallel: bool = True, progress: 
 SWITCH_COUNTS = ("switches", "unlocated_switches", "sliding_segments", "cluster_steps")
 
 
-def _events_loop(setup, X, prm, rho, geo, reach, rows_cap, record, emit_rows, flush_crossings, cross_n, cross_k, cross_v,
-                 cross_d, status, bar, parallel, lam):
+def _events_loop(setup, X, prm, rho, geo, reach, rows_cap, record, emit_rows, flush_crossings, cross_n, cross_k,
+                 cross_v, cross_d, status, bar, parallel, lam):
     """The events method's steps (:mod:`wallchaos.swarm.events`), recorded as the fixed step's:
     the states at 0, every·Δt, … <= steps·Δt with the sensor's report there. Returns the
     per-robot switch counts."""
