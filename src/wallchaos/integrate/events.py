@@ -46,8 +46,8 @@ from wallchaos.model.switching import (SLIDE, adjacent_segment, bearing_rate, fe
                                        same_feature, switching_pole_free)
 
 __all__ = ["event_step", "sense_feature", "locate_switch", "chandrupatla_start", "chandrupatla_step",
-           "piece_length", "record_state", "trajectory_events", "advance_events", "no_section_buffers",
-           "SMOOTH_LAWS"]
+           "segment_end", "piece_length", "record_state", "trajectory_events", "advance_events",
+           "no_section_buffers", "SMOOTH_LAWS"]
 
 #: The control laws this method integrates to full order.
 SMOOTH_LAWS = ("linear", "saturated")
@@ -372,7 +372,7 @@ def _line_side(i, m, x, y, geo):
 
 
 @njit(error_model="numpy", _nrt=False)
-def _segment_end(i, m, px, py, geo):
+def segment_end(i, m, px, py, geo):
     """The end of segment i (copy m) that (px, py) lies on, to ``_AT_END`` of its length."""
     seg = geo[0]
     shift = m * geo[7][6]
@@ -409,7 +409,7 @@ def _slide_test(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo):
     px, py = feature_point(nk, ni, nm, nqx, nqy, x, y, th, prm, geo)
     if nk != VERTEX:
         # An edge crossing jumps only where it is at a segment end: q is that vertex.
-        px, py, at_end = _segment_end(ni, nm, px, py, geo)
+        px, py, at_end = segment_end(ni, nm, px, py, geo)
         if not at_end:
             return 0, 0, 0.0, 0.0, 0, 0, 0, 0.0, 0.0
     left = math.cos(th) * (py - y) - math.sin(th) * (px - x) > 0.0
@@ -689,7 +689,7 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                 mode = 3 if near else 4
                 arg = float(i)
                 if hk != 0 and hk != VERTEX:
-                    _ex, _ey, through_q = _segment_end(hi_, hm, qx, qy, geo)
+                    _ex, _ey, through_q = segment_end(hi_, hm, qx, qy, geo)
                     if through_q:
                         # H's segment ends at q: the far side starts seeing it when the robot
                         # crosses its line (where its edge crossing's continuation is singular).

@@ -45,7 +45,7 @@ from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import NO_CROSSING, crossing, section_cell, wrap_angle
 # The sensor call and the segment-end test are the event method's own (one home each).
-from wallchaos.integrate.events import _segment_end, _sense, record_state, sense_feature
+from wallchaos.integrate.events import segment_end, _sense, record_state, sense_feature
 from wallchaos.model.rows import P_ALPHA, P_COSPHI, P_DT, P_PHI, P_R, P_SET, P_SINPHI, P_V
 from wallchaos.model.sensor import EDGE_LEFT, EDGE_RIGHT, INTERIOR, NONE, VERTEX, sensor_kernel
 from wallchaos.model.switching import SLIDE, bearing_rate, held_reading, law_omega, same_feature
@@ -416,7 +416,7 @@ def _ray_test(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo):
     else:
         t = held_reading(nk, ni, nm, nqx, nqy, x, y, th, prm, geo)
         psi = th + prm[P_PHI] if nk == EDGE_LEFT else th - prm[P_PHI]
-        px, py, at_end = _segment_end(ni, nm, x + t * math.cos(psi), y + t * math.sin(psi), geo)
+        px, py, at_end = segment_end(ni, nm, x + t * math.cos(psi), y + t * math.sin(psi), geo)
         if not at_end:
             return 0, 0, 0.0, 0.0, 0, 0, 0, 0.0, 0.0
     left = math.cos(th) * (py - y) - math.sin(th) * (px - x) > 0.0

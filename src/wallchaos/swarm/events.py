@@ -54,8 +54,8 @@ from numba import prange
 from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import NO_CROSSING, crossing, section_cell, wrap_angle
-from wallchaos.integrate.events import (_segment_end, chandrupatla_start, chandrupatla_step, event_step, piece_length,
-                                       sense_feature)
+from wallchaos.integrate.events import (chandrupatla_start, chandrupatla_step, event_step, piece_length,
+                                       segment_end, sense_feature)
 from wallchaos.model.discs import ROBOT_EDGE_LEFT, ROBOT_EDGE_RIGHT, ROBOT_INSIDE, ROBOT_NEAREST, disc_kernel
 from wallchaos.model.rows import P_COSPHI, P_DT, P_PHI, P_R, P_SINPHI, P_V
 from wallchaos.model.sensor import EDGE_LEFT, EDGE_RIGHT, NONE, VERTEX, sensor_kernel
@@ -468,7 +468,7 @@ def _slide_test(a, k0, i0, m0, qx0, qy0, j0, mi, mf, P, L, rho, prm, geo, nb_sta
             return False
         qx, qy = feature_point(nk, ni, nm, nqx, nqy, x, y, th, p, geo)
         if nk != VERTEX:
-            qx, qy, at_end = _segment_end(ni, nm, qx, qy, geo)
+            qx, qy, at_end = segment_end(ni, nm, qx, qy, geo)
             if not at_end:
                 return False
         sigma = 1 if math.cos(th) * (qy - y) - math.sin(th) * (qx - x) > 0.0 else -1
