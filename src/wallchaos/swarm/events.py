@@ -79,7 +79,6 @@ _ROOT_ITER = config.EVENT_ROOT_ITER
 _STALL = config.EVENT_STALL
 _ESCAPE = config.EVENT_ESCAPE
 _CULL = 1.0 + config.SWARM_CULL_SLACK
-_ANG = config.ANGLE_SLACK
 _EPS = 2.220446049250313e-16
 _NO_PROGRESS = 1e-12
 #: A held motion of a cluster member: sliding with an edge ray tangent to another robot's

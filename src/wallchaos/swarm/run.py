@@ -408,20 +408,18 @@ def _events_loop(setup, X, prm, rho, geo, reach, rows_cap, record, emit_rows, fl
                  cross_v, cross_d, status, bar, parallel, lam):
     """The events method's steps (:mod:`wallchaos.swarm.events`), recorded as the fixed step's:
     the states at 0, every·Δt, … <= steps·Δt with the sensor's report there. Returns the
-    per-robot switch counts."""
+    per-robot switch counts. X is advanced in place (the built-in laws' rows are the state alone)."""
     n = setup.n
     every = setup.every
     C = _events.cluster_reach(reach, float(setup.robots["v"].max()), setup.dt)
     mi, mf, sw = _events.motion_arrays(n)
     sf, s2, si = _events.step_scratch(n)
     st = np.full(N_STATE + 2, -1.0)
-    Xs = np.ascontiguousarray(X[:, :N_STATE])
     rows = 0
     first = 0
     step = 0
     while True:
         if step % every == 0:
-            X[:, :N_STATE] = Xs
             record(rows, step * setup.dt)
             rows += 1
         if rows == rows_cap or (step >= setup.steps and rows):
@@ -432,19 +430,17 @@ def _events_loop(setup, X, prm, rho, geo, reach, rows_cap, record, emit_rows, fl
             break
         todo = min(setup.steps - step, every - step % every)
         cross_n[:] = 0
-        done = _events.events_steps(Xs, step, todo, prm, rho, geo, setup.ring_length, C, lam, mi, mf, sw, sf, s2,
+        done = _events.events_steps(X, step, todo, prm, rho, geo, setup.ring_length, C, lam, mi, mf, sw, sf, s2,
                                     si, cross_k, cross_v, cross_d, cross_n, st, parallel)
         flush_crossings()
         step += done
         if bar is not None:
             bar.update(done)
         if st[0] >= 0:
-            X[:, :N_STATE] = Xs
             status[:N_STATE + 2] = st
             if rows:
                 emit_rows(first + every * np.arange(rows), rows)
             break
-    X[:, :N_STATE] = Xs
     return sw
 
 
