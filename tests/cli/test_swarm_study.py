@@ -3,6 +3,7 @@
 import pytest
 
 from wallchaos.cli import main
+from wallchaos.model.params import ParameterError
 from wallchaos.paper import swarm_study
 
 #: A study small enough for a test (the presets' shape, far fewer runs and frames).
@@ -29,11 +30,35 @@ def test_tiny_study_writes_figures_data_and_report(tmp_path, capsys, monkeypatch
     assert "q1:" in printed and "q4:" in printed
 
 
+def test_the_study_runs_with_located_switches(tmp_path, monkeypatch):
+    import xarray as xr
+
+    monkeypatch.setattr(swarm_study, "QUICK", TINY)
+    out = tmp_path / "study"
+    assert main(["swarm-study", "--quick", "--out", str(out), "--members", "2", "--no-progress",
+                 "--method", "events"]) == 0
+    text = (out / "swarm_study.md").read_text()
+    assert "integration: event-located RK4" in text and "switches; " in text
+    with xr.open_dataset(out / "map_density.nc") as m, xr.open_dataset(out / "exponent_scan.nc") as scan:
+        assert m.attrs["method"] == "events"
+        assert (scan["switches"].values > 0).all() and (scan["unlocated_switches"].values >= 0).all()
+
+
 @pytest.mark.parametrize("args, match", [(["--t-max", "-1"], "t_max"), (["--members", "0"], "members")])
 def test_bad_input_exits_2(tmp_path, capsys, args, match):
     assert main(["swarm-study", "--quick", "--out", str(tmp_path / "x"), *args]) == 2
     assert match in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_an_unknown_method_is_refused(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["swarm-study", "--quick", "--out", str(tmp_path / "x"), "--method", "euler"])
+    assert exc.value.code == 2 and "--method" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+    with pytest.raises(ParameterError, match="method must be one of rk4, events, got 'euler'"):
+        swarm_study.run_study(tmp_path / "y", settings=TINY, method="euler", progress=False)
+    assert not (tmp_path / "y").exists()
 
 
 def test_out_must_be_a_folder(tmp_path, capsys):

@@ -158,9 +158,3 @@ def test_what_events_does_not_integrate_is_refused_by_name(kw, word):
     args = dict(n=2, phi="0.3pi", steps=10, method="events") | kw
     with pytest.raises(ParameterError, match=word):
         swarm("square", **args)
-
-
-def test_the_swarms_exponent_refuses_events_rather_than_mislabel_a_fixed_step_run():
-    from wallchaos.swarm.lyapunov import swarm_lyapunov
-    with pytest.raises(ParameterError, match="fixed step"):
-        swarm_lyapunov("square", n=2, phi="0.3pi", steps=10, method="events")

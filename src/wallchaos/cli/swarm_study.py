@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from wallchaos.cli._common import add_command
+from wallchaos.integrate.rk4 import METHODS
 from wallchaos.model.params import check_positive, check_steps
 
 
@@ -18,6 +19,9 @@ def register(sub) -> None:
     p.add_argument("--t-max", type=float, default=None, help="override the preset's run length of the exponents")
     p.add_argument("--map-t-max", type=float, default=None, help="override the preset's run length of the maps")
     p.add_argument("--members", type=int, default=None, help="override the initial conditions per exponent")
+    p.add_argument("--method", choices=METHODS, default="rk4",
+                   help="rk4: MODEL.md's fixed step; events: every switch located, the other robots' discs included "
+                        "(docs/swarm.md)")
     p.add_argument("--workers", type=int, default=None, help="run the maps on a local Dask cluster of this many workers")
     p.add_argument("--scheduler", default=None, help="run the maps on this Dask scheduler")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
@@ -34,7 +38,7 @@ def _study(a) -> int:
         over["map_t_max"] = check_positive("map_t_max", a.map_t_max)
     if a.members is not None:
         over["members"] = check_steps("members", a.members)
-    res = run_study(a.out, settings=settings_for(a.quick, **over), progress=not a.no_progress,
+    res = run_study(a.out, settings=settings_for(a.quick, **over), method=a.method, progress=not a.no_progress,
                     workers=a.workers, scheduler=a.scheduler)
     for k, (answer, nums) in res["verdicts"].items():
         print(f"{k}: {answer} ({nums})")

@@ -98,11 +98,11 @@ class SwarmRecord:
             out[self.spread_of] = list(np.clip(vals, lo, hi))
         return out
 
-    def one(self, p: dict, steps: int, law, transient: float) -> dict:
-        """The record's values for one run's parameters ``p``."""
+    def one(self, p: dict, steps: int, law, transient: float, method: str = "rk4") -> dict:
+        """The record's values for one run's parameters ``p``, integrated by ``method`` (the grid's)."""
         setup = build_setup(p["wall"], n=self.n, periods=self.periods,
                             radius=self.radius, placement="random", seed=self.seed, theta0=p["theta0"],
-                            dt=p["dt"], steps=steps, every=self.every, law=law, **self.robots(p))
+                            dt=p["dt"], steps=steps, every=self.every, law=law, method=method, **self.robots(p))
         X0 = member_states(setup, self.members, seed=self.seed)
         # members run one per thread (a record computes its chunk's runs one after another)
         ly = setup_lyapunov(setup, initial=X0, transient=transient, seed=self.seed)
@@ -120,7 +120,7 @@ class SwarmRecord:
         for j in range(n_runs):
             p = {k: float(ctx.runs[k][j]) for k in ("phi", "v", "alpha", "R", "r", "dt", "theta0")}
             p["wall"] = ctx.wall
-            for k, v in self.one(p, int(ctx.steps[j]), ctx.law, ctx.transient).items():
+            for k, v in self.one(p, int(ctx.steps[j]), ctx.law, ctx.transient, ctx.method).items():
                 vals[k][j] = v
         return {k: ((), v) for k, v in vals.items()}
 
@@ -145,12 +145,13 @@ def swarm_record(**settings) -> str:
 def swarm_map(wall="square", *, phi, n=(config.SWARM_STUDY_N,), spread=(0.0,), spread_of: str = "phi",
               periods: int = config.SWARM_STUDY_PERIODS, radius: float = config.SWARM_RADIUS, members: int = 1,
               seed: int = 0, y0: float | None = None, steps=None, t_max=None, transient: float = TRANSIENT,
-              store=None, scheduler=None, workers=None, progress: bool = False) -> xr.Dataset:
+              method: str = "rk4", store=None, scheduler=None, workers=None, progress: bool = False) -> xr.Dataset:
     """Swarm exponent, lone exponent and order parameters over Φ × n × spread, by :func:`run_grid`.
 
     Each (n, spread) pair is one ``run_grid`` over Φ with the ``lyapunov`` record (the lone
     robot, starting at (0, y0, θ0)) and a :func:`swarm_record`; with ``store`` each pair
-    has its own resumable store under that folder (``n<N>_spread<S>``). ``scheduler`` /
+    has its own resumable store under that folder (``n<N>_spread<S>``). ``method`` integrates
+    the lone robot and the swarm alike ("events": the event-located swarm). ``scheduler`` /
     ``workers`` send the chunks to Dask. Density is ``n / periods`` robots per period
     (coordinate ``density``).
 
@@ -174,7 +175,7 @@ def swarm_map(wall="square", *, phi, n=(config.SWARM_STUDY_N,), spread=(0.0,), s
                             seed=seed)
         sub = None if store is None else str(Path(store) / f"n{q}_spread{s:g}")
         ds = run_grid(wall, axes={"phi": phi}, fixed=fixed, steps=steps, t_max=t_max, records=("lyapunov", name),
-                      transient=transient, store=sub, scheduler=scheduler, workers=workers)
+                      transient=transient, method=method, store=sub, scheduler=scheduler, workers=workers)
         rows.append(ds[list(SWARM_OUTPUTS) + ["lyapunov"]].expand_dims(n=[q], spread=[s]))
         if bar is not None:
             bar.update()
@@ -183,7 +184,7 @@ def swarm_map(wall="square", *, phi, n=(config.SWARM_STUDY_N,), spread=(0.0,), s
     out = xr.combine_by_coords(rows, combine_attrs="drop_conflicts")
     out = out.assign_coords(density=("n", np.asarray(out["n"].values, float) / periods))
     out.attrs.update(periods=periods, radius=radius, members=members, seed=seed, spread_of=spread_of,
-                     transient=transient)
+                     transient=transient, method=method)
     for k in ("swarm_lyapunov", "swarm_lyapunov_ci", "lyapunov"):
         out[k].attrs["units"] = "1/time"
     out["lyapunov"].attrs["long_name"] = "lone robot's largest Lyapunov exponent"

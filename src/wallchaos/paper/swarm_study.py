@@ -30,6 +30,7 @@ import numpy as np
 import xarray as xr
 
 from wallchaos import config
+from wallchaos.integrate.rk4 import METHODS
 from wallchaos.io import atomic_path, write_dataset
 from wallchaos.measures.swarm import swarm_map
 from wallchaos.model.params import ParameterError
@@ -94,15 +95,16 @@ def _verdict(lo: float, hi: float) -> str:
     return "undecided"
 
 
-def _ensemble(s: StudySettings, phi: float, n: int, spread: float = 0.0):
-    kw = dict(n=n, periods=s.periods, phi=phi, t_max=s.t_max, placement="random", seed=s.seed, members=s.members)
+def _ensemble(s: StudySettings, phi: float, n: int, spread: float = 0.0, method: str = "rk4"):
+    kw = dict(n=n, periods=s.periods, phi=phi, t_max=s.t_max, placement="random", seed=s.seed, members=s.members,
+              method=method)
     if spread > 0:
         rng = np.random.default_rng([s.seed, 1])
         kw["phi"] = list(np.clip(phi + spread * math.pi * (rng.random(n) - 0.5), 1e-9, math.pi))
     return swarm_lyapunov("square", **kw)
 
 
-def _scan(s: StudySettings, bar) -> xr.Dataset:
+def _scan(s: StudySettings, bar, method: str = "rk4") -> xr.Dataset:
     """Exponent intervals against n (and spread at the largest n), at both Φ; finite-time samples."""
     rows = {k: np.full((2, len(s.n)), np.nan) for k in ("mean", "low", "high", "participation")}
     srows = {k: np.full((2, len(s.spreads)), np.nan) for k in ("mean", "low", "high")}
@@ -110,7 +112,10 @@ def _scan(s: StudySettings, bar) -> xr.Dataset:
     extra = {}
     for a, (name, phi) in enumerate(_CASES):
         for b, n in enumerate(s.n):
-            ds = _ensemble(s, phi, n)
+            ds = _ensemble(s, phi, n, method=method)
+            if "unlocated_switches" in ds:
+                for k in ("switches", "unlocated_switches"):
+                    rows.setdefault(k, np.zeros((2, len(s.n))))[a, b] = float(ds[k].sum())
             m, lo, hi = confidence_interval(ds["lyapunov"].values)
             rows["mean"][a, b], rows["low"][a, b], rows["high"][a, b] = m, lo, hi
             rows["participation"][a, b] = float(ds["participation"].mean()) / n
@@ -122,13 +127,14 @@ def _scan(s: StudySettings, bar) -> xr.Dataset:
             bar.update()
         for b, sp in enumerate(s.spreads):
             if sp > 0:
-                vals = confidence_interval(_ensemble(s, phi, n_big, sp)["lyapunov"].values)
+                vals = confidence_interval(_ensemble(s, phi, n_big, sp, method)["lyapunov"].values)
             else:  # the homogeneous swarm is the density scan's largest
                 vals = tuple(rows[k][a, s.n.index(n_big)] for k in ("mean", "low", "high"))
             srows["mean"][a, b], srows["low"][a, b], srows["high"][a, b] = vals
             bar.update()
-    data = {f"swarm_lyapunov_{k}": (("phi", "n"), v) for k, v in rows.items() if k != "participation"}
-    data["participation"] = (("phi", "n"), rows["participation"])
+    counts = ("participation", "switches", "unlocated_switches")
+    data = {f"swarm_lyapunov_{k}": (("phi", "n"), v) for k, v in rows.items() if k not in counts}
+    data.update({k: (("phi", "n"), rows[k]) for k in counts if k in rows})
     data.update({f"spread_lyapunov_{k}": (("phi", "spread"), v) for k, v in srows.items()})
     out = xr.Dataset(data, coords={"phi": [p for _, p in _CASES], "n": list(s.n), "spread": list(s.spreads)})
     out = out.assign_coords(density=("n", np.asarray(s.n, float) / s.periods))
@@ -290,12 +296,17 @@ def _save(fig, out: Path, stem: str, saved: dict):
     saved[stem] = out / f"{stem}.png"
 
 
-def run_study(out, *, settings: StudySettings = QUICK, progress: bool = True, store=None, scheduler=None,
-              workers=None) -> dict:
-    """Run the study into folder ``out``; returns {"verdicts", "elapsed", "files"}."""
+def run_study(out, *, settings: StudySettings = QUICK, method: str = "rk4", progress: bool = True, store=None,
+              scheduler=None, workers=None) -> dict:
+    """Run the study into folder ``out``; returns {"verdicts", "elapsed", "files"}.
+
+    ``method`` integrates every swarm and lone robot of the study: "rk4" (MODEL.md's fixed
+    step) or "events" (every switch located, the discs included; docs/swarm.md)."""
     require_matplotlib()
     import markdown  # noqa: F401  (fail before the work when the HTML cannot be written)
 
+    if method not in METHODS:
+        raise ParameterError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ParameterError(f"--out must be a folder, got the file {str(out)!r}")
@@ -306,15 +317,15 @@ def run_study(out, *, settings: StudySettings = QUICK, progress: bool = True, st
 
     steps = 2 * (len(s.n) + len(s.spreads)) + 2 + 5
     bar = tqdm(total=steps, desc="swarm study", unit="part", disable=not progress)
-    scan = _scan(s, bar)
+    scan = _scan(s, bar, method)
     write_dataset(scan, out / "exponent_scan.nc")
     phis = np.linspace(0.25, 1.0, s.map_phi) * math.pi
     maps = Path(store) if store is not None else out / "maps"
     m_n = swarm_map("square", phi=phis, n=s.map_n, periods=s.periods, members=s.map_members, seed=s.seed,
-                    t_max=s.map_t_max, store=maps / "density", scheduler=scheduler, workers=workers)
+                    t_max=s.map_t_max, method=method, store=maps / "density", scheduler=scheduler, workers=workers)
     bar.update()
     m_s = swarm_map("square", phi=phis, n=(max(s.n),), spread=[q * math.pi for q in s.spreads], periods=s.periods,
-                    members=s.map_members, seed=s.seed, t_max=s.map_t_max, store=maps / "spread",
+                    members=s.map_members, seed=s.seed, t_max=s.map_t_max, method=method, store=maps / "spread",
                     scheduler=scheduler, workers=workers)
     m_s = m_s.assign_coords(spread=m_s["spread"].values / math.pi)
     bar.update()
@@ -324,10 +335,10 @@ def run_study(out, *, settings: StudySettings = QUICK, progress: bool = True, st
     ops = {}
     for name, phi in _CASES:
         run = swarm("square", n=max(s.n), periods=s.periods, phi=phi, t_max=s.t_max, placement="random",
-                    seed=s.seed, every=config.SWARM_STUDY_EVERY)
+                    seed=s.seed, every=config.SWARM_STUDY_EVERY, method=method)
         ops[f"Φ = {name}, n = {max(s.n)}"] = order_parameters(run)
         anim = swarm("square", n=max(s.n), periods=s.periods, phi=phi, t_max=s.anim_t, placement="random",
-                     seed=s.seed, every=5)
+                     seed=s.seed, every=5, method=method)
         write_swarm_animation(anim, out / f"swarm_{name.replace('/', '_')}.gif", fps=12, dpi=60)
         bar.update()
     for k, op in ops.items():
@@ -342,21 +353,26 @@ def run_study(out, *, settings: StudySettings = QUICK, progress: bool = True, st
     bar.update()
     verdicts = _answers(scan, s)
     elapsed = time.perf_counter() - t0
-    _report(out, s, scan, ops, verdicts, saved, elapsed)
+    _report(out, s, scan, ops, verdicts, saved, elapsed, method)
     bar.update()
     bar.close()
     return {"verdicts": verdicts, "elapsed": elapsed, "files": sorted(p.name for p in out.iterdir())}
 
 
-def _report(out, s, scan, ops, verdicts, saved, elapsed):
+def _report(out, s, scan, ops, verdicts, saved, elapsed, method="rk4"):
     from wallchaos._version import __version__
 
+    how = ("RK4, fixed step (MODEL.md)" if method == "rk4" else
+           "event-located RK4 (every switch located, the other robots' discs included)")
     L = ["# When is the swarm chaotic", "",
          f"wallchaos {__version__}; square wall; robots of radius {config.SWARM_RADIUS:g} on a ring of "
          f"{s.periods} periods (density = robots per period); run length {s.t_max:g} (first 30 % discarded); "
          f"{s.members} initial conditions per exponent (random placements, seed {s.seed}); "
-         f"{elapsed:.0f} s.", "",
-         "## Rules", ""]
+         f"integration: {how}; {elapsed:.0f} s.", ""]
+    if "unlocated_switches" in scan:
+        L += [f"The exponents' reference runs located {int(scan.switches.sum()):d} switches; "
+              f"{int(scan.unlocated_switches.sum()):d} more were stepped over unlocated.", ""]
+    L += ["## Rules", ""]
     L += [f"- **{k}**: {v}" for k, v in RULES.items()]
     L += ["", "## Answers", "", "| question | answer | numbers |", "|---|---|---|"]
     qs = {"q1": "Does interaction make robots chaotic where a lone robot is periodic (Φ = π/2)?",

@@ -64,8 +64,8 @@ from wallchaos.model.switching import (SLIDE, bearing_rate, edge_direction, feat
 from wallchaos.swarm.cells import nearest_image
 from wallchaos.swarm.sensing import disc_wins
 
-__all__ = ["neighbours", "events_steps", "step_scratch", "motion_arrays", "cluster_reach", "N_MOTION_I",
-           "N_MOTION_F", "N_SWITCHES"]
+__all__ = ["neighbours", "events_steps", "step_scratch", "motion_arrays", "cluster_reach", "held_field",
+           "N_MOTION_I", "N_MOTION_F", "N_SWITCHES"]
 
 #: Per robot, the held motion between steps: (kind, segment, copy, sliding sign, far kind,
 #: far segment, far copy, disc robot or −1, far disc robot or −1) and (qx, qy, far qx, far qy).
@@ -306,6 +306,18 @@ def _field(a, k, i, m, qx, qy, j, P, L, rho, prm, geo):
         return v * math.cos(th), v * math.sin(th), _tangent_rate(a, i, j, P, L, prm)
     wx, wy = _w(a, j, P, L)
     return v * math.cos(th), v * math.sin(th), law_omega(_disc_held(k, wx, wy, th, rho[j], p), p)
+
+
+@njit(error_model="numpy", _nrt=False)
+def held_field(X, mi, mf, L, rho, prm, geo, F):
+    """Every robot's (dx/dt, dy/dt, dθ/dt) at X with its held motion, into F (n, 3): the
+    flow vector of the events method (a slide's sliding motion while it slides). Every
+    robot must have taken a step (its motion started)."""
+    for a in range(X.shape[0]):
+        f0, f1, f2 = _field(a, mi[a, 0], mi[a, 1], mi[a, 2], mf[a, 0], mf[a, 1], mi[a, 7], X, L, rho, prm, geo)
+        F[a, 0] = f0
+        F[a, 1] = f1
+        F[a, 2] = f2
 
 
 @njit(error_model="numpy", _nrt=False)

@@ -43,7 +43,8 @@ from wallchaos._numba_cache import njit
 from wallchaos.labels import label
 from wallchaos.model.params import TRANSIENT, ParameterError, check_positive, check_range, check_steps
 from wallchaos.model.rows import N_STATE, S_THETA, S_X, S_Y, state_rows
-from wallchaos.swarm.run import _threads, engine_constants
+from wallchaos.swarm.events import N_MOTION_F, N_MOTION_I, N_SWITCHES, cluster_reach, events_steps, held_field
+from wallchaos.swarm.run import SWITCH_COUNTS, _threads, engine_constants
 from wallchaos.swarm.setup import SwarmSetup, build_setup
 from wallchaos.swarm.step import run_chunk, sense_serial, step_scratch
 
@@ -114,6 +115,18 @@ def _pull_back(ref, copy, sep, d, d0, u, uhat, floor):
     return math.log(d / d0), 0
 
 
+@njit(_nrt=False)
+def _start(X, Y, Z, d0, u, share, out):
+    """Both copies at X + d0·u; the sums of ``share`` and ``out`` at zero."""
+    for i in range(X.shape[0]):
+        share[i] = 0.0
+        for c in range(N_STATE):
+            Y[i, c] = X[i, c] + d0 * u[i, c]
+            Z[i, c] = Y[i, c]
+    for k in range(N_OUT):
+        out[k] = 0.0
+
+
 @njit
 def _member(X, u, uhat, floor, d0, n_renorm, n_skip, n_int, prm, rho, geo, L, side, reach, max_cells, stiff, transverse,
             hist, share, out):
@@ -134,14 +147,8 @@ def _member(X, u, uhat, floor, d0, n_renorm, n_skip, n_int, prm, rho, geo, L, si
     Z = np.empty((n, N_STATE))
     sep = np.empty((n, N_STATE))
     wgt = np.empty(n)
-    for i in range(n):
-        share[i] = 0.0
-        for c in range(N_STATE):
-            Y[i, c] = X[i, c] + d0 * u[i, c]
-            Z[i, c] = Y[i, c]
-    for k in range(N_OUT):
-        out[k] = 0.0
-    n_meas = 0  # the sums accumulate in out, divided once at the end
+    _start(X, Y, Z, d0, u, share, out)
+    n_meas = 0  # the sums accumulate in out, divided once at the end (_finish)
     for m in range(n_int):
         n0 = m * n_renorm
         # lam = 0: no section crossings, so every chunk runs its n_renorm steps; the
@@ -163,37 +170,121 @@ def _member(X, u, uhat, floor, d0, n_renorm, n_skip, n_int, prm, rho, geo, L, si
             # The swarm's flow vector at the reference: stage-0 derivatives of every robot.
             sense_serial(X, prm, rho, geo, L, side, max_cells, g, cell_of, cstart, items, stiff, K,
                          rep_s, rep_seen, rep_kind, rep_seg, rep_ov, P1)
-            num = 0.0
-            den = 0.0
-            for i in range(n):
-                for c in range(N_STATE):
-                    sep[i, c] = Z[i, c] - X[i, c]
-                    num += sep[i, c] * K[0, i, c]
-                    den += K[0, i, c] * K[0, i, c]
-            f = num / den if den > 0.0 else 0.0
-            d2 = 0.0
-            for i in range(n):
-                for c in range(N_STATE):
-                    sep[i, c] -= f * K[0, i, c]
-                    d2 += sep[i, c] * sep[i, c]
-            lb, col = _pull_back(X, Z, sep, math.sqrt(d2), d0, u, uhat, floor)
+            lb, col = _pull_back_transverse(X, Z, sep, K[0], d0, u, uhat, floor)
             out[O_COLLAPSE] += col
-        if not measured:
-            continue
-        if n_meas < hist.shape[0]:
-            hist[n_meas, 0] = la
-            hist[n_meas, 1] = pr
-            hist[n_meas, 2] = lb
-        for i in range(n):
-            share[i] += wgt[i]
-        out[O_FLOW] += la
-        out[O_TRANS] += lb
-        out[O_PR] += pr
-        n_meas += 1
+        if measured:
+            n_meas = _measure(hist, share, out, n_meas, la, pr, lb, wgt)
+    _finish(share, out, n_meas)
+
+
+@njit(_nrt=False)
+def _pull_back_transverse(X, Z, sep, F, d0, u, uhat, floor):
+    """The transverse copy Z pulled back: its separation less its component along the swarm's
+    flow vector F (rows of robots; a common time shift is neutral). Returns (log(d/d0), collapsed)."""
+    n = X.shape[0]
+    num = 0.0
+    den = 0.0
+    for i in range(n):
+        for c in range(N_STATE):
+            sep[i, c] = Z[i, c] - X[i, c]
+            num += sep[i, c] * F[i, c]
+            den += F[i, c] * F[i, c]
+    f = num / den if den > 0.0 else 0.0
+    d2 = 0.0
+    for i in range(n):
+        for c in range(N_STATE):
+            sep[i, c] -= f * F[i, c]
+            d2 += sep[i, c] * sep[i, c]
+    return _pull_back(X, Z, sep, math.sqrt(d2), d0, u, uhat, floor)
+
+
+@njit(_nrt=False)
+def _measure(hist, share, out, n_meas, la, pr, lb, wgt):
+    """One measured interval into the sums (and ``hist`` while it has rows); returns the new count."""
+    if n_meas < hist.shape[0]:
+        hist[n_meas, 0] = la
+        hist[n_meas, 1] = pr
+        hist[n_meas, 2] = lb
+    for i in range(share.shape[0]):
+        share[i] += wgt[i]
+    out[O_FLOW] += la
+    out[O_TRANS] += lb
+    out[O_PR] += pr
+    return n_meas + 1
+
+
+@njit(_nrt=False)
+def _finish(share, out, n_meas):
+    """The sums of n_meas intervals: the participation ratio and the shares as means."""
     out[O_INTERVALS] = n_meas
     out[O_PR] = out[O_PR] / n_meas if n_meas > 0 else math.nan
-    for i in range(n):
+    for i in range(share.shape[0]):
         share[i] = share[i] / n_meas if n_meas > 0 else math.nan
+
+
+@njit
+def _member_events(X, u, uhat, floor, d0, n_renorm, n_skip, n_int, prm, rho, geo, L, C, transverse, parallel,
+                   hist, share, out, sw):
+    """:func:`_member` with every trajectory advanced by the event-located swarm
+    (:func:`wallchaos.swarm.events.events_steps`), each with its own held motion.
+
+    A copy moved by the renormalisation senses its features afresh (as the single robot's
+    events exponent); the transverse projection removes the reference's held field
+    (:func:`wallchaos.swarm.events.held_field`). ``sw`` (n, N_SWITCHES) receives the
+    reference's switch counts. A state that stops being finite ends the sums with NaN.
+    """
+    n = X.shape[0]
+    mi = np.full((3, n, N_MOTION_I), -1, np.int64)
+    mf = np.zeros((3, n, N_MOTION_F))
+    sws = np.zeros((3, n, N_SWITCHES), np.int64)
+    sf = np.zeros((6, n, 3))
+    s2 = np.zeros((2, n, 2))
+    si = np.zeros((2, n, 4), np.int64)
+    buf_k = np.empty((n, 1), np.int64)
+    buf_v = np.empty((n, 1, 3))
+    buf_d = np.empty((n, 1), np.int8)
+    cnt = np.zeros(n, np.int64)
+    status = np.full(N_STATE + 2, -1.0)
+    S3 = np.empty((3, n, N_STATE))
+    sep = np.empty((n, N_STATE))
+    F = np.empty((n, N_STATE))
+    wgt = np.empty(n)
+    ref = S3[0]
+    ref[:, :] = X[:, :N_STATE]
+    _start(X, S3[1], S3[2], d0, u, share, out)
+    n_meas = 0
+    for m in range(n_int):
+        n0 = m * n_renorm
+        for which in range(3 if transverse else 2):
+            events_steps(S3[which], n0, n_renorm, prm, rho, geo, L, C, 0.0, mi[which], mf[which], sws[which], sf,
+                         s2, si, buf_k, buf_v, buf_d, cnt, status, parallel)
+            if status[0] >= 0:
+                for k in range(N_OUT):
+                    out[k] = math.nan
+                for i in range(n):
+                    share[i] = math.nan
+                return
+        for i in range(n):
+            for c in range(N_STATE):
+                sep[i, c] = S3[1, i, c] - ref[i, c]
+        pr, d = participation_ratio(sep, wgt)
+        la, col = _pull_back(ref, S3[1], sep, d, d0, u, uhat, floor)
+        out[O_COLLAPSE] += col
+        mi[1, :, 0] = -1  # moved: its features sensed afresh at its next step
+        lb = 0.0
+        if transverse:
+            held_field(ref, mi[0], mf[0], L, rho, prm, geo, F)
+            lb, col = _pull_back_transverse(ref, S3[2], sep, F, d0, u, uhat, floor)
+            out[O_COLLAPSE] += col
+            mi[2, :, 0] = -1
+        if n0 >= n_skip:
+            n_meas = _measure(hist, share, out, n_meas, la, pr, lb, wgt)
+    _finish(share, out, n_meas)
+    for i in range(n):
+        for c in range(N_STATE):
+            X[i, c] = ref[i, c]
+        for c in range(N_SWITCHES):
+            sw[i, c] = sws[0, i, c]
 
 
 @njit(parallel=True)
@@ -212,6 +303,24 @@ def _members_serial(X0, u, uhat, floor, d0, n_renorm, n_skip, n_int, prm, rho, g
     for k in range(X0.shape[0]):
         _member(X0[k], u[k], uhat[k], floor, d0, n_renorm, n_skip, n_int, prm, rho, geo, L, side, reach,
                 max_cells, stiff, transverse, hist[k], share[k], out[k])
+
+
+@njit(parallel=True)
+def _members_events_parallel(X0, u, uhat, floor, d0, n_renorm, n_skip, n_int, prm, rho, geo, L, C, transverse, hist,
+                             share, out, sw):
+    """Events: one member per thread, each member's clusters on its thread (small swarms)."""
+    for k in prange(X0.shape[0]):
+        _member_events(X0[k], u[k], uhat[k], floor, d0, n_renorm, n_skip, n_int, prm, rho, geo, L, C, transverse,
+                       False, hist[k], share[k], out[k], sw[k])
+
+
+@njit
+def _members_events_serial(X0, u, uhat, floor, d0, n_renorm, n_skip, n_int, prm, rho, geo, L, C, transverse, hist,
+                           share, out, sw):
+    """Events: member after member, each step's clusters spread over the threads (large swarms)."""
+    for k in range(X0.shape[0]):
+        _member_events(X0[k], u[k], uhat[k], floor, d0, n_renorm, n_skip, n_int, prm, rho, geo, L, C, transverse,
+                       True, hist[k], share[k], out[k], sw[k])
 
 
 # --- validation and set-up ---------------------------------------------------------------
@@ -323,9 +432,18 @@ def setup_lyapunov(setup: SwarmSetup, *, initial=None, d0: float = config.LYAP_D
     hist = np.zeros((members, n_meas, 3))
     share = np.zeros((members, setup.n))
     out = np.zeros((members, N_OUT))
-    kernel = _members_parallel if setup.n < config.SWARM_PARALLEL_MIN else _members_serial
-    args = (_robot_directions(u), config.SWARM_LYAP_FLOOR, d0, n_renorm, n_skip, n_int, prm, rho, geo, setup.ring_length, side, reach, max_cells, setup.repulsion,
-            bool(transverse))
+    small = setup.n < config.SWARM_PARALLEL_MIN
+    events = setup.method == "events"
+    sw = np.zeros((members, setup.n, N_SWITCHES), np.int64)
+    if events:
+        kernel = _members_events_parallel if small else _members_events_serial
+        C = cluster_reach(reach, float(setup.robots["v"].max()), setup.dt)
+        args = (_robot_directions(u), config.SWARM_LYAP_FLOOR, d0, n_renorm, n_skip, n_int, prm, rho, geo,
+                setup.ring_length, C, bool(transverse))
+    else:
+        kernel = _members_parallel if small else _members_serial
+        args = (_robot_directions(u), config.SWARM_LYAP_FLOOR, d0, n_renorm, n_skip, n_int, prm, rho, geo,
+                setup.ring_length, side, reach, max_cells, setup.repulsion, bool(transverse))
     block = members if not progress else max(1, 2 * numba.get_num_threads())
     starts = range(0, members, block)
     if progress:
@@ -335,7 +453,8 @@ def setup_lyapunov(setup: SwarmSetup, *, initial=None, d0: float = config.LYAP_D
     with _threads(parallel):
         for a in starts:
             b = min(members, a + block)
-            kernel(X0[a:b], u[a:b], args[0][a:b], *args[1:], hist[a:b], share[a:b], out[a:b])
+            tail = (sw[a:b],) if events else ()
+            kernel(X0[a:b], u[a:b], args[0][a:b], *args[1:], hist[a:b], share[a:b], out[a:b], *tail)
     time = out[:, O_INTERVALS] * n_renorm * setup.dt
     with np.errstate(invalid="ignore", divide="ignore"):
         flow = out[:, O_FLOW] / time
@@ -347,10 +466,14 @@ def setup_lyapunov(setup: SwarmSetup, *, initial=None, d0: float = config.LYAP_D
             "participation_t": (("member", "interval"), hist[:, :, 1])}
     if transverse:
         data["log_growth_transverse"] = (("member", "interval"), hist[:, :, 2])
+    if events:  # the reference's counts, summed over its robots (as simulate's, per run)
+        data.update({name: ("member", sw[:, :, c].sum(axis=1)) for c, name in enumerate(SWITCH_COUNTS)})
     t_int = (np.arange(n_meas) + (-(-n_skip // n_renorm)) + 1) * n_renorm * setup.dt
     ds = xr.Dataset(data, coords={"member": np.arange(members), "robot": np.arange(setup.n), "interval": t_int})
     mean, lo, hi = confidence_interval(flow)
-    ds.attrs.update({"method": "two-trajectory (Benettin) on the whole swarm state, renormalised",
+    how = "two-trajectory (Benettin) on the whole swarm state, renormalised"
+    # "method" is the integration method (setup.attrs(), as every result names it), "estimator" the exponent's
+    ds.attrs.update({"estimator": how + (", event-located steps" if events else ""),
                      "d0": d0, "renorm": n_renorm * setup.dt, "transient": float(transient),
                      "measured_time": float(time[0]), "lyapunov_mean": mean, "lyapunov_ci_low": lo,
                      "lyapunov_ci_high": hi, "ci_level": 0.95, "transverse": int(bool(transverse)),
@@ -400,9 +523,6 @@ def swarm_lyapunov(wall="square", *, members: int = 1, d0: float = config.LYAP_D
     for bad in ("out", "section_period"):
         if bad in swarm_kw:
             raise ParameterError(f"{bad} does not apply to swarm_lyapunov")
-    if swarm_kw.get("method", "rk4") != "rk4":
-        raise ParameterError(f"swarm_lyapunov runs the fixed step (its copies are the swarm engine's), got "
-                             f"method={swarm_kw['method']!r}; the event-located swarm is swarm(..., method='events')")
     setup = build_setup(wall, **swarm_kw)
     X0 = member_states(setup, members, seed=swarm_kw.get("seed"), band=swarm_kw.get("band"))
     return setup_lyapunov(setup, initial=X0, d0=d0, renorm=renorm, transient=transient, perturbation=perturbation,

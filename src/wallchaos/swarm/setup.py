@@ -273,7 +273,11 @@ def _check_method(method, law, repulsion, sensors) -> str:
         raise ParameterError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
     if method == "rk4":
         return method
-    if not isinstance(law, str) or law not in SMOOTH_LAWS:
+    # A name, or a resolved law (a sweep's records hand on its Brain) of the same kind.
+    name = law if isinstance(law, str) else getattr(law, "name", None)
+    plain = isinstance(law, str) or (not getattr(law, "controlled", True)
+                                     and tuple(getattr(law, "sensors", DEFAULT_SENSORS)) == DEFAULT_SENSORS)
+    if name not in SMOOTH_LAWS or not plain:
         raise ParameterError(f"a swarm with method 'events' takes law one of {', '.join(SMOOTH_LAWS)} "
                              f"(the built-in laws smooth in s), got {law!r}; use method 'rk4'")
     if repulsion is not None:
