@@ -45,7 +45,8 @@ def cost(t_max: float, repeats: int) -> None:
     for label, wall, kw in COST:
         for dt in (0.1, 0.025):
             every = round(1.0 / dt)
-            _run(wall, kw, dt, 1.0, "events", every)  # compiled
+            for method in ("rk4", "events"):
+                _run(wall, kw, dt, 1.0, method, every)  # both compiled before timing
             times = {"rk4": [], "events": []}
             for _ in range(repeats):
                 for method in times:

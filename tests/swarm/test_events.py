@@ -89,6 +89,25 @@ def test_clusters_that_see_each_other_are_far_more_accurate_than_the_fixed_step(
     assert ref.unlocated_switches.values.sum() == 0 and ref.cluster_steps.values.min() > 0
 
 
+def test_the_feature_after_a_switch_is_the_one_that_follows_it():
+    """Square at 0.6π: robot 0's vertex leaves its sector onto the segment's edge crossing at
+    t ≈ 0.1057, and 0.0025 later robot 1's disc becomes nearer. A step of 0.0125 sees only
+    the disc at its end, and the located instant (the vertex's margin) still shows the vertex
+    through the sensor's slack: the feature after it must be the sensor's a hair further on
+    (the edge crossing), not the trial's end's disc. Taking the disc gave 9.2e-5 in θ at
+    Δt = 0.0125 and 0.025 and one switch instead of two."""
+    def run(dt):
+        return swarm("square", n=3, periods=3, phi="0.6pi", x0=X0, y0=Y0, dt=dt, t_max=0.4, method="events",
+                     every=round(0.025 / dt))
+
+    ref = run(0.1 / 512)
+    for dt in (0.025, 0.0125):
+        ds = run(dt)
+        assert float(np.abs(_end3(ds) - _end3(ref)).max()) < 1e-8
+        assert ds.switches.values.tolist() == ref.switches.values.tolist()
+    assert ref.switches.values[0] == 2
+
+
 def test_a_slide_along_another_robots_disc_is_followed():
     """A robot's edge ray turns tangent to a neighbour's disc and stays so (both sides push onto
     the tangency): the run reports sliding segments along a disc and no unlocated switch."""

@@ -47,7 +47,7 @@ from wallchaos.model.switching import (SLIDE, adjacent_segment, bearing_rate, fe
 
 __all__ = ["event_step", "sense_feature", "locate_switch", "chandrupatla_start", "chandrupatla_step",
            "segment_end", "piece_length", "record_state", "trajectory_events", "advance_events",
-           "no_section_buffers", "SMOOTH_LAWS"]
+           "no_section_buffers", "probe_time", "SMOOTH_LAWS"]
 
 #: The control laws this method integrates to full order.
 SMOOTH_LAWS = ("linear", "saturated")
@@ -498,6 +498,29 @@ def _bracket(x, y, th, d1, rem, x1, y1, t1, k, i, m, qx, qy, gk, gi, gm, gqx, gq
 
 
 @njit(error_model="numpy", _nrt=False)
+def probe_time(probe, tau, tlo, moved):
+    """Where the ``probe``-th sensor probe ahead of a switch located at τ goes (its root's final
+    bracket ends at tlo before it): τ/2 and just before τ, in pairs; and ``moved`` (whether a
+    probe moved τ), reset at each pair. −1: stop (nothing is located, or the last pair left τ
+    where it was: the next would probe the same points); 0: skip this probe.
+
+    "Just before τ" is no later than tlo: inside that bracket (a piece shorter than ~1e-7, as
+    in the corner cycles) the switching function's sign is rounding, and a probe there found
+    the same root again, a few ulps earlier each time, for every pair of probes.
+    """
+    if tau <= 0.0:
+        return -1.0, moved
+    if probe % 2 == 0:
+        return (-1.0, moved) if probe > 0 and not moved else (0.5 * tau, False)
+    tp = tau * (1.0 - _PROBE_GAP)
+    if tp > tlo:
+        if tlo <= 0.0:
+            return 0.0, moved  # the whole piece lies within the final bracket
+        tp = tlo
+    return tp, moved
+
+
+@njit(error_model="numpy", _nrt=False)
 def _first_switch(x, y, th, d1, rem, x1, y1, t1, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, sk, si, sm, sqx, sqy,
                   prm, geo):
     """The earliest of the changes to G (seen at the end) and S (seen at a stage), located:
@@ -547,21 +570,11 @@ def _first_switch(x, y, th, d1, rem, x1, y1, t1, k, i, m, qx, qy, gk, gi, gm, gq
     # before τ, and locate any change seen there on [0, that point] (a few times over).
     moved = False
     for probe in range(2 * _PROBES):
-        if tau <= 0.0:
-            break
-        if probe % 2 == 0:
-            if probe > 0 and not moved:
-                break  # the last pair left τ where it was: the next would probe the same points
-            moved = False
-        tp = 0.5 * tau if probe % 2 == 0 else tau * (1.0 - _PROBE_GAP)
-        if probe % 2 == 1 and tp > tlo:
-            # "Just before τ" is no later than the located root's final bracket's end before
-            # it: inside that bracket (a piece shorter than ~1e-7, as in the corner cycles)
-            # the switching function's sign is rounding, and a probe there found the same
-            # root again, a few ulps earlier each time, for every pair of probes.
-            if tlo <= 0.0:
-                continue  # the whole piece lies within the final bracket
-            tp = tlo
+        tp, moved = probe_time(probe, tau, tlo, moved)
+        if tp <= 0.0:
+            if tp < 0.0:
+                break
+            continue
         xm, ym, tm = _sub1(x, y, th, d1[0], d1[1], d1[2], tp, k, i, m, qx, qy, prm, geo)
         hk, hi_, hm, hqx, hqy = sense_feature(xm, ym, tm, prm, geo)
         if not same_feature(k, i, m, qx, qy, (0.0, hqx, hqy, hi_, hm, hk)):

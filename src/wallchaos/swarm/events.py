@@ -55,7 +55,7 @@ from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import NO_CROSSING, crossing, section_cell, wrap_angle
 from wallchaos.integrate.events import (chandrupatla_start, chandrupatla_step, event_step, piece_length,
-                                       segment_end, sense_feature)
+                                       probe_time, segment_end, sense_feature)
 from wallchaos.model.discs import ROBOT_EDGE_LEFT, ROBOT_EDGE_RIGHT, ROBOT_INSIDE, ROBOT_NEAREST, disc_kernel
 from wallchaos.model.rows import P_COSPHI, P_DT, P_PHI, P_R, P_SINPHI, P_V
 from wallchaos.model.sensor import EDGE_LEFT, EDGE_RIGHT, NONE, VERTEX, sensor_kernel
@@ -75,6 +75,7 @@ N_MOTION_F = 4
 N_SWITCHES = 4
 
 _MAX_PIECES = config.EVENT_MAX_PIECES
+_PROBES = config.EVENT_PROBES
 _ROOT_ITER = config.EVENT_ROOT_ITER
 _STALL = config.EVENT_STALL
 _ESCAPE = config.EVENT_ESCAPE
@@ -615,11 +616,12 @@ def _locate(mode, a, target, gi, gf, lo, flo, hi, fhi, mem, X, K1, Z, P, Kt, A, 
 @njit(error_model="numpy", _nrt=False)
 def _bracket(a, gi, gf, rem, mem, X, K1, Z1, Z, P, Kt, A, mi, mf, L, rho, prm, geo):
     """Where along z(τ), 0 <= τ <= rem, member a's change to G happens: 0 (already at the start),
-    the located instant, or −1 (no sign change, also at rem/4, rem/2, 3rem/4). Z1 = z(rem)."""
+    the located instant, or −1 (no sign change, also at rem/4, rem/2, 3rem/4). Z1 = z(rem).
+    Returns (that, the end before it of the root's final bracket)."""
     g0 = _switching(a, mi[a, 0], mi[a, 1], mi[a, 2], mf[a, 0], mf[a, 1], mi[a, 7],
                     gi[0], gi[1], gi[2], gf[0], gf[1], gi[3], X, L, rho, prm[a], geo)
     if g0 <= 0.0:
-        return 0.0
+        return 0.0, 0.0
     lo = 0.0
     flo = g0
     hi = rem
@@ -636,8 +638,67 @@ def _bracket(a, gi, gf, rem, mem, X, K1, Z1, Z, P, Kt, A, mi, mf, L, rho, prm, g
             lo = tq
             flo = fq
     if fhi >= 0.0:
-        return -1.0
-    return _locate(0, a, 0.0, gi, gf, lo, flo, hi, fhi, mem, X, K1, Z, P, Kt, A, mi, mf, L, rho, prm, geo)[0]
+        return -1.0, -1.0
+    return _locate(0, a, 0.0, gi, gf, lo, flo, hi, fhi, mem, X, K1, Z, P, Kt, A, mi, mf, L, rho, prm, geo)
+
+
+@njit(error_model="numpy", _nrt=False)
+def _probe(who, best, blo, mem, X, K1, Zp, Z, P, Kt, A, G, GF, gi, gf, mi, mf, L, rho, prm, geo, nb_start, nb_items):
+    """A change that the trial's midpoint and end did not see can still come before the located
+    one (a feature seen for less than half the piece: a member passing a wall's edge crossing
+    on its way to another robot's disc). As the single robot's ``_first_switch``: every
+    sliding-free member's sensor at τ/2 and just before τ, any change seen there located on
+    [0, that point] (a few times over). ``Zp`` is scratch. Returns (who, τ, its bracket's
+    end before it); the member's new feature goes to its row of G/GF."""
+    moved = False
+    for probe in range(2 * _PROBES):
+        tp, moved = probe_time(probe, best, blo, moved)
+        if tp < 0.0:
+            break
+        if tp == 0.0:
+            continue  # within the located root's final bracket
+        _sub(mem, X, K1, tp, Zp, P, Kt, A, mi, mf, L, rho, prm, geo)
+        for a in mem:
+            if mi[a, 3] != 0:
+                continue  # sliding: its end is the exit function's root
+            rep = _sense(a, Zp, L, rho, prm[a], geo, nb_start, nb_items)
+            if _same_rep(a, mi, mf, rep):
+                continue
+            gi[0], gi[1], gi[2], gi[3] = rep[1], rep[2], rep[3], rep[6]
+            gf[0], gf[1] = rep[4], rep[5]
+            ta, tlo = _bracket(a, gi, gf, tp, mem, X, K1, Zp, Z, P, Kt, A, mi, mf, L, rho, prm, geo)
+            if 0.0 <= ta < best:
+                moved = True
+                best = ta
+                blo = tlo
+                who = a
+                _store(a, G, GF, 0, 3, 0, rep)
+                if best <= 0.0:
+                    break
+    return who, best, blo
+
+
+@njit(error_model="numpy", _nrt=False)
+def _nudged(who, mem, X, K1, Z, P, Kt, A, mi, mf, L, rho, prm, geo, nb_start, nb_items, h):
+    """Where member ``who``'s sensor still shows its old feature at its located switch (the
+    sensor's slack), what it sees a hair further along the cluster's map with the features
+    held (1e-12, 1e-9, 1e-6 of Δt; the single robot's ``_after``): (True, that report), or
+    (False, the report at X). The trial's end can see a later feature than the one that
+    follows the switch (a vertex leaving the sector onto its segment's edge crossing, then
+    another robot's disc within the piece), so the trial's feature is the last resort.
+    K1 and Z are overwritten (the next piece recomputes them)."""
+    for a in mem:
+        f0, f1, f2 = _field(a, mi[a, 0], mi[a, 1], mi[a, 2], mf[a, 0], mf[a, 1], mi[a, 7], X, L, rho, prm, geo)
+        K1[a, 0] = f0
+        K1[a, 1] = f1
+        K1[a, 2] = f2
+    for q in range(3):
+        nudge = 1e-12 if q == 0 else (1e-9 if q == 1 else 1e-6)
+        _sub(mem, X, K1, nudge * h, Z, P, Kt, A, mi, mf, L, rho, prm, geo)
+        rep = _sense(who, Z, L, rho, prm[who], geo, nb_start, nb_items)
+        if not _same_rep(who, mi, mf, rep):
+            return True, rep
+    return False, _sense(who, X, L, rho, prm[who], geo, nb_start, nb_items)
 
 
 @njit(error_model="numpy", _nrt=False, inline="always")
@@ -769,6 +830,7 @@ def _cluster_step(mem, X, mi, mf, sw, L, rho, prm, geo, nb_start, nb_items, lam,
                         break
             if changed and pieces <= _MAX_PIECES:
                 best = math.inf
+                blo = 0.0
                 for a in mem:
                     if G[a, 0] == _UNCHANGED:
                         continue
@@ -783,16 +845,22 @@ def _cluster_step(mem, X, mi, mf, sw, L, rho, prm, geo, nb_start, nb_items, lam,
                                          rho, prm, geo)[0]
                         if 0.0 <= ta < best:
                             best = ta
+                            blo = ta
                             who = a
                         continue
                     for c in range(4):
                         gi[c] = G[a, c]
                     gf[0] = GF[a, 0]
                     gf[1] = GF[a, 1]
-                    ta = _bracket(a, gi, gf, tau, mem, X, K1, Z1, Z, P, Kt, A, mi, mf, L, rho, prm, geo)
+                    ta, tlo = _bracket(a, gi, gf, tau, mem, X, K1, Z1, Z, P, Kt, A, mi, mf, L, rho, prm, geo)
                     if 0.0 <= ta < best:
                         best = ta
+                        blo = tlo
                         who = a
+                if who >= 0 and best > 0.0:
+                    # Z1 is free: the piece's end is recomputed below.
+                    who, best, blo = _probe(who, best, blo, mem, X, K1, Z1, Z, P, Kt, A, G, GF, gi, gf, mi, mf, L,
+                                            rho, prm, geo, nb_start, nb_items)
                 if who >= 0:
                     tau = best
                     if tau == 0.0:
@@ -855,10 +923,14 @@ def _cluster_step(mem, X, mi, mf, sw, L, rho, prm, geo, nb_start, nb_items, lam,
                 mi[who, 3] = 0
         elif who >= 0:
             # The located member's feature just after its switch: its sensor's, or where the
-            # sensor's slack still shows the old feature there, the one its trial saw.
+            # sensor's slack still shows the old feature there, its sensor's a hair further
+            # along (_nudged), else the one its trial saw.
             k0, i0, m0, qx0, qy0, j0 = mi[who, 0], mi[who, 1], mi[who, 2], mf[who, 0], mf[who, 1], mi[who, 7]
             rep = _sense(who, X, L, rho, prm[who], geo, nb_start, nb_items)
+            found = False
             if _same_rep(who, mi, mf, rep):
+                found, rep = _nudged(who, mem, X, K1, Z, P, Kt, A, mi, mf, L, rho, prm, geo, nb_start, nb_items, h)
+            if not found and _same_rep(who, mi, mf, rep):
                 mi[who, 0] = G[who, 0]
                 mi[who, 1] = G[who, 1]
                 mi[who, 2] = G[who, 2]
