@@ -371,7 +371,11 @@ def _report(out, s, scan, ops, verdicts, saved, elapsed, method="rk4"):
          f"integration: {how}; {elapsed:.0f} s.", ""]
     if "unlocated_switches" in scan:
         L += [f"The exponents' reference runs located {int(scan.switches.sum()):d} switches; "
-              f"{int(scan.unlocated_switches.sum()):d} more were stepped over unlocated.", ""]
+              f"{int(scan.unlocated_switches.sum()):d} more were stepped over unlocated. At the study's "
+              "Δt = 0.1 the events exponent on the square is not to be trusted where switches are stepped "
+              "over: they act as kicks (a lone robot at 0.3π and 0.4π gives 0.33, three robots at π/4 0.59, "
+              "against 0.02–0.04 at Δt ≤ 0.05; docs/swarm.md, *The swarm's exponent with located switches*).",
+              ""]
     L += ["## Rules", ""]
     L += [f"- **{k}**: {v}" for k, v in RULES.items()]
     L += ["", "## Answers", "", "| question | answer | numbers |", "|---|---|---|"]
