@@ -1,5 +1,6 @@
 """``wallchaos swarm-study``: a tiny study end to end (files, report verdicts), and bad input."""
 
+import numpy as np
 import pytest
 
 from wallchaos.cli import main
@@ -39,12 +40,46 @@ def test_the_study_runs_with_located_switches(tmp_path, monkeypatch):
                  "--method", "events"]) == 0
     text = (out / "swarm_study.md").read_text()
     assert "integration: event-located RK4" in text and "switches; " in text
+    assert "rerun with --dt 0.05 or less" in text  # at the default Δt = 0.1 the events exponent is not trusted
     with xr.open_dataset(out / "map_density.nc") as m, xr.open_dataset(out / "exponent_scan.nc") as scan:
         assert m.attrs["method"] == "events"
         assert (scan["switches"].values > 0).all() and (scan["unlocated_switches"].values >= 0).all()
 
 
-@pytest.mark.parametrize("args, match", [(["--t-max", "-1"], "t_max"), (["--members", "0"], "members")])
+def test_the_step_reaches_every_run(tmp_path, monkeypatch):
+    import xarray as xr
+
+    from wallchaos.swarm.lyapunov import swarm_lyapunov
+
+    monkeypatch.setattr(swarm_study, "QUICK", TINY)
+    out = tmp_path / "study"
+    assert main(["swarm-study", "--quick", "--out", str(out), "--members", "2", "--no-progress", "--dt", "0.05"]) == 0
+    assert "Δt = 0.05;" in (out / "swarm_study.md").read_text()
+    with xr.open_dataset(out / "exponent_scan.nc") as scan, xr.open_dataset(out / "map_density.nc") as m, \
+            xr.open_dataset(out / "order_periodic.nc") as op:
+        assert scan.attrs["dt"] == 0.05
+        # the lone robot's exponent is the one at Δt = 0.05, not at the default step
+        direct = swarm_lyapunov("square", n=1, periods=TINY.periods, phi=swarm_study.PHI_PERIODIC, dt=0.05,
+                                t_max=TINY.t_max, placement="random", seed=TINY.seed, members=2)
+        assert float(scan.swarm_lyapunov_mean[0, 0]) == pytest.approx(float(direct["lyapunov"].mean()), abs=1e-12)
+        assert m.attrs["dt"] == 0.05
+        # the order parameters are recorded at the default step's times (every 20 steps of 0.05)
+        assert np.allclose(np.diff(op["t"].values), 1.0)
+
+
+def test_the_events_report_does_not_warn_at_a_small_step(tmp_path, monkeypatch):
+    monkeypatch.setattr(swarm_study, "QUICK", TINY)
+    out = tmp_path / "study"
+    assert main(["swarm-study", "--quick", "--out", str(out), "--members", "2", "--no-progress",
+                 "--method", "events", "--dt", "0.05", "--t-max", "15", "--map-t-max", "10"]) == 0
+    text = (out / "swarm_study.md").read_text()
+    assert "switches; " in text and "Δt = 0.05;" in text
+    assert "rerun with --dt" not in text  # the default step's run warns (test_the_study_runs_with_located_switches)
+
+
+@pytest.mark.parametrize("args, match", [(["--t-max", "-1"], "t_max"), (["--members", "0"], "members"),
+                                         (["--dt", "0"], "dt must be > 0, got 0"),
+                                         (["--dt", "25"], "dt must be below the finite-time window 20, got 25")])
 def test_bad_input_exits_2(tmp_path, capsys, args, match):
     assert main(["swarm-study", "--quick", "--out", str(tmp_path / "x"), *args]) == 2
     assert match in capsys.readouterr().err

@@ -41,6 +41,14 @@ def test_map_resumes_from_its_store(tmp_path):
         np.testing.assert_array_equal(first[v].values, again[v].values)
 
 
+def test_map_runs_at_its_step():
+    m = swarm_map("square", phi=PHI[:1], n=(2,), periods=1, dt=0.05, t_max=30)
+    direct = swarm_lyapunov("square", n=2, periods=1, phi=PHI[0], dt=0.05, t_max=30, placement="random", seed=0)
+    assert float(m.swarm_lyapunov[0, 0, 0]) == direct.attrs["lyapunov_mean"] and m.attrs["dt"] == 0.05
+    default = swarm_map("square", phi=PHI[:1], n=(2,), periods=1, t_max=30)
+    assert float(default.swarm_lyapunov[0, 0, 0]) != direct.attrs["lyapunov_mean"]
+
+
 def test_spread_draws_around_the_run_value():
     rec = SwarmRecord(n=50, spread=0.4, spread_of="r", seed=1)
     r = np.array(rec.robots({"phi": 1.0, "v": 1.0, "alpha": 1.0, "R": 4.0, "r": 3.0})["r"])
@@ -54,6 +62,8 @@ def test_bad_settings_are_refused():
         SwarmRecord(n=0)
     with pytest.raises(ParameterError, match="spread"):
         swarm_map("square", phi=PHI, spread=(-1.0,))
+    with pytest.raises(ParameterError, match=r"dt must be in \(0, inf\), got -0.1"):
+        swarm_map("square", phi=PHI, dt=-0.1)
 
 
 def test_map_on_dask_is_the_embedded_map():

@@ -19,6 +19,9 @@ def register(sub) -> None:
     p.add_argument("--t-max", type=float, default=None, help="override the preset's run length of the exponents")
     p.add_argument("--map-t-max", type=float, default=None, help="override the preset's run length of the maps")
     p.add_argument("--members", type=int, default=None, help="override the initial conditions per exponent")
+    p.add_argument("--dt", type=float, default=None,
+                   help="every run's step (default 0.1, MODEL.md's); with --method events use 0.05 or less on the "
+                        "square (docs/swarm.md)")
     p.add_argument("--method", choices=METHODS, default="rk4",
                    help="rk4: MODEL.md's fixed step; events: every switch located, the other robots' discs included "
                         "(docs/swarm.md)")
@@ -36,6 +39,8 @@ def _study(a) -> int:
         over["t_max"] = check_positive("t_max", a.t_max)
     if a.map_t_max is not None:
         over["map_t_max"] = check_positive("map_t_max", a.map_t_max)
+    if a.dt is not None:
+        over["dt"] = check_positive("dt", a.dt)
     if a.members is not None:
         over["members"] = check_steps("members", a.members)
     res = run_study(a.out, settings=settings_for(a.quick, **over), method=a.method, progress=not a.no_progress,

@@ -34,7 +34,7 @@ import xarray as xr
 
 from wallchaos import config
 from wallchaos.labels import label
-from wallchaos.model.params import TRANSIENT, ParameterError, check_range, check_steps
+from wallchaos.model.params import DEFAULTS, TRANSIENT, ParameterError, check_range, check_steps
 from wallchaos.swarm.lyapunov import member_states, setup_lyapunov
 from wallchaos.swarm.order import order_parameters
 from wallchaos.swarm.run import run_setup
@@ -144,14 +144,16 @@ def swarm_record(**settings) -> str:
 
 def swarm_map(wall="square", *, phi, n=(config.SWARM_STUDY_N,), spread=(0.0,), spread_of: str = "phi",
               periods: int = config.SWARM_STUDY_PERIODS, radius: float = config.SWARM_RADIUS, members: int = 1,
-              seed: int = 0, y0: float | None = None, steps=None, t_max=None, transient: float = TRANSIENT,
-              method: str = "rk4", store=None, scheduler=None, workers=None, progress: bool = False) -> xr.Dataset:
+              seed: int = 0, y0: float | None = None, dt: float | None = None, steps=None, t_max=None,
+              transient: float = TRANSIENT, method: str = "rk4", store=None, scheduler=None, workers=None,
+              progress: bool = False) -> xr.Dataset:
     """Swarm exponent, lone exponent and order parameters over Φ × n × spread, by :func:`run_grid`.
 
     Each (n, spread) pair is one ``run_grid`` over Φ with the ``lyapunov`` record (the lone
     robot, starting at (0, y0, θ0)) and a :func:`swarm_record`; with ``store`` each pair
     has its own resumable store under that folder (``n<N>_spread<S>``). ``method`` integrates
-    the lone robot and the swarm alike ("events": the event-located swarm). ``scheduler`` /
+    the lone robot and the swarm alike ("events": the event-located swarm) at step ``dt``
+    (MODEL.md's default when None). ``scheduler`` /
     ``workers`` send the chunks to Dask. Density is ``n / periods`` robots per period
     (coordinate ``density``).
 
@@ -161,6 +163,8 @@ def swarm_map(wall="square", *, phi, n=(config.SWARM_STUDY_N,), spread=(0.0,), s
     ns = [check_steps("n", q) for q in np.atleast_1d(n)]
     spreads = [check_range("spread", s, 0.0, math.inf, lo_open=False, hi_open=True) for s in np.atleast_1d(spread)]
     fixed = {} if y0 is None else {"y0": float(y0)}
+    if dt is not None:
+        fixed["dt"] = check_range("dt", dt, 0.0, math.inf, lo_open=True, hi_open=True)
     pairs = [(q, s) for q in ns for s in spreads]
     bar = None
     if progress:
@@ -184,7 +188,7 @@ def swarm_map(wall="square", *, phi, n=(config.SWARM_STUDY_N,), spread=(0.0,), s
     out = xr.combine_by_coords(rows, combine_attrs="drop_conflicts")
     out = out.assign_coords(density=("n", np.asarray(out["n"].values, float) / periods))
     out.attrs.update(periods=periods, radius=radius, members=members, seed=seed, spread_of=spread_of,
-                     transient=transient, method=method)
+                     transient=transient, method=method, dt=fixed.get("dt", DEFAULTS["dt"]))
     for k in ("swarm_lyapunov", "swarm_lyapunov_ci", "lyapunov"):
         out[k].attrs["units"] = "1/time"
     out["lyapunov"].attrs["long_name"] = "lone robot's largest Lyapunov exponent"

@@ -33,7 +33,7 @@ from wallchaos import config
 from wallchaos.integrate.rk4 import METHODS
 from wallchaos.io import atomic_path, write_dataset
 from wallchaos.measures.swarm import swarm_map
-from wallchaos.model.params import ParameterError
+from wallchaos.model.params import DEFAULTS, ParameterError, check_positive, check_steps
 from wallchaos.paper.figures import new_figure, require_matplotlib, save_figure
 from wallchaos.paper.report import markdown_to_html
 from wallchaos.plots.swarm import write_swarm_animation
@@ -64,7 +64,7 @@ RULES = {
 
 @dataclass(frozen=True)
 class StudySettings:
-    """The study's sizes (see :data:`QUICK` and :data:`FULL`)."""
+    """The study's sizes (see :data:`QUICK` and :data:`FULL`); ``dt`` is every run's step."""
 
     t_max: float
     members: int
@@ -78,6 +78,18 @@ class StudySettings:
     window: float           #: finite-time exponents' window
     anim_t: float           #: animation length
     seed: int = 0
+    dt: float = DEFAULTS["dt"]  #: every run's step (the exponents, the maps, the order parameters, the GIFs)
+
+    def __post_init__(self):
+        for k in ("t_max", "map_t_max", "window", "anim_t", "dt"):
+            check_positive(k, getattr(self, k))
+        for k in ("members", "periods", "map_phi", "map_members"):
+            check_steps(k, getattr(self, k))
+        for k in ("n", "map_n"):
+            for q in getattr(self, k):
+                check_steps(k, q)
+        if self.dt >= self.window:
+            raise ParameterError(f"dt must be below the finite-time window {self.window:g}, got {self.dt:g}")
 
 
 QUICK = StudySettings(t_max=300.0, members=32, n=(1, 2, 4, 8, 16), periods=4, spreads=(0.0, 0.1, 0.3), map_phi=8,
@@ -85,6 +97,11 @@ QUICK = StudySettings(t_max=300.0, members=32, n=(1, 2, 4, 8, 16), periods=4, sp
 FULL = StudySettings(t_max=2000.0, members=32, n=(1, 2, 4, 8, 16, 32), periods=4, spreads=(0.0, 0.05, 0.1, 0.2, 0.4),
                      map_phi=24, map_n=(1, 2, 4, 8, 16, 32), map_t_max=1000.0, map_members=2, window=50.0,
                      anim_t=80.0)
+
+
+#: The largest step at which docs/swarm.md found the events exponent on the square free of
+#: the kicks of stepped-over switches (the report warns above it).
+_EVENTS_TRUSTED_DT = 0.05
 
 
 def _verdict(lo: float, hi: float) -> str:
@@ -96,8 +113,8 @@ def _verdict(lo: float, hi: float) -> str:
 
 
 def _ensemble(s: StudySettings, phi: float, n: int, spread: float = 0.0, method: str = "rk4"):
-    kw = dict(n=n, periods=s.periods, phi=phi, t_max=s.t_max, placement="random", seed=s.seed, members=s.members,
-              method=method)
+    kw = dict(n=n, periods=s.periods, phi=phi, dt=s.dt, t_max=s.t_max, placement="random", seed=s.seed,
+              members=s.members, method=method)
     if spread > 0:
         rng = np.random.default_rng([s.seed, 1])
         kw["phi"] = list(np.clip(phi + spread * math.pi * (rng.random(n) - 0.5), 1e-9, math.pi))
@@ -322,23 +339,27 @@ def run_study(out, *, settings: StudySettings = QUICK, method: str = "rk4", prog
     phis = np.linspace(0.25, 1.0, s.map_phi) * math.pi
     maps = Path(store) if store is not None else out / "maps"
     m_n = swarm_map("square", phi=phis, n=s.map_n, periods=s.periods, members=s.map_members, seed=s.seed,
-                    t_max=s.map_t_max, method=method, store=maps / "density", scheduler=scheduler, workers=workers)
+                    dt=s.dt, t_max=s.map_t_max, method=method, store=maps / "density", scheduler=scheduler,
+                    workers=workers)
     bar.update()
     m_s = swarm_map("square", phi=phis, n=(max(s.n),), spread=[q * math.pi for q in s.spreads], periods=s.periods,
-                    members=s.map_members, seed=s.seed, t_max=s.map_t_max, method=method, store=maps / "spread",
-                    scheduler=scheduler, workers=workers)
+                    members=s.map_members, seed=s.seed, dt=s.dt, t_max=s.map_t_max, method=method,
+                    store=maps / "spread", scheduler=scheduler, workers=workers)
     m_s = m_s.assign_coords(spread=m_s["spread"].values / math.pi)
     bar.update()
     write_dataset(m_n, out / "map_density.nc")
     write_dataset(m_s, out / "map_spread.nc")
     # representative swarms: the largest swarm at each Φ, order parameters and an animation
+    # (recorded at the same times whatever the step: SWARM_STUDY_EVERY and 5 steps are at the default Δt)
+    scale = DEFAULTS["dt"] / s.dt
     ops = {}
     for name, phi in _CASES:
-        run = swarm("square", n=max(s.n), periods=s.periods, phi=phi, t_max=s.t_max, placement="random",
-                    seed=s.seed, every=config.SWARM_STUDY_EVERY, method=method)
+        run = swarm("square", n=max(s.n), periods=s.periods, phi=phi, dt=s.dt, t_max=s.t_max,
+                    placement="random", seed=s.seed, every=max(1, round(config.SWARM_STUDY_EVERY * scale)),
+                    method=method)
         ops[f"Φ = {name}, n = {max(s.n)}"] = order_parameters(run)
-        anim = swarm("square", n=max(s.n), periods=s.periods, phi=phi, t_max=s.anim_t, placement="random",
-                     seed=s.seed, every=5, method=method)
+        anim = swarm("square", n=max(s.n), periods=s.periods, phi=phi, dt=s.dt, t_max=s.anim_t,
+                     placement="random", seed=s.seed, every=max(1, round(5 * scale)), method=method)
         write_swarm_animation(anim, out / f"swarm_{name.replace('/', '_')}.gif", fps=12, dpi=60)
         bar.update()
     for k, op in ops.items():
@@ -368,14 +389,16 @@ def _report(out, s, scan, ops, verdicts, saved, elapsed, method="rk4"):
          f"wallchaos {__version__}; square wall; robots of radius {config.SWARM_RADIUS:g} on a ring of "
          f"{s.periods} periods (density = robots per period); run length {s.t_max:g} (first 30 % discarded); "
          f"{s.members} initial conditions per exponent (random placements, seed {s.seed}); "
-         f"integration: {how}; {elapsed:.0f} s.", ""]
+         f"integration: {how}, Δt = {s.dt:g}; {elapsed:.0f} s.", ""]
     if "unlocated_switches" in scan:
         L += [f"The exponents' reference runs located {int(scan.switches.sum()):d} switches; "
-              f"{int(scan.unlocated_switches.sum()):d} more were stepped over unlocated. At the study's "
-              "Δt = 0.1 the events exponent on the square is not to be trusted where switches are stepped "
-              "over: they act as kicks (a lone robot at 0.3π and 0.4π gives 0.33, three robots at π/4 0.59, "
-              "against 0.02–0.04 at Δt ≤ 0.05; docs/swarm.md, *The swarm's exponent with located switches*).",
-              ""]
+              f"{int(scan.unlocated_switches.sum()):d} more were stepped over unlocated."]
+        if s.dt > _EVENTS_TRUSTED_DT:
+            L[-1] += (f" At Δt = {s.dt:g} the events exponent on the square is not to be trusted where switches "
+                      "are stepped over: they act as kicks (at Δt = 0.1 a lone robot at 0.3π and 0.4π gives 0.33, "
+                      "three robots at π/4 0.59, against 0.02–0.04 at Δt ≤ 0.05; docs/swarm.md, *The swarm's "
+                      "exponent with located switches*); rerun with --dt 0.05 or less.")
+        L.append("")
     L += ["## Rules", ""]
     L += [f"- **{k}**: {v}" for k, v in RULES.items()]
     L += ["", "## Answers", "", "| question | answer | numbers |", "|---|---|---|"]
