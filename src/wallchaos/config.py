@@ -406,6 +406,16 @@ CONTROL_TARGETING_MAX = 8
 #: could not grow back when that robot becomes the most unstable one.
 SWARM_LYAP_FLOOR = 1e-3
 
+#: d0 of the swarm's exponent with located switches (method="events"; the fixed step's is
+#: LYAP_D0). The event-located steps carry small errors that are not smooth in the state
+#: (a graded piece beside a disc's tangency, a switch stepped over, the feature picked a
+#: hair further on): a reference and a copy that take different pieces differ by them, so
+#: a separation of 1e-8 is kicked apart. In the study's dense swarm (square, π/2, 16 robots
+#: on 4 periods) d0 = 1e-8 gives 1.05, 0.74, 0.67, 0.51 at Δt = 0.1 … 0.0125, and 0.27 only
+#: from Δt ≈ 0.003; d0 = 1e-4 gives 0.27 ± 0.01 at every Δt from 0.1 to 0.003, as 1e-6 does
+#: at Δt ≤ 0.003 (docs/swarm.md, *How far apart the two trajectories start*).
+SWARM_EVENTS_D0 = 1e-4
+
 #: The swarm record's and study's default swarm: robots, ring periods (density n/periods per
 #: period), and the recording interval (steps) of the order parameters.
 SWARM_STUDY_N = 16

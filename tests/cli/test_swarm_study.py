@@ -40,9 +40,10 @@ def test_the_study_runs_with_located_switches(tmp_path, monkeypatch):
                  "--method", "events"]) == 0
     text = (out / "swarm_study.md").read_text()
     assert "integration: event-located RK4" in text and "switches; " in text
-    assert "rerun with --dt 0.05 or less" in text  # at the default Δt = 0.1 the events exponent is not trusted
+    # the events default separation, and no warning
+    assert "Δt = 0.1; exponents from a separation d0 = 0.0001;" in text and "not to be trusted" not in text
     with xr.open_dataset(out / "map_density.nc") as m, xr.open_dataset(out / "exponent_scan.nc") as scan:
-        assert m.attrs["method"] == "events"
+        assert m.attrs["method"] == "events" and m.attrs["d0"] == scan.attrs["d0"] == 1e-4
         assert (scan["switches"].values > 0).all() and (scan["unlocated_switches"].values >= 0).all()
 
 
@@ -54,7 +55,7 @@ def test_the_step_reaches_every_run(tmp_path, monkeypatch):
     monkeypatch.setattr(swarm_study, "QUICK", TINY)
     out = tmp_path / "study"
     assert main(["swarm-study", "--quick", "--out", str(out), "--members", "2", "--no-progress", "--dt", "0.05"]) == 0
-    assert "Δt = 0.05;" in (out / "swarm_study.md").read_text()
+    assert "Δt = 0.05; exponents from a separation d0 = 1e-08;" in (out / "swarm_study.md").read_text()
     with xr.open_dataset(out / "exponent_scan.nc") as scan, xr.open_dataset(out / "map_density.nc") as m, \
             xr.open_dataset(out / "order_periodic.nc") as op:
         assert scan.attrs["dt"] == 0.05
@@ -67,19 +68,24 @@ def test_the_step_reaches_every_run(tmp_path, monkeypatch):
         assert np.allclose(np.diff(op["t"].values), 1.0)
 
 
-def test_the_events_report_does_not_warn_at_a_small_step(tmp_path, monkeypatch):
+def test_the_events_report_warns_below_its_separation(tmp_path, monkeypatch):
+    import xarray as xr
+
     monkeypatch.setattr(swarm_study, "QUICK", TINY)
     out = tmp_path / "study"
     assert main(["swarm-study", "--quick", "--out", str(out), "--members", "2", "--no-progress",
-                 "--method", "events", "--dt", "0.05", "--t-max", "15", "--map-t-max", "10"]) == 0
+                 "--method", "events", "--dt", "0.05", "--d0", "1e-8", "--t-max", "15", "--map-t-max", "10"]) == 0
     text = (out / "swarm_study.md").read_text()
-    assert "switches; " in text and "Δt = 0.05;" in text
-    assert "rerun with --dt" not in text  # the default step's run warns (test_the_study_runs_with_located_switches)
+    assert "switches; " in text and "Δt = 0.05; exponents from a separation d0 = 1e-08;" in text
+    assert "not to be trusted" in text and "leave --d0 to its default" in text
+    with xr.open_dataset(out / "exponent_scan.nc") as scan, xr.open_dataset(out / "map_density.nc") as m:
+        assert scan.attrs["d0"] == m.attrs["d0"] == 1e-8
 
 
 @pytest.mark.parametrize("args, match", [(["--t-max", "-1"], "t_max"), (["--members", "0"], "members"),
                                          (["--dt", "0"], "dt must be > 0, got 0"),
-                                         (["--dt", "25"], "dt must be below the finite-time window 20, got 25")])
+                                         (["--dt", "25"], "dt must be below the finite-time window 20, got 25"),
+                                         (["--d0", "1"], "d0 must be in (0, 1), got 1")])
 def test_bad_input_exits_2(tmp_path, capsys, args, match):
     assert main(["swarm-study", "--quick", "--out", str(tmp_path / "x"), *args]) == 2
     assert match in capsys.readouterr().err

@@ -60,6 +60,10 @@ def test_bad_settings_are_refused():
         SwarmRecord(spread_of="alpha")
     with pytest.raises(ParameterError, match="n"):
         SwarmRecord(n=0)
+    with pytest.raises(ParameterError, match=r"d0 must be in \(0, 1\), got 2"):
+        SwarmRecord(d0=2.0)
+    # a setting left to its method (d0 None) is not in the name: the stores made before it keep theirs
+    assert "d0" not in SwarmRecord().name and "d0=1e-06" in SwarmRecord(d0=1e-6).name
     with pytest.raises(ParameterError, match="spread"):
         swarm_map("square", phi=PHI, spread=(-1.0,))
     with pytest.raises(ParameterError, match=r"dt must be in \(0, inf\), got -0.1"):

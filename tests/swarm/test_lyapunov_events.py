@@ -10,7 +10,7 @@ import pytest
 from wallchaos import config
 from wallchaos.measures.lyapunov import lyapunov_exponent
 from wallchaos.measures.swarm import SwarmRecord
-from wallchaos.swarm.lyapunov import swarm_lyapunov
+from wallchaos.swarm.lyapunov import default_d0, swarm_lyapunov
 from wallchaos.swarm.run import swarm
 
 CHAOTIC = 60 * math.pi / 64
@@ -20,7 +20,9 @@ CLUSTER = dict(n=3, periods=3, x0=[0.0, 1.2, 2.9], y0=[-2.0, -2.6, -1.7])
 
 @pytest.mark.parametrize("wall, phi", [("square", CHAOTIC), ("triangle", 0.3 * math.pi)])
 def test_one_robot_is_the_single_robots_events_exponent_bit_for_bit(wall, phi):
-    ds = swarm_lyapunov(wall, n=1, phi=phi, x0=[0.0], y0=[-2.0], t_max=400, transverse=True, method="events")
+    # (the swarm's events default d0 is 1e-4, the single robot's 1e-8: the same one given)
+    ds = swarm_lyapunov(wall, n=1, phi=phi, x0=[0.0], y0=[-2.0], t_max=400, transverse=True, method="events",
+                        d0=config.LYAP_D0)
     one = lyapunov_exponent(wall, phi=phi, t_max=400, method="events")
     # the same event steps, the same renormalisations (a moved copy senses afresh in both)
     assert float(ds.lyapunov[0]) == one.flow
@@ -31,7 +33,7 @@ def test_one_robot_is_the_single_robots_events_exponent_bit_for_bit(wall, phi):
 
 def test_robots_out_of_reach_give_the_largest_of_their_events_exponents():
     kw = dict(n=2, periods=300, phi=[CHAOTIC, 0.15 * math.pi], x0=[0.0, 1500.0], y0=[-2.0, -2.0], t_max=600)
-    ds = swarm_lyapunov("square", method="events", **kw)
+    ds = swarm_lyapunov("square", method="events", d0=config.LYAP_D0, **kw)
     single = [lyapunov_exponent("square", phi=p, x0=x, y0=-2.0, t_max=600, method="events").flow
               for p, x in zip(kw["phi"], kw["x0"])]
     assert single[0] > 0.05 and abs(single[1]) < 5e-3
@@ -52,6 +54,21 @@ def test_a_cluster_that_sees_itself_runs_the_plain_events_run_and_its_settings_d
     # chaotic, and the same exponent from separations 100 times apart (no noise floor of the steps)
     assert min(vals) > 0.03
     assert abs(vals[0] - vals[1]) <= 0.02 * abs(vals[1]), vals
+
+
+def test_the_events_default_d0_gives_the_dense_swarms_exponent_at_every_step():
+    # the study's dense swarm at π/2 (16 robots on 4 periods): from d0 = 1e-4 (the events
+    # default) Δt = 0.1 and 0.025 agree (0.27 and 0.25); from 1e-8 the event steps' errors that
+    # are not smooth in the state kick the two trajectories apart (1.04 at Δt = 0.1)
+    kw = dict(n=16, periods=4, phi=math.pi / 2, t_max=200, placement="random", seed=0, members=4, method="events")
+    coarse, fine = (swarm_lyapunov("square", dt=dt, **kw) for dt in (0.1, 0.025))
+    assert coarse.attrs["d0"] == fine.attrs["d0"] == config.SWARM_EVENTS_D0 == default_d0("events")
+    assert default_d0("rk4") == config.LYAP_D0
+    assert swarm_lyapunov("square", **{**kw, "method": "rk4", "t_max": 20}).attrs["d0"] == config.LYAP_D0
+    assert coarse.attrs["lyapunov_mean"] > 0.1
+    assert coarse.attrs["lyapunov_mean"] == pytest.approx(fine.attrs["lyapunov_mean"], rel=0.15)
+    kicked = swarm_lyapunov("square", dt=0.1, d0=1e-8, **kw)
+    assert kicked.attrs["lyapunov_mean"] > 2 * coarse.attrs["lyapunov_mean"]
 
 
 def test_members_in_parallel_and_one_after_another_agree_bit_for_bit(monkeypatch):

@@ -35,7 +35,7 @@ import xarray as xr
 from wallchaos import config
 from wallchaos.labels import label
 from wallchaos.model.params import DEFAULTS, TRANSIENT, ParameterError, check_range, check_steps
-from wallchaos.swarm.lyapunov import member_states, setup_lyapunov
+from wallchaos.swarm.lyapunov import default_d0, member_states, setup_lyapunov
 from wallchaos.swarm.order import order_parameters
 from wallchaos.swarm.run import run_setup
 from wallchaos.swarm.setup import build_setup
@@ -61,7 +61,8 @@ class SwarmRecord:
     below the wall as :func:`wallchaos.swarm`), body radius ``radius``; ``spread`` > 0
     draws ``spread_of`` (one of :data:`SPREADS`) uniformly in [p − spread/2, p + spread/2]
     around the run's value p (Φ clipped to (0, π], r to [0, R], v above 0), seeded alike;
-    ``members`` initial conditions for the exponent; order parameters recorded every
+    ``members`` initial conditions for the exponent, started ``d0`` apart (None: the grid's
+    method's, :func:`wallchaos.swarm.lyapunov.default_d0`); order parameters recorded every
     ``every`` steps.
     """
 
@@ -73,6 +74,7 @@ class SwarmRecord:
     members: int = 1
     seed: int = 0
     every: int = config.SWARM_STUDY_EVERY
+    d0: float | None = None
 
     def __post_init__(self):
         check_steps("n", self.n)
@@ -80,13 +82,16 @@ class SwarmRecord:
         check_steps("members", self.members)
         check_steps("every", self.every)
         check_range("spread", self.spread, 0.0, math.inf, lo_open=False, hi_open=True)
+        if self.d0 is not None:
+            check_range("d0", self.d0, 0.0, 1.0, lo_open=True, hi_open=True)
         if self.spread_of not in SPREADS:
             raise ParameterError(f"spread_of must be one of {', '.join(SPREADS)}, got {self.spread_of!r}")
 
     @property
     def name(self) -> str:
-        """The record's name: its settings, so stores of other settings are told apart."""
-        return "swarm(" + ",".join(f"{k}={v}" for k, v in asdict(self).items()) + ")"
+        """The record's name: its settings, so stores of other settings are told apart (a
+        setting left to its method's default, None, is not named)."""
+        return "swarm(" + ",".join(f"{k}={v}" for k, v in asdict(self).items() if v is not None) + ")"
 
     def robots(self, p: dict) -> dict:
         """Per-robot values of the spread parameter around the run's value (scalars for the rest)."""
@@ -105,7 +110,7 @@ class SwarmRecord:
                             dt=p["dt"], steps=steps, every=self.every, law=law, method=method, **self.robots(p))
         X0 = member_states(setup, self.members, seed=self.seed)
         # members run one per thread (a record computes its chunk's runs one after another)
-        ly = setup_lyapunov(setup, initial=X0, transient=transient, seed=self.seed)
+        ly = setup_lyapunov(setup, initial=X0, d0=self.d0, transient=transient, seed=self.seed)
         op = order_parameters(run_setup(setup), transient=transient)
         half = ly.attrs["lyapunov_ci_high"] - ly.attrs["lyapunov_mean"]
         out = {"swarm_lyapunov": ly.attrs["lyapunov_mean"], "swarm_lyapunov_ci": half,
@@ -144,7 +149,8 @@ def swarm_record(**settings) -> str:
 
 def swarm_map(wall="square", *, phi, n=(config.SWARM_STUDY_N,), spread=(0.0,), spread_of: str = "phi",
               periods: int = config.SWARM_STUDY_PERIODS, radius: float = config.SWARM_RADIUS, members: int = 1,
-              seed: int = 0, y0: float | None = None, dt: float | None = None, steps=None, t_max=None,
+              seed: int = 0, y0: float | None = None, dt: float | None = None, d0: float | None = None,
+              steps=None, t_max=None,
               transient: float = TRANSIENT, method: str = "rk4", store=None, scheduler=None, workers=None,
               progress: bool = False) -> xr.Dataset:
     """Swarm exponent, lone exponent and order parameters over Φ × n × spread, by :func:`run_grid`.
@@ -153,7 +159,8 @@ def swarm_map(wall="square", *, phi, n=(config.SWARM_STUDY_N,), spread=(0.0,), s
     robot, starting at (0, y0, θ0)) and a :func:`swarm_record`; with ``store`` each pair
     has its own resumable store under that folder (``n<N>_spread<S>``). ``method`` integrates
     the lone robot and the swarm alike ("events": the event-located swarm) at step ``dt``
-    (MODEL.md's default when None). ``scheduler`` /
+    (MODEL.md's default when None), the swarm's exponent from separation ``d0`` (None: the
+    method's, :func:`wallchaos.swarm.lyapunov.default_d0`). ``scheduler`` /
     ``workers`` send the chunks to Dask. Density is ``n / periods`` robots per period
     (coordinate ``density``).
 
@@ -176,7 +183,7 @@ def swarm_map(wall="square", *, phi, n=(config.SWARM_STUDY_N,), spread=(0.0,), s
     rows = []
     for q, s in pairs:
         name = swarm_record(n=q, periods=periods, radius=radius, spread=s, spread_of=spread_of, members=members,
-                            seed=seed)
+                            seed=seed, d0=d0)
         sub = None if store is None else str(Path(store) / f"n{q}_spread{s:g}")
         ds = run_grid(wall, axes={"phi": phi}, fixed=fixed, steps=steps, t_max=t_max, records=("lyapunov", name),
                       transient=transient, method=method, store=sub, scheduler=scheduler, workers=workers)
@@ -188,7 +195,8 @@ def swarm_map(wall="square", *, phi, n=(config.SWARM_STUDY_N,), spread=(0.0,), s
     out = xr.combine_by_coords(rows, combine_attrs="drop_conflicts")
     out = out.assign_coords(density=("n", np.asarray(out["n"].values, float) / periods))
     out.attrs.update(periods=periods, radius=radius, members=members, seed=seed, spread_of=spread_of,
-                     transient=transient, method=method, dt=fixed.get("dt", DEFAULTS["dt"]))
+                     transient=transient, method=method, dt=fixed.get("dt", DEFAULTS["dt"]),
+                     d0=default_d0(method) if d0 is None else float(d0))
     for k in ("swarm_lyapunov", "swarm_lyapunov_ci", "lyapunov"):
         out[k].attrs["units"] = "1/time"
     out["lyapunov"].attrs["long_name"] = "lone robot's largest Lyapunov exponent"

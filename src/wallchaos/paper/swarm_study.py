@@ -33,14 +33,14 @@ from wallchaos import config
 from wallchaos.integrate.rk4 import METHODS
 from wallchaos.io import atomic_path, write_dataset
 from wallchaos.measures.swarm import swarm_map
-from wallchaos.model.params import DEFAULTS, ParameterError, check_positive, check_steps
+from wallchaos.model.params import DEFAULTS, ParameterError, check_positive, check_range, check_steps
 from wallchaos.paper.figures import new_figure, require_matplotlib, save_figure
 from wallchaos.paper.report import markdown_to_html
 from wallchaos.plots.swarm import write_swarm_animation
 from wallchaos.plots.swarm_chaos import (plot_exponent_scan, plot_finite_time, plot_order_series, plot_share,
                                          plot_swarm_map)
 from wallchaos.swarm import swarm
-from wallchaos.swarm.lyapunov import confidence_interval, finite_time, swarm_lyapunov
+from wallchaos.swarm.lyapunov import confidence_interval, default_d0, finite_time, swarm_lyapunov
 from wallchaos.swarm.order import order_parameters
 
 __all__ = ["StudySettings", "QUICK", "FULL", "run_study", "RULES", "PHI_PERIODIC", "PHI_CHAOTIC"]
@@ -79,6 +79,7 @@ class StudySettings:
     anim_t: float           #: animation length
     seed: int = 0
     dt: float = DEFAULTS["dt"]  #: every run's step (the exponents, the maps, the order parameters, the GIFs)
+    d0: float | None = None     #: the exponents' separation (None: the method's, swarm.lyapunov.default_d0)
 
     def __post_init__(self):
         for k in ("t_max", "map_t_max", "window", "anim_t", "dt"):
@@ -88,6 +89,8 @@ class StudySettings:
         for k in ("n", "map_n"):
             for q in getattr(self, k):
                 check_steps(k, q)
+        if self.d0 is not None:
+            check_range("d0", self.d0, 0.0, 1.0, lo_open=True, hi_open=True)
         if self.dt >= self.window:
             raise ParameterError(f"dt must be below the finite-time window {self.window:g}, got {self.dt:g}")
 
@@ -99,9 +102,9 @@ FULL = StudySettings(t_max=2000.0, members=32, n=(1, 2, 4, 8, 16, 32), periods=4
                      anim_t=80.0)
 
 
-#: The largest step at which docs/swarm.md found the events exponent on the square free of
-#: the kicks of stepped-over switches (the report warns above it).
-_EVENTS_TRUSTED_DT = 0.05
+#: The smallest d0 at which docs/swarm.md found the events exponent of the dense swarm the
+#: same at every Δt from 0.1 down (the report warns below it: 1e-8 is kicked apart).
+_EVENTS_D0_TRUSTED = 1e-5
 
 
 def _verdict(lo: float, hi: float) -> str:
@@ -113,7 +116,7 @@ def _verdict(lo: float, hi: float) -> str:
 
 
 def _ensemble(s: StudySettings, phi: float, n: int, spread: float = 0.0, method: str = "rk4"):
-    kw = dict(n=n, periods=s.periods, phi=phi, dt=s.dt, t_max=s.t_max, placement="random", seed=s.seed,
+    kw = dict(n=n, periods=s.periods, phi=phi, dt=s.dt, d0=s.d0, t_max=s.t_max, placement="random", seed=s.seed,
               members=s.members, method=method)
     if spread > 0:
         rng = np.random.default_rng([s.seed, 1])
@@ -160,7 +163,8 @@ def _scan(s: StudySettings, bar, method: str = "rk4") -> xr.Dataset:
         ft[k] = xr.DataArray(v, dims=(f"{k}_i",))
     for k, v in ft.items():
         out[k] = v
-    out.attrs.update(asdict(s) | {"n": list(s.n), "spreads": list(s.spreads), "map_n": list(s.map_n)})
+    out.attrs.update(asdict(s) | {"n": list(s.n), "spreads": list(s.spreads), "map_n": list(s.map_n),
+                                  "d0": default_d0(method) if s.d0 is None else s.d0})
     out.attrs = {k: (json.dumps(v) if isinstance(v, (list, tuple)) else v) for k, v in out.attrs.items()}
     out["spread"].attrs["units"] = "pi rad"
     return out
@@ -339,11 +343,11 @@ def run_study(out, *, settings: StudySettings = QUICK, method: str = "rk4", prog
     phis = np.linspace(0.25, 1.0, s.map_phi) * math.pi
     maps = Path(store) if store is not None else out / "maps"
     m_n = swarm_map("square", phi=phis, n=s.map_n, periods=s.periods, members=s.map_members, seed=s.seed,
-                    dt=s.dt, t_max=s.map_t_max, method=method, store=maps / "density", scheduler=scheduler,
+                    dt=s.dt, d0=s.d0, t_max=s.map_t_max, method=method, store=maps / "density", scheduler=scheduler,
                     workers=workers)
     bar.update()
     m_s = swarm_map("square", phi=phis, n=(max(s.n),), spread=[q * math.pi for q in s.spreads], periods=s.periods,
-                    members=s.map_members, seed=s.seed, dt=s.dt, t_max=s.map_t_max, method=method,
+                    members=s.map_members, seed=s.seed, dt=s.dt, d0=s.d0, t_max=s.map_t_max, method=method,
                     store=maps / "spread", scheduler=scheduler, workers=workers)
     m_s = m_s.assign_coords(spread=m_s["spread"].values / math.pi)
     bar.update()
@@ -389,15 +393,18 @@ def _report(out, s, scan, ops, verdicts, saved, elapsed, method="rk4"):
          f"wallchaos {__version__}; square wall; robots of radius {config.SWARM_RADIUS:g} on a ring of "
          f"{s.periods} periods (density = robots per period); run length {s.t_max:g} (first 30 % discarded); "
          f"{s.members} initial conditions per exponent (random placements, seed {s.seed}); "
-         f"integration: {how}, Δt = {s.dt:g}; {elapsed:.0f} s.", ""]
+         f"integration: {how}, Δt = {s.dt:g}; exponents from a separation d0 = {float(scan.attrs['d0']):g}; "
+         f"{elapsed:.0f} s.", ""]
     if "unlocated_switches" in scan:
         L += [f"The exponents' reference runs located {int(scan.switches.sum()):d} switches; "
               f"{int(scan.unlocated_switches.sum()):d} more were stepped over unlocated."]
-        if s.dt > _EVENTS_TRUSTED_DT:
-            L[-1] += (f" At Δt = {s.dt:g} the events exponent on the square is not to be trusted where switches "
-                      "are stepped over: they act as kicks (at Δt = 0.1 a lone robot at 0.3π and 0.4π gives 0.33, "
-                      "three robots at π/4 0.59, against 0.02–0.04 at Δt ≤ 0.05; docs/swarm.md, *The swarm's "
-                      "exponent with located switches*); rerun with --dt 0.05 or less.")
+        d0 = float(scan.attrs["d0"])
+        if d0 < _EVENTS_D0_TRUSTED:
+            L[-1] += (f" With d0 = {d0:g} the events exponent is not to be trusted at Δt ≳ 0.01: the event steps' "
+                      "errors that are not smooth in the state (graded pieces beside a disc's tangency, switches "
+                      "stepped over) kick the two trajectories apart (the dense swarm at π/2: 1.05 at Δt = 0.1 "
+                      "with d0 = 1e-8 against 0.27–0.28 with 1e-4 at every Δt; docs/swarm.md, *How far apart the "
+                      "two trajectories start*); leave --d0 to its default (1e-4 with events).")
         L.append("")
     L += ["## Rules", ""]
     L += [f"- **{k}**: {v}" for k, v in RULES.items()]

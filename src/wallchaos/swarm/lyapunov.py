@@ -48,7 +48,7 @@ from wallchaos.swarm.run import SWITCH_COUNTS, _threads, engine_constants
 from wallchaos.swarm.setup import SwarmSetup, build_setup
 from wallchaos.swarm.step import run_chunk, sense_serial, step_scratch
 
-__all__ = ["swarm_lyapunov", "setup_lyapunov", "member_states", "finite_time", "participation_ratio",
+__all__ = ["swarm_lyapunov", "default_d0", "setup_lyapunov", "member_states", "finite_time", "participation_ratio",
            "confidence_interval", "interval_steps"]
 
 #: ``every`` handed to run_chunk: it records step 0 only (into a one-row buffer), never again.
@@ -411,15 +411,16 @@ def confidence_interval(values, level: float = 0.95) -> tuple[float, float, floa
     return m, m - h, m + h
 
 
-def setup_lyapunov(setup: SwarmSetup, *, initial=None, d0: float = config.LYAP_D0, renorm: float = config.LYAP_RENORM,
+def setup_lyapunov(setup: SwarmSetup, *, initial=None, d0: float | None = None, renorm: float = config.LYAP_RENORM,
                    transient: float = TRANSIENT, perturbation=None, transverse: bool = False, seed=None,
                    parallel: bool = True, progress: bool = False) -> xr.Dataset:
     """The exponent of a validated swarm (see :func:`swarm_lyapunov`); ``initial`` (members, n, N_STATE)
-    gives the ensemble's starting states (default the setup's own, one member)."""
+    gives the ensemble's starting states (default the setup's own, one member); ``d0`` None is
+    the method's (:func:`default_d0`)."""
     if setup.law.controlled:
         raise ParameterError(f"the swarm exponent runs the built-in laws only; law = {setup.law.where()} "
                              "is not supported here")
-    d0 = check_range("d0", d0, 0.0, 1.0, lo_open=True, hi_open=True)
+    d0 = default_d0(setup.method) if d0 is None else check_range("d0", d0, 0.0, 1.0, lo_open=True, hi_open=True)
     n_renorm, n_skip, n_int = interval_steps(setup.dt, setup.steps, renorm=renorm, transient=transient)
     X0 = (member_states(setup, 1) if initial is None else np.array(initial, dtype=np.float64))
     if X0.ndim != 3 or X0.shape[1:] != (setup.n, N_STATE) or not np.isfinite(X0).all():
@@ -484,7 +485,14 @@ def setup_lyapunov(setup: SwarmSetup, *, initial=None, d0: float = config.LYAP_D
     return label(ds)
 
 
-def swarm_lyapunov(wall="square", *, members: int = 1, d0: float = config.LYAP_D0,
+def default_d0(method: str) -> float:
+    """The separation the swarm's exponent starts from when none is given: LYAP_D0 (1e-8) for
+    the fixed step, SWARM_EVENTS_D0 (1e-4) with located switches (see config: smaller ones are
+    kicked apart by the event steps' non-smooth errors at Δt ≳ 0.01)."""
+    return config.SWARM_EVENTS_D0 if method == "events" else config.LYAP_D0
+
+
+def swarm_lyapunov(wall="square", *, members: int = 1, d0: float | None = None,
                    renorm: float = config.LYAP_RENORM, transient: float = TRANSIENT, perturbation=None,
                    transverse: bool = False, parallel: bool = True, progress: bool = False,
                    **swarm_kw) -> xr.Dataset:
@@ -498,8 +506,11 @@ def swarm_lyapunov(wall="square", *, members: int = 1, d0: float = config.LYAP_D
     members : int, default 1
         Initial conditions: member 0 starts where the swarm keywords say, the others at
         random placements seeded by ``(seed, k)`` (same robots). Use >= 32 for the interval.
-    d0 : float, default 1e-8
-        Initial and renormalised separation over the whole state, in (0, 1).
+    d0 : float, optional
+        Initial and renormalised separation over the whole state, in (0, 1); default 1e-8
+        with the fixed step, 1e-4 with ``method="events"`` (:func:`default_d0`). The single
+        robot's events exponent keeps 1e-8, so an n = 1 swarm equals it bit for bit only
+        with ``d0=1e-8`` given.
     renorm : float, default 1.0
         Time between renormalisations, rounded to whole RK4 steps.
     transient : float, default 0.3
