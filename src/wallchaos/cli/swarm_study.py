@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from wallchaos.cli._common import add_command
 from wallchaos.integrate.rk4 import METHODS
-from wallchaos.model.params import check_positive, check_range, check_steps
+from wallchaos.model.params import check_positive, check_steps
 
 
 def register(sub) -> None:
@@ -23,8 +23,7 @@ def register(sub) -> None:
                    help="the exponents' separation, in (0, 1) (default 1e-8 with rk4, 1e-4 with events: "
                         "docs/swarm.md)")
     p.add_argument("--dt", type=float, default=None,
-                   help="every run's step (default 0.1, MODEL.md's); with --method events use 0.05 or less on the "
-                        "square (docs/swarm.md)")
+                   help="every run's step (default 0.1, MODEL.md's)")
     p.add_argument("--method", choices=METHODS, default="rk4",
                    help="rk4: MODEL.md's fixed step; events: every switch located, the other robots' discs included "
                         "(docs/swarm.md)")
@@ -42,10 +41,8 @@ def _study(a) -> int:
         over["t_max"] = check_positive("t_max", a.t_max)
     if a.map_t_max is not None:
         over["map_t_max"] = check_positive("map_t_max", a.map_t_max)
-    if a.dt is not None:
-        over["dt"] = check_positive("dt", a.dt)
-    if a.d0 is not None:
-        over["d0"] = check_range("d0", a.d0, 0.0, 1.0, lo_open=True, hi_open=True)
+    # dt and d0 are checked by StudySettings itself (as is dt against the finite-time window)
+    over.update({k: v for k, v in (("dt", a.dt), ("d0", a.d0)) if v is not None})
     if a.members is not None:
         over["members"] = check_steps("members", a.members)
     res = run_study(a.out, settings=settings_for(a.quick, **over), method=a.method, progress=not a.no_progress,

@@ -150,9 +150,8 @@ def swarm_record(**settings) -> str:
 def swarm_map(wall="square", *, phi, n=(config.SWARM_STUDY_N,), spread=(0.0,), spread_of: str = "phi",
               periods: int = config.SWARM_STUDY_PERIODS, radius: float = config.SWARM_RADIUS, members: int = 1,
               seed: int = 0, y0: float | None = None, dt: float | None = None, d0: float | None = None,
-              steps=None, t_max=None,
-              transient: float = TRANSIENT, method: str = "rk4", store=None, scheduler=None, workers=None,
-              progress: bool = False) -> xr.Dataset:
+              steps=None, t_max=None, transient: float = TRANSIENT, method: str = "rk4", store=None,
+              scheduler=None, workers=None, progress: bool = False) -> xr.Dataset:
     """Swarm exponent, lone exponent and order parameters over Φ × n × spread, by :func:`run_grid`.
 
     Each (n, spread) pair is one ``run_grid`` over Φ with the ``lyapunov`` record (the lone
