@@ -195,7 +195,7 @@ def _classify(wall, f, z, phi, R, v, alpha):
     return "free", (1 if a >= 0 else -1) if (lp, lm) != (0.0, 0.0) else 0
 
 
-def two_trajectory(wall, *, phi, dt, t_max, y0=-2.0, theta0=0.0, d0=1e-8, renorm=1.0, transient=0.3,
+def two_trajectory(wall, *, phi, dt, t_max, y0=-2.0, theta0=0.0, d0=1e-4, renorm=1.0, transient=0.3,
                    transverse=False):
     """The two-trajectory (Benettin) estimate of the largest exponent of the bang-bang law's
     Filippov flow, driven in Python: the reference and a copy d0 away, each advanced by the
@@ -207,7 +207,7 @@ def two_trajectory(wall, *, phi, dt, t_max, y0=-2.0, theta0=0.0, d0=1e-8, renorm
     reference's level of the sliding surface.
     ``measures.lyapunov`` has no bang-bang variant, so this is the estimate the sliding
     spectrum is compared with. Returns the mean of log(d/d0) per unit time after the
-    transient fraction."""
+    transient fraction. d0 defaults to the kernel's with events (config.LYAP_EVENTS_D0)."""
     import numpy as np
 
     from wallchaos.integrate import sliding as sl

@@ -95,6 +95,20 @@ STORE_COMPLEVEL = 1
 #: proportional to d0), large enough that x ~ 10^3 keeps its digits (ulp(3000) ~ 5e-13).
 LYAP_D0 = 1e-8
 
+#: d0 of the two-trajectory exponents with located switches (method="events": the single
+#: robot's, the sweeps' ``lyapunov`` record, the convergence study's λ⊥, the swarm's). The
+#: event-located steps carry small errors that are not smooth in the state (a graded piece
+#: beside a disc's tangency, a switch stepped over, the feature picked a hair further on): a
+#: reference and a copy that take different pieces differ by them, so a separation of 1e-8
+#: is kicked apart. The single robot on the square at Δt = 0.1 (T = 3000): λ = 0.334, 0.021,
+#: 0.004 from d0 = 1e-8, 1e-6, 1e-4 at Φ = 0.3π and 0.313, 0.043, 0.008 at 0.4π, against
+#: |λ| < 0.001 from every d0 at Δt = 0.05; the study's dense swarm (square, π/2, 16 robots on
+#: 4 periods) gives 1.05, 0.74, 0.67, 0.51 at Δt = 0.1 … 0.0125 from 1e-8 and 0.27 ± 0.01 at
+#: every Δt from 1e-4 (docs/flow.md, *d0 and the event steps' floor*; docs/swarm.md, *How far
+#: apart the two trajectories start*). A chaotic run's exponent is the same from either
+#: (sawtooth 121π/128: 0.0698 from 1e-8, 1e-6 and 1e-4 at Δt = 0.1).
+LYAP_EVENTS_D0 = 1e-4
+
 #: Time between renormalisations of the separation (rounded to whole RK4 steps).
 LYAP_RENORM = 1.0
 
@@ -406,15 +420,6 @@ CONTROL_TARGETING_MAX = 8
 #: could not grow back when that robot becomes the most unstable one.
 SWARM_LYAP_FLOOR = 1e-3
 
-#: d0 of the swarm's exponent with located switches (method="events"; the fixed step's is
-#: LYAP_D0). The event-located steps carry small errors that are not smooth in the state
-#: (a graded piece beside a disc's tangency, a switch stepped over, the feature picked a
-#: hair further on): a reference and a copy that take different pieces differ by them, so
-#: a separation of 1e-8 is kicked apart. In the study's dense swarm (square, π/2, 16 robots
-#: on 4 periods) d0 = 1e-8 gives 1.05, 0.74, 0.67, 0.51 at Δt = 0.1 … 0.0125, and 0.27 only
-#: from Δt ≈ 0.003; d0 = 1e-4 gives 0.27 ± 0.01 at every Δt from 0.1 to 0.003, as 1e-6 does
-#: at Δt ≤ 0.003 (docs/swarm.md, *How far apart the two trajectories start*).
-SWARM_EVENTS_D0 = 1e-4
 
 #: The swarm record's and study's default swarm: robots, ring periods (density n/periods per
 #: period), and the recording interval (steps) of the order parameters.

@@ -102,7 +102,7 @@ def test_events_exponents_agree_with_the_fixed_step_on_a_smooth_orbit():
 
 
 def test_events_equal_rk4_where_nothing_is_seen():
-    kw = dict(phi=1.0, y0=-60.0, t_max=200)
+    kw = dict(phi=1.0, y0=-60.0, t_max=200, d0=1e-8)
     rk = L.lyapunov_exponent("square", **kw)
     ev = L.lyapunov_exponent("square", method="events", **kw)
     np.testing.assert_allclose([ev.flow, ev.transverse], [rk.flow, rk.transverse], rtol=0, atol=1e-9)
@@ -134,3 +134,16 @@ def test_triangle_first_chaos_point_is_attracting_with_events():
         assert -0.6 < r.transverse < -0.5, (dt, r.transverse)
         assert abs(r.flow) < 1e-3, (dt, r.flow)
         assert r.history[:, 1].max() < 0.0  # no interval in which the copies separate
+
+
+def test_the_events_default_d0_keeps_a_periodic_square_orbit_periodic_at_the_papers_step():
+    """Square 0.3π at Δt = 0.1 (T = 3000): λ = 0.004 from the default d0 = 1e-4 (measured),
+    0.334 from 1e-8, whose copies the event steps' non-smooth errors kick apart; at Δt = 0.05
+    |λ| < 0.001 from either (config.LYAP_EVENTS_D0)."""
+    kw = dict(phi="0.3pi", y0=-2.0, t_max=3000, method="events")
+    default = L.lyapunov_exponent("square", dt=0.1, **kw)
+    assert default.d0 == 1e-4 and abs(default.flow) < 0.02 and default.transverse < -0.2
+    assert L.lyapunov_exponent("square", dt=0.1, d0=1e-8, **kw).flow > 0.2
+    assert L.lyapunov_exponent("square", phi=1.0, t_max=300).d0 == 1e-8  # the fixed step's
+    fine = L.lyapunov_exponent("square", dt=0.05, **kw)
+    assert abs(fine.flow) < 1e-3 and abs(fine.transverse - default.transverse) < 0.02

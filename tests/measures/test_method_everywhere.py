@@ -61,6 +61,8 @@ def test_chaos_functions_take_the_method():
     rm = regime_map("sawtooth", phi=PHIS, y0=[-2.0], t_max=600, method="events")
     assert rm.attrs["method"] == "events" and (rm["switches"].values > 0).all()
     assert (rm["lyapunov_transverse"].values < 0).all()
+    assert rm.attrs["lyapunov_d0"] == 1e-4  # the events exponents' d0; the fixed step's below
+    assert regime_map("sawtooth", phi=PHIS[:1], y0=[-2.0], t_max=100).attrs["lyapunov_d0"] == 1e-8
     bif = bifurcation("sawtooth", phi=PHIS, y0=[-2.0], t_max=300, method="events")
     assert bif.attrs["method"] == "events"
     assert poincare("square", phi=[1.0], y0=[-2.0], t_max=300, method="events").attrs["method"] == "events"
@@ -71,3 +73,4 @@ def test_chaos_functions_take_the_method():
     ev = section_map_lyapunov("sawtooth", phi=PHIS[1], n=200, method="events")
     rk = section_map_lyapunov("sawtooth", phi=PHIS[1], n=200)
     assert ev.exponent < 0 and abs(ev.exponent - rk.exponent) < 0.1 * abs(rk.exponent)
+

@@ -20,20 +20,22 @@ CLUSTER = dict(n=3, periods=3, x0=[0.0, 1.2, 2.9], y0=[-2.0, -2.6, -1.7])
 
 @pytest.mark.parametrize("wall, phi", [("square", CHAOTIC), ("triangle", 0.3 * math.pi)])
 def test_one_robot_is_the_single_robots_events_exponent_bit_for_bit(wall, phi):
-    # (the swarm's events default d0 is 1e-4, the single robot's 1e-8: the same one given)
-    ds = swarm_lyapunov(wall, n=1, phi=phi, x0=[0.0], y0=[-2.0], t_max=400, transverse=True, method="events",
-                        d0=config.LYAP_D0)
-    one = lyapunov_exponent(wall, phi=phi, t_max=400, method="events")
-    # the same event steps, the same renormalisations (a moved copy senses afresh in both)
-    assert float(ds.lyapunov[0]) == one.flow
-    assert float(ds.lyapunov_transverse[0]) == one.transverse
+    # both from their default d0 (1e-4 with events), and from the fixed step's 1e-8 given
+    for d0 in (None, config.LYAP_D0):
+        ds = swarm_lyapunov(wall, n=1, phi=phi, x0=[0.0], y0=[-2.0], t_max=400, transverse=True, method="events",
+                            d0=d0)
+        one = lyapunov_exponent(wall, phi=phi, t_max=400, method="events", d0=d0)
+        assert ds.attrs["d0"] == one.d0 == (config.LYAP_EVENTS_D0 if d0 is None else d0)
+        assert float(ds.lyapunov[0]) == one.flow
+        assert float(ds.lyapunov_transverse[0]) == one.transverse
+    # (the same event steps, the same renormalisations: a moved copy senses afresh in both)
     assert ds.attrs["method"] == "events" and "event-located" in ds.attrs["estimator"]
     assert int(ds.switches[0]) > 0
 
 
 def test_robots_out_of_reach_give_the_largest_of_their_events_exponents():
     kw = dict(n=2, periods=300, phi=[CHAOTIC, 0.15 * math.pi], x0=[0.0, 1500.0], y0=[-2.0, -2.0], t_max=600)
-    ds = swarm_lyapunov("square", method="events", d0=config.LYAP_D0, **kw)
+    ds = swarm_lyapunov("square", method="events", **kw)
     single = [lyapunov_exponent("square", phi=p, x0=x, y0=-2.0, t_max=600, method="events").flow
               for p, x in zip(kw["phi"], kw["x0"])]
     assert single[0] > 0.05 and abs(single[1]) < 5e-3
@@ -62,7 +64,7 @@ def test_the_events_default_d0_gives_the_dense_swarms_exponent_at_every_step():
     # are not smooth in the state kick the two trajectories apart (1.04 at Δt = 0.1)
     kw = dict(n=16, periods=4, phi=math.pi / 2, t_max=200, placement="random", seed=0, members=4, method="events")
     coarse, fine = (swarm_lyapunov("square", dt=dt, **kw) for dt in (0.1, 0.025))
-    assert coarse.attrs["d0"] == fine.attrs["d0"] == config.SWARM_EVENTS_D0 == default_d0("events")
+    assert coarse.attrs["d0"] == fine.attrs["d0"] == config.LYAP_EVENTS_D0 == default_d0("events")
     assert default_d0("rk4") == config.LYAP_D0
     assert swarm_lyapunov("square", **{**kw, "method": "rk4", "t_max": 20}).attrs["d0"] == config.LYAP_D0
     assert coarse.attrs["lyapunov_mean"] > 0.1

@@ -113,7 +113,9 @@ def _run_options(p) -> None:
 
 def _method_options(p) -> None:
     g = p.add_argument_group("two-trajectory method")
-    g.add_argument("--d0", type=float, default=config.LYAP_D0, help="initial and renormalised separation, in (0, 1)")
+    g.add_argument("--d0", type=float, default=None,
+                   help=f"initial and renormalised separation, in (0, 1) (default {config.LYAP_D0:g}; "
+                        f"{config.LYAP_EVENTS_D0:g} with --method events)")
     g.add_argument("--renorm", type=float, default=config.LYAP_RENORM,
                    help="time between renormalisations (whole RK4 steps)")
 

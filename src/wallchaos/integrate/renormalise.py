@@ -11,10 +11,18 @@ from __future__ import annotations
 
 import math
 
+from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.model.rows import N_STATE
 
-__all__ = ["pull_back", "renormalise", "renormalise_transverse", "remove_along"]
+__all__ = ["pull_back", "renormalise", "renormalise_transverse", "remove_along", "default_d0"]
+
+
+def default_d0(method: str) -> float:
+    """The separation a two-trajectory exponent starts from when none is given: LYAP_D0
+    (1e-8) with the fixed step, LYAP_EVENTS_D0 (1e-4) with located switches (see config:
+    from smaller ones the event steps' non-smooth errors kick the copies apart at Δt ≳ 0.01)."""
+    return config.LYAP_EVENTS_D0 if method == "events" else config.LYAP_D0
 
 
 @njit(_nrt=False, inline="always")

@@ -51,7 +51,7 @@ from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import BACKWARD, FORWARD, crossing, section_cell
 from wallchaos.integrate.events import N_COUNTS, N_MOTION_F, N_MOTION_I, event_step, sense_feature
-from wallchaos.integrate.renormalise import pull_back, renormalise, renormalise_transverse
+from wallchaos.integrate.renormalise import default_d0, pull_back, renormalise, renormalise_transverse
 from wallchaos.integrate.sliding import (F_QX, F_QY, FREE, LAW_SLIDE, M_I, M_K, M_M, M_MODE, M_SIG, N_MOT_F, N_MOT_I,
                                         N_REC, N_SCOUNT_F, N_SCOUNT_I, RAY_SLIDE, bang_step, start_motion)
 from wallchaos.integrate.sliding_tangent import motion_rate
@@ -72,7 +72,7 @@ from wallchaos.swarm.lyapunov import interval_steps
 from wallchaos.sweep.grid import run_length, transient_drop
 
 __all__ = ["lyapunov_exponent", "batch_lyapunov", "lyapunov_settings", "LyapunovResult", "SectionMap", "section_map",
-           "map_lyapunov", "MapLyapunovResult", "section_map_lyapunov", "method_steps"]
+           "map_lyapunov", "MapLyapunovResult", "section_map_lyapunov", "method_steps", "default_d0"]
 
 # Layout of the kernel's result row.
 O_FLOW = 0       # Σ log(d/d0), full separation
@@ -610,7 +610,10 @@ def _perturbation(perturbation) -> np.ndarray:
     return row
 
 
-def _check_d0(d0) -> float:
+def _check_d0(d0, method: str = "rk4") -> float:
+    """d0 checked, or the method's default (:func:`default_d0`) when None."""
+    if d0 is None:
+        return default_d0(method)
     return check_range("d0", d0, 0.0, 1.0, lo_open=True, hi_open=True)
 
 
@@ -628,7 +631,7 @@ def _exponents(out: np.ndarray, n_renorm: np.ndarray, dt: np.ndarray) -> dict[st
 
 
 def run_benettin(wall, runs: dict, steps: np.ndarray, *, law="linear", section_period=None,
-                 d0=config.LYAP_D0, renorm=config.LYAP_RENORM, transient=TRANSIENT, perturbation=None,
+                 d0=None, renorm=config.LYAP_RENORM, transient=TRANSIENT, perturbation=None,
                  method: str = "rk4", run_keys=None) -> dict:
     """The batch kernel on validated flat runs (as ``integrate.batch_runs`` returns them).
 
@@ -639,11 +642,11 @@ def run_benettin(wall, runs: dict, steps: np.ndarray, *, law="linear", section_p
     ``bang_bang``, the Filippov kernel's located and unlocated switches and slide entries). ``law`` may be
     anything :func:`wallchaos.model.brain.get_brain` resolves; under a controller
     ``run_keys`` are the runs' noise keys (default 0, 1, ...) and a run whose reference
-    becomes non-finite gives NaN.
+    becomes non-finite gives NaN. ``d0`` None is the method's (:func:`default_d0`).
     """
     method = check_method(method, law)
     wall = get_wall(wall)
-    d0 = _check_d0(d0)
+    d0 = _check_d0(d0, method)
     u = _perturbation(perturbation)
     lam = resolve_section_period(wall, section_period)
     steps = np.asarray(steps, np.int64)
@@ -702,7 +705,7 @@ def lyapunov_exponent(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: flo
                       theta0: float = DEFAULTS["theta0"], v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"],
                       R: float = DEFAULTS["R"], r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"],
                       steps: int | None = None, t_max: float | None = T_MAX, law="linear",
-                      transient: float = TRANSIENT, d0: float = config.LYAP_D0, renorm: float = config.LYAP_RENORM,
+                      transient: float = TRANSIENT, d0: float | None = None, renorm: float = config.LYAP_RENORM,
                       perturbation=None, section_period: float | None = None,
                       history: bool = False, method: str = "rk4", law_params: dict | None = None, sensors=None,
                       seed: int | None = None) -> LyapunovResult:
@@ -720,8 +723,10 @@ def lyapunov_exponent(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: flo
         Fraction of the run discarded before the sums start, in [0, 1); the copies are
         renormalised during it too, so that the separation has turned towards the most
         unstable direction when measuring begins.
-    d0 : float, default 1e-8
-        Initial and renormalised separation (state units: length and radians), in (0, 1).
+    d0 : float, optional
+        Initial and renormalised separation (state units: length and radians), in (0, 1);
+        default 1e-8 with the fixed step, 1e-4 with ``method="events"`` (:func:`default_d0`:
+        from smaller ones the event steps' non-smooth errors kick the copies apart).
     renorm : float, default 1.0
         Time between renormalisations, rounded to whole RK4 steps (at least one).
     perturbation : 3 floats, optional
@@ -746,7 +751,7 @@ def lyapunov_exponent(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: flo
     p = run_params(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
     n = resolve_steps(p.dt, steps, t_max)
     x0, y0, theta0 = (check_finite(k, val) for k, val in (("x0", x0), ("y0", y0), ("theta0", theta0)))
-    d0 = _check_d0(d0)
+    d0 = _check_d0(d0, method)
     u = _perturbation(perturbation)
     n_renorm, n_skip = method_steps(p.dt, n, renorm=renorm, transient=transient)
     lam = resolve_section_period(wall, section_period)
@@ -786,7 +791,7 @@ def lyapunov_exponent(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: flo
 def batch_lyapunov(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], theta0=DEFAULTS["theta0"],
                    v=DEFAULTS["v"], alpha=DEFAULTS["alpha"], R=DEFAULTS["R"], r=DEFAULTS["r"], dt=DEFAULTS["dt"],
                    steps=None, t_max=T_MAX, law="linear", outer: bool = False, transient: float = TRANSIENT,
-                   d0: float = config.LYAP_D0, renorm: float = config.LYAP_RENORM, perturbation=None,
+                   d0: float | None = None, renorm: float = config.LYAP_RENORM, perturbation=None,
                    section_period=None, method: str = "rk4", law_params: dict | None = None, sensors=None,
                    seed: int | None = None) -> xr.Dataset:
     """:func:`lyapunov_exponent` for many runs at once, on all cores.
@@ -797,13 +802,15 @@ def batch_lyapunov(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], 
     ``lyapunov`` (flow), ``lyapunov_transverse``, ``lyapunov_map``, ``time``, ``intervals``,
     ``crossings_forward``, ``crossings_backward``, ``collapsed``. ``method`` is the
     integration method ("rk4", or "events": then also each run's ``switches``,
-    ``unlocated_switches``, ``sliding_segments``).
+    ``unlocated_switches``, ``sliding_segments``); ``d0`` None is the method's (1e-8, or
+    1e-4 with events: :func:`default_d0`).
     """
     wall = get_wall(wall)
     steps, t_max = run_length(steps, t_max)
     runs = batch_runs(phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt, outer=outer)
     n_steps = np.array([resolve_steps(d, steps, t_max) for d in runs["dt"]], np.int64)
     brain = get_brain(law, law_params=law_params, sensors=sensors, seed=seed)
+    d0 = _check_d0(d0, check_method(method, brain))
     res = run_benettin(wall, runs, n_steps, law=brain, section_period=section_period, d0=d0, renorm=renorm,
                        transient=transient, perturbation=perturbation, method=method)
     data = {k: ("run", val) for k, val in runs.items()}
@@ -1007,7 +1014,7 @@ def _apply(f, u):
 def section_map_lyapunov(wall="square", *, phi, y0: float = DEFAULTS["y0"], theta0: float = DEFAULTS["theta0"],
                          v: float = DEFAULTS["v"], alpha: float = DEFAULTS["alpha"], R: float = DEFAULTS["R"],
                          r: float = DEFAULTS["r"], dt: float = DEFAULTS["dt"], law="linear", n: int = 1000,
-                         transient: float = TRANSIENT, d0: float = config.LYAP_D0,
+                         transient: float = TRANSIENT, d0: float | None = None,
                          max_steps: int = config.SECTION_MAP_MAX_STEPS, method: str = "rk4") -> MapLyapunovResult:
     """The section map's largest exponent, by :func:`map_lyapunov` on :func:`section_map`.
 
@@ -1015,7 +1022,9 @@ def section_map_lyapunov(wall="square", *, phi, y0: float = DEFAULTS["y0"], thet
     the first ``transient`` fraction discarded). ``exponent`` is per crossing,
     ``per_time`` per unit time (divided by the mean return time) for comparison with the
     flow's exponent. NaN, with ``left_at`` set, when the robot stops crossing forwards.
+    ``d0`` None is the method's (:func:`default_d0`).
     """
     y0, theta0 = check_finite("y0", y0), check_finite("theta0", theta0)
     m = section_map(wall, phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt, law=law, max_steps=max_steps, method=method)
-    return map_lyapunov(m, [y0, theta0], n=n, transient=transient, d0=d0, perturbation=[1.0, 1.0])
+    return map_lyapunov(m, [y0, theta0], n=n, transient=transient, d0=_check_d0(d0, m.method),
+                        perturbation=[1.0, 1.0])

@@ -35,7 +35,7 @@ from wallchaos.model.params import DEFAULTS, PAPER_Y0, TRANSIENT, T_MAX, Paramet
 from wallchaos.sweep import run_grid
 from wallchaos.sweep.grid import after_transient, run_length
 from wallchaos.model.walls import get_wall
-from wallchaos.measures.lyapunov import run_benettin
+from wallchaos.measures.lyapunov import default_d0, run_benettin
 from wallchaos.measures.periods import REGIMES, classify, dispute
 
 __all__ = ["regime_map", "write_regime_map", "reclassify", "regime_table", "regime_record", "lyapunov_record",
@@ -120,8 +120,8 @@ def _label(ds: xr.Dataset, period_tol, max_period) -> xr.Dataset:
     for name, units in (("lyapunov", "1/time"), ("lyapunov_transverse", "1/time"), ("lyapunov_map", "1/crossing")):
         if name in ds:
             ds[name].attrs["units"] = units
-    ds.attrs.update(period_tol=float(period_tol), max_period=int(max_period), lyapunov_d0=config.LYAP_D0,
-                    lyapunov_renorm=config.LYAP_RENORM)
+    ds.attrs.update(period_tol=float(period_tol), max_period=int(max_period),
+                    lyapunov_d0=default_d0(ds.attrs.get("method", "rk4")), lyapunov_renorm=config.LYAP_RENORM)
     return label(ds)
 
 

@@ -40,6 +40,7 @@ from numba import prange
 
 from wallchaos import config
 from wallchaos._numba_cache import njit
+from wallchaos.integrate.renormalise import default_d0
 from wallchaos.labels import label
 from wallchaos.model.params import TRANSIENT, ParameterError, check_positive, check_range, check_steps
 from wallchaos.model.rows import N_STATE, S_THETA, S_X, S_Y, state_rows
@@ -485,13 +486,6 @@ def setup_lyapunov(setup: SwarmSetup, *, initial=None, d0: float | None = None, 
     return label(ds)
 
 
-def default_d0(method: str) -> float:
-    """The separation the swarm's exponent starts from when none is given: LYAP_D0 (1e-8) for
-    the fixed step, SWARM_EVENTS_D0 (1e-4) with located switches (see config: smaller ones are
-    kicked apart by the event steps' non-smooth errors at Δt ≳ 0.01)."""
-    return config.SWARM_EVENTS_D0 if method == "events" else config.LYAP_D0
-
-
 def swarm_lyapunov(wall="square", *, members: int = 1, d0: float | None = None,
                    renorm: float = config.LYAP_RENORM, transient: float = TRANSIENT, perturbation=None,
                    transverse: bool = False, parallel: bool = True, progress: bool = False,
@@ -508,9 +502,8 @@ def swarm_lyapunov(wall="square", *, members: int = 1, d0: float | None = None,
         random placements seeded by ``(seed, k)`` (same robots). Use >= 32 for the interval.
     d0 : float, optional
         Initial and renormalised separation over the whole state, in (0, 1); default 1e-8
-        with the fixed step, 1e-4 with ``method="events"`` (:func:`default_d0`). The single
-        robot's events exponent keeps 1e-8, so an n = 1 swarm equals it bit for bit only
-        with ``d0=1e-8`` given.
+        with the fixed step, 1e-4 with ``method="events"`` (:func:`default_d0`), as for the
+        single robot, which an n = 1 swarm equals bit for bit.
     renorm : float, default 1.0
         Time between renormalisations, rounded to whole RK4 steps.
     transient : float, default 0.3
