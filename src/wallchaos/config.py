@@ -234,6 +234,16 @@ EVENT_SIDE_TURN = 1e-10
 #: A ray crossing this close to a segment end (relative to the segment's length) is at it.
 EVENT_AT_END = 1e-7
 
+#: A switch can start a slide on "vertex q on an edge ray" only where q is this close (rad)
+#: to an edge ray. Where a segment's closest point reaches its end inside the sector, the
+#: vertex becomes the seen feature with a continuous reading; the far side, sensed with the
+#: heading turned so that q lies just outside the sector, is then a different heading's
+#: reading, and a slide was started on it (the sine at 0.6π: a copy 1e-8 away slid where
+#: the reference passed the vertex, 0.09 apart after one time unit). Far above the located
+#: switch's offset (ulps) and an edge crossing taken at a segment end (EVENT_AT_END), far
+#: below any angle of the walls.
+EVENT_ON_RAY = 1e-5
+
 #: Sub-steps in a row that make no progress before a corner is stepped over with the
 #: exact sensor, and the length of that step (relative to Δt): its first-order error is
 #: below rounding.

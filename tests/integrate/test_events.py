@@ -11,6 +11,7 @@ import wallchaos as wc
 from wallchaos.integrate.events import locate_switch
 from wallchaos.integrate.rk4 import run_rows
 from wallchaos.model.params import ParameterError, RobotParams
+from wallchaos.model.sensor import VERTEX
 
 T_ORDER = 100.0
 
@@ -195,3 +196,24 @@ def test_coarse_steps_follow_the_flow_at_a_narrow_sector():
         assert ds.attrs["unlocated_switches"] == 0
     sec = wc.section("sawtooth", phi="1/64pi", y0=-2.0, dt=0.1, t_max=1000.0, method="events")
     assert (sec["direction"].values == 1).sum() >= 90 and (sec["direction"].values == -1).sum() == 0
+
+
+def test_a_vertex_reached_inside_the_sector_starts_no_slide():
+    """Sine, Φ = 0.6π, from t = 11 of the run at y0 = −2.5: the closest point of a segment
+    reaches its end inside the sector, where the reading is continuous. The slide test took
+    that vertex for one on an edge ray and sensed the far side with the heading turned off
+    it (another heading's reading, farther): 5 of 6 starts 1e-8 apart slid and ended 0.09
+    from the flow after one time unit. Now none slides and each follows the flow (the fixed
+    step at Δt = 1e-4, measured 9e-9 away) past the vertex."""
+    ref = wc.simulate("sine", phi="0.6pi", y0=-2.5, dt=0.025, t_max=11.0, method="events")
+    c = np.array([float(ref.x[-1]), float(ref.y[-1]), float(ref.theta_unwrapped[-1])])
+    flow = wc.simulate("sine", phi="0.6pi", x0=c[0], y0=c[1], theta0=c[2], dt=1e-4, t_max=1.0)
+    end = np.array([float(flow.x[-1]), float(flow.y[-1]), float(flow.theta_unwrapped[-1])])
+    rng = np.random.default_rng(1)
+    for _ in range(6):
+        e = rng.normal(size=3)
+        s = c + 1e-8 * e / np.linalg.norm(e)
+        run = wc.simulate("sine", phi="0.6pi", x0=s[0], y0=s[1], theta0=s[2], dt=0.025, t_max=1.0, method="events")
+        assert run.attrs["sliding_segments"] == 0 and (run["kind"].values == VERTEX).any()
+        got = np.array([float(run.x[-1]), float(run.y[-1]), float(run.theta_unwrapped[-1])])
+        assert np.linalg.norm(got - end) < 1e-6

@@ -79,7 +79,7 @@ def _naive(wall, phi, y0, d0, n_renorm, n_skip, n_total):
 @pytest.mark.parametrize("name, phi, y0, slides", [
     ("sawtooth", 19 / 64 * math.pi, -2.0, False), ("triangle", 0.3 * math.pi, -2.0, False),
     ("sine", 0.4 * math.pi, -2.0, False), ("flat", math.pi / 4, -2.0, False),
-    ("sine", 0.6 * math.pi, -2.5, True), ("square", 0.7 * math.pi, -3.0, False), ("square", 0.55 * math.pi, -2.0, True)])
+    ("sine", 0.6 * math.pi, -2.5, False), ("square", 0.7 * math.pi, -3.0, False), ("square", 0.55 * math.pi, -2.0, True)])
 def test_events_kernel_matches_a_naive_driver(name, phi, y0, slides):
     wall = wc.get_wall(name)
     out, sw = _kernel(wall, phi, y0, 1e-6, 5, 20, 300)

@@ -57,6 +57,7 @@ _ROOT_ITER = config.EVENT_ROOT_ITER
 _JUMP = config.EVENT_JUMP
 _SIDE_TURN = config.EVENT_SIDE_TURN
 _AT_END = config.EVENT_AT_END
+_ON_RAY = config.EVENT_ON_RAY
 _STALL = config.EVENT_STALL
 _ESCAPE = config.EVENT_ESCAPE
 _PROBES = config.EVENT_PROBES
@@ -390,7 +391,8 @@ def _slide_test(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo):
     """At a switch F → G, is the motion an attracting Filippov sliding on "vertex on an edge ray"?
 
     The reading jumps there only where the nearer of the two features is a point q on an
-    edge ray (a vertex, or an edge crossing at a segment's end). With a = bearing of q
+    edge ray (a vertex, or an edge crossing at a segment's end; q within EVENT_ON_RAY of
+    the ray). With a = bearing of q
     minus θ and β̇ its bearing rate, the near side (q seen, ω_n = ω(|q − p|)) and the far
     side (q hidden: the feature seen with the heading turned off q, ω_f) both push a
     towards the ray exactly when β̇ lies strictly between ω_n and ω_f (on the left ray
@@ -412,7 +414,12 @@ def _slide_test(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo):
         px, py, at_end = segment_end(ni, nm, px, py, geo)
         if not at_end:
             return 0, 0, 0.0, 0.0, 0, 0, 0, 0.0, 0.0
-    left = math.cos(th) * (py - y) - math.sin(th) * (px - x) > 0.0
+    cross = math.cos(th) * (py - y) - math.sin(th) * (px - x)
+    if abs(abs(math.atan2(cross, math.cos(th) * (px - x) + math.sin(th) * (py - y))) - prm[P_PHI]) > _ON_RAY:
+        # q is inside the sector (a segment's closest point reached its end): the reading
+        # is continuous there, whatever a heading turned off q would see.
+        return 0, 0, 0.0, 0.0, 0, 0, 0, 0.0, 0.0
+    left = cross > 0.0
     sigma = 1 if left else -1
     fk, fi, fm, fqx, fqy = _side_feature(x, y, px, py, sigma, -1, prm, geo)
     dq = math.hypot(px - x, py - y)

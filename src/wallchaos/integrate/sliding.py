@@ -102,6 +102,7 @@ _JUMP = config.EVENT_JUMP
 _SIDE_TURN = config.EVENT_SIDE_TURN
 _STALL = config.EVENT_STALL
 _ESCAPE = config.EVENT_ESCAPE
+_ON_RAY = config.EVENT_ON_RAY
 _BISECT = 62
 #: How far past a located change of the seen feature (relative to Δt) the sensor is asked
 #: again: a label seen only within the sensor's slack (a vertex between two collinear
@@ -419,7 +420,10 @@ def _ray_test(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo):
         px, py, at_end = segment_end(ni, nm, x + t * math.cos(psi), y + t * math.sin(psi), geo)
         if not at_end:
             return 0, 0, 0.0, 0.0, 0, 0, 0, 0.0, 0.0
-    left = math.cos(th) * (py - y) - math.sin(th) * (px - x) > 0.0
+    cross = math.cos(th) * (py - y) - math.sin(th) * (px - x)
+    if abs(abs(math.atan2(cross, math.cos(th) * (px - x) + math.sin(th) * (py - y))) - prm[P_PHI]) > _ON_RAY:
+        return 0, 0, 0.0, 0.0, 0, 0, 0, 0.0, 0.0  # q inside the sector (events._slide_test)
+    left = cross > 0.0
     sigma = 1 if left else -1
     fk, fi, fm, fqx, fqy = _label(x, y, th, -1, sigma, px, py, prm, geo)
     dq = math.hypot(px - x, py - y)

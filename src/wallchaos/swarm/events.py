@@ -79,6 +79,7 @@ _PROBES = config.EVENT_PROBES
 _ROOT_ITER = config.EVENT_ROOT_ITER
 _STALL = config.EVENT_STALL
 _ESCAPE = config.EVENT_ESCAPE
+_ON_RAY = config.EVENT_ON_RAY
 _CULL = 1.0 + config.SWARM_CULL_SLACK
 _EPS = 2.220446049250313e-16
 _NO_PROGRESS = 1e-12
@@ -483,7 +484,10 @@ def _slide_test(a, k0, i0, m0, qx0, qy0, j0, mi, mf, P, L, rho, prm, geo, nb_sta
             qx, qy, at_end = segment_end(ni, nm, qx, qy, geo)
             if not at_end:
                 return False
-        sigma = 1 if math.cos(th) * (qy - y) - math.sin(th) * (qx - x) > 0.0 else -1
+        cross = math.cos(th) * (qy - y) - math.sin(th) * (qx - x)
+        if abs(abs(math.atan2(cross, math.cos(th) * (qx - x) + math.sin(th) * (qy - y))) - p[P_PHI]) > _ON_RAY:
+            return False  # q inside the sector: a continuous reading (the single robot's test)
+        sigma = 1 if cross > 0.0 else -1
         c_near = math.hypot(qx - x, qy - y)
         rate = bearing_rate(qx, qy, x, y, th, p)
         sg = sigma
