@@ -430,7 +430,6 @@ CONTROL_TARGETING_MAX = 8
 #: could not grow back when that robot becomes the most unstable one.
 SWARM_LYAP_FLOOR = 1e-3
 
-
 #: The swarm record's and study's default swarm: robots, ring periods (density n/periods per
 #: period), and the recording interval (steps) of the order parameters.
 SWARM_STUDY_N = 16

@@ -392,11 +392,11 @@ def _slide_test(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo):
 
     The reading jumps there only where the nearer of the two features is a point q on an
     edge ray (a vertex, or an edge crossing at a segment's end; q within EVENT_ON_RAY of
-    the ray). With a = bearing of q
-    minus θ and β̇ its bearing rate, the near side (q seen, ω_n = ω(|q − p|)) and the far
-    side (q hidden: the feature seen with the heading turned off q, ω_f) both push a
-    towards the ray exactly when β̇ lies strictly between ω_n and ω_f (on the left ray
-    ω_n < β̇ < ω_f, on the right one ω_f < β̇ < ω_n). Returns ``(sign, σ, qx, qy, far)``:
+    the ray). With a = bearing of q minus θ and β̇ its bearing rate, the near side (q
+    seen, ω_n = ω(|q − p|)) and the far side (q hidden: the feature seen with the heading
+    turned off q, ω_f) both push a towards the ray exactly when β̇ lies strictly between
+    ω_n and ω_f (on the left ray ω_n < β̇ < ω_f, on the right one ω_f < β̇ < ω_n).
+    Returns ``(sign, σ, qx, qy, far)``:
     sign 0 when the motion crosses (or the reading does not jump), else sign(ω_f − ω_n);
     σ = +1 for the left ray, −1 for the right one.
     """
