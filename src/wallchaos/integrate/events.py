@@ -386,6 +386,18 @@ def segment_end(i, m, px, py, geo):
     return px, py, False
 
 
+@njit(error_model="numpy", _nrt=False, inline="always")
+def ray_side(qx, qy, x, y, th, phi):
+    """σ = +1 when q lies on the left edge ray (within EVENT_ON_RAY), −1 on the right one, 0
+    when it does not lie on either (inside or outside the sector), as the robot at (x, y, θ)
+    sees it. Where a segment's closest point reaches its end inside the sector the reading is
+    continuous, whatever a heading turned off that vertex would see: no slide starts there."""
+    cross = math.cos(th) * (qy - y) - math.sin(th) * (qx - x)
+    if abs(abs(math.atan2(cross, math.cos(th) * (qx - x) + math.sin(th) * (qy - y))) - phi) > _ON_RAY:
+        return 0
+    return 1 if cross > 0.0 else -1
+
+
 @njit(error_model="numpy", _nrt=False)
 def _slide_test(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo):
     """At a switch F → G, is the motion an attracting Filippov sliding on "vertex on an edge ray"?
@@ -414,13 +426,10 @@ def _slide_test(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo):
         px, py, at_end = segment_end(ni, nm, px, py, geo)
         if not at_end:
             return 0, 0, 0.0, 0.0, 0, 0, 0, 0.0, 0.0
-    cross = math.cos(th) * (py - y) - math.sin(th) * (px - x)
-    if abs(abs(math.atan2(cross, math.cos(th) * (px - x) + math.sin(th) * (py - y))) - prm[P_PHI]) > _ON_RAY:
-        # q is inside the sector (a segment's closest point reached its end): the reading
-        # is continuous there, whatever a heading turned off q would see.
+    sigma = ray_side(px, py, x, y, th, prm[P_PHI])
+    if sigma == 0:
         return 0, 0, 0.0, 0.0, 0, 0, 0, 0.0, 0.0
-    left = cross > 0.0
-    sigma = 1 if left else -1
+    left = sigma > 0
     fk, fi, fm, fqx, fqy = _side_feature(x, y, px, py, sigma, -1, prm, geo)
     dq = math.hypot(px - x, py - y)
     cfar = held_reading(fk, fi, fm, fqx, fqy, x, y, th, prm, geo)

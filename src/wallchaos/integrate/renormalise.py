@@ -13,9 +13,10 @@ import math
 
 from wallchaos import config
 from wallchaos._numba_cache import njit
+from wallchaos.model.params import check_range
 from wallchaos.model.rows import N_STATE
 
-__all__ = ["pull_back", "renormalise", "renormalise_transverse", "remove_along", "default_d0"]
+__all__ = ["pull_back", "renormalise", "renormalise_transverse", "remove_along", "default_d0", "resolve_d0"]
 
 
 def default_d0(method: str) -> float:
@@ -23,6 +24,13 @@ def default_d0(method: str) -> float:
     (1e-8) with the fixed step, LYAP_EVENTS_D0 (1e-4) with located switches (see config:
     from smaller ones the event steps' non-smooth errors kick the copies apart at Δt ≳ 0.01)."""
     return config.LYAP_EVENTS_D0 if method == "events" else config.LYAP_D0
+
+
+def resolve_d0(d0, method: str) -> float:
+    """d0 checked against (0, 1), or the method's default (:func:`default_d0`) when None."""
+    if d0 is None:
+        return default_d0(method)
+    return check_range("d0", d0, 0.0, 1.0, lo_open=True, hi_open=True)
 
 
 @njit(_nrt=False, inline="always")

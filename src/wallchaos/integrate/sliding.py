@@ -45,7 +45,7 @@ from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import NO_CROSSING, crossing, section_cell, wrap_angle
 # The sensor call and the segment-end test are the event method's own (one home each).
-from wallchaos.integrate.events import segment_end, _sense, record_state, sense_feature
+from wallchaos.integrate.events import ray_side, segment_end, _sense, record_state, sense_feature
 from wallchaos.model.rows import P_ALPHA, P_COSPHI, P_DT, P_PHI, P_R, P_SET, P_SINPHI, P_V
 from wallchaos.model.sensor import EDGE_LEFT, EDGE_RIGHT, INTERIOR, NONE, VERTEX, sensor_kernel
 from wallchaos.model.switching import SLIDE, bearing_rate, held_reading, law_omega, same_feature
@@ -102,7 +102,6 @@ _JUMP = config.EVENT_JUMP
 _SIDE_TURN = config.EVENT_SIDE_TURN
 _STALL = config.EVENT_STALL
 _ESCAPE = config.EVENT_ESCAPE
-_ON_RAY = config.EVENT_ON_RAY
 _BISECT = 62
 #: How far past a located change of the seen feature (relative to Δt) the sensor is asked
 #: again: a label seen only within the sensor's slack (a vertex between two collinear
@@ -420,11 +419,10 @@ def _ray_test(k, i, m, qx, qy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo):
         px, py, at_end = segment_end(ni, nm, x + t * math.cos(psi), y + t * math.sin(psi), geo)
         if not at_end:
             return 0, 0, 0.0, 0.0, 0, 0, 0, 0.0, 0.0
-    cross = math.cos(th) * (py - y) - math.sin(th) * (px - x)
-    if abs(abs(math.atan2(cross, math.cos(th) * (px - x) + math.sin(th) * (py - y))) - prm[P_PHI]) > _ON_RAY:
-        return 0, 0, 0.0, 0.0, 0, 0, 0, 0.0, 0.0  # q inside the sector (events._slide_test)
-    left = cross > 0.0
-    sigma = 1 if left else -1
+    sigma = ray_side(px, py, x, y, th, prm[P_PHI])
+    if sigma == 0:
+        return 0, 0, 0.0, 0.0, 0, 0, 0, 0.0, 0.0
+    left = sigma > 0
     fk, fi, fm, fqx, fqy = _label(x, y, th, -1, sigma, px, py, prm, geo)
     dq = math.hypot(px - x, py - y)
     cfar = held_reading(fk, fi, fm, fqx, fqy, x, y, th, prm, geo)

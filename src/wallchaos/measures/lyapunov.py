@@ -51,7 +51,7 @@ from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import BACKWARD, FORWARD, crossing, section_cell
 from wallchaos.integrate.events import N_COUNTS, N_MOTION_F, N_MOTION_I, event_step, sense_feature
-from wallchaos.integrate.renormalise import default_d0, pull_back, renormalise, renormalise_transverse
+from wallchaos.integrate.renormalise import default_d0, pull_back, renormalise, renormalise_transverse, resolve_d0
 from wallchaos.integrate.sliding import (F_QX, F_QY, FREE, LAW_SLIDE, M_I, M_K, M_M, M_MODE, M_SIG, N_MOT_F, N_MOT_I,
                                         N_REC, N_SCOUNT_F, N_SCOUNT_I, RAY_SLIDE, bang_step, start_motion)
 from wallchaos.integrate.sliding_tangent import motion_rate
@@ -610,13 +610,6 @@ def _perturbation(perturbation) -> np.ndarray:
     return row
 
 
-def _check_d0(d0, method: str = "rk4") -> float:
-    """d0 checked, or the method's default (:func:`default_d0`) when None."""
-    if d0 is None:
-        return default_d0(method)
-    return check_range("d0", d0, 0.0, 1.0, lo_open=True, hi_open=True)
-
-
 def _exponents(out: np.ndarray, n_renorm: np.ndarray, dt: np.ndarray) -> dict[str, np.ndarray]:
     time = out[:, O_INTERVALS] * n_renorm * dt
     n_f, n_b = out[:, O_FORWARD], out[:, O_BACKWARD]
@@ -646,7 +639,7 @@ def run_benettin(wall, runs: dict, steps: np.ndarray, *, law="linear", section_p
     """
     method = check_method(method, law)
     wall = get_wall(wall)
-    d0 = _check_d0(d0, method)
+    d0 = resolve_d0(d0, method)
     u = _perturbation(perturbation)
     lam = resolve_section_period(wall, section_period)
     steps = np.asarray(steps, np.int64)
@@ -751,7 +744,7 @@ def lyapunov_exponent(wall="square", *, phi, x0: float = DEFAULTS["x0"], y0: flo
     p = run_params(phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt)
     n = resolve_steps(p.dt, steps, t_max)
     x0, y0, theta0 = (check_finite(k, val) for k, val in (("x0", x0), ("y0", y0), ("theta0", theta0)))
-    d0 = _check_d0(d0, method)
+    d0 = resolve_d0(d0, method)
     u = _perturbation(perturbation)
     n_renorm, n_skip = method_steps(p.dt, n, renorm=renorm, transient=transient)
     lam = resolve_section_period(wall, section_period)
@@ -810,7 +803,7 @@ def batch_lyapunov(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], 
     runs = batch_runs(phi=phi, x0=x0, y0=y0, theta0=theta0, v=v, alpha=alpha, R=R, r=r, dt=dt, outer=outer)
     n_steps = np.array([resolve_steps(d, steps, t_max) for d in runs["dt"]], np.int64)
     brain = get_brain(law, law_params=law_params, sensors=sensors, seed=seed)
-    d0 = _check_d0(d0, check_method(method, brain))
+    d0 = resolve_d0(d0, check_method(method, brain))
     res = run_benettin(wall, runs, n_steps, law=brain, section_period=section_period, d0=d0, renorm=renorm,
                        transient=transient, perturbation=perturbation, method=method)
     data = {k: ("run", val) for k, val in runs.items()}
@@ -821,7 +814,7 @@ def batch_lyapunov(wall="square", *, phi, x0=DEFAULTS["x0"], y0=DEFAULTS["y0"], 
                 crossings_forward=("run", res["crossings_forward"]),
                 crossings_backward=("run", res["crossings_backward"]), collapsed=("run", res["collapsed"]))
     ds = xr.Dataset(data, attrs={"method": check_method(method, brain), "integrator": METHODS[method],
-                                 "lyapunov_method": "two-trajectory (Benettin) with renormalisation", "d0": _check_d0(d0),
+                                 "lyapunov_method": "two-trajectory (Benettin) with renormalisation", "d0": d0,
                                  "renorm": float(renorm), "transient": float(transient), **wall.describe(),
                                  **brain.describe()})
     return label(ds)
@@ -836,7 +829,7 @@ def lyapunov_settings(wall="square", *, phi, d0=(1e-10, 1e-9, 1e-8, 1e-7, 1e-6),
     Returns a Dataset on (``d0``, ``renorm``) with ``lyapunov``, ``lyapunov_transverse``
     and ``lyapunov_map``, and the spread of each (max − min) in the attributes.
     """
-    d0s = np.array([_check_d0(d) for d in np.atleast_1d(d0)], dtype=np.float64)
+    d0s = np.array([resolve_d0(d, "rk4") for d in np.atleast_1d(d0)], dtype=np.float64)
     taus = np.array([check_positive("renorm", t) for t in np.atleast_1d(renorm)], dtype=np.float64)
     out = {k: np.empty((d0s.size, taus.size)) for k in ("lyapunov", "lyapunov_transverse", "lyapunov_map")}
     for i, d in enumerate(d0s):
@@ -964,7 +957,7 @@ def map_lyapunov(f, u0, *, n: int = 2000, transient: float = TRANSIENT, d0: floa
     """
     n = check_steps("n", n)
     transient = check_range("transient", transient, 0.0, 1.0, lo_open=False, hi_open=True)
-    d0 = _check_d0(d0)
+    d0 = resolve_d0(d0, "rk4")
     u = np.atleast_1d(np.asarray(u0, dtype=np.float64)).copy()
     if u.ndim != 1 or not np.isfinite(u).all():
         raise ParameterError(f"u0 must be a finite point, got {u0!r}")
@@ -1026,5 +1019,5 @@ def section_map_lyapunov(wall="square", *, phi, y0: float = DEFAULTS["y0"], thet
     """
     y0, theta0 = check_finite("y0", y0), check_finite("theta0", theta0)
     m = section_map(wall, phi=phi, v=v, alpha=alpha, R=R, r=r, dt=dt, law=law, max_steps=max_steps, method=method)
-    return map_lyapunov(m, [y0, theta0], n=n, transient=transient, d0=_check_d0(d0, m.method),
+    return map_lyapunov(m, [y0, theta0], n=n, transient=transient, d0=resolve_d0(d0, m.method),
                         perturbation=[1.0, 1.0])

@@ -55,7 +55,7 @@ from wallchaos import config
 from wallchaos._numba_cache import njit
 from wallchaos.integrate.crossing import NO_CROSSING, crossing, section_cell, wrap_angle
 from wallchaos.integrate.events import (chandrupatla_start, chandrupatla_step, event_step, piece_length,
-                                       probe_time, segment_end, sense_feature)
+                                       probe_time, ray_side, segment_end, sense_feature)
 from wallchaos.model.discs import ROBOT_EDGE_LEFT, ROBOT_EDGE_RIGHT, ROBOT_INSIDE, ROBOT_NEAREST, disc_kernel
 from wallchaos.model.rows import P_COSPHI, P_DT, P_PHI, P_R, P_SINPHI, P_V
 from wallchaos.model.sensor import EDGE_LEFT, EDGE_RIGHT, NONE, VERTEX, sensor_kernel
@@ -79,7 +79,6 @@ _PROBES = config.EVENT_PROBES
 _ROOT_ITER = config.EVENT_ROOT_ITER
 _STALL = config.EVENT_STALL
 _ESCAPE = config.EVENT_ESCAPE
-_ON_RAY = config.EVENT_ON_RAY
 _CULL = 1.0 + config.SWARM_CULL_SLACK
 _EPS = 2.220446049250313e-16
 _NO_PROGRESS = 1e-12
@@ -484,10 +483,9 @@ def _slide_test(a, k0, i0, m0, qx0, qy0, j0, mi, mf, P, L, rho, prm, geo, nb_sta
             qx, qy, at_end = segment_end(ni, nm, qx, qy, geo)
             if not at_end:
                 return False
-        cross = math.cos(th) * (qy - y) - math.sin(th) * (qx - x)
-        if abs(abs(math.atan2(cross, math.cos(th) * (qx - x) + math.sin(th) * (qy - y))) - p[P_PHI]) > _ON_RAY:
-            return False  # q inside the sector: a continuous reading (the single robot's test)
-        sigma = 1 if cross > 0.0 else -1
+        sigma = ray_side(qx, qy, x, y, th, p[P_PHI])
+        if sigma == 0:
+            return False
         c_near = math.hypot(qx - x, qy - y)
         rate = bearing_rate(qx, qy, x, y, th, p)
         sg = sigma

@@ -40,7 +40,7 @@ from numba import prange
 
 from wallchaos import config
 from wallchaos._numba_cache import njit
-from wallchaos.integrate.renormalise import default_d0
+from wallchaos.integrate.renormalise import default_d0, resolve_d0
 from wallchaos.labels import label
 from wallchaos.model.params import TRANSIENT, ParameterError, check_positive, check_range, check_steps
 from wallchaos.model.rows import N_STATE, S_THETA, S_X, S_Y, state_rows
@@ -421,7 +421,7 @@ def setup_lyapunov(setup: SwarmSetup, *, initial=None, d0: float | None = None, 
     if setup.law.controlled:
         raise ParameterError(f"the swarm exponent runs the built-in laws only; law = {setup.law.where()} "
                              "is not supported here")
-    d0 = default_d0(setup.method) if d0 is None else check_range("d0", d0, 0.0, 1.0, lo_open=True, hi_open=True)
+    d0 = resolve_d0(d0, setup.method)
     n_renorm, n_skip, n_int = interval_steps(setup.dt, setup.steps, renorm=renorm, transient=transient)
     X0 = (member_states(setup, 1) if initial is None else np.array(initial, dtype=np.float64))
     if X0.ndim != 3 or X0.shape[1:] != (setup.n, N_STATE) or not np.isfinite(X0).all():
