@@ -217,3 +217,21 @@ def test_a_vertex_reached_inside_the_sector_starts_no_slide():
         assert run.attrs["sliding_segments"] == 0 and (run["kind"].values == VERTEX).any()
         got = np.array([float(run.x[-1]), float(run.y[-1]), float(run.theta_unwrapped[-1])])
         assert np.linalg.norm(got - end) < 1e-6
+
+
+def test_a_slide_that_reaches_the_line_of_its_vertex_segment_stays_finite():
+    """Square, Φ = π/8: the robot slides on the vertex (5, −1) on its left ray until it reaches
+    the line y = −1 of the next segment, where the ray lies along that segment and the far
+    side's edge crossing (which the exit hands over to) has its continuation's pole. At
+    Δt = 0.003125 the exit landed on the line to 1e-15: the held reading was infinite, θ
+    became inf at t = 4.006 and the run NaN (or a segmentation fault in the sensor). Now
+    the kernel steps past a held field that is not finite with the exact sensor, counted as
+    unlocated, and the run follows the Δt = 0.00625 one (measured 2.1e-6 apart at T = 40)."""
+    ends = []
+    for dt in (0.00625, 0.003125):
+        run = wc.simulate("square", phi="pi/8", dt=dt, t_max=40.0, method="events")
+        for name in ("x", "y", "theta_unwrapped"):
+            assert np.isfinite(run[name].values).all(), (dt, name)
+        assert run.attrs["unlocated_switches"] >= 1
+        ends.append(np.array([float(run.x[-1]), float(run.y[-1]), float(run.theta_unwrapped[-1])]))
+    assert np.abs(ends[1] - ends[0]).max() < 1e-5

@@ -316,3 +316,17 @@ def test_kernels_agree_with_their_python_source(tmp_path):
         assert r.returncode == 0, r.stderr.decode()
         out[jit] = np.load(path)
     np.testing.assert_array_equal(out["0"], out["1"])
+
+
+@pytest.mark.parametrize("name", WALL_NAMES)
+def test_a_state_that_is_not_finite_sees_nothing(name):
+    """A position that is not finite sees nothing. Before, its grid cell was int() of NaN
+    (undefined) and the walk read outside the tables: the events kernel's NaN state on the
+    square at π/8, Δt = 0.003125 ended in a segmentation fault in one of two runs."""
+    R = 4.0
+    geo = tuple(walls.get_wall(name).geometry(R))
+    c, s = math.cos(0.3 * math.pi), math.sin(0.3 * math.pi)
+    for px, py in ((math.nan, -2.0), (1.0, math.nan), (math.inf, -2.0), (1.0, -math.inf), (math.nan, math.nan)):
+        got = sensor.sensor_kernel(px, py, 1.0, 0.0, c, s, False, R, geo)
+        assert got[0] == R and math.isnan(got[1]) and math.isnan(got[2]), (px, py, got)
+        assert got[3] == -1 and got[5] == sensor.NONE, (px, py, got)

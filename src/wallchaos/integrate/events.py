@@ -685,12 +685,14 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
         tau = rem
         # The held motion's field at the start: the first stage of every sub-step from here.
         d1 = held_rhs(k, i, m, qx, qy, x, y, th, prm, geo)
-        if stall >= _STALL:
+        if stall >= _STALL or not (math.isfinite(d1[0]) and math.isfinite(d1[1]) and math.isfinite(d1[2])):
             # A corner the switching functions cannot resolve (the robot on the line of a
             # segment through the vertex it slides on: an edge crossing's continuation is
-            # singular there) keeps relabelling without moving. Step past it with the
-            # exact sensor over a sub-step so short that its first-order error is below
-            # rounding, and count it.
+            # singular there) keeps relabelling without moving, or the held field is not
+            # finite here (that continuation exactly at its pole, where a slide's exit
+            # hands over to it). Step past it with the exact sensor, whose field is bounded,
+            # over a sub-step so short that its first-order error is below rounding, and
+            # count it.
             tau = min(rem, _ESCAPE * h)
             x1, y1, t1 = _plain(x, y, th, tau, prm, geo)
             nxt = sense_feature(x1, y1, t1, prm, geo)
@@ -808,6 +810,16 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                             nxt = (gk, gi, gm, gqx, gqy)
                         else:
                             nxt = _after(x, y, th, d1, x1, y1, t1, tau, piece, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo)
+        if not (math.isfinite(x1) and math.isfinite(y1) and math.isfinite(t1)):
+            # An RK4 sub-step whose stages met the held continuation's pole (an edge ray
+            # turned parallel to the segment's line within the piece: close to the line the
+            # pole is that close in θ). The exact sensor's field is bounded: step with it, a
+            # sliver (or, past the piece budget, the rest of the step), and count it.
+            tau = rem if pieces > _MAX_PIECES else min(rem, _ESCAPE * h)
+            x1, y1, t1 = _plain(x, y, th, tau, prm, geo)
+            nxt = sense_feature(x1, y1, t1, prm, geo)
+            sg = 0
+            unlocated += 1
         if lam > 0.0 and cnt < cap and tau > 0.0:
             kk, d, tc, yc, tcr = _crossing(x, y, th, d1, x1, tau, k, i, m, qx, qy, prm, geo, lam)
             if d != 0:

@@ -146,6 +146,10 @@ def sensor_kernel(px, py, hx, hy, cphi, sphi, full, R, geo):
     bcopy = 0
     bkind = NONE
 
+    if not (math.isfinite(px) and math.isfinite(py)):
+        # A state that is no longer finite sees nothing. Left to the grid lookup below, its
+        # cell index (int() of NaN) is undefined and the walk read outside the tables.
+        return best, bqx, bqy, bseg, bcopy, bkind
     period = grid[6]
     nx = int(grid[2])
     ny = int(grid[5])

@@ -34,7 +34,10 @@ GRID_SIZE = 8
 
 @njit(_nrt=False, inline="always")
 def cell_index(x, y, g):
-    """(ix, iy) of the cell holding position (x, y) under grid g."""
+    """(ix, iy) of the cell holding position (x, y) under grid g (cell 0 for a position
+    that is not finite: int() of NaN is undefined, and the index must stay in the tables)."""
+    if not (math.isfinite(x) and math.isfinite(y)):
+        return 0, 0
     nx = int(g[2])
     ny = int(g[5])
     L = g[6]

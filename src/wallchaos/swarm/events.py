@@ -715,6 +715,15 @@ def _store(a, ints, floats, k0, kj, q0, rep):
     floats[a, q0 + 1] = rep[5]
 
 
+@njit(error_model="numpy", _nrt=False, inline="always")
+def _finite(mem, Z):
+    """True when every member's row of Z (three columns) is finite."""
+    for a in mem:
+        if not (math.isfinite(Z[a, 0]) and math.isfinite(Z[a, 1]) and math.isfinite(Z[a, 2])):
+            return False
+    return True
+
+
 @njit(error_model="numpy", _nrt=False)
 def _set_feature(a, mi, mf, rep):
     """Member a's held feature := the sensor report ``rep`` (as :func:`_sense` returns it); not sliding."""
@@ -791,11 +800,13 @@ def _cluster_step(mem, X, mi, mf, sw, L, rho, prm, geo, nb_start, nb_items, lam,
             K1[a, 2] = f2
         who = -1
         changed = False
-        escape = stall >= _STALL
+        escape = stall >= _STALL or not _finite(mem, K1)
         if escape:
             # A configuration the switching functions cannot resolve (two switching surfaces
-            # meeting at a corner) keeps relabelling without moving: step past it with the
-            # exact sensors over a sub-step too short to matter, and count it.
+            # meeting at a corner) keeps relabelling without moving, or a held field that is
+            # not finite here (an edge crossing's continuation at its pole; the single
+            # robot's guard): step past it with the exact sensors, whose fields are bounded,
+            # over a sub-step too short to matter, and count it.
             tau = min(rem, _ESCAPE * h)
             _plain(mem, X, tau, Z1, P, Kt, A, L, rho, prm, geo, nb_start, nb_items)
             sw[mem[0], 1] += 1
@@ -880,6 +891,15 @@ def _cluster_step(mem, X, mi, mf, sw, L, rho, prm, geo, nb_start, nb_items, lam,
                     if mi[a, 3] == 0 and not _same_rep(a, mi, mf, _sense(a, Z1, L, rho, prm[a], geo, nb_start,
                                                                          nb_items)):
                         sw[a, 1] += 1
+        if not escape and not _finite(mem, Z1):
+            # A sub-step whose stages met a held continuation's pole (the single robot's
+            # guard): the exact sensors over a sliver, or past the piece budget the rest of
+            # the step, and count it.
+            escape = True
+            who = -1
+            tau = rem if pieces > _MAX_PIECES else min(rem, _ESCAPE * h)
+            _plain(mem, X, tau, Z1, P, Kt, A, L, rho, prm, geo, nb_start, nb_items)
+            sw[mem[0], 1] += 1
         if lam > 0.0 and tau > 0.0 and not escape:
             for a in mem:
                 if cnt[a] >= cap:
