@@ -235,3 +235,5 @@ def test_a_slide_that_reaches_the_line_of_its_vertex_segment_stays_finite():
         assert run.attrs["unlocated_switches"] >= 1
         ends.append(np.array([float(run.x[-1]), float(run.y[-1]), float(run.theta_unwrapped[-1])]))
     assert np.abs(ends[1] - ends[0]).max() < 1e-5
+    sec = wc.section("square", phi="pi/8", dt=0.003125, t_max=40.0, method="events")
+    assert sec.sizes["crossing"] >= 3 and np.isfinite(sec["y"].values).all() and np.isfinite(sec["theta"].values).all()

@@ -685,6 +685,7 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
         tau = rem
         # The held motion's field at the start: the first stage of every sub-step from here.
         d1 = held_rhs(k, i, m, qx, qy, x, y, th, prm, geo)
+        plain = False  # the piece was stepped with the exact sensor, not with F held
         if stall >= _STALL or not (math.isfinite(d1[0]) and math.isfinite(d1[1]) and math.isfinite(d1[2])):
             # A corner the switching functions cannot resolve (the robot on the line of a
             # segment through the vertex it slides on: an edge crossing's continuation is
@@ -699,6 +700,7 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
             sg = 0
             unlocated += 1
             stall = 0
+            plain = True
         elif sg != 0:
             # --- sliding on "vertex q on an edge ray" -------------------------------------
             piece = _cut(x, y, th, d1[2], rem, k, i, m, qx, qy, prm, geo)
@@ -820,8 +822,15 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
             nxt = sense_feature(x1, y1, t1, prm, geo)
             sg = 0
             unlocated += 1
+            plain = True
         if lam > 0.0 and cnt < cap and tau > 0.0:
-            kk, d, tc, yc, tcr = _crossing(x, y, th, d1, x1, tau, k, i, m, qx, qy, prm, geo, lam)
+            if plain:
+                # No held map to locate it on (F's may not be finite): MODEL.md's linear
+                # interpolation across the piece, as the fixed step's section.
+                kk, d, f = crossing(x, x1, section_cell(x, lam), section_cell(x1, lam), lam)
+                tc, yc, tcr = f * tau, y + f * (y1 - y), th + f * (t1 - th)
+            else:
+                kk, d, tc, yc, tcr = _crossing(x, y, th, d1, x1, tau, k, i, m, qx, qy, prm, geo, lam)
             if d != 0:
                 buf_k[j, cnt] = int(kk)
                 buf_v[j, cnt, 0] = t0 + done + tc

@@ -900,25 +900,34 @@ def _cluster_step(mem, X, mi, mf, sw, L, rho, prm, geo, nb_start, nb_items, lam,
             tau = rem if pieces > _MAX_PIECES else min(rem, _ESCAPE * h)
             _plain(mem, X, tau, Z1, P, Kt, A, L, rho, prm, geo, nb_start, nb_items)
             sw[mem[0], 1] += 1
-        if lam > 0.0 and tau > 0.0 and not escape:
+        if lam > 0.0 and tau > 0.0:
             for a in mem:
                 if cnt[a] >= cap:
                     continue
-                kk, d, _f = crossing(X[a, 0], Z1[a, 0], section_cell(X[a, 0], lam), section_cell(Z1[a, 0], lam), lam)
+                kk, d, f = crossing(X[a, 0], Z1[a, 0], section_cell(X[a, 0], lam), section_cell(Z1[a, 0], lam), lam)
                 if d == NO_CROSSING:
                     continue
-                target = kk * lam
-                f0 = (target - X[a, 0]) * d
-                f1 = (target - Z1[a, 0]) * d
-                tc = 0.0  # x starts exactly on the line
-                if f0 > 0.0 and f1 <= 0.0:
-                    tc = _locate(d, a, target, gi, gf, 0.0, f0, tau, f1, mem, X, K1, Z, P, Kt, A, mi, mf, L, rho,
-                                 prm, geo)[0]
-                _sub(mem, X, K1, tc, Z, P, Kt, A, mi, mf, L, rho, prm, geo)
+                if escape:
+                    # Stepped with the exact sensors, no held map to locate it on: MODEL.md's
+                    # linear interpolation across the piece (the single robot's).
+                    tc = f * tau
+                    yc = X[a, 1] + f * (Z1[a, 1] - X[a, 1])
+                    thc = X[a, 2] + f * (Z1[a, 2] - X[a, 2])
+                else:
+                    target = kk * lam
+                    f0 = (target - X[a, 0]) * d
+                    f1 = (target - Z1[a, 0]) * d
+                    tc = 0.0  # x starts exactly on the line
+                    if f0 > 0.0 and f1 <= 0.0:
+                        tc = _locate(d, a, target, gi, gf, 0.0, f0, tau, f1, mem, X, K1, Z, P, Kt, A, mi, mf, L,
+                                     rho, prm, geo)[0]
+                    _sub(mem, X, K1, tc, Z, P, Kt, A, mi, mf, L, rho, prm, geo)
+                    yc = Z[a, 1]
+                    thc = Z[a, 2]
                 buf_k[a, cnt[a]] = int(kk)
                 buf_v[a, cnt[a], 0] = t0 + done + tc
-                buf_v[a, cnt[a], 1] = Z[a, 1]
-                buf_v[a, cnt[a], 2] = wrap_angle(Z[a, 2])
+                buf_v[a, cnt[a], 1] = yc
+                buf_v[a, cnt[a], 2] = wrap_angle(thc)
                 buf_d[a, cnt[a]] = d
                 cnt[a] += 1
         for a in mem:
