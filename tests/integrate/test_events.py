@@ -237,3 +237,41 @@ def test_a_slide_that_reaches_the_line_of_its_vertex_segment_stays_finite():
     assert np.abs(ends[1] - ends[0]).max() < 1e-5
     sec = wc.section("square", phi="pi/8", dt=0.003125, t_max=40.0, method="events")
     assert sec.sizes["crossing"] >= 3 and np.isfinite(sec["y"].values).all() and np.isfinite(sec["theta"].values).all()
+
+
+def test_a_step_records_its_pieces_without_changing_them():
+    """``event_step(..., rec, rec_n)`` (the spectrum's tangent map follows it): the same step
+    as without a record, bit for bit; its pieces chain (each starts with the motion the last
+    one ended with, the lengths add up to Δt) and the slides are marked (square π/4 slides)."""
+    from wallchaos import config
+    from wallchaos.integrate.events import (ER_F, ER_HOW, ER_NEXT, ER_SLIDE, ER_TAU, EV_ENTRY, ER_EVENT, N_EREC,
+                                            event_step, no_section_buffers, sense_feature)
+    from wallchaos.measures.spectrum import _setup
+    from wallchaos.model.params import DEFAULTS as D
+
+    _w, prm, geo, _n, _r, _s = _setup("square", math.pi / 4, D["y0"], D["theta0"], D["v"], D["alpha"], D["R"],
+                                      D["r"], 0.05, 2000, None, "linear", 0.3, config.LYAP_RENORM)
+    bk, bv, bd = no_section_buffers()
+    rec = np.full((config.EVENT_MAX_PIECES + 8, N_EREC), np.nan)
+    rec_n = np.zeros(1, np.int64)
+    k, i, m, qx, qy = sense_feature(0.0, D["y0"], D["theta0"], prm, geo)
+    state = (0.0, D["y0"], D["theta0"], k, i, m, qx, qy, 0, k, i, m, qx, qy)
+    def same(a, b):  # a segment's motion has no point: (nan, nan)
+        return np.array_equal(np.asarray(a, float), np.asarray(b, float), equal_nan=True)
+
+    slid = entries = 0
+    for _ in range(2000):
+        plain = event_step(*state, prm, geo, 0.0, 0.0, bk, bv, bd, 0, 0)
+        out = event_step(*state, prm, geo, 0.0, 0.0, bk, bv, bd, 0, 0, rec, rec_n)
+        assert same(out, plain)
+        n = int(rec_n[0])
+        assert 1 <= n <= rec.shape[0]
+        assert same(rec[0, :3], state[:3]) and same(rec[0, ER_F:ER_F + 5], state[3:8])
+        for p in range(n - 1):
+            assert same(rec[p, ER_NEXT:ER_NEXT + 5], rec[p + 1, ER_F:ER_F + 5])
+        assert same(rec[n - 1, ER_NEXT:ER_NEXT + 5], out[3:8])
+        assert rec[:n, ER_TAU].sum() == pytest.approx(0.05, abs=1e-12)
+        slid += int((rec[:n, ER_HOW] == ER_SLIDE).sum())
+        entries += int((rec[:n, ER_EVENT] == EV_ENTRY).sum())
+        state = out[:14]
+    assert slid > 100 and entries > 5

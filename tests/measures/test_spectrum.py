@@ -8,7 +8,7 @@ import pytest
 from wallchaos import config
 from wallchaos.measures.lyapunov import lyapunov_exponent
 from wallchaos.measures.spectrum import finite_difference_spectrum, lyapunov_spectrum
-from wallchaos.model.params import ParameterError
+from wallchaos.model.params import DEFAULTS, TRANSIENT, ParameterError
 
 # Runs that never slide, with switches every few steps (sawtooth 19π/64: 41 in T = 300).
 STABLE = [("sawtooth", "19/64pi"), ("triangle", "0.3pi"), ("sine", "0.4pi"), ("sawtooth", "15/16pi")]
@@ -51,11 +51,63 @@ def test_the_sum_converges_with_the_step():
     assert gaps[1] < gaps[0] / 50 and gaps[1] < 1e-4
 
 
-def test_sliding_runs_and_bad_laws_are_refused():
-    """A smooth law's run that slides is refused (its kernel records no pieces); bang_bang,
-    whose kernel does, is measured (tests/measures/test_spectrum_sliding.py); a controller
-    is refused by name."""
-    with pytest.raises(ParameterError, match="slides"):
-        lyapunov_spectrum("square", phi=0.9 * math.pi, t_max=300)
+def test_a_controller_is_refused():
+    """A controller has no held field to linearise: refused by name (bang_bang's sliding is
+    measured in tests/measures/test_spectrum_sliding.py, the smooth laws' below)."""
     with pytest.raises(ParameterError, match="events"):
         lyapunov_spectrum("sawtooth", phi=1.0, t_max=300, law="pid")
+
+
+# Smooth-law runs that slide (the ray slide: a vertex held on an edge ray), periodic:
+# (wall, Φ) and their time on the slides at Δt = 0.05, T = 600 (measured 87.9 and 24.7).
+SLIDING = [("square", "1/4pi", 50.0), ("triangle", "3/16pi", 10.0)]
+
+
+@pytest.mark.parametrize("wall, phi, slid", SLIDING)
+def test_a_smooth_law_run_that_slides_is_measured_through_its_recorded_pieces(wall, phi, slid):
+    """(λ1, λ2, −inf): the flow's zero, and the attracting exponent within 5 % of the
+    two-trajectory λ⊥ (measured 2e-7 and 5e-4 apart); every recomputed piece ends where the
+    kernel's next one starts."""
+    res = lyapunov_spectrum(wall, phi=phi, dt=0.05, t_max=600)
+    two = lyapunov_exponent(wall, phi=phi, dt=0.05, t_max=600, method="events")
+    lam = res.exponents
+    assert res.sliding_time > slid and res.sliding_entries > 10 and res.mismatches == 0
+    assert lam[2] == -math.inf and res.divergence == -math.inf and "Filippov sliding" in res.measurement
+    assert abs(lam[0]) < 1e-3 and lam[1] < -0.1 and res.has_flow_zero and "NOT" not in res.measurement
+    assert lam[1] == pytest.approx(two.transverse, rel=0.05)
+
+
+def test_a_chaotic_smooth_law_run_that_slides():
+    """The square at 0.9π is chaotic and slides (two entries in T = 600): λ1 > 0 within 5 %
+    of the two-trajectory estimate (measured 0.002 % apart), λ2 the flow's zero."""
+    res = lyapunov_spectrum("square", phi=0.9 * math.pi, dt=0.05, t_max=600)
+    two = lyapunov_exponent("square", phi=0.9 * math.pi, dt=0.05, t_max=600, method="events")
+    lam = res.exponents
+    assert res.sliding_entries > 0 and res.mismatches == 0 and lam[2] == -math.inf
+    assert lam[0] > config.LYAP_ZERO and lam[0] == pytest.approx(two.flow, rel=0.05)
+    assert abs(lam[1]) < 1e-3
+
+
+@pytest.mark.parametrize("wall, phi", STABLE[:3])
+def test_the_recorded_pieces_give_the_reconstructed_spectrum_where_nothing_slides(wall, phi):
+    """Two tangent maps built independently: through the kernel's recorded pieces (the one a
+    sliding run takes) and through pieces this module locates again on the sensor (a run
+    that does not slide); on runs that do not slide they give the same exponents."""
+    from wallchaos.measures.spectrum import _recorded_result, _setup
+    d = DEFAULTS
+    _w, prm, geo, n, n_renorm, n_skip = _setup(wall, phi, d["y0"], d["theta0"], d["v"], d["alpha"], d["R"], d["r"],
+                                               0.05, None, 400, "linear", TRANSIENT, config.LYAP_RENORM)
+    rec = _recorded_result(prm, geo, n_renorm, n_skip, n, d["y0"], d["theta0"], "linear")
+    res = lyapunov_spectrum(wall, phi=phi, dt=0.05, t_max=400)
+    assert rec.sliding_time == 0.0 and rec.mismatches == 0 and rec.switches > 20 and res.switches > 20
+    assert np.abs(rec.exponents - res.exponents).max() < 1e-6 + 1e-4 * np.abs(res.exponents).max()
+    assert rec.divergence == pytest.approx(res.divergence, rel=1e-6)
+
+
+def test_a_spectrum_without_the_flows_zero_says_it_is_not_the_flows():
+    """Square π/16 slides onto the corner where its tangent map grows without the flow's doing
+    so (docs/flow.md): no exponent is near zero (λ1 ≈ 12 measured, against the two-trajectory
+    +0.037), and the measurement says that this is not the flow's spectrum."""
+    res = lyapunov_spectrum("square", phi="pi/16", dt=0.05, t_max=600)
+    assert res.sliding_entries > 10 and not res.has_flow_zero
+    assert "NOT THE FLOW'S" in res.measurement and "two-trajectory" in res.measurement

@@ -42,9 +42,10 @@ def register(sub) -> None:
 
     p = add_command(sub, "spectrum", "all three Lyapunov exponents from the variational equations (events)",
                     "The Lyapunov spectrum of the event-located flow: the tangent map carried through every "
-                    "piece with saltation matrices at the switches (it needs --method events). Under "
-                    "--law bang_bang the Filippov sliding pieces are carried too: where the run slides the "
-                    "spectrum is (λ1, λ2, -inf), and the output says which was measured. Prints the exponents "
+                    "piece with saltation matrices at the switches (it needs --method events). The Filippov "
+                    "sliding pieces are carried too (the smooth laws' ray slides and bang_bang's): where the run "
+                    "slides the spectrum is (λ1, λ2, -inf), and the output says which was measured, and when no "
+                    "exponent is near zero that it is not the flow's. Prints the exponents "
                     "and the measurement; --out writes them as one CSV or netCDF row.")
     add_wall_options(p)
     add_robot_options(p)

@@ -47,7 +47,23 @@ from wallchaos.model.switching import (SLIDE, adjacent_segment, bearing_rate, fe
 
 __all__ = ["event_step", "sense_feature", "locate_switch", "chandrupatla_start", "chandrupatla_step",
            "segment_end", "piece_length", "record_state", "trajectory_events", "advance_events",
-           "no_section_buffers", "probe_time", "SMOOTH_LAWS"]
+           "no_section_buffers", "probe_time", "SMOOTH_LAWS", "N_EREC", "ER_X", "ER_Y", "ER_TH", "ER_TAU", "ER_HOW",
+           "ER_EVENT", "ER_F", "ER_NEXT", "ER_HELD", "ER_SLIDE", "ER_PLAIN", "EV_NONE", "EV_SWITCH", "EV_ENTRY",
+           "EV_UNLOCATED", "EV_EXIT", "EV_FORCED", "EV_NEAR", "EV_FAR"]
+
+# Columns of a step's piece record (``event_step(..., rec, rec_n)``): the piece's start and
+# length, how it was stepped (ER_HELD: the held feature's RK4 map; ER_SLIDE: the sliding
+# field's; ER_PLAIN: the exact sensor's), the event that ended it (EV_*), the motion held
+# on it and the motion after it (kind, segment, copy, qx, qy; a slide: SLIDE, σ, 0, q).
+ER_X, ER_Y, ER_TH, ER_TAU, ER_HOW, ER_EVENT, ER_F, ER_NEXT = 0, 1, 2, 3, 4, 5, 6, 11
+N_EREC = 16
+ER_HELD, ER_SLIDE, ER_PLAIN = 0, 1, 2
+#: Events: none (the motion goes on); a located switch of the seen feature, or one
+#: relabelled at the start (the sensor's slack); a slide entered there; a change taken
+#: without locating it (past the piece budget, an escape with the exact sensor, a change
+#: no switching function brackets); a slide's exit where β̇ reaches a side's ω; an exit
+#: forced by the piece budget; a nearer feature ending a slide; the far side's feature changing.
+EV_NONE, EV_SWITCH, EV_ENTRY, EV_UNLOCATED, EV_EXIT, EV_FORCED, EV_NEAR, EV_FAR = 0, 1, 2, 3, 4, 5, 6, 7
 
 #: The control laws this method integrates to full order.
 SMOOTH_LAWS = ("linear", "saturated")
@@ -662,7 +678,8 @@ def _after(x, y, th, d1, xt, yt, tt, tau, rem, k, i, m, qx, qy, gk, gi, gm, gqx,
 
 
 @njit(error_model="numpy", _nrt=False)
-def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, lam, t0, buf_k, buf_v, buf_d, j, cnt):
+def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, lam, t0, buf_k, buf_v, buf_d, j, cnt,
+               rec=None, rec_n=None):
     """Advance one grid step Δt.
 
     The motion is (k, i, m, qx, qy): the feature seen, or ``SLIDE`` with i = σ and q the
@@ -670,6 +687,12 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
     is the far side's feature. When ``lam > 0`` section crossings are written to row j
     of the buffers from index ``cnt`` (times from ``t0``, the step's start). Returns
     ``(x, y, θ, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, cnt, located, unlocated, slides)``.
+
+    With ``rec`` (rows × :data:`N_EREC`) and ``rec_n`` (one integer) the step's pieces are
+    recorded, one row each (start, length, how it was stepped, the motion held, the event
+    that ended it and the motion after: the ``ER_*`` columns), as many as fit, and their
+    number is left in ``rec_n[0]``: the tangent map of :mod:`wallchaos.measures.spectrum`
+    follows them. Omitted, the recording is compiled out.
     """
     h = prm[P_DT]
     done = 0.0
@@ -678,6 +701,7 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
     slides = 0
     pieces = 0
     stall = 0
+    nrec = 0
     cap = buf_k.shape[1]
     while done < h:
         rem = h - done
@@ -686,6 +710,7 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
         # The held motion's field at the start: the first stage of every sub-step from here.
         d1 = held_rhs(k, i, m, qx, qy, x, y, th, prm, geo)
         plain = False  # the piece was stepped with the exact sensor, not with F held
+        ev = EV_NONE
         if stall >= _STALL or not (math.isfinite(d1[0]) and math.isfinite(d1[1]) and math.isfinite(d1[2])):
             # A corner the switching functions cannot resolve (the robot on the line of a
             # segment through the vertex it slides on: an edge crossing's continuation is
@@ -701,6 +726,7 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
             unlocated += 1
             stall = 0
             plain = True
+            ev = EV_UNLOCATED
         elif sg != 0:
             # --- sliding on "vertex q on an edge ray" -------------------------------------
             piece = _cut(x, y, th, d1[2], rem, k, i, m, qx, qy, prm, geo)
@@ -710,9 +736,11 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
             event = 0  # 1: the slide ends (λ leaves [0, 1]), 3: a nearer feature, 4: the far side changes
             e0 = _piece_fn(2, sg, 0.0, x, y, th, d1, k, i, m, qx, qy, k, i, m, qx, qy, fk, fi, fm, fqx, fqy, prm, geo)
             e1 = _piece_fn(2, sg, piece, x, y, th, d1, k, i, m, qx, qy, k, i, m, qx, qy, fk, fi, fm, fqx, fqy, prm, geo)
+            forced = False
             if e0 <= 0.0 or pieces > _MAX_PIECES:
                 tau = 0.0
                 event = 1
+                forced = e0 > 0.0
             elif e1 <= 0.0:
                 tau = _locate(2, sg, 0.0, e0, piece, e1, x, y, th, d1, k, i, m, qx, qy, k, i, m, qx, qy,
                               fk, fi, fm, fqx, fqy, prm, geo)
@@ -765,13 +793,16 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                     nxt = (fk, fi, fm, fqx, fqy)
                 sg = 0
                 located += 1
+                ev = EV_FORCED if forced else EV_EXIT
             elif event == 3:
                 nxt = (hk, hi_, hm, hqx, hqy)
                 sg = 0
                 located += 1
+                ev = EV_NEAR
             elif event == 4:
                 fk, fi, fm, fqx, fqy = hk, hi_, hm, hqx, hqy
                 located += 1
+                ev = EV_FAR
         else:
             piece = _cut(x, y, th, d1[2], rem, k, i, m, qx, qy, prm, geo)
             tau = piece
@@ -783,6 +814,7 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                 if pieces > _MAX_PIECES:
                     unlocated += 1
                     nxt = sense_feature(x1, y1, t1, prm, geo)
+                    ev = EV_UNLOCATED
                 else:
                     tau, gk, gi, gm, gqx, gqy = _first_switch(x, y, th, d1, piece, x1, y1, t1, k, i, m, qx, qy,
                                                               gk, gi, gm, gqx, gqy, sk, si, sm, sqx, sqy, prm, geo)
@@ -794,6 +826,7 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                         nxt = sense_feature(x1, y1, t1, prm, geo)
                         if not same_feature(k, i, m, qx, qy, (0.0, nxt[3], nxt[4], nxt[1], nxt[2], nxt[0])):
                             unlocated += 1
+                            ev = EV_UNLOCATED
                     else:
                         if tau == 0.0:
                             # the change is already here (the sensor's slack)
@@ -808,10 +841,13 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                             fk, fi, fm, fqx, fqy = b1, b2, b3, b4, b5
                             nxt = (SLIDE, side, 0, sqx, sqy)
                             slides += 1
+                            ev = EV_ENTRY
                         elif tau == 0.0:
                             nxt = (gk, gi, gm, gqx, gqy)
+                            ev = EV_SWITCH
                         else:
                             nxt = _after(x, y, th, d1, x1, y1, t1, tau, piece, k, i, m, qx, qy, gk, gi, gm, gqx, gqy, prm, geo)
+                            ev = EV_SWITCH
         if not (math.isfinite(x1) and math.isfinite(y1) and math.isfinite(t1)):
             # An RK4 sub-step whose stages met the held continuation's pole (an edge ray
             # turned parallel to the segment's line within the piece: close to the line the
@@ -823,6 +859,7 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
             sg = 0
             unlocated += 1
             plain = True
+            ev = EV_UNLOCATED
         if lam > 0.0 and cnt < cap and tau > 0.0:
             if plain:
                 # No held map to locate it on (F's may not be finite): MODEL.md's linear
@@ -838,11 +875,31 @@ def event_step(x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, la
                 buf_v[j, cnt, 2] = wrap_angle(tcr)
                 buf_d[j, cnt] = d
                 cnt += 1
+        if rec is not None:
+            if nrec < rec.shape[0]:
+                _record_piece(rec, nrec, x, y, th, tau, ER_PLAIN if plain else (ER_SLIDE if k == SLIDE else ER_HELD),
+                              ev, k, i, m, qx, qy, nxt)
+            nrec += 1
         x, y, th = x1, y1, t1
         k, i, m, qx, qy = nxt
         stall = stall + 1 if tau <= _NO_PROGRESS * h else 0
         done = h if tau >= rem else done + tau
+    if rec_n is not None:
+        rec_n[0] = nrec
     return x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, cnt, located, unlocated, slides
+
+
+@njit(error_model="numpy", _nrt=False, inline="always")
+def _record_piece(rec, row, x, y, th, tau, how, ev, k, i, m, qx, qy, nxt):
+    rec[row, ER_X] = x
+    rec[row, ER_Y] = y
+    rec[row, ER_TH] = th
+    rec[row, ER_TAU] = tau
+    rec[row, ER_HOW] = how
+    rec[row, ER_EVENT] = ev
+    rec[row, ER_F], rec[row, ER_F + 1], rec[row, ER_F + 2], rec[row, ER_F + 3], rec[row, ER_F + 4] = k, i, m, qx, qy
+    rec[row, ER_NEXT], rec[row, ER_NEXT + 1], rec[row, ER_NEXT + 2] = nxt[0], nxt[1], nxt[2]
+    rec[row, ER_NEXT + 3], rec[row, ER_NEXT + 4] = nxt[3], nxt[4]
 
 
 @njit(error_model="numpy", _nrt=False, inline="always")

@@ -22,9 +22,21 @@ step). Sliding motion (Filippov) is covered for the bang-bang law only, whose ke
 :mod:`wallchaos.integrate.sliding_tangent` (the Jacobian of the sliding field with ω_eq's
 gradient, the projection onto the surface at every sliding piece, the saltations of the
 crossings and feature changes). Once the run slides the cocycle has rank 2, so the spectrum
-is (λ1, λ2, −∞); :attr:`SpectrumResult.measurement` says which was measured. A smooth law
-whose run slides (a vertex on an edge ray) is still refused: its kernel
-(``events.event_step``) records no pieces.
+is (λ1, λ2, −∞); :attr:`SpectrumResult.measurement` says which was measured.
+
+A smooth law's run that slides (the ray slide: a vertex held on an edge ray) is followed
+through the pieces its own kernel records (``event_step(..., rec, rec_n)``): each piece's
+variational RK4 on the held feature's or the sliding field's map, the projection onto the
+surface at every sliding piece (the entry saltation, as for bang-bang), the saltation
+between two held features, S on c_G − |q − p| where a nearer feature ends a slide, and I at
+a slide's exit (the sliding field equals the leaving side's there). Pieces shorter than the
+escape's sliver are passed over: the transition is from the last piece with a length to the
+next (the sensor's slack relabels F → G → F within 1e-13 at corners, and a saltation pair on
+two different switching functions there is not the identity it should be). Runs that do not
+slide keep the reconstruction above; the two agree there (tests). At the corners where a
+slide on a vertex reaches the line of a segment through it the method's pieces have a tangent
+map that grows while the flow's does not: no exponent is then near zero, and
+:attr:`SpectrumResult.measurement` says that the spectrum is not the flow's.
 """
 
 from __future__ import annotations
@@ -36,7 +48,9 @@ import numpy as np
 
 from wallchaos import config
 from wallchaos._numba_cache import njit
-from wallchaos.integrate.events import event_step, no_section_buffers, piece_length, sense_feature
+from wallchaos.integrate.events import (ER_EVENT, ER_F, ER_HELD, ER_HOW, ER_PLAIN, ER_SLIDE, ER_TAU, EV_ENTRY,
+                                       EV_FORCED, EV_NEAR, EV_UNLOCATED, N_EREC, event_step,
+                                       no_section_buffers, piece_length, sense_feature)
 from wallchaos.integrate.rk4 import batch_runs, check_method, is_filippov, resolve_steps, run_params
 from wallchaos.integrate.sliding import N_MOT_F, N_MOT_I, N_REC, N_SCOUNT_F, N_SCOUNT_I, bang_step, start_motion
 from wallchaos.integrate.sliding_tangent import (A_AREA, A_DEGENERATE, A_ENTRIES, A_EVENTS, A_FREE_T, A_MISMATCH,
@@ -46,11 +60,12 @@ from wallchaos.measures.lyapunov import method_steps
 from wallchaos.model.laws import get_law
 from wallchaos.model.params import DEFAULTS, TRANSIENT, T_MAX, ParameterError
 from wallchaos.model.rows import P_DT, param_rows
-from wallchaos.model.switching import held_rhs, same_feature, switching
+from wallchaos.model.sensor import EDGE_LEFT, EDGE_RIGHT
+from wallchaos.model.switching import SLIDE, held_reading, held_rhs, same_feature, switching
 from wallchaos.model.walls import get_wall
 from wallchaos.sweep.grid import run_length
 
-__all__ = ["lyapunov_spectrum", "SpectrumResult", "finite_difference_spectrum"]
+__all__ = ["lyapunov_spectrum", "SpectrumResult", "finite_difference_spectrum", "FLOW_ZERO"]
 
 #: Relative step of the central differences (held field's Jacobian, ∇h).
 _FD = 1e-7
@@ -82,6 +97,33 @@ _Q_ACC = 7
 N_SPEC_SLIDING = _Q_ACC + N_ACC
 #: Rows of a step's piece record: the kernel's piece budget and its escapes.
 _REC_ROWS = config.EVENT_MAX_PIECES + 8
+
+# Slots of the smooth laws' recorded kernel's result row (a run that slides).
+_E_LOG = 0        # 0..2: Σ log R_ii
+_E_TIME = 3       # measured time
+_E_TRACE = 4      # ∫ tr J dt (measured window)
+_E_SALT = 5       # Σ log|det S| over the saltations applied (entries excluded: det P = 0)
+_E_SWITCH = 6     # located switches (saltations applied, identities at exits and far-side changes included)
+_E_SLIDE_T = 7    # time on sliding pieces
+_E_ENTRIES = 8    # slide entries
+_E_PLAIN = 9      # pieces stepped with the exact sensor and changes taken unlocated (tangent kept there)
+_E_MISMATCH = 10  # recomputed piece ends off the recorded next start (or the step's end)
+_E_FULL = 11      # steps whose pieces overflowed the record
+_E_DEGENERATE = 12  # exits forced by the piece budget (S taken as I), saltations with ∇h · f− = 0
+_E_BAD = 13       # time at which the tangent stopped being finite (0: never)
+_E_UNSTABLE = 14  # held pieces beyond RK4's stability interval (τ |∂θ̇/∂θ| > _RK4_STABLE)
+N_SPEC_EVENTS = 15
+#: An exponent within this of zero is the flow direction's (:attr:`SpectrumResult.has_flow_zero`):
+#: measured 1e-7 … 2e-3 where the spectrum agrees with the two-trajectory estimate, 0.03 … 12
+#: at the corners where it does not (docs/flow.md).
+FLOW_ZERO = 1e-2
+#: RK4's stability interval on the negative real axis: a piece whose τ |∂θ̇/∂θ| exceeds
+#: it (the stiff cut's floor, Δt / EVENT_STIFF_PIECES, in a boundary layer) has a tangent
+#: map that grows where the flow's contracts: the exponents are the numerical map's there.
+_RK4_STABLE = 2.785
+#: A recomputed piece end farther than this (relative to 1 + |z|) from the recorded next
+#: start is a mismatch (the recomputation is the kernel's own RK4 map: 0 expected).
+_PIECE_MATCH = 1e-12
 
 
 @njit(error_model="numpy")
@@ -177,6 +219,215 @@ def _saltation(F, G, z, prm, geo, sal, w):
 
 
 @njit(error_model="numpy")
+def _near_function(qx, qy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo):
+    """c_G − |q − p|: the surface on which a nearer feature G ends a slide on the vertex q."""
+    return held_reading(gk, gi, gm, gqx, gqy, x, y, th, prm, geo) - math.hypot(qx - x, qy - y)
+
+
+@njit(error_model="numpy")
+def _saltation_near(F, G, z, prm, geo, sal):
+    """The saltation matrix of a slide (F = SLIDE on q) ended by a nearer feature G, at z,
+    into ``sal``: S = I + (f_G − f_s) ∇hᵀ / (∇h · f_s) on h = c_G − |q − p|. Returns
+    (log|det S|, whether ∇h · f_s = 0)."""
+    _fk, _fi, _fm, qx, qy = F
+    gk, gi, gm, gqx, gqy = G
+    grad = np.empty(3)
+    zp = np.empty(3)
+    for c in range(3):
+        h = _FD * (1.0 + abs(z[c]))
+        zp[:] = z
+        zp[c] = z[c] + h
+        hp = _near_function(qx, qy, gk, gi, gm, gqx, gqy, zp[0], zp[1], zp[2], prm, geo)
+        zp[c] = z[c] - h
+        hm = _near_function(qx, qy, gk, gi, gm, gqx, gqy, zp[0], zp[1], zp[2], prm, geo)
+        grad[c] = (hp - hm) / (2.0 * h)
+    f_minus = np.empty(3)
+    f_plus = np.empty(3)
+    _field(SLIDE, F[1], F[2], qx, qy, z, prm, geo, f_minus)
+    _field(gk, gi, gm, gqx, gqy, z, prm, geo, f_plus)
+    den = grad[0] * f_minus[0] + grad[1] * f_minus[1] + grad[2] * f_minus[2]
+    num = grad[0] * f_plus[0] + grad[1] * f_plus[1] + grad[2] * f_plus[2]
+    for r in range(3):
+        for c in range(3):
+            sal[r, c] = (1.0 if r == c else 0.0) + ((f_plus[r] - f_minus[r]) * grad[c] / den if den != 0.0 else 0.0)
+    return (math.log(abs(num / den)) if den != 0.0 and num != 0.0 else 0.0), den == 0.0
+
+
+@njit(error_model="numpy")
+def _project_on_ray(qx, qy, z, tan):
+    """Y ← P Y, P = I − e_θ ∇hᵀ / (∇h · e_θ) on the sliding surface h = bearing(q) − θ − σΦ.
+
+    ∇h = ((q_y − y)/d², −(q_x − x)/d², −1), so P = I + e_θ ∇hᵀ: the entry saltation of a
+    slide (the arriving and the sliding fields differ only in θ̇), and the Filippov flow's
+    tangent for a perturbation off the surface during one (sliding_tangent's argument)."""
+    wx = qx - z[0]
+    wy = qy - z[1]
+    d2 = wx * wx + wy * wy
+    gx = wy / d2
+    gy = -wx / d2
+    for c in range(3):
+        tan[2, c] += gx * tan[0, c] + gy * tan[1, c] - tan[2, c]
+
+
+# Slots of the motion carried from one piece of nonzero length to the next (``carry``):
+# set or not, how it was stepped, its motion (kind, segment, copy, qx, qy), and what the
+# events since its end were: a nearer feature ended its slide, a change was unlocated, an
+# exit was forced.
+_C_SET, _C_HOW, _C_F, _C_NEAR, _C_UNLOC, _C_FORCED, _C_EVENT = 0, 1, 2, 7, 8, 9, 10
+N_CARRY = 11
+#: A piece no longer than this (relative to Δt) has no length: the relabellings of the
+#: sensor's slack (F → G → F within 1e-13 at a corner) and the escapes' slivers. The tangent
+#: passes over such pieces, and the transition is from the last piece with a length to the next.
+_ZERO = config.EVENT_ESCAPE
+
+
+@njit(error_model="numpy")
+def _transition(carry, how, G, z, tan, prm, geo, res, measured, sal, w):
+    """Apply the saltation from the carried motion to (how, G) at z, the start of the next
+    piece with a length: S(F → G) between two held features (I where G is F again: a
+    there-and-back of zero length); the projection at a slide's start is the piece's own;
+    S on c_G − |q − p| where a nearer feature ended the slide; I at a slide's exit (the
+    sliding field equals the leaving side's there), between slides, and next to a piece
+    stepped with the exact sensor or a change taken unlocated (counted)."""
+    if carry[_C_SET] == 0.0:
+        return
+    fhow = int(carry[_C_HOW])
+    F = (int(carry[_C_F]), int(carry[_C_F + 1]), int(carry[_C_F + 2]), carry[_C_F + 3], carry[_C_F + 4])
+    ls = 0.0
+    applied = False
+    counted = True
+    if carry[_C_UNLOC] != 0.0 or fhow == ER_PLAIN or how == ER_PLAIN:
+        counted = False
+        if measured:
+            res[_E_PLAIN] += 1
+    elif fhow == ER_HELD and how == ER_HELD:
+        if same_feature(F[0], F[1], F[2], F[3], F[4], (0.0, G[3], G[4], G[1], G[2], G[0])):
+            counted = False
+        else:
+            ls = _saltation(F, G, z, prm, geo, sal, w)
+            applied = True
+    elif fhow == ER_SLIDE and how == ER_HELD:
+        if carry[_C_NEAR] != 0.0:
+            ls, flat = _saltation_near(F, G, z, prm, geo, sal)
+            applied = True
+            if flat and measured:
+                res[_E_DEGENERATE] += 1
+        elif carry[_C_FORCED] != 0.0 and measured:
+            res[_E_DEGENERATE] += 1
+    elif fhow == ER_SLIDE and how == ER_SLIDE and (F[3] != G[3] or F[4] != G[4]) and measured:
+        res[_E_DEGENERATE] += 1   # a slide handed to another vertex: no saltation for it here
+    if applied:
+        for c in range(3):
+            a0, a1, a2 = tan[0, c], tan[1, c], tan[2, c]
+            for r in range(3):
+                tan[r, c] = sal[r, 0] * a0 + sal[r, 1] * a1 + sal[r, 2] * a2
+    if measured:
+        res[_E_SALT] += ls
+        if counted and carry[_C_EVENT] != 0.0:
+            res[_E_SWITCH] += 1
+    carry[_C_SET] = 0.0
+
+
+@njit(error_model="numpy")
+def _step_tangent_recorded(rec, nrec, xe, ye, te, tan, prm, geo, res, measured, carry, w):
+    """Carry ``tan`` through the pieces one ``event_step`` recorded (their starts, lengths,
+    motions and events), each by the variational RK4 of its own map, with the projection at
+    every sliding piece and the saltation between pieces (:func:`_transition`). (xe, ye, te):
+    the kernel's state at the step's end; ``carry`` the motion carried across steps."""
+    z = np.empty(3)
+    z1 = np.empty(3)
+    t1 = np.empty((3, 3))
+    sal = np.empty((3, 3))
+    zero = _ZERO * prm[P_DT]
+    for p in range(nrec):
+        z[0], z[1], z[2] = rec[p, 0], rec[p, 1], rec[p, 2]
+        tau = rec[p, ER_TAU]
+        how = int(rec[p, ER_HOW])
+        ev = int(rec[p, ER_EVENT])
+        F = (int(rec[p, ER_F]), int(rec[p, ER_F + 1]), int(rec[p, ER_F + 2]), rec[p, ER_F + 3], rec[p, ER_F + 4])
+        if measured and ev == EV_ENTRY:
+            res[_E_ENTRIES] += 1
+        if tau > zero:
+            _transition(carry, how, F, z, tan, prm, geo, res, measured, sal, w)
+            if how == ER_PLAIN:
+                # stepped with the exact sensor past the budget: no map of a smooth piece
+                # to linearise; the tangent is kept there, and counted
+                if measured:
+                    res[_E_PLAIN] += 1
+            else:
+                if how == ER_SLIDE:
+                    _project_on_ray(F[3], F[4], z, tan)
+                    if measured:
+                        res[_E_SLIDE_T] += tau
+                elif measured and (F[0] == EDGE_LEFT or F[0] == EDGE_RIGHT):
+                    # the one field whose θ-derivative is unbounded (a ray grazing a segment's line)
+                    _jacobian(F[0], F[1], F[2], F[3], F[4], z, prm, geo, sal, w[8], w[9], w[10])
+                    if tau * abs(sal[2, 2]) > _RK4_STABLE:
+                        res[_E_UNSTABLE] += 1
+                tr = _piece(F[0], F[1], F[2], F[3], F[4], z, tan, tau, prm, geo, z1, t1, w)
+                tan[:, :] = t1
+                if measured:
+                    res[_E_TRACE] += tr
+                if p + 1 < nrec:
+                    nx, ny, nt = rec[p + 1, 0], rec[p + 1, 1], rec[p + 1, 2]
+                else:
+                    nx, ny, nt = xe, ye, te
+                if (abs(z1[0] - nx) > _PIECE_MATCH * (1.0 + abs(nx))
+                        or abs(z1[1] - ny) > _PIECE_MATCH * (1.0 + abs(ny))
+                        or abs(z1[2] - nt) > _PIECE_MATCH * (1.0 + abs(nt))):
+                    if measured:
+                        res[_E_MISMATCH] += 1
+            carry[_C_SET] = 1.0
+            carry[_C_HOW] = how
+            for c in range(5):
+                carry[_C_F + c] = rec[p, ER_F + c]
+            carry[_C_NEAR] = 0.0
+            carry[_C_UNLOC] = 0.0
+            carry[_C_FORCED] = 0.0
+            carry[_C_EVENT] = 0.0
+        if ev != 0:
+            carry[_C_EVENT] = 1.0
+        if ev == EV_NEAR:
+            carry[_C_NEAR] = 1.0
+        elif ev == EV_UNLOCATED:
+            carry[_C_UNLOC] = 1.0
+        elif ev == EV_FORCED:
+            carry[_C_FORCED] = 1.0
+
+
+@njit(error_model="numpy")
+def _spectrum_recorded(x, y, th, prm, geo, n_renorm, n_skip, n_total, res):
+    """A smooth law's spectrum through its kernel's recorded pieces (``event_step`` with a
+    record, :func:`_step_tangent_recorded`), QR every n_renorm steps."""
+    h = prm[P_DT]
+    bk, bv, bd = np.empty((1, 0), np.int64), np.empty((1, 0, 3)), np.empty((1, 0), np.int8)
+    rec = np.empty((_REC_ROWS, N_EREC))
+    rec_n = np.zeros(1, np.int64)
+    w = np.empty((11, 3))
+    carry = np.zeros(N_CARRY)
+    tan = np.eye(3)
+    k, i, m, qx, qy = sense_feature(x, y, th, prm, geo)
+    sg, fk, fi, fm, fqx, fqy = 0, k, i, m, qx, qy
+    n_last = (n_total // n_renorm) * n_renorm
+    for n in range(n_last):
+        measured = (n // n_renorm) * n_renorm >= n_skip
+        (x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, _c, _a, _b, _s) = event_step(
+            x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, 0.0, 0.0, bk, bv, bd, 0, 0, rec, rec_n)
+        nrec = rec_n[0]
+        if nrec > rec.shape[0]:
+            res[_E_FULL] += 1
+            nrec = rec.shape[0]
+        _step_tangent_recorded(rec, nrec, x, y, th, tan, prm, geo, res, measured, carry, w)
+        if not np.isfinite(tan).all():
+            res[_E_BAD] = (n + 1) * h
+            return
+        if measured:
+            res[_E_TIME] += h
+        if (n + 1) % n_renorm == 0:
+            _qr_renormalise(tan, res, _E_LOG, measured)
+
+
+@njit(error_model="numpy")
 def _tangent_step(F, z, tan, h, prm, geo, out, w):
     """One grid step of length h from z with F held at its start, cut at every switch the
     sensor shows (sampled at quarter steps, each located by bisection on the sensor and
@@ -241,6 +492,20 @@ def _tangent_step(F, z, tan, h, prm, geo, out, w):
 
 
 @njit(error_model="numpy")
+def _qr_renormalise(tan, res, off, measured):
+    """Y ← Q of Y = QR, Q's columns pointing the way Y's did; log|R_jj| added to
+    res[off + j] when ``measured`` (−inf for a zero: a rank lost at a slide)."""
+    q, r = np.linalg.qr(tan)
+    for j in range(3):
+        if measured:
+            res[off + j] += math.log(abs(r[j, j])) if r[j, j] != 0.0 else -math.inf
+        if r[j, j] < 0.0:       # keep Q's columns pointing the way the vectors did
+            for c in range(3):
+                q[c, j] = -q[c, j]
+    tan[:, :] = q
+
+
+@njit(error_model="numpy")
 def _spectrum(x, y, th, prm, geo, n_renorm, n_skip, n_total, res):
     h = prm[P_DT]
     bk, bv, bd = np.empty((1, 0), np.int64), np.empty((1, 0, 3)), np.empty((1, 0), np.int8)
@@ -261,7 +526,9 @@ def _spectrum(x, y, th, prm, geo, n_renorm, n_skip, n_total, res):
         (x, y, th, k, i, m, qx, qy, sg2, fk, fi, fm, fqx, fqy, _c, located, _b, slides) = event_step(
             x, y, th, k, i, m, qx, qy, sg, fk, fi, fm, fqx, fqy, prm, geo, 0.0, 0.0, bk, bv, bd, 0, 0)
         if sg != 0 or sg2 != 0 or slides > 0:
+            # the run slides: its spectrum is taken through the recorded pieces instead
             res[_O_SLID] += 1
+            return
         elif (abs(zend[0] - x) > _MATCH or abs(zend[1] - y) > _MATCH or abs(zend[2] - th) > _MATCH
               or pieces >= _MAX_PIECES):
             res[_O_MISMATCH] += 1
@@ -275,14 +542,7 @@ def _spectrum(x, y, th, prm, geo, n_renorm, n_skip, n_total, res):
             res[_O_SWITCH] += nsw
             res[_O_TIME] += h
         if (n + 1) % n_renorm == 0:
-            q, r = np.linalg.qr(tan)
-            for j in range(3):
-                if measured:
-                    res[_O_LOG + j] += math.log(abs(r[j, j]))
-                if r[j, j] < 0.0:       # keep Q's columns pointing the way the vectors did
-                    for c in range(3):
-                        q[c, j] = -q[c, j]
-            tan[:, :] = q
+            _qr_renormalise(tan, res, _O_LOG, measured)
 
 
 @njit(error_model="numpy")
@@ -324,14 +584,7 @@ def _spectrum_sliding(x, y, th, prm, geo, n_renorm, n_skip, n_total, res):
                 if c != A_PREV:
                     res[_Q_ACC + c] += acc[c]
         if (n + 1) % n_renorm == 0:
-            q, r = np.linalg.qr(tan)
-            for j in range(3):
-                if measured:
-                    res[_Q_LOG + j] += math.log(abs(r[j, j])) if r[j, j] != 0.0 else -math.inf
-                if r[j, j] < 0.0:
-                    for c in range(3):
-                        q[c, j] = -q[c, j]
-            tan[:, :] = q
+            _qr_renormalise(tan, res, _Q_LOG, measured)
 
 
 @dataclass(frozen=True)
@@ -354,7 +607,10 @@ class SpectrumResult:
     and pieces whose field has no linearisation (tangent kept); ``failed_at``: the time the
     tangent map overflowed (exponents NaN then; 0 when it did not); ``singular``: sliding
     pieces through the point where the edge ray lies along the segment's line (no
-    linearisation there: the tangent is kept; the exponents are not the flow's where > 0).
+    linearisation there: the tangent is kept; the exponents are not the flow's where > 0);
+    ``unstable`` (a smooth law's run that slides): edge-crossing pieces whose τ|∂θ̇/∂θ|
+    exceeds RK4's stability interval, where the tangent of the method's map grows and the
+    flow's contracts (the exponents are not the flow's where > 0).
     :attr:`measurement` says in words which was measured.
     """
 
@@ -372,6 +628,7 @@ class SpectrumResult:
     degenerate: int = 0
     failed_at: float = 0.0
     singular: int = 0
+    unstable: int = 0
 
     @property
     def sum(self) -> float:
@@ -384,6 +641,18 @@ class SpectrumResult:
         return float(np.sum(lam))
 
     @property
+    def flow_exponent(self) -> float:
+        """The finite exponent nearest zero: the flow direction's, which must be zero."""
+        lam = self.exponents[np.isfinite(self.exponents)]
+        return float(lam[np.argmin(np.abs(lam))]) if lam.size else math.nan
+
+    @property
+    def has_flow_zero(self) -> bool:
+        """Whether an exponent is zero within :data:`FLOW_ZERO` (the check every spectrum of a
+        flow passes; one that fails is not the flow's, and :attr:`measurement` says so)."""
+        return abs(self.flow_exponent) <= FLOW_ZERO
+
+    @property
     def sliding_fraction(self) -> float:
         return self.sliding_time / self.time if self.time > 0 else math.nan
 
@@ -393,8 +662,18 @@ class SpectrumResult:
         if self.failed_at > 0.0:
             return (f"none: the tangent map overflowed at t = {self.failed_at:g} (saltations without bound where "
                     f"the kernel chatters across s = r at a corner; {self.degenerate} degenerate pieces)")
+        unstable = ""
+        if not self.has_flow_zero:
+            unstable = (f"; NOT THE FLOW'S: no exponent is within {FLOW_ZERO:g} of zero (the nearest is "
+                        f"{self.flow_exponent:+.3g}), and the one along the flow must be: the tangent map of the "
+                        "method's pieces grows without the flow's doing so, at corners where a slide on a vertex "
+                        "reaches the line of a segment through it (docs/flow.md); use the two-trajectory exponent")
+        if self.unstable:
+            unstable += (f"; {self.unstable} edge-crossing pieces beyond RK4's stability interval (a boundary layer "
+                        "where the stiff cut reached its floor): the tangent map grows there where the flow's "
+                        "contracts, so these are the numerical map's exponents, not the flow's")
         if self.sliding_time <= 0.0:
-            return "three exponents (the run does not slide in the measured window)"
+            return "three exponents (the run does not slide in the measured window)" + unstable
         how = ("throughout the measured window" if self.sliding_fraction >= 1.0 - 1e-9
                else f"{100 * self.sliding_fraction:.1f} % of the measured time")
         rule = ("lambda1 + lambda2 = the mean area change on the surface" if math.isfinite(self.area_change)
@@ -405,7 +684,7 @@ class SpectrumResult:
                      "there")
         return (f"(lambda1, lambda2, -inf): Filippov sliding {how} ({self.sliding_entries} slide entries); "
                 f"each slide projects the tangent space onto the surface (det = 0), so the cocycle has rank 2; "
-                f"{rule}")
+                f"{rule}{unstable}")
 
 
 def _setup(wall, phi, y0, theta0, v, alpha, R, r, dt, steps, t_max, law, transient, renorm, filippov=False):
@@ -430,8 +709,8 @@ def lyapunov_spectrum(wall="sawtooth", *, phi, y0: float = DEFAULTS["y0"], theta
     The run starts at (0, y0, θ0); the first ``transient`` fraction aligns the tangent
     vectors and is not measured; QR every ``renorm`` (time, whole steps). Under ``bang_bang``
     the Filippov-sliding kernel's run, sliding included ((λ1, λ2, −inf) where it slides; see
-    :attr:`SpectrumResult.measurement`); a smooth law's run that slides is refused
-    (ParameterError), its kernel records no pieces.
+    :attr:`SpectrumResult.measurement`); a smooth law's run that slides through its kernel's
+    recorded pieces (the module), (λ1, λ2, −inf) too.
     """
     wall, prm, geo, n, n_renorm, n_skip = _setup(wall, phi, y0, theta0, v, alpha, R, r, dt, steps, t_max, law,
                                                  transient, renorm, filippov=True)
@@ -440,15 +719,33 @@ def lyapunov_spectrum(wall="sawtooth", *, phi, y0: float = DEFAULTS["y0"], theta
     res = np.zeros(N_SPEC)
     _spectrum(0.0, float(y0), float(theta0), prm, geo, n_renorm, n_skip, n, res)
     if res[_O_SLID] > 0:
-        raise ParameterError(f"the run slides ({int(res[_O_SLID])} steps): at a slide's entry the saltation matrix "
-                             "S = I + (f_s - f_F) grad(h)^T / (grad(h).f_F) has det S = grad(h).f_s / grad(h).f_F = 0 "
-                             "(the sliding field is tangent to the surface), so one exponent is -inf and the other "
-                             "two are those of the flow on the surface, whose tangent map this kernel does not "
-                             "integrate (docs/flow.md); use lyapunov_exponent for the two-trajectory estimate")
+        return _recorded_result(prm, geo, n_renorm, n_skip, n, float(y0), float(theta0), get_law(law).name)
     t = res[_O_TIME]
     lam = np.sort(res[_O_LOG:_O_LOG + 3] / t)[::-1]
     return SpectrumResult(lam, float((res[_O_TRACE] + res[_O_SALT]) / t), float(t), int(res[_O_SWITCH]),
                           int(res[_O_MISMATCH]), int(res[_O_OTHER]), get_law(law).name)
+
+
+def _recorded_result(prm, geo, n_renorm, n_skip, n, y0, theta0, law) -> SpectrumResult:
+    """A smooth law's run that slides: the tangent through the kernel's recorded pieces."""
+    res = np.zeros(N_SPEC_EVENTS)
+    _spectrum_recorded(0.0, y0, theta0, prm, geo, n_renorm, n_skip, n, res)
+    if res[_E_FULL] > 0:
+        raise RuntimeError(f"{int(res[_E_FULL])} steps had more pieces than the record holds ({_REC_ROWS})")
+    t = res[_E_TIME]
+    slid = float(res[_E_SLIDE_T])
+    common = dict(time=float(t), switches=int(res[_E_SWITCH]), mismatches=int(res[_E_MISMATCH]), law=law,
+                  sliding_time=slid, sliding_entries=int(res[_E_ENTRIES]), stepped_over=int(res[_E_PLAIN]),
+                  degenerate=int(res[_E_DEGENERATE]), unstable=int(res[_E_UNSTABLE]))
+    if res[_E_BAD] > 0.0:
+        return SpectrumResult(np.full(3, np.nan), math.nan, failed_at=float(res[_E_BAD]), **common)
+    if slid > 0.0:
+        # rank 2 from the first slide on (det P = 0): λ1, λ2 from R's first two diagonals
+        two = np.sort(res[_E_LOG:_E_LOG + 2] / t)[::-1]
+        return SpectrumResult(np.array([two[0], two[1], -np.inf]), -math.inf, **common)
+    # it slid only before the measured window
+    return SpectrumResult(np.sort(res[_E_LOG:_E_LOG + 3] / t)[::-1], float((res[_E_TRACE] + res[_E_SALT]) / t),
+                          **common)
 
 
 def _sliding_result(prm, geo, n_renorm, n_skip, n, y0, theta0, law) -> SpectrumResult:
