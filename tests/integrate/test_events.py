@@ -252,7 +252,7 @@ def test_a_step_records_its_pieces_without_changing_them():
     _w, prm, geo, _n, _r, _s = _setup("square", math.pi / 4, D["y0"], D["theta0"], D["v"], D["alpha"], D["R"],
                                       D["r"], 0.05, 2000, None, "linear", 0.3, config.LYAP_RENORM)
     bk, bv, bd = no_section_buffers()
-    rec = np.full((config.EVENT_MAX_PIECES + 8, N_EREC), np.nan)
+    rec = np.full((config.EVENT_MAX_PIECES + config.EVENT_STIFF_PIECES + 16, N_EREC), np.nan)
     rec_n = np.zeros(1, np.int64)
     k, i, m, qx, qy = sense_feature(0.0, D["y0"], D["theta0"], prm, geo)
     state = (0.0, D["y0"], D["theta0"], k, i, m, qx, qy, 0, k, i, m, qx, qy)

@@ -59,15 +59,18 @@ def test_a_controller_is_refused():
 
 
 # Smooth-law runs that slide (the ray slide: a vertex held on an edge ray), periodic:
-# (wall, Φ) and their time on the slides at Δt = 0.05, T = 600 (measured 87.9 and 24.7).
-SLIDING = [("square", "1/4pi", 50.0), ("triangle", "3/16pi", 10.0)]
+# (wall, Φ) and their time on the slides at Δt = 0.05, T = 600 (measured 87.9, 24.7 and
+# 155.0). The square at 3π/32 passes a corner where the kernel chatters between an edge
+# crossing and the next segment (F → M → F, M of no length) every slide: without that
+# chatter's projection its "zero" exponent read +0.36.
+SLIDING = [("square", "1/4pi", 50.0), ("triangle", "3/16pi", 10.0), ("square", "3/32pi", 100.0)]
 
 
 @pytest.mark.parametrize("wall, phi, slid", SLIDING)
 def test_a_smooth_law_run_that_slides_is_measured_through_its_recorded_pieces(wall, phi, slid):
     """(λ1, λ2, −inf): the flow's zero, and the attracting exponent within 5 % of the
-    two-trajectory λ⊥ (measured 2e-7 and 5e-4 apart); every recomputed piece ends where the
-    kernel's next one starts."""
+    two-trajectory λ⊥ (measured 2e-7, 5e-4 and 1.5e-3 apart); every recomputed piece ends
+    where the kernel's next one starts."""
     res = lyapunov_spectrum(wall, phi=phi, dt=0.05, t_max=600)
     two = lyapunov_exponent(wall, phi=phi, dt=0.05, t_max=600, method="events")
     lam = res.exponents
@@ -104,10 +107,22 @@ def test_the_recorded_pieces_give_the_reconstructed_spectrum_where_nothing_slide
     assert rec.divergence == pytest.approx(res.divergence, rel=1e-6)
 
 
-def test_a_spectrum_without_the_flows_zero_says_it_is_not_the_flows():
-    """Square π/16 slides onto the corner where its tangent map grows without the flow's doing
-    so (docs/flow.md): no exponent is near zero (λ1 ≈ 12 measured, against the two-trajectory
-    +0.037), and the measurement says that this is not the flow's spectrum."""
+def test_a_run_through_pieces_beyond_rk4s_stability_says_so():
+    """Square π/16 reaches the corner where a slide on a vertex meets the line of a segment
+    through it, and some edge-crossing pieces there are cut at the stiff floor with
+    τ|∂θ̇/∂θ| beyond RK4's stability interval (6 measured in T = 600): the tangent of the
+    method's map is not the flow's there, and the measurement says so (λ⊥ −0.91 against the
+    two-trajectory −0.73, measured)."""
     res = lyapunov_spectrum("square", phi="pi/16", dt=0.05, t_max=600)
-    assert res.sliding_entries > 10 and not res.has_flow_zero
-    assert "NOT THE FLOW'S" in res.measurement and "two-trajectory" in res.measurement
+    assert res.sliding_entries > 10 and res.unstable > 0
+    assert "beyond RK4's stability interval" in res.measurement and "not the flow's" in res.measurement
+
+
+def test_a_spectrum_without_the_flows_zero_says_it_is_not_the_flows():
+    """The check every flow's spectrum passes (an exponent zero along the flow), in words."""
+    from wallchaos.measures.spectrum import FLOW_ZERO, SpectrumResult
+    good = SpectrumResult(np.array([2e-4, -0.4, -math.inf]), -math.inf, 100.0, 10, 0, sliding_time=5.0)
+    bad = SpectrumResult(np.array([0.36, -0.57, -math.inf]), -math.inf, 100.0, 10, 0, sliding_time=5.0)
+    assert good.has_flow_zero and "NOT" not in good.measurement and good.flow_exponent == 2e-4
+    assert not bad.has_flow_zero and bad.flow_exponent == 0.36 and abs(bad.flow_exponent) > FLOW_ZERO
+    assert "NOT THE FLOW'S" in bad.measurement and "two-trajectory" in bad.measurement

@@ -31,8 +31,10 @@ surface at every sliding piece (the entry saltation, as for bang-bang), the salt
 between two held features, S on c_G − |q − p| where a nearer feature ends a slide, and I at
 a slide's exit (the sliding field equals the leaving side's there). Pieces shorter than the
 escape's sliver are passed over: the transition is from the last piece with a length to the
-next (the sensor's slack relabels F → G → F within 1e-13 at corners, and a saltation pair on
-two different switching functions there is not the identity it should be). Runs that do not
+next. Where that is F → M → F with M of no length, F's field pushes into M and M's back:
+the kernel chatters across their surface (the sensor's slack relabels within 1e-13), which
+is a slide there, and the tangent is projected onto the surface along e_θ as at a ray
+slide's entry (without it the square's 3π/32 read +0.36 for its zero exponent). Runs that do not
 slide keep the reconstruction above; the two agree there (tests). At the corners where a
 slide on a vertex reaches the line of a segment through it the method's pieces have a tangent
 map that grows while the flow's does not: no exponent is then near zero, and
@@ -48,7 +50,7 @@ import numpy as np
 
 from wallchaos import config
 from wallchaos._numba_cache import njit
-from wallchaos.integrate.events import (ER_EVENT, ER_F, ER_HELD, ER_HOW, ER_PLAIN, ER_SLIDE, ER_TAU, EV_ENTRY,
+from wallchaos.integrate.events import (ER_EVENT, ER_F, ER_HELD, ER_HOW, ER_NEXT, ER_PLAIN, ER_SLIDE, ER_TAU, EV_ENTRY,
                                        EV_FORCED, EV_NEAR, EV_UNLOCATED, N_EREC, event_step,
                                        no_section_buffers, piece_length, sense_feature)
 from wallchaos.integrate.rk4 import batch_runs, check_method, is_filippov, resolve_steps, run_params
@@ -98,6 +100,10 @@ N_SPEC_SLIDING = _Q_ACC + N_ACC
 #: Rows of a step's piece record: the kernel's piece budget and its escapes.
 _REC_ROWS = config.EVENT_MAX_PIECES + 8
 
+#: Rows of an event step's piece record: the piece budget, then past it at most one piece
+#: per stiff cut (EVENT_STIFF_PIECES) and the forced exit's and escapes' few.
+_EREC_ROWS = config.EVENT_MAX_PIECES + config.EVENT_STIFF_PIECES + 16
+
 # Slots of the smooth laws' recorded kernel's result row (a run that slides).
 _E_LOG = 0        # 0..2: Σ log R_ii
 _E_TIME = 3       # measured time
@@ -112,7 +118,8 @@ _E_FULL = 11      # steps whose pieces overflowed the record
 _E_DEGENERATE = 12  # exits forced by the piece budget (S taken as I), saltations with ∇h · f− = 0
 _E_BAD = 13       # time at which the tangent stopped being finite (0: never)
 _E_UNSTABLE = 14  # held pieces beyond RK4's stability interval (τ |∂θ̇/∂θ| > _RK4_STABLE)
-N_SPEC_EVENTS = 15
+_E_CHATTER = 15   # F → M → F with M of no length: a slide on their surface (projected)
+N_SPEC_EVENTS = 16
 #: An exponent within this of zero is the flow direction's (:attr:`SpectrumResult.has_flow_zero`):
 #: measured 1e-7 … 2e-3 where the spectrum agrees with the two-trajectory estimate, 0.03 … 12
 #: at the corners where it does not (docs/flow.md).
@@ -273,8 +280,8 @@ def _project_on_ray(qx, qy, z, tan):
 # set or not, how it was stepped, its motion (kind, segment, copy, qx, qy), and what the
 # events since its end were: a nearer feature ended its slide, a change was unlocated, an
 # exit was forced.
-_C_SET, _C_HOW, _C_F, _C_NEAR, _C_UNLOC, _C_FORCED, _C_EVENT = 0, 1, 2, 7, 8, 9, 10
-N_CARRY = 11
+_C_SET, _C_HOW, _C_F, _C_NEAR, _C_UNLOC, _C_FORCED, _C_EVENT, _C_MID = 0, 1, 2, 7, 8, 9, 10, 11
+N_CARRY = 16
 #: A piece no longer than this (relative to Δt) has no length: the relabellings of the
 #: sensor's slack (F → G → F within 1e-13 at a corner) and the escapes' slivers. The tangent
 #: passes over such pieces, and the transition is from the last piece with a length to the next.
@@ -282,10 +289,34 @@ _ZERO = config.EVENT_ESCAPE
 
 
 @njit(error_model="numpy")
+def _project_along_theta(F, M, z, prm, geo, tan, w):
+    """Y ← P Y, P = I − e_θ ∇hᵀ / (∇h · e_θ) on h = switching(F, M) (∇h by central
+    differences); returns True (Y kept) where ∇h · e_θ = 0."""
+    fk, fi, fm, fqx, fqy = F
+    mk, mi, mm, mqx, mqy = M
+    zp = w[8]
+    g = w[9]
+    for c in range(3):
+        h = _FD * (1.0 + abs(z[c]))
+        zp[0], zp[1], zp[2] = z[0], z[1], z[2]
+        zp[c] = z[c] + h
+        hp = switching(fk, fi, fm, fqx, fqy, mk, mi, mm, mqx, mqy, zp[0], zp[1], zp[2], prm, geo)
+        zp[c] = z[c] - h
+        hm = switching(fk, fi, fm, fqx, fqy, mk, mi, mm, mqx, mqy, zp[0], zp[1], zp[2], prm, geo)
+        g[c] = (hp - hm) / (2.0 * h)
+    if g[2] == 0.0 or not (math.isfinite(g[0]) and math.isfinite(g[1]) and math.isfinite(g[2])):
+        return True
+    for c in range(3):
+        tan[2, c] -= (g[0] * tan[0, c] + g[1] * tan[1, c] + g[2] * tan[2, c]) / g[2]
+    return False
+
+
+@njit(error_model="numpy")
 def _transition(carry, how, G, z, tan, prm, geo, res, measured, sal, w):
     """Apply the saltation from the carried motion to (how, G) at z, the start of the next
-    piece with a length: S(F → G) between two held features (I where G is F again: a
-    there-and-back of zero length); the projection at a slide's start is the piece's own;
+    piece with a length: S(F → G) between two held features; where G is F again after a
+    feature M of no length, the projection onto the surface of F and M (a slide the kernel
+    chatters across) or I (nothing between them); the projection at a slide's start is the piece's own;
     S on c_G − |q − p| where a nearer feature ended the slide; I at a slide's exit (the
     sliding field equals the leaving side's there), between slides, and next to a piece
     stepped with the exact sensor or a change taken unlocated (counted)."""
@@ -301,11 +332,23 @@ def _transition(carry, how, G, z, tan, prm, geo, res, measured, sal, w):
         if measured:
             res[_E_PLAIN] += 1
     elif fhow == ER_HELD and how == ER_HELD:
-        if same_feature(F[0], F[1], F[2], F[3], F[4], (0.0, G[3], G[4], G[1], G[2], G[0])):
-            counted = False
-        else:
+        M = (int(carry[_C_MID]), int(carry[_C_MID + 1]), int(carry[_C_MID + 2]), carry[_C_MID + 3],
+             carry[_C_MID + 4])
+        if not same_feature(F[0], F[1], F[2], F[3], F[4], (0.0, G[3], G[4], G[1], G[2], G[0])):
             ls = _saltation(F, G, z, prm, geo, sal, w)
             applied = True
+        elif M[0] != SLIDE and not same_feature(F[0], F[1], F[2], F[3], F[4], (0.0, M[3], M[4], M[1], M[2], M[0])):
+            # F → M → F with M of no length: F's field pushes into M and M's back into F, so
+            # the robot slides on their surface h = switching(F, M) (the kernel chatters
+            # across it): the Filippov sliding field differs from F's only in θ̇, and its
+            # saltation is the projection along e_θ onto the surface's tangent plane
+            if _project_along_theta(F, M, z, prm, geo, tan, w):
+                if measured:
+                    res[_E_DEGENERATE] += 1
+            elif measured:
+                res[_E_CHATTER] += 1
+        else:
+            counted = False
     elif fhow == ER_SLIDE and how == ER_HELD:
         if carry[_C_NEAR] != 0.0:
             ls, flat = _saltation_near(F, G, z, prm, geo, sal)
@@ -385,6 +428,8 @@ def _step_tangent_recorded(rec, nrec, xe, ye, te, tan, prm, geo, res, measured, 
             carry[_C_UNLOC] = 0.0
             carry[_C_FORCED] = 0.0
             carry[_C_EVENT] = 0.0
+            for c in range(5):
+                carry[_C_MID + c] = rec[p, ER_NEXT + c]
         if ev != 0:
             carry[_C_EVENT] = 1.0
         if ev == EV_NEAR:
@@ -401,7 +446,7 @@ def _spectrum_recorded(x, y, th, prm, geo, n_renorm, n_skip, n_total, res):
     record, :func:`_step_tangent_recorded`), QR every n_renorm steps."""
     h = prm[P_DT]
     bk, bv, bd = np.empty((1, 0), np.int64), np.empty((1, 0, 3)), np.empty((1, 0), np.int8)
-    rec = np.empty((_REC_ROWS, N_EREC))
+    rec = np.empty((_EREC_ROWS, N_EREC))
     rec_n = np.zeros(1, np.int64)
     w = np.empty((11, 3))
     carry = np.zeros(N_CARRY)
@@ -610,7 +655,9 @@ class SpectrumResult:
     linearisation there: the tangent is kept; the exponents are not the flow's where > 0);
     ``unstable`` (a smooth law's run that slides): edge-crossing pieces whose τ|∂θ̇/∂θ|
     exceeds RK4's stability interval, where the tangent of the method's map grows and the
-    flow's contracts (the exponents are not the flow's where > 0).
+    flow's contracts (the exponents are not the flow's where > 0); ``chatters``: changes
+    F → M → F with M of no length, where the kernel chatters across the surface of F and M
+    (a slide there: the tangent is projected onto it).
     :attr:`measurement` says in words which was measured.
     """
 
@@ -629,6 +676,7 @@ class SpectrumResult:
     failed_at: float = 0.0
     singular: int = 0
     unstable: int = 0
+    chatters: int = 0
 
     @property
     def sum(self) -> float:
@@ -672,10 +720,13 @@ class SpectrumResult:
             unstable += (f"; {self.unstable} edge-crossing pieces beyond RK4's stability interval (a boundary layer "
                         "where the stiff cut reached its floor): the tangent map grows there where the flow's "
                         "contracts, so these are the numerical map's exponents, not the flow's")
-        if self.sliding_time <= 0.0:
+        if self.sliding_time <= 0.0 and not self.chatters:
             return "three exponents (the run does not slide in the measured window)" + unstable
         how = ("throughout the measured window" if self.sliding_fraction >= 1.0 - 1e-9
                else f"{100 * self.sliding_fraction:.1f} % of the measured time")
+        if self.chatters:
+            how += (f", and {self.chatters} times across a switching surface the kernel chatters on "
+                    "(a feature of no length between two pieces of the same one; projected as a slide)")
         rule = ("lambda1 + lambda2 = the mean area change on the surface" if math.isfinite(self.area_change)
                 else "no sum rule (it flies between slides)")
         if self.singular or self.stepped_over:
@@ -731,16 +782,17 @@ def _recorded_result(prm, geo, n_renorm, n_skip, n, y0, theta0, law) -> Spectrum
     res = np.zeros(N_SPEC_EVENTS)
     _spectrum_recorded(0.0, y0, theta0, prm, geo, n_renorm, n_skip, n, res)
     if res[_E_FULL] > 0:
-        raise RuntimeError(f"{int(res[_E_FULL])} steps had more pieces than the record holds ({_REC_ROWS})")
+        raise RuntimeError(f"{int(res[_E_FULL])} steps had more pieces than the record holds ({_EREC_ROWS})")
     t = res[_E_TIME]
     slid = float(res[_E_SLIDE_T])
     common = dict(time=float(t), switches=int(res[_E_SWITCH]), mismatches=int(res[_E_MISMATCH]), law=law,
                   sliding_time=slid, sliding_entries=int(res[_E_ENTRIES]), stepped_over=int(res[_E_PLAIN]),
-                  degenerate=int(res[_E_DEGENERATE]), unstable=int(res[_E_UNSTABLE]))
+                  degenerate=int(res[_E_DEGENERATE]), unstable=int(res[_E_UNSTABLE]),
+                  chatters=int(res[_E_CHATTER]))
     if res[_E_BAD] > 0.0:
         return SpectrumResult(np.full(3, np.nan), math.nan, failed_at=float(res[_E_BAD]), **common)
-    if slid > 0.0:
-        # rank 2 from the first slide on (det P = 0): λ1, λ2 from R's first two diagonals
+    if slid > 0.0 or res[_E_CHATTER] > 0:
+        # rank 2 from the first slide (or chatter) on (det P = 0): λ1, λ2 from R's first two diagonals
         two = np.sort(res[_E_LOG:_E_LOG + 2] / t)[::-1]
         return SpectrumResult(np.array([two[0], two[1], -np.inf]), -math.inf, **common)
     # it slid only before the measured window
