@@ -110,16 +110,30 @@ def test_the_recorded_pieces_give_the_reconstructed_spectrum_where_nothing_slide
 def test_a_run_through_pieces_beyond_rk4s_stability_says_so():
     """Square π/16 reaches the corner where a slide on a vertex meets the line of a segment
     through it, and some edge-crossing pieces there are cut at the stiff floor with
-    τ|∂θ̇/∂θ| beyond RK4's stability interval (6 measured in T = 600): the tangent of the
-    method's map is not the flow's there, and the measurement says so (λ⊥ −0.91 against the
-    two-trajectory −0.73, measured)."""
+    τ|∂θ̇/∂θ| beyond RK4's stability interval (6 measured in T = 600): the method's orbit is
+    not the flow's there, and the measurement says so (λ2 −0.920 against the two-trajectory
+    −0.734 at this Δt, −0.951 and −0.906 at Δt = 0.025 and 0.0125, measured)."""
     res = lyapunov_spectrum("square", phi="pi/16", dt=0.05, t_max=600)
     assert res.sliding_entries > 10 and res.unstable > 0
     assert "beyond RK4's stability interval" in res.measurement and "not the flow's" in res.measurement
 
 
+@pytest.mark.parametrize("wall", ["square", "triangle"])
+def test_stiff_edge_pieces_have_their_tangent_followed_on_sub_steps(wall):
+    """At π/16, Δt = 0.0125 the orbit passes the corner where a slide's exit hands over to an
+    edge crossing near its pole; one RK4 sub-step of such a piece has a tangent map that grows
+    ~9× where the flow's contracts (its stages meet the field's steep part). Followed on
+    sub-steps (τ|∂θ̇/∂θ| <= 0.25 each) the spectrum has the flow's zero and the two-trajectory
+    λ⊥ (measured 0.8 % and 0.2 % apart); on the kernel's one sub-step λ1 read +0.096 and +0.051."""
+    res = lyapunov_spectrum(wall, phi="pi/16", dt=0.0125, t_max=600)
+    two = lyapunov_exponent(wall, phi="pi/16", dt=0.0125, t_max=600, method="events")
+    assert res.refined > 0 and res.chatters > 0 and res.has_flow_zero and abs(res.exponents[0]) < 1e-3
+    assert res.exponents[1] == pytest.approx(two.transverse, rel=0.05)
+
+
 def test_a_spectrum_without_the_flows_zero_says_it_is_not_the_flows():
-    """The check every flow's spectrum passes (an exponent zero along the flow), in words."""
+    """The check every flow's spectrum passes (an exponent zero along the flow), in words (no
+    run of the scan in docs/flow.md trips it now; the two cases that did are above)."""
     from wallchaos.measures.spectrum import FLOW_ZERO, SpectrumResult
     good = SpectrumResult(np.array([2e-4, -0.4, -math.inf]), -math.inf, 100.0, 10, 0, sliding_time=5.0)
     bad = SpectrumResult(np.array([0.36, -0.57, -math.inf]), -math.inf, 100.0, 10, 0, sliding_time=5.0)

@@ -34,11 +34,14 @@ escape's sliver are passed over: the transition is from the last piece with a le
 next. Where that is F → M → F with M of no length, F's field pushes into M and M's back:
 the kernel chatters across their surface (the sensor's slack relabels within 1e-13), which
 is a slide there, and the tangent is projected onto the surface along e_θ as at a ray
-slide's entry (without it the square's 3π/32 read +0.36 for its zero exponent). Runs that do not
-slide keep the reconstruction above; the two agree there (tests). At the corners where a
-slide on a vertex reaches the line of a segment through it the method's pieces have a tangent
-map that grows while the flow's does not: no exponent is then near zero, and
-:attr:`SpectrumResult.measurement` says that the spectrum is not the flow's.
+slide's entry (without it the square's 3π/32 read +0.36 for its zero exponent). An
+edge-crossing piece with τ|∂θ̇/∂θ| > 0.25 has its tangent followed on sub-steps of the piece
+from its recorded start: the kernel's one RK4 sub-step there (its stages on the steep part
+of a field near its pole, where a slide's exit hands over to it) has a tangent map that
+grows where the flow's contracts (the square at π/16, Δt = 0.0125, read λ1 = +0.096). Runs that do not
+slide keep the reconstruction above; the two agree there (tests). Where no exponent is
+near zero :attr:`SpectrumResult.measurement` says that the spectrum is not the flow's, and
+it names pieces beyond RK4's stability interval, where the method's orbit is not.
 """
 
 from __future__ import annotations
@@ -119,15 +122,21 @@ _E_DEGENERATE = 12  # exits forced by the piece budget (S taken as I), saltation
 _E_BAD = 13       # time at which the tangent stopped being finite (0: never)
 _E_UNSTABLE = 14  # held pieces beyond RK4's stability interval (τ |∂θ̇/∂θ| > _RK4_STABLE)
 _E_CHATTER = 15   # F → M → F with M of no length: a slide on their surface (projected)
-N_SPEC_EVENTS = 16
+_E_REFINED = 16   # stiff edge-crossing pieces whose tangent was followed on sub-steps
+_E_PROJECTED = 17  # 1 once the tangent was projected (a slide or a chatter, transient included)
+N_SPEC_EVENTS = 18
 #: An exponent within this of zero is the flow direction's (:attr:`SpectrumResult.has_flow_zero`):
 #: measured 1e-7 … 2e-3 where the spectrum agrees with the two-trajectory estimate, 0.03 … 12
 #: at the corners where it does not (docs/flow.md).
 FLOW_ZERO = 1e-2
 #: RK4's stability interval on the negative real axis: a piece whose τ |∂θ̇/∂θ| exceeds
-#: it (the stiff cut's floor, Δt / EVENT_STIFF_PIECES, in a boundary layer) has a tangent
-#: map that grows where the flow's contracts: the exponents are the numerical map's there.
+#: it (the stiff cut's floor, Δt / EVENT_STIFF_PIECES, in a boundary layer) is not the
+#: flow's, so neither is the method's orbit there (its tangent is followed on sub-steps).
 _RK4_STABLE = 2.785
+#: An edge-crossing piece whose τ |∂θ̇/∂θ| exceeds this has its tangent followed on
+#: ceil(τ |∂θ̇/∂θ| / _SUB_STIFF) sub-steps (at most _SUB_MAX).
+_SUB_STIFF = 0.25
+_SUB_MAX = 256
 #: A recomputed piece end farther than this (relative to 1 + |z|) from the recorded next
 #: start is a mismatch (the recomputation is the kernel's own RK4 map: 0 expected).
 _PIECE_MATCH = 1e-12
@@ -345,8 +354,10 @@ def _transition(carry, how, G, z, tan, prm, geo, res, measured, sal, w):
             if _project_along_theta(F, M, z, prm, geo, tan, w):
                 if measured:
                     res[_E_DEGENERATE] += 1
-            elif measured:
-                res[_E_CHATTER] += 1
+            else:
+                res[_E_PROJECTED] = 1.0
+                if measured:
+                    res[_E_CHATTER] += 1
         else:
             counted = False
     elif fhow == ER_SLIDE and how == ER_HELD:
@@ -400,24 +411,43 @@ def _step_tangent_recorded(rec, nrec, xe, ye, te, tan, prm, geo, res, measured, 
             else:
                 if how == ER_SLIDE:
                     _project_on_ray(F[3], F[4], z, tan)
+                    res[_E_PROJECTED] = 1.0
                     if measured:
                         res[_E_SLIDE_T] += tau
-                elif measured and (F[0] == EDGE_LEFT or F[0] == EDGE_RIGHT):
+                m = 1
+                if how != ER_SLIDE and (F[0] == EDGE_LEFT or F[0] == EDGE_RIGHT):
                     # the one field whose θ-derivative is unbounded (a ray grazing a segment's line)
                     _jacobian(F[0], F[1], F[2], F[3], F[4], z, prm, geo, sal, w[8], w[9], w[10])
-                    if tau * abs(sal[2, 2]) > _RK4_STABLE:
+                    stiff = tau * abs(sal[2, 2])
+                    if measured and stiff > _RK4_STABLE:
                         res[_E_UNSTABLE] += 1
-                tr = _piece(F[0], F[1], F[2], F[3], F[4], z, tan, tau, prm, geo, z1, t1, w)
-                tan[:, :] = t1
+                    if stiff > _SUB_STIFF:
+                        m = min(_SUB_MAX, int(math.ceil(stiff / _SUB_STIFF)))
+                if m == 1:
+                    tr = _piece(F[0], F[1], F[2], F[3], F[4], z, tan, tau, prm, geo, z1, t1, w)
+                    tan[:, :] = t1
+                else:
+                    # a stiff edge-crossing piece: the kernel's one RK4 sub-step has a tangent
+                    # map that grows where the flow's contracts (its stages meet the field's
+                    # steep part); the tangent follows the flow on m sub-steps of the piece
+                    # instead, from its recorded start (the next piece starts at the kernel's)
+                    tr = 0.0
+                    zz = z.copy()
+                    for _j in range(m):
+                        tr += _piece(F[0], F[1], F[2], F[3], F[4], zz, tan, tau / m, prm, geo, z1, t1, w)
+                        tan[:, :] = t1
+                        zz[:] = z1
+                    if measured:
+                        res[_E_REFINED] += 1
                 if measured:
                     res[_E_TRACE] += tr
                 if p + 1 < nrec:
                     nx, ny, nt = rec[p + 1, 0], rec[p + 1, 1], rec[p + 1, 2]
                 else:
                     nx, ny, nt = xe, ye, te
-                if (abs(z1[0] - nx) > _PIECE_MATCH * (1.0 + abs(nx))
-                        or abs(z1[1] - ny) > _PIECE_MATCH * (1.0 + abs(ny))
-                        or abs(z1[2] - nt) > _PIECE_MATCH * (1.0 + abs(nt))):
+                if m == 1 and (abs(z1[0] - nx) > _PIECE_MATCH * (1.0 + abs(nx))
+                               or abs(z1[1] - ny) > _PIECE_MATCH * (1.0 + abs(ny))
+                               or abs(z1[2] - nt) > _PIECE_MATCH * (1.0 + abs(nt))):
                     if measured:
                         res[_E_MISMATCH] += 1
             carry[_C_SET] = 1.0
@@ -654,10 +684,11 @@ class SpectrumResult:
     pieces through the point where the edge ray lies along the segment's line (no
     linearisation there: the tangent is kept; the exponents are not the flow's where > 0);
     ``unstable`` (a smooth law's run that slides): edge-crossing pieces whose τ|∂θ̇/∂θ|
-    exceeds RK4's stability interval, where the tangent of the method's map grows and the
-    flow's contracts (the exponents are not the flow's where > 0); ``chatters``: changes
+    exceeds RK4's stability interval, where the method's orbit is not the flow's (a smaller
+    Δt may move the exponents where > 0); ``chatters``: changes
     F → M → F with M of no length, where the kernel chatters across the surface of F and M
-    (a slide there: the tangent is projected onto it).
+    (a slide there: the tangent is projected onto it); ``refined``: stiff edge-crossing
+    pieces (τ|∂θ̇/∂θ| > 0.25) whose tangent was followed on sub-steps of the piece.
     :attr:`measurement` says in words which was measured.
     """
 
@@ -677,6 +708,7 @@ class SpectrumResult:
     singular: int = 0
     unstable: int = 0
     chatters: int = 0
+    refined: int = 0
 
     @property
     def sum(self) -> float:
@@ -718,9 +750,12 @@ class SpectrumResult:
                         "reaches the line of a segment through it (docs/flow.md); use the two-trajectory exponent")
         if self.unstable:
             unstable += (f"; {self.unstable} edge-crossing pieces beyond RK4's stability interval (a boundary layer "
-                        "where the stiff cut reached its floor): the tangent map grows there where the flow's "
-                        "contracts, so these are the numerical map's exponents, not the flow's")
+                        "where the stiff cut reached its floor): the method's orbit there is not the flow's (the "
+                        "tangent is followed on sub-steps of those pieces), and a smaller dt may move the exponents")
         if self.sliding_time <= 0.0 and not self.chatters:
+            if self.exponents[2] == -math.inf:
+                return ("(lambda1, lambda2, -inf): the run slid before the measured window only, and the rank its "
+                        "tangent map lost there is not regained" + unstable)
             return "three exponents (the run does not slide in the measured window)" + unstable
         how = ("throughout the measured window" if self.sliding_fraction >= 1.0 - 1e-9
                else f"{100 * self.sliding_fraction:.1f} % of the measured time")
@@ -788,11 +823,12 @@ def _recorded_result(prm, geo, n_renorm, n_skip, n, y0, theta0, law) -> Spectrum
     common = dict(time=float(t), switches=int(res[_E_SWITCH]), mismatches=int(res[_E_MISMATCH]), law=law,
                   sliding_time=slid, sliding_entries=int(res[_E_ENTRIES]), stepped_over=int(res[_E_PLAIN]),
                   degenerate=int(res[_E_DEGENERATE]), unstable=int(res[_E_UNSTABLE]),
-                  chatters=int(res[_E_CHATTER]))
+                  chatters=int(res[_E_CHATTER]), refined=int(res[_E_REFINED]))
     if res[_E_BAD] > 0.0:
         return SpectrumResult(np.full(3, np.nan), math.nan, failed_at=float(res[_E_BAD]), **common)
-    if slid > 0.0 or res[_E_CHATTER] > 0:
-        # rank 2 from the first slide (or chatter) on (det P = 0): λ1, λ2 from R's first two diagonals
+    if res[_E_PROJECTED] > 0:
+        # rank 2 from the first slide (or chatter) on, transient included (det P = 0, and no
+        # later map regains the rank): λ1, λ2 from R's first two diagonals
         two = np.sort(res[_E_LOG:_E_LOG + 2] / t)[::-1]
         return SpectrumResult(np.array([two[0], two[1], -np.inf]), -math.inf, **common)
     # it slid only before the measured window
