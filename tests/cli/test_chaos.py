@@ -132,6 +132,20 @@ def test_spectrum_of_a_sliding_run_says_what_was_measured(tmp_path, capsys):
     assert float(cols["lambda2"]) < -0.3 and cols["lambda3"] == "-inf" and float(cols["sliding_time"]) > 100
 
 
+def test_spectrum_of_a_smooth_law_run_that_slides(tmp_path, capsys):
+    """The linear law's ray slides (square π/4): (λ1, λ2, −inf) through the kernel's pieces,
+    with the checks in the row."""
+    out = tmp_path / "s.csv"
+    assert main(["spectrum", "--wall", "square", "--phi", "0.25pi", "--method", "events", "--t-max", "300",
+                 "--dt", "0.05", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "lambda3 -inf" in printed and "Filippov sliding" in printed and "NOT" not in printed
+    header, row = _rows(out)
+    cols = dict(zip(header.split(","), row.split(",")))
+    assert float(cols["lambda2"]) < -0.3 and abs(float(cols["lambda1"])) < 5e-3 and cols["has_flow_zero"] == "1"
+    assert float(cols["sliding_time"]) > 20 and int(cols["unstable"]) == 0 and "chatters" in cols
+
+
 def test_spectrum_needs_events(capsys):
     assert main(["spectrum", "--wall", "sawtooth", "--phi", "0.3pi", "--t-max", "100"]) != 0
     assert "--method events" in capsys.readouterr().err

@@ -259,7 +259,8 @@ def _spectrum(a) -> int:
                    lambda3=[lam[2]], divergence=[res.divergence], area_change=[res.area_change], time=[res.time],
                    switches=[res.switches], mismatches=[res.mismatches], sliding_time=[res.sliding_time],
                    sliding_entries=[res.sliding_entries], stepped_over=[res.stepped_over],
-                   singular=[res.singular], measurement=[res.measurement])
+                   singular=[res.singular], chatters=[res.chatters], unstable=[res.unstable],
+                   refined=[res.refined], has_flow_zero=[int(res.has_flow_zero)], measurement=[res.measurement])
         write_table(row, out)
     return 0
 
