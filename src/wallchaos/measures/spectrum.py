@@ -831,7 +831,7 @@ def _recorded_result(prm, geo, n_renorm, n_skip, n, y0, theta0, law) -> Spectrum
         # later map regains the rank): λ1, λ2 from R's first two diagonals
         two = np.sort(res[_E_LOG:_E_LOG + 2] / t)[::-1]
         return SpectrumResult(np.array([two[0], two[1], -np.inf]), -math.inf, **common)
-    # it slid only before the measured window
+    # it never projected: its slide entries led to no sliding piece with a length
     return SpectrumResult(np.sort(res[_E_LOG:_E_LOG + 3] / t)[::-1], float((res[_E_TRACE] + res[_E_SALT]) / t),
                           **common)
 
