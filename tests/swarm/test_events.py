@@ -177,3 +177,50 @@ def test_what_events_does_not_integrate_is_refused_by_name(kw, word):
     args = dict(n=2, phi="0.3pi", steps=10, method="events") | kw
     with pytest.raises(ParameterError, match=word):
         swarm("square", **args)
+
+
+def test_a_held_field_that_is_not_finite_is_stepped_past_in_a_cluster():
+    """The cluster kernel's guard (the single robot's: tests/integrate/test_events.py): robot 0
+    of a cluster of two holds the left edge ray's crossing with the square's bottom plateau
+    (y = −1) while that ray lies along the plateau's line, the crossing's pole (θ + Φ = 0,
+    its held θ̇ infinite). The step takes the exact sensors over a sliver, counts it as
+    unlocated, and ends where a step from the same state with robot 0's motion sensed afresh
+    ends (it sees robot 1's disc); the swarm goes on finite. (Without the guard this state
+    also comes out right, through the trial's infinite stages and a relabelling at its end,
+    uncounted: the test pins the guard's contract, not a failure seen here.)"""
+    from wallchaos.model.sensor import EDGE_LEFT
+    from wallchaos.swarm.run import engine_constants
+    from wallchaos.swarm.setup import build_setup
+
+    phi = math.pi / 8
+    setup = build_setup("square", n=2, periods=4, phi=phi, x0=[6.0, 7.0], y0=[-2.0, -2.6], theta0=[0.0, 0.0],
+                        dt=0.05, steps=200, method="events")
+    prm, rho, geo, reach, _side, _cells = engine_constants(setup)
+    C = ev.cluster_reach(reach, 1.0, setup.dt)
+    sf, s2, si = ev.step_scratch(2)
+    bk, bv, bd, cnt = np.empty((2, 0), np.int64), np.empty((2, 0, 3)), np.empty((2, 0), np.int8), np.zeros(2, np.int64)
+    status = np.full(8, -1.0)
+
+    def steps(X, n0, n, mi, mf, sw):
+        return ev.events_steps(X, n0, n, prm, rho, geo, setup.ring_length, C, 0.0, mi, mf, sw, sf, s2, si, bk, bv,
+                               bd, cnt, status, False)
+
+    mi, mf, sw = ev.motion_arrays(2)
+    X = np.array([[6.0, -2.0, 0.0], [7.0, -2.6, 0.0]])
+    assert steps(X, 0, 1, mi, mf, sw) == 1      # every motion started (the sensors' features)
+    X[0] = (6.0, -2.0, -phi)                    # the left ray along y = −1
+    mi[0, :4] = (EDGE_LEFT, 3, 0, 0)            # holding its crossing with segment 3, (5, −1) → (10, −1)
+    mi[0, 7] = -1
+    F = np.empty((2, 3))
+    ev.held_field(X, mi, mf, setup.ring_length, rho, prm, geo, F)
+    assert not np.isfinite(F[0]).all() and np.isfinite(F[1]).all()
+    assert ev.neighbours(X, setup.ring_length, C)[2].size == 2   # one cluster of both
+    fresh_i, fresh_f, fresh_sw = ev.motion_arrays(2)
+    fresh_i[1], fresh_f[1] = mi[1], mf[1]
+    fresh = X.copy()
+    assert steps(fresh, 1, 1, fresh_i, fresh_f, fresh_sw) == 1 and int(fresh_sw[:, 1].sum()) == 0
+    assert steps(X, 1, 1, mi, mf, sw) == 1 and status[0] < 0
+    assert int(sw[:, 1].sum()) == 1
+    assert np.abs(X - fresh).max() < 1e-12
+    assert steps(X, 2, 198, mi, mf, sw) == 198 and status[0] < 0 and np.isfinite(X).all()
+    assert (X[:, 1] < -1.0).all()               # still below the plateau, following the wall

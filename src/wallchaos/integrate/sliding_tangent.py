@@ -47,7 +47,8 @@ from wallchaos.model.sensor import EDGE_LEFT, EDGE_RIGHT
 from wallchaos.model.switching import held_reading, switching
 
 __all__ = ["step_tangent", "piece_tangent", "N_ACC", "A_TRACE", "A_SALT", "A_AREA", "A_SLIDE_T", "A_FREE_T",
-           "A_ENTRIES", "A_EVENTS", "A_PLAIN", "A_DEGENERATE", "A_MISMATCH", "A_PREV", "A_SINGULAR", "N_PEND"]
+           "A_ENTRIES", "A_EVENTS", "A_PLAIN", "A_DEGENERATE", "A_MISMATCH", "A_PREV", "A_SINGULAR", "N_PEND",
+           "surface_gradient", "project_on_surface", "switch_gradient", "saltate"]
 
 #: Relative step of the central differences (ω's gradient, ∇h).
 _FD = 1e-7
@@ -172,7 +173,7 @@ def piece_tangent(mp, w, k, i, m, qx, qy, x, y, th, tau, prm, geo, tan, work):
 
 
 @njit(error_model="numpy", _nrt=False)
-def _surface_gradient(mode, k, i, m, qx, qy, x, y, th, prm, geo, g):
+def surface_gradient(mode, k, i, m, qx, qy, x, y, th, prm, geo, g):
     """∇h of the surface a sliding motion keeps: c_F − r (law slide) or q's bearing − θ
     (ray slide, q on an edge ray). Returns ∇h · e_θ."""
     if mode == LAW_SLIDE:
@@ -186,7 +187,7 @@ def _surface_gradient(mode, k, i, m, qx, qy, x, y, th, prm, geo, g):
 
 
 @njit(error_model="numpy", _nrt=False)
-def _project(g, tan):
+def project_on_surface(g, tan):
     """tan ← P tan, P = I − e_θ ∇hᵀ / (∇h · e_θ): onto the tangent plane along e_θ.
     Returns 1 (and leaves tan) where ∇h · e_θ is 0 or ∇h is not finite."""
     if not (abs(g[2]) > 0.0 and abs(g[0]) < math.inf and abs(g[1]) < math.inf and abs(g[2]) < math.inf):
@@ -197,7 +198,7 @@ def _project(g, tan):
 
 
 @njit(error_model="numpy", _nrt=False)
-def _switch_gradient(fk, fi, fm, fqx, fqy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo, g, ray_near):
+def switch_gradient(fk, fi, fm, fqx, fqy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo, g, ray_near):
     """∇ of the feature change's switching function by central differences (``ray_near``:
     of c_G − |q − p|, q = (fqx, fqy), the competition that ends a ray slide)."""
     z = (x, y, th)
@@ -232,7 +233,7 @@ def _ray_sine(kind, i, th, prm, geo):
 
 
 @njit(error_model="numpy", _nrt=False)
-def _saltation(fm_, fp_, g, tan):
+def saltate(fm_, fp_, g, tan):
     """tan ← S tan with S = I + (f+ − f−) ∇hᵀ / (∇h · f−); returns (log|det S|, degenerate)."""
     den = g[0] * fm_[0] + g[1] * fm_[1] + g[2] * fm_[2]
     num = g[0] * fp_[0] + g[1] * fp_[1] + g[2] * fp_[2]
@@ -273,19 +274,19 @@ def _apply_pending(pend, mb, sb, kb, ib, mb_m, qxb, qyb, x, y, th, tan, prm, geo
         # slide ends with a jump of the field, on the far feature's switching surface.
         fk, fi, fmm, fqx, fqy = int(pend[P_FAR]), int(pend[P_FAR + 1]), int(pend[P_FAR + 2]), pend[P_FAR + 3], \
             pend[P_FAR + 4]
-        _switch_gradient(fk, fi, fmm, fqx, fqy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo, g, False)
+        switch_gradient(fk, fi, fmm, fqx, fqy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo, g, False)
     elif me == FREE and ev == 1:
         g[0], g[1], g[2] = reading_gradient(fk, fi, fmm, fqx, fqy, x, y, th, prm, geo)
     else:
-        _switch_gradient(fk, fi, fmm, fqx, fqy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo, g, me == RAY_SLIDE)
-    lds, deg = _saltation(fm_, fp_, g, tan)
+        switch_gradient(fk, fi, fmm, fqx, fqy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo, g, me == RAY_SLIDE)
+    lds, deg = saltate(fm_, fp_, g, tan)
     acc[A_DEGENERATE] += deg
     acc[A_SALT] += lds
     if me != FREE and mb != FREE:
         # slide to slide: the area on the surface jumps by det S and the normals' ratio
-        _surface_gradient(me, fk, fi, fmm, fqx, fqy, x, y, th, prm, geo, g)
+        surface_gradient(me, fk, fi, fmm, fqx, fqy, x, y, th, prm, geo, g)
         nf = math.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])
-        _surface_gradient(mb, kb, ib, mb_m, qxb, qyb, x, y, th, prm, geo, g)
+        surface_gradient(mb, kb, ib, mb_m, qxb, qyb, x, y, th, prm, geo, g)
         acc[A_AREA] += lds + math.log(math.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]) / nf)
 
 
@@ -347,8 +348,8 @@ def step_tangent(rec, nrec, tan, prm, geo, acc, pend, work):
         if sliding:
             if acc[A_PREV] == 0.0:
                 acc[A_ENTRIES] += 1
-            _surface_gradient(mb, kb, ib, mb_m, qxb, qyb, x, y, th, prm, geo, g)
-            acc[A_DEGENERATE] += _project(g, tan)
+            surface_gradient(mb, kb, ib, mb_m, qxb, qyb, x, y, th, prm, geo, g)
+            acc[A_DEGENERATE] += project_on_surface(g, tan)
             area0 = math.log(math.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]))
         w = sb * al
         if ev != 0:
@@ -379,7 +380,7 @@ def step_tangent(rec, nrec, tan, prm, geo, acc, pend, work):
         acc[A_TRACE] += trace
         if sliding:
             acc[A_SLIDE_T] += tau
-            _surface_gradient(mb, kb, ib, mb_m, qxb, qyb, xe, ye, te, prm, geo, g)
+            surface_gradient(mb, kb, ib, mb_m, qxb, qyb, xe, ye, te, prm, geo, g)
             acc[A_AREA] += trace + math.log(math.sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2])) - area0
         else:
             acc[A_FREE_T] += tau

@@ -57,16 +57,18 @@ from wallchaos.integrate.events import (ER_EVENT, ER_F, ER_HELD, ER_HOW, ER_NEXT
                                        EV_FORCED, EV_NEAR, EV_UNLOCATED, N_EREC, event_step,
                                        no_section_buffers, piece_length, sense_feature)
 from wallchaos.integrate.rk4 import batch_runs, check_method, is_filippov, resolve_steps, run_params
-from wallchaos.integrate.sliding import N_MOT_F, N_MOT_I, N_REC, N_SCOUNT_F, N_SCOUNT_I, bang_step, start_motion
+from wallchaos.integrate.sliding import (N_MOT_F, N_MOT_I, N_REC, N_SCOUNT_F, N_SCOUNT_I, RAY_SLIDE, bang_step,
+                                        start_motion)
 from wallchaos.integrate.sliding_tangent import (A_AREA, A_DEGENERATE, A_ENTRIES, A_EVENTS, A_FREE_T, A_MISMATCH,
                                                  A_PLAIN, A_PREV, A_SALT, A_SINGULAR, A_SLIDE_T, A_TRACE, N_ACC,
-                                                 N_PEND, step_tangent)
+                                                 N_PEND, project_on_surface, saltate, step_tangent, surface_gradient,
+                                                 switch_gradient)
 from wallchaos.measures.lyapunov import method_steps
 from wallchaos.model.laws import get_law
 from wallchaos.model.params import DEFAULTS, TRANSIENT, T_MAX, ParameterError
 from wallchaos.model.rows import P_DT, param_rows
 from wallchaos.model.sensor import EDGE_LEFT, EDGE_RIGHT
-from wallchaos.model.switching import SLIDE, held_reading, held_rhs, same_feature, switching
+from wallchaos.model.switching import SLIDE, held_rhs, same_feature
 from wallchaos.model.walls import get_wall
 from wallchaos.sweep.grid import run_length
 
@@ -207,82 +209,20 @@ def _sees(k, i, m, qx, qy, z, prm, geo):
 
 
 @njit(error_model="numpy")
-def _saltation(F, G, z, prm, geo, sal, w):
-    """The saltation matrix of F → G at z into ``sal``; returns log|det S|."""
+def _switch_saltation(F, G, z, prm, geo, tan, w, ray_near):
+    """tan ← S tan with S = I + (f_G − f_F) ∇hᵀ / (∇h · f_F) the saltation of F → G at z, on
+    the feature change's switching function h, or (``ray_near``: a nearer feature G ending a
+    slide on the vertex q = F's, f_F the sliding field) on c_G − |q − p|. The surfaces'
+    gradients and S are sliding_tangent's own. Returns (log|det S|, degenerate: ∇h · f_F = 0
+    or not finite, S taken as I)."""
     fk, fi, fm, fqx, fqy = F
     gk, gi, gm, gqx, gqy = G
-    grad = np.empty(3)
-    zp = w[8]
-    for c in range(3):
-        h = _FD * (1.0 + abs(z[c]))
-        for r in range(3):
-            zp[r] = z[r]
-        zp[c] = z[c] + h
-        hp = switching(fk, fi, fm, fqx, fqy, gk, gi, gm, gqx, gqy, zp[0], zp[1], zp[2], prm, geo)
-        zp[c] = z[c] - h
-        hm = switching(fk, fi, fm, fqx, fqy, gk, gi, gm, gqx, gqy, zp[0], zp[1], zp[2], prm, geo)
-        grad[c] = (hp - hm) / (2.0 * h)
-    f_minus = np.empty(3)
-    f_plus = np.empty(3)
-    _field(fk, fi, fm, fqx, fqy, z, prm, geo, f_minus)
+    g, f_minus, f_plus = w[8], w[9], w[10]
+    switch_gradient(fk, fi, fm, fqx, fqy, gk, gi, gm, gqx, gqy, z[0], z[1], z[2], prm, geo, g, ray_near)
+    _field(SLIDE if ray_near else fk, fi, fm, fqx, fqy, z, prm, geo, f_minus)
     _field(gk, gi, gm, gqx, gqy, z, prm, geo, f_plus)
-    den = grad[0] * f_minus[0] + grad[1] * f_minus[1] + grad[2] * f_minus[2]
-    num = grad[0] * f_plus[0] + grad[1] * f_plus[1] + grad[2] * f_plus[2]
-    for r in range(3):
-        for c in range(3):
-            sal[r, c] = (1.0 if r == c else 0.0) + ((f_plus[r] - f_minus[r]) * grad[c] / den if den != 0.0 else 0.0)
-    return math.log(abs(num / den)) if den != 0.0 and num != 0.0 else 0.0
-
-
-@njit(error_model="numpy")
-def _near_function(qx, qy, gk, gi, gm, gqx, gqy, x, y, th, prm, geo):
-    """c_G − |q − p|: the surface on which a nearer feature G ends a slide on the vertex q."""
-    return held_reading(gk, gi, gm, gqx, gqy, x, y, th, prm, geo) - math.hypot(qx - x, qy - y)
-
-
-@njit(error_model="numpy")
-def _saltation_near(F, G, z, prm, geo, sal):
-    """The saltation matrix of a slide (F = SLIDE on q) ended by a nearer feature G, at z,
-    into ``sal``: S = I + (f_G − f_s) ∇hᵀ / (∇h · f_s) on h = c_G − |q − p|. Returns
-    (log|det S|, whether ∇h · f_s = 0)."""
-    _fk, _fi, _fm, qx, qy = F
-    gk, gi, gm, gqx, gqy = G
-    grad = np.empty(3)
-    zp = np.empty(3)
-    for c in range(3):
-        h = _FD * (1.0 + abs(z[c]))
-        zp[:] = z
-        zp[c] = z[c] + h
-        hp = _near_function(qx, qy, gk, gi, gm, gqx, gqy, zp[0], zp[1], zp[2], prm, geo)
-        zp[c] = z[c] - h
-        hm = _near_function(qx, qy, gk, gi, gm, gqx, gqy, zp[0], zp[1], zp[2], prm, geo)
-        grad[c] = (hp - hm) / (2.0 * h)
-    f_minus = np.empty(3)
-    f_plus = np.empty(3)
-    _field(SLIDE, F[1], F[2], qx, qy, z, prm, geo, f_minus)
-    _field(gk, gi, gm, gqx, gqy, z, prm, geo, f_plus)
-    den = grad[0] * f_minus[0] + grad[1] * f_minus[1] + grad[2] * f_minus[2]
-    num = grad[0] * f_plus[0] + grad[1] * f_plus[1] + grad[2] * f_plus[2]
-    for r in range(3):
-        for c in range(3):
-            sal[r, c] = (1.0 if r == c else 0.0) + ((f_plus[r] - f_minus[r]) * grad[c] / den if den != 0.0 else 0.0)
-    return (math.log(abs(num / den)) if den != 0.0 and num != 0.0 else 0.0), den == 0.0
-
-
-@njit(error_model="numpy")
-def _project_on_ray(qx, qy, z, tan):
-    """Y ← P Y, P = I − e_θ ∇hᵀ / (∇h · e_θ) on the sliding surface h = bearing(q) − θ − σΦ.
-
-    ∇h = ((q_y − y)/d², −(q_x − x)/d², −1), so P = I + e_θ ∇hᵀ: the entry saltation of a
-    slide (the arriving and the sliding fields differ only in θ̇), and the Filippov flow's
-    tangent for a perturbation off the surface during one (sliding_tangent's argument)."""
-    wx = qx - z[0]
-    wy = qy - z[1]
-    d2 = wx * wx + wy * wy
-    gx = wy / d2
-    gy = -wx / d2
-    for c in range(3):
-        tan[2, c] += gx * tan[0, c] + gy * tan[1, c] - tan[2, c]
+    ls, degenerate = saltate(f_minus, f_plus, g, tan)
+    return ls, degenerate != 0
 
 
 # Slots of the motion carried from one piece of nonzero length to the next (``carry``):
@@ -299,53 +239,52 @@ _ZERO = config.EVENT_ESCAPE
 
 @njit(error_model="numpy")
 def _project_along_theta(F, M, z, prm, geo, tan, w):
-    """Y ← P Y, P = I − e_θ ∇hᵀ / (∇h · e_θ) on h = switching(F, M) (∇h by central
-    differences); returns True (Y kept) where ∇h · e_θ = 0."""
+    """tan ← P tan, P = I − e_θ ∇hᵀ / (∇h · e_θ), on h = switching(F, M) (sliding_tangent's
+    gradient and projection); returns True (tan kept) where ∇h · e_θ = 0 or ∇h is not finite."""
     fk, fi, fm, fqx, fqy = F
     mk, mi, mm, mqx, mqy = M
-    zp = w[8]
-    g = w[9]
-    for c in range(3):
-        h = _FD * (1.0 + abs(z[c]))
-        zp[0], zp[1], zp[2] = z[0], z[1], z[2]
-        zp[c] = z[c] + h
-        hp = switching(fk, fi, fm, fqx, fqy, mk, mi, mm, mqx, mqy, zp[0], zp[1], zp[2], prm, geo)
-        zp[c] = z[c] - h
-        hm = switching(fk, fi, fm, fqx, fqy, mk, mi, mm, mqx, mqy, zp[0], zp[1], zp[2], prm, geo)
-        g[c] = (hp - hm) / (2.0 * h)
-    if g[2] == 0.0 or not (math.isfinite(g[0]) and math.isfinite(g[1]) and math.isfinite(g[2])):
-        return True
-    for c in range(3):
-        tan[2, c] -= (g[0] * tan[0, c] + g[1] * tan[1, c] + g[2] * tan[2, c]) / g[2]
-    return False
+    g = w[8]
+    switch_gradient(fk, fi, fm, fqx, fqy, mk, mi, mm, mqx, mqy, z[0], z[1], z[2], prm, geo, g, False)
+    return project_on_surface(g, tan) != 0
 
 
 @njit(error_model="numpy")
-def _transition(carry, how, G, z, tan, prm, geo, res, measured, sal, w):
+def _transition(carry, how, G, z, tan, prm, geo, res, measured, w):
     """Apply the saltation from the carried motion to (how, G) at z, the start of the next
     piece with a length: S(F → G) between two held features; where G is F again after a
     feature M of no length, the projection onto the surface of F and M (a slide the kernel
     chatters across) or I (nothing between them); the projection at a slide's start is the piece's own;
     S on c_G − |q − p| where a nearer feature ended the slide; I at a slide's exit (the
-    sliding field equals the leaving side's there), between slides, and next to a piece
-    stepped with the exact sensor or a change taken unlocated (counted)."""
+    sliding field equals the leaving side's there), and between slides. Next to a piece
+    stepped with the exact sensor or a change taken unlocated (counted): S(F → G) where both
+    sides are held features that differ (the flow switched inside the sliver or the piece),
+    else I."""
     if carry[_C_SET] == 0.0:
         return
     fhow = int(carry[_C_HOW])
     F = (int(carry[_C_F]), int(carry[_C_F + 1]), int(carry[_C_F + 2]), carry[_C_F + 3], carry[_C_F + 4])
     ls = 0.0
-    applied = False
     counted = True
     if carry[_C_UNLOC] != 0.0 or fhow == ER_PLAIN or how == ER_PLAIN:
         counted = False
         if measured:
             res[_E_PLAIN] += 1
+        if (fhow == ER_HELD and how == ER_HELD
+                and not same_feature(F[0], F[1], F[2], F[3], F[4], (0.0, G[3], G[4], G[1], G[2], G[0]))):
+            # The flow switched F → G inside the escape's sliver (the exact sensor over
+            # 1e-9 Δt) or the unlocated piece: its saltation, at the end (without it the
+            # triangle's π/16 read λ2 −0.370 / −0.476 / −0.513 at Δt 0.05 / 0.025 / 0.0125,
+            # with it −0.408 / −0.487 / −0.513)
+            ls, flat = _switch_saltation(F, G, z, prm, geo, tan, w, False)
+            if flat and measured:
+                res[_E_DEGENERATE] += 1
     elif fhow == ER_HELD and how == ER_HELD:
         M = (int(carry[_C_MID]), int(carry[_C_MID + 1]), int(carry[_C_MID + 2]), carry[_C_MID + 3],
              carry[_C_MID + 4])
         if not same_feature(F[0], F[1], F[2], F[3], F[4], (0.0, G[3], G[4], G[1], G[2], G[0])):
-            ls = _saltation(F, G, z, prm, geo, sal, w)
-            applied = True
+            ls, flat = _switch_saltation(F, G, z, prm, geo, tan, w, False)
+            if flat and measured:
+                res[_E_DEGENERATE] += 1
         elif M[0] != SLIDE and not same_feature(F[0], F[1], F[2], F[3], F[4], (0.0, M[3], M[4], M[1], M[2], M[0])):
             # F → M → F with M of no length: F's field pushes into M and M's back into F, so
             # the robot slides on their surface h = switching(F, M) (the kernel chatters
@@ -362,19 +301,13 @@ def _transition(carry, how, G, z, tan, prm, geo, res, measured, sal, w):
             counted = False
     elif fhow == ER_SLIDE and how == ER_HELD:
         if carry[_C_NEAR] != 0.0:
-            ls, flat = _saltation_near(F, G, z, prm, geo, sal)
-            applied = True
+            ls, flat = _switch_saltation(F, G, z, prm, geo, tan, w, True)
             if flat and measured:
                 res[_E_DEGENERATE] += 1
         elif carry[_C_FORCED] != 0.0 and measured:
             res[_E_DEGENERATE] += 1
     elif fhow == ER_SLIDE and how == ER_SLIDE and (F[3] != G[3] or F[4] != G[4]) and measured:
         res[_E_DEGENERATE] += 1   # a slide handed to another vertex: no saltation for it here
-    if applied:
-        for c in range(3):
-            a0, a1, a2 = tan[0, c], tan[1, c], tan[2, c]
-            for r in range(3):
-                tan[r, c] = sal[r, 0] * a0 + sal[r, 1] * a1 + sal[r, 2] * a2
     if measured:
         res[_E_SALT] += ls
         if counted and carry[_C_EVENT] != 0.0:
@@ -391,7 +324,7 @@ def _step_tangent_recorded(rec, nrec, xe, ye, te, tan, prm, geo, res, measured, 
     z = np.empty(3)
     z1 = np.empty(3)
     t1 = np.empty((3, 3))
-    sal = np.empty((3, 3))
+    jac = np.empty((3, 3))
     zero = _ZERO * prm[P_DT]
     for p in range(nrec):
         z[0], z[1], z[2] = rec[p, 0], rec[p, 1], rec[p, 2]
@@ -402,7 +335,7 @@ def _step_tangent_recorded(rec, nrec, xe, ye, te, tan, prm, geo, res, measured, 
         if measured and ev == EV_ENTRY:
             res[_E_ENTRIES] += 1
         if tau > zero:
-            _transition(carry, how, F, z, tan, prm, geo, res, measured, sal, w)
+            _transition(carry, how, F, z, tan, prm, geo, res, measured, w)
             if how == ER_PLAIN:
                 # stepped with the exact sensor past the budget: no map of a smooth piece
                 # to linearise; the tangent is kept there, and counted
@@ -410,15 +343,18 @@ def _step_tangent_recorded(rec, nrec, xe, ye, te, tan, prm, geo, res, measured, 
                     res[_E_PLAIN] += 1
             else:
                 if how == ER_SLIDE:
-                    _project_on_ray(F[3], F[4], z, tan)
+                    # the entry saltation, and the Filippov flow's tangent off the surface
+                    # during the slide: P = I + e_θ ∇hᵀ on h = bearing(q) − θ − σΦ
+                    surface_gradient(RAY_SLIDE, F[0], F[1], F[2], F[3], F[4], z[0], z[1], z[2], prm, geo, w[8])
+                    project_on_surface(w[8], tan)
                     res[_E_PROJECTED] = 1.0
                     if measured:
                         res[_E_SLIDE_T] += tau
                 m = 1
                 if how != ER_SLIDE and (F[0] == EDGE_LEFT or F[0] == EDGE_RIGHT):
                     # the one field whose θ-derivative is unbounded (a ray grazing a segment's line)
-                    _jacobian(F[0], F[1], F[2], F[3], F[4], z, prm, geo, sal, w[8], w[9], w[10])
-                    stiff = tau * abs(sal[2, 2])
+                    _jacobian(F[0], F[1], F[2], F[3], F[4], z, prm, geo, jac, w[8], w[9], w[10])
+                    stiff = tau * abs(jac[2, 2])
                     if measured and stiff > _RK4_STABLE:
                         res[_E_UNSTABLE] += 1
                     if stiff > _SUB_STIFF:
@@ -512,7 +448,6 @@ def _tangent_step(F, z, tan, h, prm, geo, out, w):
     z1 = np.empty(3)
     t1 = np.empty((3, 3))
     zt = np.empty(3)
-    sal = np.empty((3, 3))
     k, i, m, qx, qy = F
     done = 0.0
     trace = 0.0
@@ -554,10 +489,8 @@ def _tangent_step(F, z, tan, h, prm, geo, out, w):
                 hi = mid
                 G = (nk, ni, nm, nqx, nqy)
         trace += _piece(k, i, m, qx, qy, z0, tan, hi, prm, geo, z1, t1, w)
-        salt += _saltation((k, i, m, qx, qy), G, z1, prm, geo, sal, w)
-        for r in range(3):
-            for c in range(3):
-                tan[r, c] = sal[r, 0] * t1[0, c] + sal[r, 1] * t1[1, c] + sal[r, 2] * t1[2, c]
+        salt += _switch_saltation((k, i, m, qx, qy), G, z1, prm, geo, t1, w, False)[0]
+        tan[:, :] = t1
         z0[:] = z1
         k, i, m, qx, qy = G
         n_sw += 1
