@@ -225,6 +225,16 @@ def _switch_saltation(F, G, z, prm, geo, tan, w, ray_near):
     return ls, degenerate != 0
 
 
+@njit(error_model="numpy")
+def _counted_saltation(F, G, z, prm, geo, tan, w, ray_near, res, measured):
+    """:func:`_switch_saltation`, its degenerate case counted in ``res`` when ``measured``;
+    returns log|det S|."""
+    ls, degenerate = _switch_saltation(F, G, z, prm, geo, tan, w, ray_near)
+    if degenerate and measured:
+        res[_E_DEGENERATE] += 1
+    return ls
+
+
 # Slots of the motion carried from one piece of nonzero length to the next (``carry``):
 # set or not, how it was stepped, its motion (kind, segment, copy, qx, qy), and what the
 # events since its end were: a nearer feature ended its slide, a change was unlocated, an
@@ -265,27 +275,24 @@ def _transition(carry, how, G, z, tan, prm, geo, res, measured, w):
     F = (int(carry[_C_F]), int(carry[_C_F + 1]), int(carry[_C_F + 2]), carry[_C_F + 3], carry[_C_F + 4])
     ls = 0.0
     counted = True
-    if carry[_C_UNLOC] != 0.0 or fhow == ER_PLAIN or how == ER_PLAIN:
+    plain = carry[_C_UNLOC] != 0.0 or fhow == ER_PLAIN or how == ER_PLAIN
+    if plain:
         counted = False
         if measured:
             res[_E_PLAIN] += 1
-        if (fhow == ER_HELD and how == ER_HELD
-                and not same_feature(F[0], F[1], F[2], F[3], F[4], (0.0, G[3], G[4], G[1], G[2], G[0]))):
-            # The flow switched F → G inside the escape's sliver (the exact sensor over
-            # 1e-9 Δt) or the unlocated piece: its saltation, at the end (without it the
-            # triangle's π/16 read λ2 −0.370 / −0.476 / −0.513 at Δt 0.05 / 0.025 / 0.0125,
-            # with it −0.408 / −0.487 / −0.513)
-            ls, flat = _switch_saltation(F, G, z, prm, geo, tan, w, False)
-            if flat and measured:
-                res[_E_DEGENERATE] += 1
-    elif fhow == ER_HELD and how == ER_HELD:
+    held = fhow == ER_HELD and how == ER_HELD
+    if held and not same_feature(F[0], F[1], F[2], F[3], F[4], (0.0, G[3], G[4], G[1], G[2], G[0])):
+        # S(F → G). Where the flow switched inside the escape's sliver (the exact sensor
+        # over 1e-9 Δt) or an unlocated piece, at its end (without it the triangle's π/16
+        # read λ2 −0.370 / −0.476 / −0.513 at Δt 0.05 / 0.025 / 0.0125, with it −0.408 /
+        # −0.487 / −0.513).
+        ls = _counted_saltation(F, G, z, prm, geo, tan, w, False, res, measured)
+    elif plain:
+        pass
+    elif held:
         M = (int(carry[_C_MID]), int(carry[_C_MID + 1]), int(carry[_C_MID + 2]), carry[_C_MID + 3],
              carry[_C_MID + 4])
-        if not same_feature(F[0], F[1], F[2], F[3], F[4], (0.0, G[3], G[4], G[1], G[2], G[0])):
-            ls, flat = _switch_saltation(F, G, z, prm, geo, tan, w, False)
-            if flat and measured:
-                res[_E_DEGENERATE] += 1
-        elif M[0] != SLIDE and not same_feature(F[0], F[1], F[2], F[3], F[4], (0.0, M[3], M[4], M[1], M[2], M[0])):
+        if M[0] != SLIDE and not same_feature(F[0], F[1], F[2], F[3], F[4], (0.0, M[3], M[4], M[1], M[2], M[0])):
             # F → M → F with M of no length: F's field pushes into M and M's back into F, so
             # the robot slides on their surface h = switching(F, M) (the kernel chatters
             # across it): the Filippov sliding field differs from F's only in θ̇, and its
@@ -301,9 +308,7 @@ def _transition(carry, how, G, z, tan, prm, geo, res, measured, w):
             counted = False
     elif fhow == ER_SLIDE and how == ER_HELD:
         if carry[_C_NEAR] != 0.0:
-            ls, flat = _switch_saltation(F, G, z, prm, geo, tan, w, True)
-            if flat and measured:
-                res[_E_DEGENERATE] += 1
+            ls = _counted_saltation(F, G, z, prm, geo, tan, w, True, res, measured)
         elif carry[_C_FORCED] != 0.0 and measured:
             res[_E_DEGENERATE] += 1
     elif fhow == ER_SLIDE and how == ER_SLIDE and (F[3] != G[3] or F[4] != G[4]) and measured:
